@@ -1,1 +1,9 @@
-# filled in below
+add_executable(evmocap
+  main.cpp
+  command_info.cpp
+  progress.cpp
+  reader_options.cpp
+  reporting.cpp)
+target_link_libraries(evmocap PRIVATE evmocap::core evmocap::io CLI11::CLI11 nlohmann_json::nlohmann_json)
+evmocap_target_flags(evmocap)
+install(TARGETS evmocap)

@@ -1,1 +1,40 @@
-# filled in below
+# FlatBuffers code for the AEDAT 4 tables, generated from our schemas at build time.
+set(EVMOCAP_FBS_DIR ${CMAKE_CURRENT_SOURCE_DIR}/schemas)
+set(EVMOCAP_FBS_OUT ${CMAKE_CURRENT_BINARY_DIR}/generated)
+set(EVMOCAP_FBS_SCHEMAS aedat4_ioheader aedat4_events aedat4_triggers aedat4_file_data_table)
+set(EVMOCAP_FBS_HEADERS)
+foreach(schema ${EVMOCAP_FBS_SCHEMAS})
+  set(header ${EVMOCAP_FBS_OUT}/${schema}_generated.h)
+  add_custom_command(OUTPUT ${header}
+    COMMAND ${EVMOCAP_FLATC} --cpp --scoped-enums -o ${EVMOCAP_FBS_OUT} ${EVMOCAP_FBS_DIR}/${schema}.fbs
+    DEPENDS ${EVMOCAP_FBS_DIR}/${schema}.fbs
+    COMMENT "flatc ${schema}.fbs")
+  list(APPEND EVMOCAP_FBS_HEADERS ${header})
+endforeach()
+add_custom_target(evmocap_io_flatbuffers DEPENDS ${EVMOCAP_FBS_HEADERS})
+
+evmocap_add_stage(io
+  SOURCES
+    src/aedat2_reader.cpp
+    src/aedat3_reader.cpp
+    src/aedat4_reader.cpp
+    src/byte_reader.cpp
+    src/compression.cpp
+    src/dat_reader.cpp
+    src/event_reader.cpp
+    src/file_format.cpp
+    src/raw_reader.cpp
+    src/reader_base.cpp
+    src/ros_messages.cpp
+    src/ros_reader_base.cpp
+    src/rosbag1_reader.cpp
+    src/rosbag2_sqlite_reader.cpp
+    src/mcap_reader.cpp
+    src/text_reader.cpp
+  PUBLIC_DEPS evmocap::core
+  PRIVATE_DEPS flatbuffers::flatbuffers zstd::libzstd_shared PkgConfig::LZ4 SQLite::SQLite3
+    BZip2::BZip2 pugixml::pugixml yaml-cpp)
+add_dependencies(evmocap_io evmocap_io_flatbuffers)
+# Generated code is not ours: include it as a system header so our warnings do not apply.
+target_include_directories(evmocap_io SYSTEM PRIVATE ${EVMOCAP_FBS_OUT})
+target_include_directories(evmocap_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -1,0 +1,117 @@
+// evmocap info FILE [--json]: what an event file holds.
+
+#include <cstdio>
+#include <evmocap/core/event_statistics.hpp>
+#include <evmocap/io/event_reader.hpp>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "commands.hpp"
+#include "progress.hpp"
+#include "reader_options.hpp"
+#include "reporting.hpp"
+
+namespace evmocap::cli {
+namespace {
+
+struct InfoArguments {
+  std::string file;
+  bool json{false};
+  ReaderArguments reader;
+};
+
+nlohmann::ordered_json info_json(const io::FileInfo& info, const EventStatistics& stats,
+                                 std::uint64_t triggers) {
+  nlohmann::ordered_json j;
+  const bool any = stats.count() > 0;
+  j["format"] = std::string(io::to_string(info.format));
+  j["width"] = info.geometry ? nlohmann::ordered_json(info.geometry->width) : nullptr;
+  j["height"] = info.geometry ? nlohmann::ordered_json(info.geometry->height) : nullptr;
+  j["events"] = stats.count();
+  j["on"] = stats.on();
+  j["off"] = stats.off();
+  j["t_first_us"] = any ? nlohmann::ordered_json(stats.t_first_us()) : nullptr;
+  j["t_last_us"] = any ? nlohmann::ordered_json(stats.t_last_us()) : nullptr;
+  j["x_min"] = any ? nlohmann::ordered_json(stats.x_min()) : nullptr;
+  j["x_max"] = any ? nlohmann::ordered_json(stats.x_max()) : nullptr;
+  j["y_min"] = any ? nlohmann::ordered_json(stats.y_min()) : nullptr;
+  j["y_max"] = any ? nlohmann::ordered_json(stats.y_max()) : nullptr;
+  j["triggers"] = triggers;
+  return j;
+}
+
+void print_text(const std::string& file, const io::FileInfo& info, const io::ReadCounters& counters,
+                const EventStatistics& stats, std::uint64_t triggers) {
+  const auto row = [](const char* label, const std::string& value) {
+    std::printf("%-12s %s\n", label, value.c_str());
+  };
+  row("file", file);
+  row("format", std::string(io::describe(info.format)) + " [" + std::string(io::to_string(info.format)) + "]");
+  row("sensor", info.geometry ? std::to_string(info.geometry->width) + " x " +
+                                    std::to_string(info.geometry->height)
+                              : std::string("not stated"));
+  if (!info.camera.empty()) row("camera", info.camera);
+  if (!info.recording_date.empty()) row("recorded", info.recording_date);
+  if (!info.topic.empty()) row("topic", info.topic + (info.encoding.empty() ? "" : " (" + info.encoding + ")"));
+  row("events", with_separators(stats.count()) + "  (ON " + with_separators(stats.on()) +
+                    ", OFF " + with_separators(stats.off()) + ")");
+  if (stats.count() > 0) {
+    const double span_s = static_cast<double>(stats.t_last_us() - stats.t_first_us()) * 1e-6;
+    char span[64];
+    std::snprintf(span, sizeof span, "%.6f s", span_s);
+    row("time", std::to_string(stats.t_first_us()) + " .. " + std::to_string(stats.t_last_us()) +
+                    " us  (" + span + ")");
+    row("x range", std::to_string(stats.x_min()) + " .. " + std::to_string(stats.x_max()));
+    row("y range", std::to_string(stats.y_min()) + " .. " + std::to_string(stats.y_max()));
+    char rate[64];
+    std::snprintf(rate, sizeof rate, "%.3f M events/s", stats.rate_hz() * 1e-6);
+    row("event rate", rate);
+  }
+  row("triggers", with_separators(triggers));
+  if (counters.packets > 0) row("packets", with_separators(counters.packets));
+  if (counters.time_high_words > 0) row("time words", with_separators(counters.time_high_words) + " TIME_HIGH");
+  if (counters.frame_packets + counters.imu_packets + counters.trigger_packets + counters.other_packets > 0) {
+    row("other data", with_separators(counters.frame_packets) + " frame, " +
+                          with_separators(counters.imu_packets) + " IMU, " +
+                          with_separators(counters.trigger_packets) + " trigger, " +
+                          with_separators(counters.other_packets) + " other packets/records");
+  }
+  const std::string skips = describe_skips(counters, info);
+  row("skipped", skips.empty() ? std::string("nothing") : skips);
+}
+
+void run_info(const InfoArguments& args) {
+  const std::unique_ptr<io::EventReader> reader = io::open_event_reader(args.file, args.reader.options());
+  EventStatistics stats;
+  std::uint64_t triggers = 0;
+  ProgressBar progress("reading");
+  while (const auto batch = reader->next()) {
+    stats.add(batch->events);
+    triggers += batch->triggers.size();
+    progress.update(reader->bytes_consumed(), reader->bytes_total());
+  }
+  progress.finish();
+  if (args.json) {
+    std::cout << info_json(reader->info(), stats, triggers).dump() << '\n';
+    warn_skips(args.file, reader->counters(), reader->info());
+  } else {
+    print_text(args.file, reader->info(), reader->counters(), stats, triggers);
+  }
+}
+
+}  // namespace
+
+void register_info(CLI::App& app) {
+  auto args = std::make_shared<InfoArguments>();
+  CLI::App* command = app.add_subcommand("info", "Describe an event file: format, sensor, counts, time and pixel ranges");
+  command->add_option("file", args->file, "Event file (any supported format)")->required();
+  command->add_flag("--json", args->json,
+                    "Print one JSON object: format, width, height, events, on, off, t_first_us, "
+                    "t_last_us, x_min, x_max, y_min, y_max, triggers");
+  add_reader_options(*command, args->reader);
+  command->callback([args] { run_info(*args); });
+}
+
+}  // namespace evmocap::cli

@@ -1,0 +1,13 @@
+#pragma once
+
+// The evmocap subcommands. Each registers itself on the CLI and runs through a callback;
+// errors propagate as evmocap::Error and are printed by main().
+
+#include <CLI/CLI.hpp>
+
+namespace evmocap::cli {
+
+void register_info(CLI::App& app);
+void register_convert(CLI::App& app);
+
+}  // namespace evmocap::cli

@@ -1,0 +1,31 @@
+// evmocap: motion capture for quadrotors with event cameras. Parsing and wiring only.
+
+#include <CLI/CLI.hpp>
+#include <evmocap/core/error.hpp>
+#include <evmocap/core/version.hpp>
+#include <exception>
+#include <iostream>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"evmocap: motion capture for quadrotors with event cameras", "evmocap"};
+  app.set_version_flag("--version", evmocap::kVersionString);
+  app.require_subcommand(1);
+  evmocap::cli::register_info(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const evmocap::Error& e) {
+    std::cerr << "evmocap: error: " << e.what() << '\n';
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "evmocap: error: out of memory\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "evmocap: error: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,54 @@
+#include "reporting.hpp"
+
+#include <iostream>
+#include <vector>
+
+namespace evmocap::cli {
+
+std::string with_separators(std::uint64_t n) {
+  const std::string digits = std::to_string(n);
+  std::string out;
+  out.reserve(digits.size() + digits.size() / 3);
+  for (std::size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out.push_back(',');
+    out.push_back(digits[i]);
+  }
+  return out;
+}
+
+std::string describe_skips(const io::ReadCounters& c, const io::FileInfo& info) {
+  std::vector<std::string> parts;
+  if (c.events_outside_sensor > 0) {
+    std::string sensor = info.geometry ? " " + std::to_string(info.geometry->width) + "x" +
+                                             std::to_string(info.geometry->height)
+                                       : "";
+    parts.push_back(with_separators(c.events_outside_sensor) + " events outside the" + sensor +
+                    " sensor dropped");
+  }
+  if (c.invalid_words > 0) {
+    parts.push_back(with_separators(c.invalid_words) + " invalid words or records skipped");
+  }
+  if (c.events_before_time_base > 0) {
+    parts.push_back(with_separators(c.events_before_time_base) +
+                    " events before the first time word dropped");
+  }
+  if (c.time_clamped > 0) {
+    parts.push_back(with_separators(c.time_clamped) +
+                    " small backward time steps clamped to keep time in order");
+  }
+  if (c.timestamp_resets > 0) {
+    parts.push_back(with_separators(c.timestamp_resets) + " sensor timestamp resets rebased");
+  }
+  if (parts.empty()) return {};
+  std::string text;
+  for (const std::string& p : parts) text += (text.empty() ? "" : "; ") + p;
+  if (c.first_problem_offset) text += " (first at byte " + std::to_string(*c.first_problem_offset) + ")";
+  return text;
+}
+
+void warn_skips(const std::string& file, const io::ReadCounters& counters, const io::FileInfo& info) {
+  const std::string text = describe_skips(counters, info);
+  if (!text.empty()) std::cerr << "evmocap: warning: " << file << ": " << text << '\n';
+}
+
+}  // namespace evmocap::cli

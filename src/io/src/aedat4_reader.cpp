@@ -1,0 +1,258 @@
+// AEDAT 4.0 (DV): "#!AER-DAT4.0\r\n", a u32 length and an IOHeader FlatBuffer (compression,
+// data table position, an XML description of the streams), then packets {i32 stream id,
+// i32 size, size bytes}, each one LZ4/ZSTD frame (or raw) holding a size-prefixed FlatBuffer.
+
+#include <aedat4_events_generated.h>
+#include <aedat4_ioheader_generated.h>
+#include <aedat4_triggers_generated.h>
+
+#include <evmocap/core/error.hpp>
+#include <evmocap/io/bytes.hpp>
+#include <map>
+#include <pugixml.hpp>
+#include <string>
+
+#include "detail/compression.hpp"
+#include "detail/reader_base.hpp"
+#include "detail/readers.hpp"
+#include "detail/text_util.hpp"
+
+namespace evmocap::io::detail {
+namespace {
+
+namespace fb = evmocap::io::aedat4;
+
+constexpr std::string_view kMagic = "#!AER-DAT4.0\r\n";
+constexpr std::uint32_t kMaxHeaderBytes = 16u << 20;
+constexpr std::size_t kMaxPacketBytes = 256u << 20;
+constexpr std::size_t kMaxDecompressedBytes = 1024u << 20;
+
+struct StreamDescription {
+  std::string type;  // EVTS, FRME, IMUS, TRIG, ...
+  std::optional<SensorGeometry> geometry;
+  std::string source;
+  std::optional<std::int64_t> ts_offset_us;
+};
+
+/// Reads the stream list from the IOHeader's XML description.
+std::map<std::int32_t, StreamDescription> parse_info_node(const std::string& xml,
+                                                          const ByteReader& bytes,
+                                                          std::uint64_t offset) {
+  pugi::xml_document doc;
+  const pugi::xml_parse_result parsed = doc.load_buffer(xml.data(), xml.size());
+  if (!parsed) {
+    bytes.fail(std::string("invalid AEDAT 4 stream description (XML: ") + parsed.description() + ")",
+               offset);
+  }
+  std::map<std::int32_t, StreamDescription> streams;
+  const pugi::xml_node out_info = doc.select_node("//node[@name='outInfo']").node();
+  for (const pugi::xml_node stream : out_info.children("node")) {
+    const auto id = parse_int(stream.attribute("name").value());
+    if (!id || *id < 0 || *id > 0x7FFFFFFF) continue;
+    StreamDescription d;
+    std::optional<std::uint32_t> width, height;
+    const auto read_attrs = [&](const pugi::xml_node node) {
+      for (const pugi::xml_node attr : node.children("attr")) {
+        const std::string key = attr.attribute("key").value();
+        const std::string value = attr.text().get();
+        if (key == "typeIdentifier") d.type = value;
+        if (key == "sizeX") width = parse_uint(value);
+        if (key == "sizeY") height = parse_uint(value);
+        if (key == "source") d.source = value;
+        if (key == "tsOffset") d.ts_offset_us = parse_int(value);
+      }
+    };
+    read_attrs(stream);
+    for (const pugi::xml_node child : stream.children("node")) read_attrs(child);
+    if (width && height) d.geometry = checked_geometry(*width, *height, bytes, offset);
+    streams.emplace(static_cast<std::int32_t>(*id), std::move(d));
+  }
+  return streams;
+}
+
+class Aedat4Reader final : public ReaderBase {
+ public:
+  Aedat4Reader(ByteReader bytes, const ReaderOptions& options)
+      : ReaderBase(std::move(bytes), options, FileFormat::kAedat4) {
+    parse_header();
+  }
+
+  std::optional<EventBatchView> next() override {
+    DecodeOutput output = begin_batch();
+    while (output.room() > 0) {
+      if (pending_ != nullptr && pending_index_ < pending_->size()) {
+        copy_pending(output);
+        continue;
+      }
+      pending_ = nullptr;
+      if (bytes_.at_end() || (table_position_ > 0 && bytes_.offset() >= table_position_)) break;
+      read_packet(output);
+    }
+    const bool exhausted = (pending_ == nullptr || pending_index_ >= pending_->size()) &&
+                           (bytes_.at_end() || (table_position_ > 0 && bytes_.offset() >= table_position_));
+    return end_batch(output, exhausted);
+  }
+
+ private:
+  void parse_header() {
+    std::uint8_t magic[kMagic.size()];
+    bytes_.read_exact(magic, sizeof magic, "AEDAT 4 version line");
+    if (std::string_view(reinterpret_cast<const char*>(magic), sizeof magic) != kMagic) {
+      bytes_.fail("not an AEDAT 4.0 file (bad version line)", 0);
+    }
+    const std::uint64_t length_offset = bytes_.offset();
+    const auto length = bytes_.read_le<std::uint32_t>("AEDAT 4 header length");
+    if (length == 0 || length > kMaxHeaderBytes) {
+      bytes_.fail("invalid AEDAT 4 header length " + std::to_string(length), length_offset);
+    }
+    // The length is the size prefix of the FlatBuffer: DV aligns the header's fields relative to
+    // it, so verify and read the buffer with the prefix in place.
+    std::vector<std::uint8_t> header(length + 4u);
+    store_le32(header.data(), length);
+    const std::uint64_t header_offset = bytes_.offset();
+    bytes_.read_exact(header.data() + 4, length, "AEDAT 4 header");
+    flatbuffers::Verifier verifier(header.data(), header.size());
+    if (!verifier.VerifySizePrefixedBuffer<fb::IOHeader>(nullptr)) {
+      bytes_.fail("corrupt AEDAT 4 header (FlatBuffer does not verify)", header_offset);
+    }
+    const fb::IOHeader* io = flatbuffers::GetSizePrefixedRoot<fb::IOHeader>(header.data());
+    compression_ = io->compression();
+    if (compression_ < fb::CompressionType::None || compression_ > fb::CompressionType::ZstdHigh) {
+      bytes_.fail("unknown AEDAT 4 compression " + std::to_string(static_cast<int>(compression_)),
+                  header_offset);
+    }
+    table_position_ = io->data_table_position() > 0 &&
+                              static_cast<std::uint64_t>(io->data_table_position()) <= bytes_.size()
+                          ? static_cast<std::uint64_t>(io->data_table_position())
+                          : 0;
+    const std::string xml = io->info_node() ? io->info_node()->str() : std::string();
+    streams_ = parse_info_node(xml, bytes_, header_offset);
+    info_.header.emplace_back("compression", fb::EnumNameCompressionType(compression_));
+    for (const auto& [id, stream] : streams_) {
+      info_.header.emplace_back("stream " + std::to_string(id), stream.type + " " + stream.source);
+      if (stream.type == "EVTS" && events_stream_ < 0) {
+        events_stream_ = id;
+        info_.camera = stream.source;
+        info_.start_time_us = stream.ts_offset_us;
+        set_geometry(stream.geometry);
+      }
+    }
+    if (events_stream_ < 0) set_geometry(std::nullopt);
+    limits_ = limits_or(SensorGeometry{32768, 32768});
+  }
+
+  void read_packet(DecodeOutput& output) {
+    const std::uint64_t at = bytes_.offset();
+    std::uint8_t header[8];
+    bytes_.read_exact(header, sizeof header, "AEDAT 4 packet header");
+    const auto stream_id = static_cast<std::int32_t>(load_le32(header));
+    const auto size = static_cast<std::int32_t>(load_le32(header + 4));
+    if (size <= 0 || static_cast<std::size_t>(size) > kMaxPacketBytes) {
+      bytes_.fail("invalid AEDAT 4 packet size " + std::to_string(size), at);
+    }
+    const auto it = streams_.find(stream_id);
+    const std::string type = it == streams_.end() ? std::string() : it->second.type;
+    if (stream_id != events_stream_ && type != "TRIG") {
+      if (type == "FRME") ++counters_.frame_packets;
+      else if (type == "IMUS") ++counters_.imu_packets;
+      else ++counters_.other_packets;
+      bytes_.skip(static_cast<std::uint64_t>(size), "AEDAT 4 packet");
+      return;
+    }
+    packet_.resize(static_cast<std::size_t>(size));
+    bytes_.read_exact(packet_.data(), packet_.size(), "AEDAT 4 packet");
+    const std::span<const std::uint8_t> content = decompress(at);
+    if (content.size() < 8) bytes_.fail("AEDAT 4 packet too short", at);
+    const std::uint32_t prefixed = load_le32(content.data());
+    if (prefixed > content.size() - 4) bytes_.fail("AEDAT 4 packet size prefix exceeds the packet", at);
+    flatbuffers::Verifier verifier(content.data(), content.size());
+    if (stream_id == events_stream_) {
+      if (!verifier.VerifySizePrefixedBuffer<fb::EventPacket>(nullptr)) {
+        bytes_.fail("corrupt AEDAT 4 event packet (FlatBuffer does not verify)", at);
+      }
+      ++counters_.packets;
+      pending_ = flatbuffers::GetSizePrefixedRoot<fb::EventPacket>(content.data())->elements();
+      pending_index_ = 0;
+      pending_offset_ = at;
+      return;
+    }
+    if (!verifier.VerifySizePrefixedBuffer<fb::TriggerPacket>(nullptr)) {
+      bytes_.fail("corrupt AEDAT 4 trigger packet (FlatBuffer does not verify)", at);
+    }
+    ++counters_.trigger_packets;
+    const auto* triggers = flatbuffers::GetSizePrefixedRoot<fb::TriggerPacket>(content.data())->elements();
+    if (triggers == nullptr) return;
+    for (const fb::Trigger* trigger : *triggers) {
+      // External inputs only; frame and exposure markers of the APS are not sync triggers.
+      const fb::TriggerSource source = trigger->type();
+      std::uint8_t channel = 0, value = 1;
+      switch (source) {
+        case fb::TriggerSource::ExternalSignalRisingEdge:
+        case fb::TriggerSource::ExternalSignalPulse: break;
+        case fb::TriggerSource::ExternalSignalFallingEdge: value = 0; break;
+        case fb::TriggerSource::ExternalGeneratorRisingEdge: channel = 1; break;
+        case fb::TriggerSource::ExternalGeneratorFallingEdge: channel = 1; value = 0; break;
+        default: continue;
+      }
+      output.triggers->push_back(Trigger{trigger->timestamp(), channel, value});
+    }
+  }
+
+  std::span<const std::uint8_t> decompress(std::uint64_t at) {
+    try {
+      switch (compression_) {
+        case fb::CompressionType::None:
+          return packet_;
+        case fb::CompressionType::Lz4:
+        case fb::CompressionType::Lz4High:
+          decompress_lz4_frame(packet_, decompressed_, 0, kMaxDecompressedBytes);
+          return decompressed_;
+        case fb::CompressionType::Zstd:
+        case fb::CompressionType::ZstdHigh:
+          decompress_zstd(packet_, decompressed_, 0, kMaxDecompressedBytes);
+          return decompressed_;
+      }
+    } catch (const DecompressionFailure& failure) {
+      bytes_.fail("AEDAT 4 packet: " + failure.what, at);
+    }
+    bytes_.fail("unknown AEDAT 4 compression", at);
+  }
+
+  void copy_pending(DecodeOutput& output) {
+    const std::size_t n = std::min<std::size_t>(output.room(), pending_->size() - pending_index_);
+    Event* out = output.out;
+    for (std::size_t i = pending_index_; i < pending_index_ + n; ++i) {
+      const fb::Event* e = pending_->Get(static_cast<flatbuffers::uoffset_t>(i));
+      const std::int32_t x = e->x(), y = e->y();
+      if (x < 0 || y < 0 || !limits_.contains(static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(y))) {
+        ++counters_.events_outside_sensor;
+        note_problem(pending_offset_);
+        continue;
+      }
+      *out++ = Event{guard_.admit(e->t(), counters_, bytes_.name(), pending_offset_),
+                     static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y),
+                     static_cast<std::uint8_t>(e->on() ? kOn : kOff)};
+    }
+    output.out = out;
+    pending_index_ += n;
+  }
+
+  fb::CompressionType compression_{fb::CompressionType::None};
+  std::uint64_t table_position_{0};
+  std::map<std::int32_t, StreamDescription> streams_;
+  std::int32_t events_stream_{-1};
+  SensorGeometry limits_{};
+  std::vector<std::uint8_t> packet_;
+  std::vector<std::uint8_t> decompressed_;
+  const flatbuffers::Vector<const fb::Event*>* pending_{nullptr};
+  std::size_t pending_index_{0};
+  std::uint64_t pending_offset_{0};
+};
+
+}  // namespace
+
+std::unique_ptr<EventReader> open_aedat4_reader(ByteReader bytes, const ReaderOptions& options) {
+  return std::make_unique<Aedat4Reader>(std::move(bytes), options);
+}
+
+}  // namespace evmocap::io::detail

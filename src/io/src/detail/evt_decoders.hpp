@@ -1,0 +1,363 @@
+#pragma once
+
+// Internal: Prophesee EVT 2.0, 2.1 and 3.0 word decoders. Stateful (time high, row, vector base),
+// so a stream can be fed in pieces: RAW files in windows, ROS messages one after another.
+// Decoding uses explicit shifts and masks; every decoded pixel is checked against the limits.
+
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <evmocap/io/bytes.hpp>
+#include <string>
+
+#include "reader_base.hpp"
+
+namespace evmocap::io::detail {
+
+/// Everything a decoder call needs besides its own state.
+struct DecodeContext {
+  DecodeOutput& output;
+  ReadCounters& counters;
+  TimeGuard& guard;
+  const std::string& file;
+  std::uint64_t base_offset;  ///< file offset of the first byte passed in
+  void note_problem(std::uint64_t offset) const {
+    if (!counters.first_problem_offset) counters.first_problem_offset = offset;
+  }
+};
+
+/// EVT 3.0: 16-bit words.
+class Evt3Decoder {
+ public:
+  /// @param limits pixels at or beyond these are dropped and counted.
+  /// @param time_base_us added to every decoded time (0 for raw sensor time).
+  Evt3Decoder(SensorGeometry limits, std::int64_t time_base_us)
+      : width_(limits.width), height_(limits.height), time_base_us_(time_base_us) {}
+
+  static constexpr std::size_t kWordBytes = 2;
+  static constexpr std::size_t kMaxEventsPerWord = 12;
+
+  /// Decodes whole words of `bytes`; stops early when the output has room for fewer than
+  /// kMaxEventsPerWord events. @return bytes consumed.
+  std::size_t decode(const std::uint8_t* bytes, std::size_t size, DecodeContext& ctx) {
+    const std::size_t words = size / kWordBytes;
+    Event* out = ctx.output.out;
+    Event* const out_end = ctx.output.out_end;
+    std::size_t i = 0;
+    for (; i < words && out_end - out >= static_cast<std::ptrdiff_t>(kMaxEventsPerWord); ++i) {
+      const std::uint32_t w = load_le16(bytes + i * kWordBytes);
+      switch (w >> 12) {
+        case 0x0:  // EVT_ADDR_Y
+          y_ = w & 0x7FFu;
+          y_valid_ = y_ < height_;
+          break;
+        case 0x2: {  // EVT_ADDR_X: one event
+          const std::uint32_t x = w & 0x7FFu;
+          if (!have_time_) [[unlikely]] {
+            ++ctx.counters.events_before_time_base;
+          } else if (y_valid_ && x < width_) [[likely]] {
+            *out++ = Event{t_us_, static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y_),
+                           static_cast<std::uint8_t>((w >> 11) & 1u)};
+          } else {
+            ++ctx.counters.events_outside_sensor;
+          }
+          break;
+        }
+        case 0x3:  // VECT_BASE_X
+          base_x_ = w & 0x7FFu;
+          base_polarity_ = static_cast<std::uint8_t>((w >> 11) & 1u);
+          break;
+        case 0x4:  // VECT_12
+          out = emit_vector(w & 0xFFFu, 12, out, ctx);
+          break;
+        case 0x5:  // VECT_8
+          out = emit_vector(w & 0xFFu, 8, out, ctx);
+          break;
+        case 0x6:  // EVT_TIME_LOW
+          time_low_ = w & 0xFFFu;
+          if (have_time_) update_time(ctx, i);
+          break;
+        case 0x8:  // EVT_TIME_HIGH
+          on_time_high(w & 0xFFFu, ctx, i);
+          break;
+        case 0xA:  // EXT_TRIGGER
+          if (have_time_) {
+            ctx.output.triggers->push_back(
+                Trigger{t_us_, static_cast<std::uint8_t>((w >> 8) & 0xFu),
+                        static_cast<std::uint8_t>(w & 1u)});
+          }
+          break;
+        case 0x7:  // CONTINUED_4
+        case 0x9:  // padding (seen on some cameras)
+        case 0xD:  // IMU
+        case 0xE:  // OTHERS (monitoring, ERC counts)
+        case 0xF:  // CONTINUED_12
+          break;
+        default:  // 0x1, 0xB, 0xC are reserved
+          ++ctx.counters.invalid_words;
+          ctx.note_problem(ctx.base_offset + i * kWordBytes);
+          break;
+      }
+    }
+    ctx.output.out = out;
+    return i * kWordBytes;
+  }
+
+ private:
+  Event* emit_vector(std::uint32_t mask, std::uint32_t width_bits, Event* out, DecodeContext& ctx) {
+    const std::uint32_t base = base_x_;
+    base_x_ += width_bits;
+    if (!have_time_) [[unlikely]] {
+      ctx.counters.events_before_time_base += static_cast<unsigned>(std::popcount(mask));
+      return out;
+    }
+    if (!y_valid_) [[unlikely]] {
+      ctx.counters.events_outside_sensor += static_cast<unsigned>(std::popcount(mask));
+      return out;
+    }
+    const auto y = static_cast<std::uint16_t>(y_);
+    if (base + width_bits <= width_) [[likely]] {
+      while (mask != 0) {
+        const auto bit = static_cast<std::uint32_t>(std::countr_zero(mask));
+        *out++ = Event{t_us_, static_cast<std::uint16_t>(base + bit), y, base_polarity_};
+        mask &= mask - 1;
+      }
+      return out;
+    }
+    while (mask != 0) {
+      const auto bit = static_cast<std::uint32_t>(std::countr_zero(mask));
+      if (base + bit < width_) {
+        *out++ = Event{t_us_, static_cast<std::uint16_t>(base + bit), y, base_polarity_};
+      } else {
+        ++ctx.counters.events_outside_sensor;
+      }
+      mask &= mask - 1;
+    }
+    return out;
+  }
+
+  void on_time_high(std::uint32_t high, DecodeContext& ctx, std::size_t word) {
+    ++ctx.counters.time_high_words;
+    if (have_time_) {
+      // OpenEB's wrap rule: a TIME_HIGH far below the previous one is the 24-bit counter looping.
+      // A wrap is never inferred from TIME_LOW.
+      if (time_high_ >= high + 2048) loops_ += std::int64_t{1} << 24;
+      if (high != time_high_) time_low_ = 0;
+    } else {
+      time_low_ = 0;
+    }
+    time_high_ = high;
+    have_time_ = true;
+    update_time(ctx, word);
+  }
+
+  void update_time(DecodeContext& ctx, std::size_t word) {
+    const std::int64_t raw = time_base_us_ + loops_ + (std::int64_t{time_high_} << 12) + time_low_;
+    t_us_ = ctx.guard.admit(raw, ctx.counters, ctx.file, ctx.base_offset + word * kWordBytes);
+  }
+
+  std::uint32_t width_;
+  std::uint32_t height_;
+  std::int64_t time_base_us_;
+  std::uint32_t y_{0};
+  bool y_valid_{false};
+  std::uint32_t base_x_{0};
+  std::uint8_t base_polarity_{0};
+  std::uint32_t time_high_{0};
+  std::uint32_t time_low_{0};
+  std::int64_t loops_{0};
+  bool have_time_{false};
+  std::int64_t t_us_{0};
+};
+
+/// EVT 2.0: 32-bit words, one event each.
+class Evt2Decoder {
+ public:
+  Evt2Decoder(SensorGeometry limits, std::int64_t time_base_us)
+      : width_(limits.width), height_(limits.height), time_base_us_(time_base_us) {}
+
+  static constexpr std::size_t kWordBytes = 4;
+
+  std::size_t decode(const std::uint8_t* bytes, std::size_t size, DecodeContext& ctx) {
+    const std::size_t words = std::min(size / kWordBytes, ctx.output.room());
+    Event* out = ctx.output.out;
+    last_t_us_ = ctx.guard.last_t_us();
+    std::size_t i = 0;
+    for (; i < words; ++i) {
+      const std::uint32_t w = load_le32(bytes + i * kWordBytes);
+      const std::uint32_t type = w >> 28;
+      if (type <= 1) [[likely]] {  // CD_OFF, CD_ON
+        if (!have_time_high_) [[unlikely]] {
+          ++ctx.counters.events_before_time_base;
+          continue;
+        }
+        const std::uint32_t x = (w >> 11) & 0x7FFu;
+        const std::uint32_t y = w & 0x7FFu;
+        if (x < width_ && y < height_) [[likely]] {
+          *out++ = Event{event_time(w, ctx, i), static_cast<std::uint16_t>(x),
+                         static_cast<std::uint16_t>(y), static_cast<std::uint8_t>(type)};
+        } else {
+          ++ctx.counters.events_outside_sensor;
+        }
+        continue;
+      }
+      switch (type) {
+        case 0x8: {  // EVT_TIME_HIGH: timestamp bits 33..6
+          ++ctx.counters.time_high_words;
+          const std::int64_t high = w & 0x0FFFFFFFu;
+          // The 34-bit counter wraps after ~4.8 h: a high part far below the previous one.
+          if (have_time_high_ && high + (std::int64_t{1} << 27) < time_high_) {
+            loops_ += std::int64_t{1} << 34;
+          }
+          time_high_ = high;
+          have_time_high_ = true;
+          high_base_us_ = time_base_us_ + loops_ + (high << 6);
+          break;
+        }
+        case 0xA:  // EXT_TRIGGER
+          if (have_time_high_) {
+            ctx.output.triggers->push_back(Trigger{event_time(w, ctx, i),
+                                                   static_cast<std::uint8_t>((w >> 8) & 0x1Fu),
+                                                   static_cast<std::uint8_t>(w & 1u)});
+          }
+          break;
+        case 0xD:  // IMU_EVT, followed by CONTINUED words
+        case 0xE:  // OTHERS
+        case 0xF:  // CONTINUED
+          break;
+        default:
+          ++ctx.counters.invalid_words;
+          ctx.note_problem(ctx.base_offset + i * kWordBytes);
+          break;
+      }
+    }
+    ctx.output.out = out;
+    ctx.guard.set_last_t_us(last_t_us_);
+    return i * kWordBytes;
+  }
+
+ private:
+  // The guard's check, inlined on a local copy of the last time (the guard is synchronised on
+  // the slow path and at the end of each call).
+  std::int64_t event_time(std::uint32_t w, DecodeContext& ctx, std::size_t word) {
+    const std::int64_t t = high_base_us_ + ((w >> 22) & 0x3Fu);
+    if (t >= last_t_us_) [[likely]] {
+      last_t_us_ = t;
+      return t;
+    }
+    ctx.guard.set_last_t_us(last_t_us_);
+    last_t_us_ = ctx.guard.admit(t, ctx.counters, ctx.file, ctx.base_offset + word * kWordBytes);
+    return last_t_us_;
+  }
+
+  std::uint32_t width_;
+  std::uint32_t height_;
+  std::int64_t time_base_us_;
+  std::int64_t time_high_{0};
+  std::int64_t loops_{0};
+  std::int64_t high_base_us_{0};
+  std::int64_t last_t_us_{TimeGuard::kNoTime};
+  bool have_time_high_{false};
+};
+
+/// EVT 2.1: 64-bit words, up to 32 events each (a row segment of 32 pixels).
+class Evt21Decoder {
+ public:
+  /// @param legacy_order true for the IMX636 byte order (fields in the low 32 bits, valid mask
+  /// in the high 32 bits of the little-endian 64-bit word).
+  Evt21Decoder(SensorGeometry limits, std::int64_t time_base_us, bool legacy_order)
+      : width_(limits.width), height_(limits.height), time_base_us_(time_base_us),
+        legacy_order_(legacy_order) {}
+
+  static constexpr std::size_t kWordBytes = 8;
+  static constexpr std::size_t kMaxEventsPerWord = 32;
+
+  /// @return the logical 64-bit word (type in bits 63..60, valid mask in bits 31..0).
+  static std::uint64_t logical_word(const std::uint8_t* p, bool legacy_order) {
+    const std::uint64_t raw = load_le64(p);
+    return legacy_order ? (raw << 32 | raw >> 32) : raw;
+  }
+
+  std::size_t decode(const std::uint8_t* bytes, std::size_t size, DecodeContext& ctx) {
+    const std::size_t words = size / kWordBytes;
+    Event* out = ctx.output.out;
+    Event* const out_end = ctx.output.out_end;
+    std::size_t i = 0;
+    for (; i < words && out_end - out >= static_cast<std::ptrdiff_t>(kMaxEventsPerWord); ++i) {
+      const std::uint64_t w = logical_word(bytes + i * kWordBytes, legacy_order_);
+      const auto type = static_cast<std::uint32_t>(w >> 60);
+      switch (type) {
+        case 0x0:
+        case 0x1: {
+          auto mask = static_cast<std::uint32_t>(w);
+          if (!have_time_high_) {
+            ctx.counters.events_before_time_base += static_cast<unsigned>(std::popcount(mask));
+            break;
+          }
+          const auto x0 = static_cast<std::uint32_t>((w >> 43) & 0x7FFu);
+          const auto y = static_cast<std::uint32_t>((w >> 32) & 0x7FFu);
+          const std::int64_t t = checked_time(w, ctx, i);
+          if (y >= height_) {
+            ctx.counters.events_outside_sensor += static_cast<unsigned>(std::popcount(mask));
+            break;
+          }
+          while (mask != 0) {
+            const auto bit = static_cast<std::uint32_t>(std::countr_zero(mask));
+            if (x0 + bit < width_) {
+              *out++ = Event{t, static_cast<std::uint16_t>(x0 + bit), static_cast<std::uint16_t>(y),
+                             static_cast<std::uint8_t>(type)};
+            } else {
+              ++ctx.counters.events_outside_sensor;
+            }
+            mask &= mask - 1;
+          }
+          break;
+        }
+        case 0x8: {
+          ++ctx.counters.time_high_words;
+          const auto high = static_cast<std::int64_t>((w >> 32) & 0x0FFFFFFFu);
+          if (have_time_high_ && high + (std::int64_t{1} << 27) < time_high_) {
+            loops_ += std::int64_t{1} << 34;
+          }
+          time_high_ = high;
+          have_time_high_ = true;
+          high_base_us_ = time_base_us_ + loops_ + (high << 6);
+          break;
+        }
+        case 0xA:
+          if (have_time_high_) {
+            ctx.output.triggers->push_back(
+                Trigger{checked_time(w, ctx, i), static_cast<std::uint8_t>((w >> 40) & 0x1Fu),
+                        static_cast<std::uint8_t>((w >> 32) & 1u)});
+          }
+          break;
+        case 0xE:
+        case 0xF:
+          break;
+        default:
+          ++ctx.counters.invalid_words;
+          ctx.note_problem(ctx.base_offset + i * kWordBytes);
+          break;
+      }
+    }
+    ctx.output.out = out;
+    return i * kWordBytes;
+  }
+
+ private:
+  std::int64_t checked_time(std::uint64_t w, DecodeContext& ctx, std::size_t word) {
+    const std::int64_t t = high_base_us_ + static_cast<std::int64_t>((w >> 54) & 0x3Fu);
+    return ctx.guard.admit(t, ctx.counters, ctx.file, ctx.base_offset + word * kWordBytes);
+  }
+
+  std::uint32_t width_;
+  std::uint32_t height_;
+  std::int64_t time_base_us_;
+  bool legacy_order_;
+  std::int64_t time_high_{0};
+  std::int64_t loops_{0};
+  std::int64_t high_base_us_{0};
+  bool have_time_high_{false};
+};
+
+}  // namespace evmocap::io::detail

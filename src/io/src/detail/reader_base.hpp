@@ -1,0 +1,88 @@
+#pragma once
+
+// Internal: what every concrete reader shares — scratch buffers allocated once, the time-order
+// guard, and problem bookkeeping.
+
+#include <cstdint>
+#include <evmocap/core/error.hpp>
+#include <evmocap/io/event_reader.hpp>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace evmocap::io::detail {
+
+/// Keeps decoded time non-decreasing: small backward steps are clamped and counted, large ones
+/// are reported by the caller's policy (an error by default).
+class TimeGuard {
+ public:
+  explicit TimeGuard(std::int64_t max_backward_step_us) : tolerance_us_(max_backward_step_us) {}
+
+  /// @return the time to use for `t_us`; throws FormatError for a large backward step.
+  std::int64_t admit(std::int64_t t_us, ReadCounters& counters, const std::string& file,
+                     std::uint64_t offset) {
+    if (t_us >= last_t_us_) [[likely]] {
+      last_t_us_ = t_us;
+      return t_us;
+    }
+    return clamp_or_throw(t_us, counters, file, offset);
+  }
+  /// @return true when `t_us` would be a backward step larger than the tolerance.
+  [[nodiscard]] bool is_large_backward_step(std::int64_t t_us) const {
+    return last_t_us_ != kNoTime && last_t_us_ - t_us > tolerance_us_;
+  }
+  [[nodiscard]] std::int64_t last_t_us() const { return last_t_us_; }
+  /// Records a time a decoder already checked against last_t_us() in its own fast path.
+  void set_last_t_us(std::int64_t t_us) { last_t_us_ = t_us; }
+  [[nodiscard]] bool started() const { return last_t_us_ != kNoTime; }
+
+  static constexpr std::int64_t kNoTime = std::numeric_limits<std::int64_t>::min();
+
+ private:
+  std::int64_t clamp_or_throw(std::int64_t t_us, ReadCounters& counters, const std::string& file,
+                              std::uint64_t offset);
+  std::int64_t tolerance_us_;
+  std::int64_t last_t_us_{kNoTime};
+};
+
+/// Where decoders write: a bounded event array and the trigger list.
+struct DecodeOutput {
+  Event* out{nullptr};      ///< next free slot
+  Event* out_end{nullptr};  ///< one past the last slot
+  std::vector<Trigger>* triggers{nullptr};
+  [[nodiscard]] std::size_t room() const { return static_cast<std::size_t>(out_end - out); }
+};
+
+/// Base of the concrete readers over a ByteReader.
+class ReaderBase : public EventReader {
+ public:
+  [[nodiscard]] std::uint64_t bytes_consumed() const override { return bytes_.offset(); }
+  [[nodiscard]] std::uint64_t bytes_total() const override { return bytes_.size(); }
+
+ protected:
+  ReaderBase(ByteReader bytes, const ReaderOptions& options, FileFormat format);
+
+  /// Starts a batch: clears the triggers and returns the full output area.
+  DecodeOutput begin_batch();
+  /// Ends a batch; nullopt when it holds nothing and the input is exhausted.
+  std::optional<EventBatchView> end_batch(const DecodeOutput& output, bool input_exhausted);
+  void note_problem(std::uint64_t offset) {
+    if (!counters_.first_problem_offset) counters_.first_problem_offset = offset;
+  }
+  /// The geometry the file states, unless the options override it.
+  void set_geometry(std::optional<SensorGeometry> stated);
+  /// Decoding limits: the geometry, or `fallback` per axis when none is known.
+  [[nodiscard]] SensorGeometry limits_or(SensorGeometry fallback) const {
+    return info_.geometry.value_or(fallback);
+  }
+
+  ByteReader bytes_;
+  ReaderOptions options_;
+  TimeGuard guard_;
+  std::size_t capacity_;
+  std::unique_ptr<Event[]> events_;
+  std::vector<Trigger> triggers_;
+};
+
+}  // namespace evmocap::io::detail

@@ -1,0 +1,47 @@
+#include "detail/reader_base.hpp"
+
+#include <evmocap/core/error.hpp>
+
+namespace evmocap::io::detail {
+
+std::int64_t TimeGuard::clamp_or_throw(std::int64_t t_us, ReadCounters& counters,
+                                       const std::string& file, std::uint64_t offset) {
+  if (last_t_us_ - t_us > tolerance_us_) {
+    throw FormatError("time goes backwards by " + std::to_string(last_t_us_ - t_us) + " us (from " +
+                          std::to_string(last_t_us_) + " to " + std::to_string(t_us) + ")",
+                      file, offset);
+  }
+  ++counters.time_clamped;
+  return last_t_us_;
+}
+
+ReaderBase::ReaderBase(ByteReader bytes, const ReaderOptions& options, FileFormat format)
+    : bytes_(std::move(bytes)),
+      options_(options),
+      guard_(options.max_backward_step_us),
+      capacity_(options.batch_events),
+      events_(std::make_unique_for_overwrite<Event[]>(options.batch_events)) {
+  if (options.batch_events < 64) throw ConfigError("batch_events", "must be at least 64");
+  if (options.max_backward_step_us < 0) {
+    throw ConfigError("max_backward_step_us", "must be >= 0");
+  }
+  info_.format = format;
+}
+
+DecodeOutput ReaderBase::begin_batch() {
+  triggers_.clear();
+  return DecodeOutput{events_.get(), events_.get() + capacity_, &triggers_};
+}
+
+std::optional<EventBatchView> ReaderBase::end_batch(const DecodeOutput& output,
+                                                    bool input_exhausted) {
+  const auto n = static_cast<std::size_t>(output.out - events_.get());
+  if (n == 0 && triggers_.empty() && input_exhausted) return std::nullopt;
+  return EventBatchView{EventSpan(events_.get(), n), triggers_};
+}
+
+void ReaderBase::set_geometry(std::optional<SensorGeometry> stated) {
+  info_.geometry = options_.geometry ? options_.geometry : stated;
+}
+
+}  // namespace evmocap::io::detail
