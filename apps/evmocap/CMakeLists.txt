@@ -1,6 +1,7 @@
 add_executable(evmocap
   main.cpp
   command_info.cpp
+  command_convert.cpp
   progress.cpp
   reader_options.cpp
   reporting.cpp)

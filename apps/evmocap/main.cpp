@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", evmocap::kVersionString);
   app.require_subcommand(1);
   evmocap::cli::register_info(app);
+  evmocap::cli::register_convert(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -18,7 +18,11 @@ evmocap_add_stage(io
     src/aedat2_reader.cpp
     src/aedat3_reader.cpp
     src/aedat4_reader.cpp
+    src/aedat_writers.cpp
+    src/byte_writer.cpp
+    src/event_writer.cpp
     src/byte_reader.cpp
+    src/camera_yaml.cpp
     src/compression.cpp
     src/dat_reader.cpp
     src/event_reader.cpp
@@ -38,3 +42,10 @@ add_dependencies(evmocap_io evmocap_io_flatbuffers)
 # Generated code is not ours: include it as a system header so our warnings do not apply.
 target_include_directories(evmocap_io SYSTEM PRIVATE ${EVMOCAP_FBS_OUT})
 target_include_directories(evmocap_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+
+if(EVMOCAP_BUILD_TESTS)
+  evmocap_add_stage_tests(io
+    SOURCES
+      test/test_real_files.cpp
+      test/test_round_trip.cpp)
+endif()

@@ -27,6 +27,7 @@ Error::Error(std::string message, std::string file, std::optional<std::uint64_t>
 ConfigError::ConfigError(std::string key, const std::string& message, std::string file,
                          std::source_location where)
     : Error("'" + key + "': " + message, std::move(file), std::nullopt, where),
-      key_(std::move(key)) {}
+      key_(std::move(key)),
+      detail_(message) {}
 
 }  // namespace evmocap

@@ -112,6 +112,10 @@ class Aedat2Reader final : public ReaderBase {
         info_.recording_date = std::string(trim(text.substr(text.find(':') + 1)));
       } else if (text.starts_with("!AER-DAT")) {
         info_.header.emplace_back("version", std::string(text.substr(1)));
+      } else if (text.starts_with("evmocap time_base_us:")) {  // see docs/formats.md
+        const auto base = parse_int(text.substr(21));
+        if (!base) bytes_.fail("invalid time_base_us header line");
+        epoch_us_ = *base;
       }
     }
     const std::string chip_lower = to_lower(chip);

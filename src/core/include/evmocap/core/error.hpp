@@ -49,9 +49,12 @@ class ConfigError : public Error {
               std::source_location where = std::source_location::current());
   /// @return the configuration key at fault.
   [[nodiscard]] const std::string& key() const noexcept { return key_; }
+  /// @return what is wrong with the key, without the key itself.
+  [[nodiscard]] const std::string& detail() const noexcept { return detail_; }
 
  private:
   std::string key_;
+  std::string detail_;
 };
 
 /// @brief A file could not be opened, read or written.
