@@ -12,7 +12,7 @@ struct ReaderArguments {
   std::string format;    ///< forced input format name, empty to detect
   std::string topic;     ///< ROS topic
   std::string geometry;  ///< "WxH" override
-  std::int64_t max_backward_step_us{1000};
+  std::int64_t max_backward_step_us{10000};
 
   /// @throws ConfigError on an unknown format name or a malformed geometry.
   [[nodiscard]] io::ReaderOptions options() const;

@@ -46,6 +46,13 @@ target_include_directories(evmocap_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 if(EVMOCAP_BUILD_TESTS)
   evmocap_add_stage_tests(io
     SOURCES
+      test/test_aedat.cpp
+      test/test_evt_formats.cpp
       test/test_real_files.cpp
-      test/test_round_trip.cpp)
+      test/test_ros_containers.cpp
+      test/test_round_trip.cpp
+      test/test_text_reader.cpp
+    DEPS flatbuffers::flatbuffers zstd::libzstd_shared PkgConfig::LZ4 SQLite::SQLite3 BZip2::BZip2)
+  target_include_directories(evmocap_io_tests SYSTEM PRIVATE ${EVMOCAP_FBS_OUT})
+  add_dependencies(evmocap_io_tests evmocap_io_flatbuffers)
 endif()

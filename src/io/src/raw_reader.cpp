@@ -100,22 +100,24 @@ RawHeader parse_raw_header(ByteReader& bytes) {
   return header;
 }
 
-/// EVT 2.1 byte order: the header's endianness key, else the order under which more of the
-/// first words carry a valid type nibble.
+/// EVT 2.1 byte order: the header's endianness key, else the order under which the first words
+/// look right: TIME_HIGH words (type 8) with an empty low half count most, then valid type
+/// nibbles. Read in the wrong order, a TIME_HIGH word shows type 0 and its fields in the mask.
 bool evt21_legacy_order(const RawHeader& header, ByteReader& bytes) {
   if (header.endianness == "legacy") return true;
   if (!header.endianness.empty()) return false;
   const std::span<const std::uint8_t> sample = bytes.peek(8 * 4096);
-  const auto valid = [](std::uint64_t w) {
-    const auto type = static_cast<unsigned>(w >> 60);
-    return type == 0 || type == 1 || type == 8 || type == 0xA || type == 0xE || type == 0xF;
+  const auto score = [&](bool legacy) {
+    std::size_t time_words = 0, valid_types = 0;
+    for (std::size_t i = 0; i + 8 <= sample.size(); i += 8) {
+      const std::uint64_t w = Evt21Decoder::logical_word(sample.data() + i, legacy);
+      const auto type = static_cast<unsigned>(w >> 60);
+      time_words += type == 8 && static_cast<std::uint32_t>(w) == 0;
+      valid_types += type == 0 || type == 1 || type == 8 || type == 0xA || type == 0xE || type == 0xF;
+    }
+    return std::pair{time_words, valid_types};
   };
-  std::size_t plain = 0, legacy = 0;
-  for (std::size_t i = 0; i + 8 <= sample.size(); i += 8) {
-    plain += valid(Evt21Decoder::logical_word(sample.data() + i, false));
-    legacy += valid(Evt21Decoder::logical_word(sample.data() + i, true));
-  }
-  return legacy > plain;
+  return score(true) > score(false);
 }
 
 template <typename Decoder>

@@ -11,9 +11,23 @@
 #include <evmocap/io/bytes.hpp>
 #include <filesystem>
 #include <fstream>
+#include <ostream>
 #include <random>
 #include <string>
 #include <vector>
+
+namespace evmocap {
+
+// Readable gtest output for the core value types.
+inline void PrintTo(const Event& e, std::ostream* os) {
+  *os << "{t " << e.t_us << " us, (" << e.x << ", " << e.y << "), " << (e.polarity ? "ON" : "OFF") << "}";
+}
+inline void PrintTo(const Trigger& t, std::ostream* os) {
+  *os << "{t " << t.t_us << " us, channel " << int{t.channel} << ", value " << int{t.value} << "}";
+}
+inline void PrintTo(const SensorGeometry& g, std::ostream* os) { *os << g.width << "x" << g.height; }
+
+}  // namespace evmocap
 
 namespace evmocap::io::test {
 
@@ -107,8 +121,9 @@ class Bytes {
   Bytes& text(const std::string& s) { data.insert(data.end(), s.begin(), s.end()); return *this; }
   Bytes& bytes(const std::vector<std::uint8_t>& b) { data.insert(data.end(), b.begin(), b.end()); return *this; }
   Bytes& raw(const void* p, std::size_t n) {
-    const auto* b = static_cast<const std::uint8_t*>(p);
-    data.insert(data.end(), b, b + n);
+    const std::size_t at = data.size();
+    data.resize(at + n);
+    if (n > 0) std::memcpy(data.data() + at, p, n);
     return *this;
   }
   /// CDR: pads to a multiple of n counted from `origin`.

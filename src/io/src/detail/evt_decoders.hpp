@@ -60,6 +60,7 @@ class Evt3Decoder {
                            static_cast<std::uint8_t>((w >> 11) & 1u)};
           } else {
             ++ctx.counters.events_outside_sensor;
+            ctx.note_problem(ctx.base_offset + i * kWordBytes);
           }
           break;
         }
@@ -198,6 +199,7 @@ class Evt2Decoder {
                          static_cast<std::uint16_t>(y), static_cast<std::uint8_t>(type)};
         } else {
           ++ctx.counters.events_outside_sensor;
+          ctx.note_problem(ctx.base_offset + i * kWordBytes);
         }
         continue;
       }

@@ -62,8 +62,9 @@ struct ReaderOptions {
   /// Maximum events per batch (> 0).
   std::size_t batch_events{1u << 16};
   /// Backward time steps up to this many µs are clamped (and counted); larger ones are a
-  /// FormatError (or, in AEDAT 2/3, a counted timestamp reset).
-  std::int64_t max_backward_step_us{1000};
+  /// FormatError (or, in AEDAT 2/3, a counted timestamp reset). The default covers an EVT 3
+  /// TIME_HIGH stepping back by one unit (4096 µs), which real sensors do.
+  std::int64_t max_backward_step_us{10000};
   /// ROS bags: the topic to read; empty reads the first topic with an event message type.
   std::string topic{};
   /// Overrides the sensor geometry the file states (or supplies one it does not state).

@@ -1,0 +1,223 @@
+// AEDAT 2.0, 3.1 and 4.0 decoding on hand-built files.
+
+#include <aedat4_events_generated.h>
+#include <aedat4_ioheader_generated.h>
+#include <gtest/gtest.h>
+#include <zstd.h>
+
+#include <evmocap/core/error.hpp>
+#include <evmocap/io/event_reader.hpp>
+
+#include "test_support.hpp"
+
+namespace evmocap::io {
+namespace {
+
+using test::Bytes;
+
+EventRecording read_bytes(const std::vector<std::uint8_t>& bytes, const std::string& name,
+                          ReaderOptions options = {}) {
+  test::TempDir dir;
+  test::write_file(dir / name, bytes);
+  return read_all_events(dir / name, options);
+}
+
+Bytes aedat2_header(const std::string& chip) {
+  Bytes b;
+  b.text("#!AER-DAT2.0\r\n# This is a raw AE data file\r\n");
+  if (!chip.empty()) b.text("# AEChip: " + chip + "\r\n");
+  b.text("# End of header\r\n");
+  return b;
+}
+
+void be_record(Bytes& b, std::uint32_t address, std::uint32_t t) {
+  for (int i = 3; i >= 0; --i) b.u8(static_cast<std::uint8_t>(address >> (8 * i)));
+  for (int i = 3; i >= 0; --i) b.u8(static_cast<std::uint8_t>(t >> (8 * i)));
+}
+
+TEST(Aedat2, Dvs128FollowsJaerOrientationAndPolarity) {
+  // jAER: x = 127 - raw x, rows from the bottom, raw polarity 0 = ON.
+  Bytes b = aedat2_header("ch.unizh.ini.jaer.chip.retina.DVS128");
+  be_record(b, 0x0000, 10);                       // raw (0, 0), bit 0 clear
+  be_record(b, 127u << 8 | 127u << 1 | 1u, 20);   // raw (127, 127), bit 0 set
+  be_record(b, 5u << 8 | 3u << 1, 30);            // raw (3, 5)
+  be_record(b, 0x8000, 40);                       // external sync
+  const auto r = read_bytes(b.data, "a.aedat");
+  ASSERT_EQ(r.events.size(), 3u);
+  EXPECT_EQ(r.events[0], (Event{10, 127, 127, kOn}));
+  EXPECT_EQ(r.events[1], (Event{20, 0, 0, kOff}));
+  EXPECT_EQ(r.events[2], (Event{30, 124, 122, kOn}));
+  ASSERT_EQ(r.triggers.size(), 1u);
+  EXPECT_EQ(r.triggers[0].t_us, 40);
+  EXPECT_EQ(*r.info.geometry, (SensorGeometry{128, 128}));
+}
+
+TEST(Aedat2, DavisLayoutSkipsApsAndReadsTriggers) {
+  Bytes b = aedat2_header("eu.seebetter.ini.chips.davis.Davis346B");
+  be_record(b, 1u << 11, 5);                           // raw (0, 0) ON
+  be_record(b, 259u << 22 | 345u << 12, 6);            // raw (345, 259) OFF
+  be_record(b, 0x80000000u | 12345u, 7);               // APS sample
+  be_record(b, 1u << 10 | 3u, 8);                      // external input, rising
+  be_record(b, 1u << 10 | 2u, 9);                      // external input, falling
+  be_record(b, 300u << 22 | 1u << 11, 10);             // raw y 300: off the 346x260 sensor
+  const auto r = read_bytes(b.data, "a.aedat");
+  ASSERT_EQ(r.events.size(), 2u);
+  EXPECT_EQ(r.events[0], (Event{5, 345, 259, kOn}));
+  EXPECT_EQ(r.events[1], (Event{6, 0, 0, kOff}));
+  ASSERT_EQ(r.triggers.size(), 2u);
+  EXPECT_EQ(r.triggers[0], (Trigger{8, 0, 1}));
+  EXPECT_EQ(r.triggers[1], (Trigger{9, 0, 0}));
+  EXPECT_EQ(r.counters.other_packets, 1u);
+  EXPECT_EQ(r.counters.events_outside_sensor, 1u);
+}
+
+TEST(Aedat2, TimestampWrapAndResetKeepTimeMonotonic) {
+  Bytes b = aedat2_header("DVS128");
+  be_record(b, 0, 0x7FFFFFFFu);   // signed maximum
+  be_record(b, 0, 0x80000005u);   // negative as int32: unsigned it continues
+  be_record(b, 0, 0xFFFFFFF0u);
+  be_record(b, 0, 0x00000010u);   // the 32-bit wrap
+  be_record(b, 0, 0x00100020u);   // a second later
+  be_record(b, 0, 0x00000001u);   // a timestamp reset (big step back, not a wrap)
+  be_record(b, 0, 0x00000011u);
+  const auto r = read_bytes(b.data, "a.aedat");
+  ASSERT_EQ(r.events.size(), 7u);
+  EXPECT_EQ(r.events[1].t_us, 0x80000005);
+  EXPECT_EQ(r.events[3].t_us, (std::int64_t{1} << 32) + 0x10);
+  EXPECT_EQ(r.events[5].t_us, r.events[4].t_us);           // continues where time was
+  EXPECT_EQ(r.events[6].t_us, r.events[4].t_us + 0x10);
+  EXPECT_EQ(r.counters.timestamp_resets, 1u);
+}
+
+TEST(Aedat2, WithoutChipLineGuessesTheLayoutFromAddresses) {
+  Bytes dvs = aedat2_header("");
+  be_record(dvs, 1u << 1, 1);
+  EXPECT_EQ(read_bytes(dvs.data, "a.aedat").events[0].x, 126);
+  Bytes davis = aedat2_header("");
+  be_record(davis, 100u << 12 | 1u << 11, 1);
+  const auto r = read_bytes(davis.data, "b.aedat");
+  EXPECT_EQ(*r.info.geometry, (SensorGeometry{346, 260}));
+  EXPECT_EQ(r.events[0].x, 245);
+}
+
+TEST(Aedat2, ARecordStartingWithHashIsData) {
+  Bytes b = aedat2_header("Davis346B");
+  be_record(b, 0x23000000u | 1u << 11, 1);  // first byte '#', y raw 140
+  const auto r = read_bytes(b.data, "a.aedat");
+  ASSERT_EQ(r.events.size(), 1u);
+  EXPECT_EQ(r.events[0].y, 259 - 140);
+}
+
+// AEDAT 3.1 ------------------------------------------------------------------------------------
+Bytes aedat3_header() {
+  Bytes b;
+  b.text("#!AER-DAT3.1\r\n#Format: RAW\r\n#Source 1: DAVIS346B\r\n#Start-Time: 2020-01-02 03:04:05 (TZ+0000)\r\n#!END-HEADER\r\n");
+  return b;
+}
+
+void packet_header(Bytes& b, std::int16_t type, std::int32_t size, std::int32_t overflow, std::int32_t capacity,
+                   std::int32_t number) {
+  b.u16(static_cast<std::uint16_t>(type)).u16(1).i32(size).i32(4).i32(overflow).i32(capacity).i32(number).i32(number);
+}
+
+std::uint32_t polarity_data(std::uint32_t x, std::uint32_t y, std::uint32_t p, bool valid = true) {
+  return x << 17 | y << 2 | p << 1 | (valid ? 1u : 0u);
+}
+
+TEST(Aedat3, DecodesPolarityAndSpecialPackets) {
+  Bytes b = aedat3_header();
+  packet_header(b, 1, 8, 0, 4, 3);  // one padding slot
+  b.u32(polarity_data(10, 20, 1)).i32(100);
+  b.u32(polarity_data(11, 21, 0, false)).i32(101);  // invalid: skipped
+  b.u32(polarity_data(345, 259, 0)).i32(102);
+  b.u32(0xDEADBEEF).i32(0);                          // capacity padding
+  packet_header(b, 2, 4, 0, 2, 2);                   // a frame packet: skipped whole
+  b.u32(1).u32(2);
+  packet_header(b, 0, 8, 0, 1, 1);                   // special: external input rising edge
+  b.u32(2u << 1 | 1u).i32(150);
+  packet_header(b, 1, 8, 1, 1, 1);                   // overflow 1: t = 2^31 + ts
+  b.u32(polarity_data(1, 2, 1)).i32(7);
+  const auto r = read_bytes(b.data, "a.aedat3");
+  EXPECT_EQ(r.info.format, FileFormat::kAedat3);
+  EXPECT_EQ(r.info.camera, "DAVIS346B");
+  EXPECT_EQ(*r.info.geometry, (SensorGeometry{346, 260}));
+  ASSERT_EQ(r.events.size(), 3u);
+  EXPECT_EQ(r.events[0], (Event{100, 10, 20, kOn}));
+  EXPECT_EQ(r.events[1], (Event{102, 345, 259, kOff}));
+  EXPECT_EQ(r.events[2], (Event{(std::int64_t{1} << 31) + 7, 1, 2, kOn}));
+  ASSERT_EQ(r.triggers.size(), 1u);
+  EXPECT_EQ(r.triggers[0], (Trigger{150, 0, 1}));
+  EXPECT_EQ(r.counters.packets, 2u);
+  EXPECT_EQ(r.counters.other_packets, 1u);
+}
+
+TEST(Aedat3, TimestampResetIsRebased) {
+  Bytes b = aedat3_header();
+  packet_header(b, 1, 8, 0, 1, 1);
+  b.u32(polarity_data(1, 1, 1)).i32(5000000);
+  packet_header(b, 0, 8, 0, 1, 1);
+  b.u32(1u << 1 | 1u).i32(5000001);  // TIMESTAMP_RESET
+  packet_header(b, 1, 8, 0, 1, 1);
+  b.u32(polarity_data(1, 1, 1)).i32(10);
+  const auto r = read_bytes(b.data, "a.aedat3");
+  ASSERT_EQ(r.events.size(), 2u);
+  EXPECT_EQ(r.events[1].t_us, 5000000);
+  EXPECT_EQ(r.counters.timestamp_resets, 1u);
+}
+
+TEST(Aedat3, TruncatedOrInvalidPacketsAreErrorsWithOffsets) {
+  Bytes b = aedat3_header();
+  const std::size_t header = b.data.size();
+  packet_header(b, 1, 8, 0, 100, 100);
+  b.u32(polarity_data(1, 1, 1)).i32(5);
+  try {
+    read_bytes(b.data, "a.aedat3");
+    FAIL();
+  } catch (const FormatError& e) {
+    EXPECT_EQ(e.byte_offset(), header);
+    EXPECT_NE(std::string(e.what()).find("truncated AEDAT 3 packet"), std::string::npos);
+  }
+  Bytes bad = aedat3_header();
+  packet_header(bad, 1, 8, 0, 1, 2);  // number > capacity
+  bad.u32(0).i32(0);
+  EXPECT_THROW(read_bytes(bad.data, "b.aedat3"), FormatError);
+}
+
+// AEDAT 4.0 ------------------------------------------------------------------------------------
+namespace fb = evmocap::io::aedat4;
+
+std::vector<std::uint8_t> aedat4_file(fb::CompressionType compression, const std::vector<fb::Event>& events) {
+  const std::string xml =
+      "<dv version=\"2.0\"><node name=\"outInfo\" path=\"/\"><node name=\"0\" path=\"/0/\">"
+      "<attr key=\"typeIdentifier\" type=\"string\">EVTS</attr><node name=\"info\" path=\"/0/info/\">"
+      "<attr key=\"sizeX\" type=\"int\">640</attr><attr key=\"sizeY\" type=\"int\">480</attr>"
+      "</node></node></node></dv>";
+  flatbuffers::FlatBufferBuilder header;
+  fb::FinishSizePrefixedIOHeaderBuffer(header, fb::CreateIOHeader(header, compression, -1, header.CreateString(xml)));
+  flatbuffers::FlatBufferBuilder packet;
+  fb::FinishSizePrefixedEventPacketBuffer(packet, fb::CreateEventPacket(packet, packet.CreateVectorOfStructs(events)));
+  std::vector<std::uint8_t> content(packet.GetBufferPointer(), packet.GetBufferPointer() + packet.GetSize());
+  if (compression == fb::CompressionType::Zstd) {
+    std::vector<std::uint8_t> compressed(ZSTD_compressBound(content.size()));
+    compressed.resize(ZSTD_compress(compressed.data(), compressed.size(), content.data(), content.size(), 3));
+    content = compressed;
+  }
+  Bytes b;
+  b.text("#!AER-DAT4.0\r\n").raw(header.GetBufferPointer(), header.GetSize());
+  b.i32(0).i32(static_cast<std::int32_t>(content.size())).bytes(content);
+  return b.data;
+}
+
+TEST(Aedat4, ReadsZstdAndUncompressedPackets) {
+  const std::vector<fb::Event> events{{100, 1, 2, true}, {101, 639, 479, false}, {102, 640, 0, true}};
+  for (const auto compression : {fb::CompressionType::None, fb::CompressionType::Zstd}) {
+    const auto r = read_bytes(aedat4_file(compression, events), "a.aedat4");
+    ASSERT_EQ(r.events.size(), 2u);
+    EXPECT_EQ(r.events[0], (Event{100, 1, 2, kOn}));
+    EXPECT_EQ(r.events[1], (Event{101, 639, 479, kOff}));
+    EXPECT_EQ(r.counters.events_outside_sensor, 1u);
+  }
+}
+
+}  // namespace
+}  // namespace evmocap::io
