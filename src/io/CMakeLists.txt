@@ -47,6 +47,9 @@ if(EVMOCAP_BUILD_TESTS)
   evmocap_add_stage_tests(io
     SOURCES
       test/test_aedat.cpp
+      test/test_bad_input.cpp
+      test/test_byte_reader.cpp
+      test/test_camera_yaml.cpp
       test/test_evt_formats.cpp
       test/test_real_files.cpp
       test/test_ros_containers.cpp

@@ -1,14 +1,11 @@
 // AEDAT 2.0, 3.1 and 4.0 decoding on hand-built files.
 
-#include <aedat4_events_generated.h>
-#include <aedat4_ioheader_generated.h>
 #include <gtest/gtest.h>
-#include <zstd.h>
 
 #include <evmocap/core/error.hpp>
 #include <evmocap/io/event_reader.hpp>
 
-#include "test_support.hpp"
+#include "test_builders.hpp"
 
 namespace evmocap::io {
 namespace {
@@ -184,29 +181,8 @@ TEST(Aedat3, TruncatedOrInvalidPacketsAreErrorsWithOffsets) {
 }
 
 // AEDAT 4.0 ------------------------------------------------------------------------------------
+using test::aedat4_file;
 namespace fb = evmocap::io::aedat4;
-
-std::vector<std::uint8_t> aedat4_file(fb::CompressionType compression, const std::vector<fb::Event>& events) {
-  const std::string xml =
-      "<dv version=\"2.0\"><node name=\"outInfo\" path=\"/\"><node name=\"0\" path=\"/0/\">"
-      "<attr key=\"typeIdentifier\" type=\"string\">EVTS</attr><node name=\"info\" path=\"/0/info/\">"
-      "<attr key=\"sizeX\" type=\"int\">640</attr><attr key=\"sizeY\" type=\"int\">480</attr>"
-      "</node></node></node></dv>";
-  flatbuffers::FlatBufferBuilder header;
-  fb::FinishSizePrefixedIOHeaderBuffer(header, fb::CreateIOHeader(header, compression, -1, header.CreateString(xml)));
-  flatbuffers::FlatBufferBuilder packet;
-  fb::FinishSizePrefixedEventPacketBuffer(packet, fb::CreateEventPacket(packet, packet.CreateVectorOfStructs(events)));
-  std::vector<std::uint8_t> content(packet.GetBufferPointer(), packet.GetBufferPointer() + packet.GetSize());
-  if (compression == fb::CompressionType::Zstd) {
-    std::vector<std::uint8_t> compressed(ZSTD_compressBound(content.size()));
-    compressed.resize(ZSTD_compress(compressed.data(), compressed.size(), content.data(), content.size(), 3));
-    content = compressed;
-  }
-  Bytes b;
-  b.text("#!AER-DAT4.0\r\n").raw(header.GetBufferPointer(), header.GetSize());
-  b.i32(0).i32(static_cast<std::int32_t>(content.size())).bytes(content);
-  return b.data;
-}
 
 TEST(Aedat4, ReadsZstdAndUncompressedPackets) {
   const std::vector<fb::Event> events{{100, 1, 2, true}, {101, 639, 479, false}, {102, 640, 0, true}};

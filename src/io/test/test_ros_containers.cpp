@@ -10,14 +10,17 @@
 #include <evmocap/core/error.hpp>
 #include <evmocap/io/event_reader.hpp>
 
-#include "test_support.hpp"
+#include "test_builders.hpp"
 
 namespace evmocap::io {
 namespace {
 
 using test::Bytes;
+using test::cdr_event_array;
+using test::cdr_string;
+using test::mcap_file;
 
-const EventBuffer kEvents{{1000001, 10, 20, kOn}, {1000002, 11, 21, kOff}, {1500000, 345, 259, kOn}};
+const EventBuffer& kEvents = test::kArrayEvents;
 
 // Message bodies -----------------------------------------------------------------------------
 std::vector<std::uint8_t> ros1_event_array(const EventBuffer& events) {
@@ -26,24 +29,6 @@ std::vector<std::uint8_t> ros1_event_array(const EventBuffer& events) {
   b.u32(260).u32(346).u32(static_cast<std::uint32_t>(events.size()));
   for (const Event& e : events) {
     b.u16(e.x).u16(e.y).u32(static_cast<std::uint32_t>(e.t_us / 1000000)).u32(static_cast<std::uint32_t>(e.t_us % 1000000 * 1000)).u8(e.polarity);
-  }
-  return b.data;
-}
-
-void cdr_string(Bytes& b, const std::string& s) {
-  b.align(4).u32(static_cast<std::uint32_t>(s.size() + 1)).text(s).u8(0);
-}
-
-std::vector<std::uint8_t> cdr_event_array(const EventBuffer& events) {
-  Bytes b;
-  b.u8(0).u8(1).u8(0).u8(0);
-  b.i32(1).u32(0);
-  cdr_string(b, "cam0");
-  b.align(4).u32(260).u32(346).u32(static_cast<std::uint32_t>(events.size()));
-  for (const Event& e : events) {
-    b.align(2).u16(e.x).u16(e.y);
-    b.align(4).i32(static_cast<std::int32_t>(e.t_us / 1000000)).u32(static_cast<std::uint32_t>(e.t_us % 1000000 * 1000));
-    b.u8(e.polarity);
   }
   return b.data;
 }
@@ -166,58 +151,6 @@ TEST(Rosbag1, TopicSelectionAndMissingTopics) {
     EXPECT_NE(std::string(e.what()).find("no event topic named '/nothing'"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("/camera/image [sensor_msgs/Image]"), std::string::npos) << e.what();
   }
-}
-
-// MCAP ---------------------------------------------------------------------------------------
-void mcap_record(Bytes& out, std::uint8_t opcode, const Bytes& content) {
-  out.u8(opcode).u64(content.data.size()).bytes(content.data);
-}
-void mcap_string(Bytes& b, const std::string& s) { b.u32(static_cast<std::uint32_t>(s.size())).text(s); }
-
-std::vector<std::uint8_t> mcap_file(bool zstd) {
-  Bytes f;
-  f.text("\x89MCAP0\r\n");
-  Bytes header;
-  mcap_string(header, "ros2");
-  mcap_string(header, "evmocap-test");
-  mcap_record(f, 0x01, header);
-  Bytes inner;
-  Bytes schema;
-  schema.u16(1);
-  mcap_string(schema, "dvs_msgs/msg/EventArray");
-  mcap_string(schema, "ros2msg");
-  schema.u32(0);
-  mcap_record(inner, 0x03, schema);
-  Bytes channel;
-  channel.u16(3).u16(1);
-  mcap_string(channel, "/dvs/events");
-  mcap_string(channel, "cdr");
-  channel.u32(0);
-  mcap_record(inner, 0x04, channel);
-  for (const EventBuffer& part : {EventBuffer(kEvents.begin(), kEvents.begin() + 1), EventBuffer(kEvents.begin() + 1, kEvents.end())}) {
-    Bytes m;
-    m.u16(3).u32(0).u64(0).u64(0).bytes(cdr_event_array(part));
-    mcap_record(inner, 0x05, m);
-  }
-  std::vector<std::uint8_t> records = inner.data;
-  if (zstd) {
-    std::vector<std::uint8_t> out(ZSTD_compressBound(records.size()));
-    out.resize(ZSTD_compress(out.data(), out.size(), records.data(), records.size(), 3));
-    records = out;
-  }
-  Bytes chunk;
-  chunk.u64(0).u64(0).u64(inner.data.size()).u32(0);
-  mcap_string(chunk, zstd ? "zstd" : "");
-  chunk.u64(records.size()).bytes(records);
-  mcap_record(f, 0x06, chunk);
-  Bytes data_end;
-  data_end.u32(0);
-  mcap_record(f, 0x0F, data_end);
-  Bytes footer;
-  footer.u64(0).u64(0).u32(0);
-  mcap_record(f, 0x02, footer);
-  f.text("\x89MCAP0\r\n");
-  return f.data;
 }
 
 TEST(Mcap, ReadsCdrEventArraysInPlainAndZstdChunks) {
