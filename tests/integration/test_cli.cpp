@@ -1,0 +1,160 @@
+// The evmocap command line, run as a user runs it: output contracts, errors and exit codes.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+struct CommandResult {
+  int exit_code{-1};
+  std::string out;
+  std::string err;
+};
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+CommandResult evmocap(const std::vector<std::string>& args) {
+  const std::filesystem::path err_file =
+      std::filesystem::temp_directory_path() / ("evmocap-cli-" + std::to_string(::getpid()) + ".err");
+  std::string command = quote(EVMOCAP_BINARY);
+  for (const std::string& a : args) command += " " + quote(a);
+  command += " 2>" + quote(err_file.string());
+  CommandResult run;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  char buffer[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) run.out.append(buffer, n);
+  const int status = ::pclose(pipe);
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  std::ifstream err(err_file);
+  run.err.assign(std::istreambuf_iterator<char>(err), std::istreambuf_iterator<char>());
+  std::filesystem::remove(err_file);
+  return run;
+}
+
+std::string real(const std::string& name) { return std::string(EVMOCAP_REAL_DATA_DIR) + "/" + name; }
+
+class TempDir {
+ public:
+  TempDir() : path_(std::filesystem::temp_directory_path() / ("evmocap-cli-dir-" + std::to_string(::getpid()))) {
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+TEST(Cli, InfoJsonIsExactlyTheContractObject) {
+  const CommandResult run = evmocap({"info", real("prophesee-gen3-sparklers.evt2.raw"), "--json"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.err, "");
+  const auto j = nlohmann::ordered_json::parse(run.out);
+  std::vector<std::string> keys;
+  for (const auto& item : j.items()) keys.push_back(item.key());
+  EXPECT_EQ(keys, (std::vector<std::string>{"format", "width", "height", "events", "on", "off", "t_first_us",
+                                            "t_last_us", "x_min", "x_max", "y_min", "y_max", "triggers"}));
+  EXPECT_EQ(j["format"], "evt2");
+  EXPECT_EQ(j["width"], 640);
+  EXPECT_EQ(j["height"], 480);
+  EXPECT_EQ(j["events"], 521252);
+  EXPECT_EQ(j["on"], 185861);
+  EXPECT_EQ(j["off"], 335391);
+  EXPECT_EQ(j["t_first_us"], 913716224);
+  EXPECT_EQ(j["t_last_us"], 913812095);
+  EXPECT_EQ(j["triggers"], 0);
+  EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 1);
+}
+
+TEST(Cli, InfoTextDescribesTheFile) {
+  const CommandResult run = evmocap({"info", real("davis346-multistream.aedat4")});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("AEDAT 4.0"), std::string::npos);
+  EXPECT_NE(run.out.find("117,667"), std::string::npos);
+  EXPECT_NE(run.out.find("346 x 260"), std::string::npos);
+  EXPECT_NE(run.out.find("3 frame, 13 IMU, 11 trigger"), std::string::npos);
+}
+
+TEST(Cli, ErrorsAreOneLineWithFileAndByteAndExitOne) {
+  TempDir dir;
+  const std::string garbage("#!AER-DAT4.0\r\n\x10\x00\x00\x00short", 23);
+  std::ofstream(dir / "garbage.aedat4", std::ios::binary).write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
+  const CommandResult run = evmocap({"info", dir / "garbage.aedat4", "--json"});
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_EQ(run.out, "");
+  EXPECT_EQ(run.err, "evmocap: error: " + (dir / "garbage.aedat4") +
+                         ": truncated AEDAT 4 header: needs 16 bytes, 5 left at byte 18\n");
+  const CommandResult missing = evmocap({"info", "/nonexistent.raw"});
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_EQ(missing.err, "evmocap: error: /nonexistent.raw: cannot open: No such file or directory\n");
+}
+
+TEST(Cli, UsageErrorsExitNonZero) {
+  EXPECT_NE(evmocap({}).exit_code, 0);
+  EXPECT_NE(evmocap({"info"}).exit_code, 0);
+  EXPECT_NE(evmocap({"frobnicate"}).exit_code, 0);
+  EXPECT_EQ(evmocap({"--help"}).exit_code, 0);
+  EXPECT_EQ(evmocap({"--version"}).exit_code, 0);
+}
+
+TEST(Cli, ConvertRoundTripsAndReportsWhatItWrote) {
+  TempDir dir;
+  const CommandResult run = evmocap({"convert", real("ros1-eventpacket-evt3.bag"), dir / "out.raw"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.out, "wrote 343,474 events and 4,157 triggers to " + (dir / "out.raw") + " [evt3]\n");
+  const CommandResult info = evmocap({"info", dir / "out.raw", "--json"});
+  const auto j = nlohmann::json::parse(info.out);
+  EXPECT_EQ(j["on"], 125183);
+  EXPECT_EQ(j["off"], 218291);
+  EXPECT_EQ(j["triggers"], 4157);
+  const CommandResult text = evmocap({"convert", dir / "out.raw", dir / "out.txt"});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_NE(text.err.find("4,157 triggers not written"), std::string::npos);
+}
+
+TEST(Cli, ConvertFailureLeavesNoOutput) {
+  TempDir dir;
+  // A declared sensor smaller than the events: the reader drops and reports the rest.
+  const CommandResult run = evmocap({"convert", real("davis346-multistream.aedat4"), dir / "small.raw", "--geometry", "100x100"});
+  EXPECT_EQ(run.exit_code, 0);  // the reader drops the events outside the declared 100x100 sensor
+  EXPECT_NE(run.err.find("events outside the 100x100 sensor dropped"), std::string::npos);
+  const CommandResult bad = evmocap({"convert", real("davis346-multistream.aedat4"), dir / "x.mcap"});
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("cannot tell the output format"), std::string::npos);
+  const CommandResult unknown = evmocap({"convert", real("davis346-multistream.aedat4"), dir / "y.raw", "--to", "mp4"});
+  EXPECT_EQ(unknown.exit_code, 1);
+  const CommandResult broken = evmocap({"convert", "/nonexistent.raw", dir / "z.raw"});
+  EXPECT_EQ(broken.exit_code, 1);
+  // An error deep in the input, after the output was started: nothing is left behind.
+  {
+    std::ofstream text(dir / "late-error.txt");
+    for (int i = 0; i < 200000; ++i) text << i << " 1 2 1\n";
+    text << "5 1 2 1\n";  // 0.2 s back in time
+  }
+  const CommandResult late = evmocap({"convert", dir / "late-error.txt", dir / "late.raw", "--geometry", "640x480"});
+  EXPECT_EQ(late.exit_code, 1);
+  EXPECT_NE(late.err.find("time goes backwards"), std::string::npos) << late.err;
+  std::filesystem::remove(dir / "late-error.txt");
+  std::size_t files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path())) {
+    files += entry.path().filename() == "small.raw" ? 0u : 1u;
+  }
+  EXPECT_EQ(files, 0u);
+}
+
+}  // namespace
