@@ -18,6 +18,10 @@ function(evmocap_target_flags target)
       -fno-sanitize-recover=undefined)
     target_link_options(${target} PRIVATE -fsanitize=address,undefined)
   endif()
+  if(EVMOCAP_BUILD_FUZZERS)
+    # Coverage instrumentation for libFuzzer in every library the fuzz targets link.
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
 endfunction()
 
 # evmocap_add_stage(<stage> SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])

@@ -89,7 +89,7 @@ void run_convert(const ConvertArguments& args) {
   }
   std::cout << "wrote " << with_separators(writer->events_written()) << " events and "
             << with_separators(writer->triggers_written()) << " triggers to " << args.output << " ["
-            << io::to_string(format) << "]\n";
+            << io::to_string(format) << ", " << with_separators(writer->bytes_written()) << " bytes]\n";
 }
 
 }  // namespace

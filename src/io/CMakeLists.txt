@@ -1,6 +1,7 @@
 # FlatBuffers code for the AEDAT 4 tables, generated from our schemas at build time.
 set(EVMOCAP_FBS_DIR ${CMAKE_CURRENT_SOURCE_DIR}/schemas)
 set(EVMOCAP_FBS_OUT ${CMAKE_CURRENT_BINARY_DIR}/generated)
+set(EVMOCAP_FBS_OUT ${EVMOCAP_FBS_OUT} PARENT_SCOPE)
 set(EVMOCAP_FBS_SCHEMAS aedat4_ioheader aedat4_events aedat4_triggers aedat4_file_data_table)
 set(EVMOCAP_FBS_HEADERS)
 foreach(schema ${EVMOCAP_FBS_SCHEMAS})

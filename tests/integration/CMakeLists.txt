@@ -7,3 +7,12 @@ target_compile_definitions(evmocap_integration_tests PRIVATE
 add_dependencies(evmocap_integration_tests evmocap)
 evmocap_target_flags(evmocap_integration_tests)
 gtest_discover_tests(evmocap_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration)
+
+# A 2.1 GB file through `evmocap info`: memory stays constant. Label "large": not run under the
+# sanitizers.
+add_executable(evmocap_large_file_test test_large_file.cpp)
+target_link_libraries(evmocap_large_file_test PRIVATE evmocap::io GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
+target_compile_definitions(evmocap_large_file_test PRIVATE EVMOCAP_BINARY="$<TARGET_FILE:evmocap>")
+add_dependencies(evmocap_large_file_test evmocap)
+evmocap_target_flags(evmocap_large_file_test)
+gtest_discover_tests(evmocap_large_file_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS large TIMEOUT 900)

@@ -45,6 +45,16 @@ CommandResult evmocap(const std::vector<std::string>& args) {
   return run;
 }
 
+std::string with_separators(std::uintmax_t n) {
+  const std::string digits = std::to_string(n);
+  std::string out;
+  for (std::size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
+    out += digits[i];
+  }
+  return out;
+}
+
 std::string real(const std::string& name) { return std::string(EVMOCAP_REAL_DATA_DIR) + "/" + name; }
 
 class TempDir {
@@ -116,7 +126,8 @@ TEST(Cli, ConvertRoundTripsAndReportsWhatItWrote) {
   TempDir dir;
   const CommandResult run = evmocap({"convert", real("ros1-eventpacket-evt3.bag"), dir / "out.raw"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_EQ(run.out, "wrote 343,474 events and 4,157 triggers to " + (dir / "out.raw") + " [evt3]\n");
+  EXPECT_EQ(run.out, "wrote 343,474 events and 4,157 triggers to " + (dir / "out.raw") + " [evt3, " +
+                         with_separators(std::filesystem::file_size(dir / "out.raw")) + " bytes]\n");
   const CommandResult info = evmocap({"info", dir / "out.raw", "--json"});
   const auto j = nlohmann::json::parse(info.out);
   EXPECT_EQ(j["on"], 125183);

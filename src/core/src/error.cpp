@@ -17,7 +17,7 @@ std::string compose(const std::string& message, const std::string& file,
 }  // namespace
 
 Error::Error(std::string message, std::string file, std::optional<std::uint64_t> byte_offset,
-             std::source_location where)
+             SourceLocation where)
     : std::runtime_error(compose(message, file, byte_offset)),
       message_(std::move(message)),
       file_(std::move(file)),
@@ -25,7 +25,7 @@ Error::Error(std::string message, std::string file, std::optional<std::uint64_t>
       where_(where) {}
 
 ConfigError::ConfigError(std::string key, const std::string& message, std::string file,
-                         std::source_location where)
+                         SourceLocation where)
     : Error("'" + key + "': " + message, std::move(file), std::nullopt, where),
       key_(std::move(key)),
       detail_(message) {}

@@ -80,15 +80,14 @@ class Aedat4Reader final : public ReaderBase {
   std::optional<EventBatchView> next() override {
     DecodeOutput output = begin_batch();
     while (output.room() > 0) {
-      if (pending_ != nullptr && pending_index_ < pending_->size()) {
+      if (pending_index_ < pending_count_) {
         copy_pending(output);
         continue;
       }
-      pending_ = nullptr;
       if (bytes_.at_end() || (table_position_ > 0 && bytes_.offset() >= table_position_)) break;
       read_packet(output);
     }
-    const bool exhausted = (pending_ == nullptr || pending_index_ >= pending_->size()) &&
+    const bool exhausted = pending_index_ >= pending_count_ &&
                            (bytes_.at_end() || (table_position_ > 0 && bytes_.offset() >= table_position_));
     return end_batch(output, exhausted);
   }
@@ -171,7 +170,11 @@ class Aedat4Reader final : public ReaderBase {
         bytes_.fail("corrupt AEDAT 4 event packet (FlatBuffer does not verify)", at);
       }
       ++counters_.packets;
-      pending_ = flatbuffers::GetSizePrefixedRoot<fb::EventPacket>(content.data())->elements();
+      const auto* elements = flatbuffers::GetSizePrefixedRoot<fb::EventPacket>(content.data())->elements();
+      // The verifier checks the vector's 4-byte alignment only, not the 8 bytes its structs need:
+      // read the elements as bytes.
+      pending_ = elements == nullptr ? nullptr : elements->Data();
+      pending_count_ = elements == nullptr ? 0 : elements->size();
       pending_index_ = 0;
       pending_offset_ = at;
       return;
@@ -219,19 +222,22 @@ class Aedat4Reader final : public ReaderBase {
   }
 
   void copy_pending(DecodeOutput& output) {
-    const std::size_t n = std::min<std::size_t>(output.room(), pending_->size() - pending_index_);
+    // Element layout (16 bytes, little-endian): i64 t, i16 x, i16 y, u8 on, 3 padding bytes.
+    static_assert(sizeof(fb::Event) == 16);
+    const std::size_t n = std::min<std::size_t>(output.room(), pending_count_ - pending_index_);
     Event* out = output.out;
     for (std::size_t i = pending_index_; i < pending_index_ + n; ++i) {
-      const fb::Event* e = pending_->Get(static_cast<flatbuffers::uoffset_t>(i));
-      const std::int32_t x = e->x(), y = e->y();
-      if (x < 0 || y < 0 || !limits_.contains(static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(y))) {
+      const std::uint8_t* e = pending_ + i * sizeof(fb::Event);
+      const auto t = static_cast<std::int64_t>(load_le64(e));
+      const std::uint32_t x = load_le16(e + 8), y = load_le16(e + 10);  // negative int16 → >= 32768
+      if (!limits_.contains(x, y)) {
         ++counters_.events_outside_sensor;
         note_problem(pending_offset_);
         continue;
       }
-      *out++ = Event{guard_.admit(e->t(), counters_, bytes_.name(), pending_offset_),
+      *out++ = Event{guard_.admit(t, counters_, bytes_.name(), pending_offset_),
                      static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y),
-                     static_cast<std::uint8_t>(e->on() ? kOn : kOff)};
+                     static_cast<std::uint8_t>(e[12] != 0 ? kOn : kOff)};
     }
     output.out = out;
     pending_index_ += n;
@@ -244,7 +250,8 @@ class Aedat4Reader final : public ReaderBase {
   SensorGeometry limits_{};
   std::vector<std::uint8_t> packet_;
   std::vector<std::uint8_t> decompressed_;
-  const flatbuffers::Vector<const fb::Event*>* pending_{nullptr};
+  const std::uint8_t* pending_{nullptr};  // elements of the current event packet
+  std::size_t pending_count_{0};
   std::size_t pending_index_{0};
   std::uint64_t pending_offset_{0};
 };

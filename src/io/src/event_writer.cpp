@@ -129,6 +129,7 @@ class TextWriter final : public EventWriter {
   }
 
   void close() override { out_.commit(); }
+  [[nodiscard]] std::uint64_t bytes_written() const override { return out_.offset(); }
 
  private:
   char* write_time(char* p, std::int64_t t_us) const {
@@ -198,7 +199,7 @@ class Evt3Writer final : public WriterBase {
         ++j;
       }
       if (j - i >= 3) {
-        word(static_cast<std::uint16_t>(0x3000u | first.polarity << 11 | first.x));  // VECT_BASE_X
+        word(static_cast<std::uint16_t>(0x3000u | std::uint32_t{first.polarity} << 11 | first.x));  // VECT_BASE_X
         std::uint32_t base = first.x;
         std::size_t k = i;
         while (k < j) {
@@ -209,7 +210,7 @@ class Evt3Writer final : public WriterBase {
         }
       } else {
         for (std::size_t k = i; k < j; ++k) {
-          word(static_cast<std::uint16_t>(0x2000u | events[k].polarity << 11 | events[k].x));  // EVT_ADDR_X
+          word(static_cast<std::uint16_t>(0x2000u | std::uint32_t{events[k].polarity} << 11 | events[k].x));  // EVT_ADDR_X
         }
       }
       i = j;

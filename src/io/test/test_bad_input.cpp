@@ -177,5 +177,21 @@ TEST(BadInput, CoordinatesOutsideTheSensorAreCountedSkips) {
   EXPECT_EQ(r.counters.first_problem_offset, 18u);  // the line "0.2 64 10 1"
 }
 
+TEST(BadInput, InputsFuzzingOnceBrokeReadCleanly) {
+  // Each file here once made a reader misbehave under the sanitizers (see fuzz/).
+  std::size_t checked = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(EVMOCAP_TEST_DATA_DIR) / "fuzz-regressions")) {
+    ReaderOptions options;
+    options.format = format_from_extension(entry.path());
+    ASSERT_TRUE(options.format) << entry.path();
+    try {
+      static_cast<void>(read_all_events(entry.path(), options));
+    } catch (const FormatError&) {
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, 1u);
+}
+
 }  // namespace
 }  // namespace evmocap::io

@@ -146,14 +146,14 @@ TEST(EventWriter, RejectsEventsOutOfOrderOrOutsideTheSensor) {
 
 TEST(EventWriter, NeedsASensorSizeThatTheFormatCanHold) {
   TempDir dir;
-  EXPECT_THROW(open_event_writer(dir / "a.raw", FileFormat::kEvt3, WriterOptions{}), ConfigError);
+  EXPECT_THROW(static_cast<void>(open_event_writer(dir / "a.raw", FileFormat::kEvt3, WriterOptions{})), ConfigError);
   WriterOptions big;
   big.geometry = SensorGeometry{4096, 100};
-  EXPECT_THROW(open_event_writer(dir / "a.raw", FileFormat::kEvt3, big), ConfigError);
+  EXPECT_THROW(static_cast<void>(open_event_writer(dir / "a.raw", FileFormat::kEvt3, big)), ConfigError);
   WriterOptions odd;
   odd.geometry = SensorGeometry{300, 200};
-  EXPECT_THROW(open_event_writer(dir / "a.aedat", FileFormat::kAedat2, odd), ConfigError);
-  EXPECT_THROW(open_event_writer(dir / "a.bag", FileFormat::kRosbag1, odd), ConfigError);
+  EXPECT_THROW(static_cast<void>(open_event_writer(dir / "a.aedat", FileFormat::kAedat2, odd)), ConfigError);
+  EXPECT_THROW(static_cast<void>(open_event_writer(dir / "a.bag", FileFormat::kRosbag1, odd)), ConfigError);
   EXPECT_FALSE(can_write(FileFormat::kRosbag2Mcap));
 }
 

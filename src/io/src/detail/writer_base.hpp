@@ -15,6 +15,7 @@ namespace evmocap::io::detail {
 class WriterBase : public EventWriter {
  public:
   void write_triggers(std::span<const Trigger> triggers) override;
+  [[nodiscard]] std::uint64_t bytes_written() const override { return out_.offset(); }
 
  protected:
   /// @param limits the largest sensor the format can describe.

@@ -6,11 +6,25 @@
 
 #include <cstdint>
 #include <optional>
-#include <source_location>
 #include <stdexcept>
 #include <string>
 
 namespace evmocap {
+
+/// @brief Where an error was raised. std::source_location is unavailable with clang 14 on
+/// libstdc++ 12; these builtins work on both compilers.
+struct SourceLocation {
+  const char* file{""};
+  unsigned line{0};
+  const char* function{""};
+
+  /// @return the location of the caller (when used as a default argument).
+  static constexpr SourceLocation current(const char* file = __builtin_FILE(),
+                                          unsigned line = __builtin_LINE(),
+                                          const char* function = __builtin_FUNCTION()) {
+    return SourceLocation{file, line, function};
+  }
+};
 
 /// @brief Base of every evmocap exception. Carries where it was raised, and optionally the file
 /// and byte offset it concerns. `what()` reads `<file>: <message> at byte <n>`.
@@ -21,7 +35,7 @@ class Error : public std::runtime_error {
   /// @param byte_offset the byte offset in `file` where the problem was found, if known.
   explicit Error(std::string message, std::string file = {},
                  std::optional<std::uint64_t> byte_offset = std::nullopt,
-                 std::source_location where = std::source_location::current());
+                 SourceLocation where = SourceLocation::current());
 
   /// @return the message without file name and offset.
   [[nodiscard]] const std::string& message() const noexcept { return message_; }
@@ -30,13 +44,13 @@ class Error : public std::runtime_error {
   /// @return the byte offset in file(), if known.
   [[nodiscard]] std::optional<std::uint64_t> byte_offset() const noexcept { return byte_offset_; }
   /// @return the source location that raised the error.
-  [[nodiscard]] const std::source_location& where() const noexcept { return where_; }
+  [[nodiscard]] const SourceLocation& where() const noexcept { return where_; }
 
  private:
   std::string message_;
   std::string file_;
   std::optional<std::uint64_t> byte_offset_;
-  std::source_location where_;
+  SourceLocation where_;
 };
 
 /// @brief An invalid configuration value or argument. `key()` names the offending setting.
@@ -46,7 +60,7 @@ class ConfigError : public Error {
   /// @param message what is wrong with it.
   /// @param file the configuration file, if the value came from one.
   ConfigError(std::string key, const std::string& message, std::string file = {},
-              std::source_location where = std::source_location::current());
+              SourceLocation where = SourceLocation::current());
   /// @return the configuration key at fault.
   [[nodiscard]] const std::string& key() const noexcept { return key_; }
   /// @return what is wrong with the key, without the key itself.

@@ -51,6 +51,8 @@ class EventWriter {
   virtual void close() = 0;
 
   [[nodiscard]] std::uint64_t events_written() const { return events_written_; }
+  /// @return bytes of output produced so far (header included).
+  [[nodiscard]] virtual std::uint64_t bytes_written() const = 0;
   [[nodiscard]] std::uint64_t triggers_written() const { return triggers_written_; }
   [[nodiscard]] std::uint64_t triggers_dropped() const { return triggers_dropped_; }
 

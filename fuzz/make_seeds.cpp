@@ -1,0 +1,80 @@
+// Writes one small valid starting input per fuzz target into DIR/<target>/, from evmocap's own
+// writers and the test builders (no real recording is copied).
+
+#include <evmocap/io/event_writer.hpp>
+#include <iostream>
+
+#include "test_builders.hpp"
+
+namespace {
+
+using namespace evmocap;
+using namespace evmocap::io;
+
+void write_with(FileFormat format, const std::filesystem::path& path, const EventBuffer& events,
+                SensorGeometry geometry) {
+  WriterOptions options;
+  options.geometry = geometry;
+  options.aedat4_packet_events = 64;
+  const auto writer = open_event_writer(path, format, options);
+  writer->write_triggers(std::vector<Trigger>{{events[3].t_us, 1, 1}});
+  writer->write(events);
+  writer->close();
+}
+
+std::vector<std::uint8_t> aedat3_seed(const EventBuffer& events) {
+  test::Bytes b;
+  b.text("#!AER-DAT3.1\r\n#Format: RAW\r\n#Source 1: DAVIS346B\r\n#!END-HEADER\r\n");
+  b.u16(1).u16(1).i32(8).i32(4).i32(0).i32(static_cast<std::int32_t>(events.size()))
+      .i32(static_cast<std::int32_t>(events.size())).i32(static_cast<std::int32_t>(events.size()));
+  for (const Event& e : events) {
+    b.u32(std::uint32_t{e.x} << 17 | std::uint32_t{e.y} << 2 | std::uint32_t{e.polarity} << 1 | 1u)
+        .i32(static_cast<std::int32_t>(e.t_us));
+  }
+  b.u16(0).u16(1).i32(8).i32(4).i32(0).i32(1).i32(1).i32(1).u32(2u << 1 | 1u).i32(500);
+  return b.data;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::cerr << "usage: evmocap_fuzz_seeds DIR\n";
+    return 2;
+  }
+  const std::filesystem::path dir = argv[1];
+  test::StreamShape shape;
+  shape.count = 300;
+  shape.geometry = SensorGeometry{346, 260};
+  const EventBuffer events = test::random_stream(7, shape);
+  const auto seed_dir = [&](const std::string& target) {
+    std::filesystem::create_directories(dir / target);
+    return dir / target;
+  };
+  write_with(FileFormat::kText, seed_dir("fuzz_text") / "seed.txt", events, shape.geometry);
+  write_with(FileFormat::kEvt3, seed_dir("fuzz_evt3") / "seed.raw", events, shape.geometry);
+  write_with(FileFormat::kEvt2, seed_dir("fuzz_evt2") / "seed.raw", events, shape.geometry);
+  write_with(FileFormat::kDat, seed_dir("fuzz_dat") / "seed.dat", events, shape.geometry);
+  write_with(FileFormat::kAedat4, seed_dir("fuzz_aedat4") / "seed.aedat4", events, shape.geometry);
+  write_with(FileFormat::kAedat2, seed_dir("fuzz_aedat2") / "seed.aedat", events, shape.geometry);
+  test::write_file(seed_dir("fuzz_aedat3") / "seed.aedat3", aedat3_seed(events));
+  test::write_file(seed_dir("fuzz_mcap") / "plain.mcap", test::mcap_file(false));
+  test::write_file(seed_dir("fuzz_mcap") / "zstd.mcap", test::mcap_file(true));
+  test::write_file(seed_dir("fuzz_aedat4") / "zstd.aedat4",
+                   test::aedat4_file(test::fb::CompressionType::Zstd, {{1, 2, 3, true}, {2, 4, 5, false}}));
+  // EVT 2.1: a TIME_HIGH and a vector word.
+  test::Bytes evt21;
+  evt21.text("% evt 2.1\n% format EVT21;height=720;width=1280\n% end\n");
+  evt21.u64(std::uint64_t{8} << 60 | std::uint64_t{10} << 32).u64(std::uint64_t{1} << 60 | std::uint64_t{64} << 43 | 0xF0F0F0F0u);
+  test::write_file(seed_dir("fuzz_evt21") / "seed.raw", evt21.data);
+  // A ROS 1 bag chunk with an EventArray; and the raw message for the message fuzzer.
+  std::vector<std::uint8_t> array = test::cdr_event_array(test::kArrayEvents);
+  array.insert(array.begin(), 0x03);  // EventArray, CDR
+  test::write_file(seed_dir("fuzz_ros_messages") / "array.bin", array);
+  test::write_file(seed_dir("fuzz_rosbag1") / "header.bag", std::string("#ROSBAG V2.0\n"));
+  test::write_file(seed_dir("fuzz_camera_yaml") / "ros.yaml",
+                   std::string("image_width: 640\nimage_height: 480\ncamera_matrix:\n  rows: 3\n  cols: 3\n"
+                               "  data: [500, 0, 320, 0, 500, 240, 0, 0, 1]\ndistortion_model: plumb_bob\n"
+                               "distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [-0.2, 0.05, 0, 0, 0]\n"));
+  return 0;
+}
