@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# The main job on a fresh machine: install, build, then run evmocap on a real recording.
+# Writes ./evmocap-demo/.
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+"$root/scripts/install-deps.sh"
+"$root/scripts/build.sh" release
+evmocap="$root/build/release/apps/evmocap/evmocap"
+data="$root/../shared/data/real"
+out="$PWD/evmocap-demo"
+mkdir -p "$out"
+
+recording="$data/prophesee-gen3-sparklers.evt2.raw"
+echo "== evmocap info $recording"
+"$evmocap" info "$recording"
+echo
+echo "== evmocap convert: EVT 2.0 -> AEDAT 4 (LZ4) -> EVT 3.0, then compare"
+"$evmocap" convert "$recording" "$out/sparklers.aedat4"
+"$evmocap" convert "$out/sparklers.aedat4" "$out/sparklers.evt3.raw"
+a="$("$evmocap" info "$recording" --json)"
+b="$("$evmocap" info "$out/sparklers.evt3.raw" --json)"
+echo "original:   $a"
+echo "round trip: $b"
+if [ "${a#*\"width\"}" = "${b#*\"width\"}" ]; then
+  echo "identical figures after two conversions"
+else
+  echo "the round trip changed the figures" >&2
+  exit 1
+fi

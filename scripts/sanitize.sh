@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# The AddressSanitizer + UBSan build (clang): every test except "large", then a short run of each
+# libFuzzer target from generated seeds. Usage: scripts/sanitize.sh [seconds per fuzz target]
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+seconds="${1:-15}"
+"$root/scripts/install-deps.sh"
+"$root/scripts/build.sh" asan
+cd "$root"
+ctest --preset asan
+
+build="$root/build/asan/fuzz"
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+"$build/evmocap_fuzz_seeds" "$work/seeds"
+failed=0
+for target in "$work"/seeds/*; do
+  name="$(basename "$target")"
+  mkdir -p "$work/corpus/$name"
+  if "$build/$name" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+       -artifact_prefix="$work/$name-" -print_final_stats=1 \
+       "$work/corpus/$name" "$target" > "$work/$name.log" 2>&1; then
+    runs="$(grep -m1 'stat::number_of_executed_units' "$work/$name.log" | awk '{print $2}')"
+    echo "fuzz $name: ${runs:-?} runs in ${seconds} s, no failure"
+  else
+    echo "fuzz $name: FAILED" >&2
+    grep -E "ERROR|SUMMARY|runtime error" "$work/$name.log" | head -5 >&2
+    cp "$work/$name"-* "$root/build/asan/" 2>/dev/null || true
+    failed=1
+  fi
+done
+exit "$failed"
