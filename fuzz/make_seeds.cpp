@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
   };
   write_with(FileFormat::kText, seed_dir("fuzz_text") / "seed.txt", events, shape.geometry);
   write_with(FileFormat::kEvt3, seed_dir("fuzz_evt3") / "seed.raw", events, shape.geometry);
+  write_with(FileFormat::kEvt3, seed_dir("fuzz_evt3_simd") / "seed.raw", events, shape.geometry);
   write_with(FileFormat::kEvt2, seed_dir("fuzz_evt2") / "seed.raw", events, shape.geometry);
   write_with(FileFormat::kDat, seed_dir("fuzz_dat") / "seed.dat", events, shape.geometry);
   write_with(FileFormat::kAedat4, seed_dir("fuzz_aedat4") / "seed.aedat4", events, shape.geometry);

@@ -22,6 +22,7 @@ evmocap_add_stage(io
     src/aedat_writers.cpp
     src/byte_writer.cpp
     src/event_writer.cpp
+    src/evt3_simd.cpp
     src/byte_reader.cpp
     src/camera_yaml.cpp
     src/compression.cpp

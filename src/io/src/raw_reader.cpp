@@ -177,7 +177,7 @@ std::unique_ptr<EventReader> open_raw_reader(ByteReader bytes, const ReaderOptio
     }
     case FileFormat::kEvt3:
       return std::make_unique<RawReader<Evt3Decoder>>(std::move(bytes), options, format,
-                                                      std::move(header), Evt3Decoder(limits, base));
+                                                      std::move(header), Evt3Decoder(limits, base, options.simd));
     default:
       throw ConfigError("format", "not a Prophesee RAW encoding");
   }

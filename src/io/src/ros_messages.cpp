@@ -124,7 +124,7 @@ std::optional<RosEventType> ros_event_type(std::string_view type_name) {
 
 RosEventDecoder::RosEventDecoder(RosEventType type, RosSerialization serialization,
                                  const ReaderOptions& options)
-    : type_(type), serialization_(serialization), forced_geometry_(options.geometry) {}
+    : type_(type), serialization_(serialization), forced_geometry_(options.geometry), simd_(options.simd) {}
 
 void RosEventDecoder::start(const RosMessage& message, FileInfo& info, ReadCounters& counters,
                             const std::string& label) {
@@ -160,7 +160,7 @@ void RosEventDecoder::start_packet(const RosMessage& message, FileInfo& info,
     limits_ = info.geometry.value_or(SensorGeometry{65535, 65535});
     if (encoding == "evt3") {
       encoding_ = Encoding::kEvt3;
-      evt3_ = std::make_unique<Evt3Decoder>(limits_, 0);
+      evt3_ = std::make_unique<Evt3Decoder>(limits_, 0, simd_);
     } else if (encoding == "libcaer") {
       encoding_ = Encoding::kLibcaer;
     } else if (encoding == "libcaer_cmp") {

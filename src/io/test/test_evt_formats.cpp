@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <evmocap/core/error.hpp>
+#include <evmocap/core/event_slicing.hpp>
 #include <evmocap/io/event_reader.hpp>
+
+#include <random>
 
 #include "test_support.hpp"
 
@@ -126,6 +129,104 @@ TEST(Evt3, TrailingPartialWordIsReported) {
   const auto r = read_raw(kEvt3Vga, b);
   EXPECT_EQ(r.events.size(), 1u);
   EXPECT_EQ(r.counters.invalid_words, 1u);
+}
+
+/// A random EVT 3.0 word stream with every word type, weighted like real streams but with the
+/// rare cases (reserved words, triggers, counter loops, steps back, pixels off the sensor)
+/// frequent enough to land in many 32-word blocks.
+Bytes random_evt3_words(std::uint64_t seed, std::size_t count) {
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<int> pick(0, 999);
+  std::uniform_int_distribution<std::uint32_t> any12(0, 0xFFF);
+  Bytes b;
+  std::uint32_t high = 5, low = 0;
+  b.u16(time_high(high));
+  for (std::size_t i = 0; i < count; ++i) {
+    const int r = pick(rng);
+    if (r < 300) {
+      b.u16(addr_x(any12(rng) % 700, any12(rng) & 1));  // sometimes beyond 640
+    } else if (r < 520) {
+      b.u16(addr_y(any12(rng) % 500));  // sometimes beyond 480
+    } else if (r < 700) {
+      low = std::min<std::uint32_t>(0xFFF, low + any12(rng) % 40);
+      if (r < 705 && low > 20) low -= 20;  // a small step back
+      b.u16(time_low(low));
+    } else if (r < 760) {
+      if (r < 756) {
+        high += r < 740 ? 0 : 1;  // mostly repeated TIME_HIGH words, as cameras send them
+      } else {
+        high = (high + 2100) & 0xFFF;  // a jump that reads as a loop of the counter
+      }
+      low = 0;
+      b.u16(time_high(high & 0xFFF));
+    } else if (r < 800) {
+      b.u16(vect_base_x(any12(rng) % 660, any12(rng) & 1));
+    } else if (r < 880) {
+      b.u16(vect_12(any12(rng)));
+    } else if (r < 920) {
+      b.u16(vect_8(any12(rng) & 0xFF));
+    } else if (r < 940) {
+      b.u16(static_cast<std::uint16_t>(0xA000 | (any12(rng) & 0xF01)));  // trigger
+    } else if (r < 990) {
+      b.u16(static_cast<std::uint16_t>(0xE000 | any12(rng)));  // OTHERS / continued
+    } else {
+      b.u16(static_cast<std::uint16_t>(0xB000 | any12(rng)));  // reserved
+    }
+  }
+  return b;
+}
+
+struct Outcome {
+  EventRecording recording;
+  std::string error;
+};
+
+Outcome decode_evt3(const Bytes& body, bool simd, std::size_t batch) {
+  ReaderOptions options;
+  options.simd = simd;
+  options.batch_events = batch;
+  options.max_backward_step_us = 1 << 30;  // keep going through the jumps: compare everything
+  Outcome outcome;
+  try {
+    outcome.recording = read_raw(kEvt3Vga, body, options);
+  } catch (const FormatError& e) {
+    outcome.error = e.what();
+  }
+  return outcome;
+}
+
+TEST(Evt3, SimdAndScalarDecodersAgreeOnEveryWordMix) {
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    const Bytes body = random_evt3_words(seed, 20000 + seed * 37);
+    const std::size_t batch = seed % 3 == 0 ? 500 : 65536;  // small batches end blocks early
+    const Outcome scalar = decode_evt3(body, false, batch);
+    const Outcome simd = decode_evt3(body, true, batch);
+    ASSERT_EQ(simd.error, scalar.error) << "seed " << seed;
+    const EventRecording& a = scalar.recording;
+    const EventRecording& b = simd.recording;
+    ASSERT_EQ(b.events.size(), a.events.size()) << "seed " << seed;
+    for (std::size_t i = 0; i < a.events.size(); ++i) ASSERT_EQ(b.events[i], a.events[i]) << "seed " << seed << " event " << i;
+    EXPECT_EQ(b.triggers, a.triggers) << "seed " << seed;
+    EXPECT_EQ(b.counters.events_outside_sensor, a.counters.events_outside_sensor);
+    EXPECT_EQ(b.counters.invalid_words, a.counters.invalid_words);
+    EXPECT_EQ(b.counters.time_clamped, a.counters.time_clamped);
+    EXPECT_EQ(b.counters.time_high_words, a.counters.time_high_words);
+    EXPECT_EQ(b.counters.first_problem_offset, a.counters.first_problem_offset);
+    EXPECT_GT(a.events.size(), 1000u);
+    EXPECT_TRUE(is_time_ordered(a.events)) << "seed " << seed;
+  }
+}
+
+TEST(Evt3, SimdAndScalarAgreeOnTheRealRecordings) {
+  for (const char* name : {"ros1-eventpacket-evt3.bag", "ros2-evt3-trigger.db3"}) {
+    ReaderOptions scalar_options;
+    scalar_options.simd = false;
+    const EventRecording scalar = read_all_events(test::real_file(name), scalar_options);
+    const EventRecording simd = read_all_events(test::real_file(name));
+    EXPECT_EQ(simd.events, scalar.events) << name;
+    EXPECT_EQ(simd.triggers, scalar.triggers) << name;
+    EXPECT_EQ(simd.counters.time_high_words, scalar.counters.time_high_words) << name;
+  }
 }
 
 // EVT 2.0 words.

@@ -4,8 +4,10 @@
 // so a stream can be fed in pieces: RAW files in windows, ROS messages one after another.
 // Decoding uses explicit shifts and masks; every decoded pixel is checked against the limits.
 
+#include <algorithm>
 #include <bit>
 #include <cstddef>
+#include <cstring>
 #include <cstdint>
 #include <evmocap/io/bytes.hpp>
 #include <string>
@@ -13,6 +15,9 @@
 #include "reader_base.hpp"
 
 namespace evmocap::io::detail {
+
+/// True when this CPU runs the AVX-512 EVT 3.0 block decoder (checked once).
+bool evt3_simd_available();
 
 /// Everything a decoder call needs besides its own state.
 struct DecodeContext {
@@ -31,80 +36,199 @@ class Evt3Decoder {
  public:
   /// @param limits pixels at or beyond these are dropped and counted.
   /// @param time_base_us added to every decoded time (0 for raw sensor time).
-  Evt3Decoder(SensorGeometry limits, std::int64_t time_base_us)
-      : width_(limits.width), height_(limits.height), time_base_us_(time_base_us) {}
+  /// @param simd use the AVX-512 block decoder when the CPU has it (identical results).
+  Evt3Decoder(SensorGeometry limits, std::int64_t time_base_us, bool simd = true)
+      : width_(limits.width), height_(limits.height), time_base_us_(time_base_us),
+        simd_(simd && evt3_simd_available()) {}
 
   static constexpr std::size_t kWordBytes = 2;
   static constexpr std::size_t kMaxEventsPerWord = 12;
+  /// Words per SIMD block, and the output room a block needs (12 events a word, plus the
+  /// slack of a 4-event compress store).
+  static constexpr std::size_t kBlockWords = 32;
+  static constexpr std::size_t kBlockRoom = kBlockWords * kMaxEventsPerWord + 4;
+
+  /// Decodes whole words of `bytes`; stops early when the output has room for fewer than
+  /// kMaxEventsPerWord events. @return bytes consumed. Blocks of 32 words go through the
+  /// SIMD decoder where possible; every block it declines (and the tail) through the scalar
+  /// loop, which defines the behaviour.
+  std::size_t decode(const std::uint8_t* bytes, std::size_t size, DecodeContext& ctx) {
+    if (!simd_) return decode_scalar(bytes, size, ctx);
+    const std::size_t block_bytes = kBlockWords * kWordBytes;
+    std::size_t done = 0;
+    while (size - done >= block_bytes && ctx.output.room() >= kBlockRoom) {
+      if (!decode_block_simd(bytes + done, ctx)) {
+        const std::uint64_t base = ctx.base_offset;
+        ctx.base_offset = base + done;
+        decode_scalar(bytes + done, block_bytes, ctx);  // room suffices for the whole block
+        ctx.base_offset = base;
+      }
+      done += block_bytes;
+    }
+    const std::uint64_t base = ctx.base_offset;
+    ctx.base_offset = base + done;
+    done += decode_scalar(bytes + done, size - done, ctx);
+    ctx.base_offset = base;
+    return done;
+  }
 
   /// Decodes whole words of `bytes`; stops early when the output has room for fewer than
   /// kMaxEventsPerWord events. @return bytes consumed.
-  std::size_t decode(const std::uint8_t* bytes, std::size_t size, DecodeContext& ctx) {
+  ///
+  /// ADDR_Y, ADDR_X and TIME_LOW, nearly all words of a stream, are decoded without branches
+  /// (mask arithmetic, which compilers do not turn back into branches as they do `?:`): an
+  /// event candidate is stored for every word and the output advances only for a valid ADDR_X.
+  /// The other word types take a rarely taken, so well predicted, branch to decode_rare().
+  /// Kept out of line: inlined into a caller, the loop inherits the caller's live values and
+  /// spills its own state to the stack.
+  [[gnu::noinline]] std::size_t decode_scalar(const std::uint8_t* bytes, std::size_t size,
+                                              DecodeContext& ctx) {
     const std::size_t words = size / kWordBytes;
     Event* out = ctx.output.out;
     Event* const out_end = ctx.output.out_end;
     std::size_t i = 0;
-    for (; i < words && out_end - out >= static_cast<std::ptrdiff_t>(kMaxEventsPerWord); ++i) {
-      const std::uint32_t w = load_le16(bytes + i * kWordBytes);
-      switch (w >> 12) {
-        case 0x0:  // EVT_ADDR_Y
-          y_ = w & 0x7FFu;
-          y_valid_ = y_ < height_;
-          break;
-        case 0x2: {  // EVT_ADDR_X: one event
-          const std::uint32_t x = w & 0x7FFu;
-          if (!have_time_) [[unlikely]] {
-            ++ctx.counters.events_before_time_base;
-          } else if (y_valid_ && x < width_) [[likely]] {
-            *out++ = Event{t_us_, static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y_),
-                           static_cast<std::uint8_t>((w >> 11) & 1u)};
-          } else {
-            ++ctx.counters.events_outside_sensor;
-            ctx.note_problem(ctx.base_offset + i * kWordBytes);
-          }
-          break;
-        }
-        case 0x3:  // VECT_BASE_X
-          base_x_ = w & 0x7FFu;
-          base_polarity_ = static_cast<std::uint8_t>((w >> 11) & 1u);
-          break;
-        case 0x4:  // VECT_12
-          out = emit_vector(w & 0xFFFu, 12, out, ctx);
-          break;
-        case 0x5:  // VECT_8
-          out = emit_vector(w & 0xFFu, 8, out, ctx);
-          break;
-        case 0x6:  // EVT_TIME_LOW
-          time_low_ = w & 0xFFFu;
-          if (have_time_) update_time(ctx, i);
-          break;
-        case 0x8:  // EVT_TIME_HIGH
-          on_time_high(w & 0xFFFu, ctx, i);
-          break;
-        case 0xA:  // EXT_TRIGGER
-          if (have_time_) {
-            ctx.output.triggers->push_back(
-                Trigger{t_us_, static_cast<std::uint8_t>((w >> 8) & 0xFu),
-                        static_cast<std::uint8_t>(w & 1u)});
-          }
-          break;
-        case 0x7:  // CONTINUED_4
-        case 0x9:  // padding (seen on some cameras)
-        case 0xD:  // IMU
-        case 0xE:  // OTHERS (monitoring, ERC counts)
-        case 0xF:  // CONTINUED_12
-          break;
-        default:  // 0x1, 0xB, 0xC are reserved
-          ++ctx.counters.invalid_words;
-          ctx.note_problem(ctx.base_offset + i * kWordBytes);
-          break;
-      }
+    while (i < words && !have_time_) {  // before the first TIME_HIGH every word is rare
+      if (out_end - out < static_cast<std::ptrdiff_t>(kMaxEventsPerWord)) break;
+      out = decode_rare(load_le16(bytes + i * kWordBytes), out, ctx, i);
+      ++i;
     }
+    std::uint32_t y = y_;
+    std::uint32_t time_low = time_low_;
+    std::int64_t last_t = t_us_;
+    std::int64_t high_part = high_part_us_;  // a local: event stores could alias the member
+    const std::uint32_t width = width_, height = height_;
+    while (i < words) {
+      // A chunk of words that fits the output even if every word emitted kMaxEventsPerWord
+      // events: no room check inside, which keeps the loop's state in registers.
+      const std::size_t room_words = static_cast<std::size_t>(out_end - out) / kMaxEventsPerWord;
+      if (room_words == 0) break;
+      const std::uint8_t* p = bytes + i * kWordBytes;
+      const std::uint8_t* const chunk_end = p + std::min(words - i, room_words) * kWordBytes;
+      for (; p < chunk_end; p += kWordBytes) {
+        const std::uint32_t w = load_le16(p);
+        const std::uint32_t type = w >> 12;
+        if (((kCommonTypes >> type) & 1u) == 0) [[unlikely]] {
+          y_ = y;
+          y_valid_ = y < height;
+          time_low_ = time_low;
+          t_us_ = last_t;
+          ctx.guard.set_last_t_us(last_t);  // a TIME_HIGH stepping back is clamped to this
+          out = decode_rare(w, out, ctx, static_cast<std::size_t>(p - bytes) / kWordBytes);
+          y = y_;
+          time_low = time_low_;
+          last_t = t_us_;
+          high_part = high_part_us_;
+          continue;
+        }
+        const std::uint32_t payload = w & 0x7FFu;
+        const std::uint32_t y_mask = 0u - static_cast<std::uint32_t>(type == 0x0);
+        const std::uint32_t low_mask = 0u - static_cast<std::uint32_t>(type == 0x6);
+        y = (payload & y_mask) | (y & ~y_mask);
+        time_low = ((w & 0xFFFu) & low_mask) | (time_low & ~low_mask);
+        std::int64_t t = high_part + time_low;
+        if (t < last_t) [[unlikely]] {
+          // Behind the last time (a TIME_LOW stepped back): the guard clamps, counting each
+          // such TIME_LOW once, or rejects a large step.
+          if (low_mask != 0) {
+            ctx.guard.set_last_t_us(last_t);
+            ctx.guard.admit(t, ctx.counters, ctx.file, ctx.base_offset + static_cast<std::uint64_t>(p - bytes));
+          }
+          t = last_t;
+        }
+        last_t = t;
+        store_event(out, t, payload, y, (w >> 11) & 1u);
+        const std::uint32_t is_x = type == 0x2;
+        const std::uint32_t inside =
+            static_cast<std::uint32_t>(payload < width) & static_cast<std::uint32_t>(y < height);
+        out += is_x & inside;
+        if ((is_x & (inside ^ 1u)) != 0) [[unlikely]] {
+          ++ctx.counters.events_outside_sensor;
+          ctx.note_problem(ctx.base_offset + static_cast<std::uint64_t>(p - bytes));
+        }
+      }
+      i = static_cast<std::size_t>(p - bytes) / kWordBytes;
+    }
+    y_ = y;
+    y_valid_ = y_ < height_;
+    time_low_ = time_low;
+    t_us_ = last_t;
+    ctx.guard.set_last_t_us(std::max(ctx.guard.last_t_us(), last_t));
     ctx.output.out = out;
     return i * kWordBytes;
   }
 
  private:
+  static constexpr std::uint32_t kCommonTypes = 1u << 0x0 | 1u << 0x2 | 1u << 0x6;
+
+  /// Writes an event as two 64-bit stores (field by field would be four, and stores are what
+  /// limits this loop).
+  static void store_event(Event* out, std::int64_t t_us, std::uint32_t x, std::uint32_t y,
+                          std::uint32_t polarity) {
+    static_assert(std::endian::native == std::endian::little);
+    const std::uint64_t tail = std::uint64_t{x} | std::uint64_t{y} << 16 | std::uint64_t{polarity} << 32;
+    auto* bytes = reinterpret_cast<unsigned char*>(out);
+    std::memcpy(bytes, &t_us, sizeof t_us);
+    std::memcpy(bytes + 8, &tail, sizeof tail);
+  }
+
+  /// Every word type, one word at a time: the path before the first time word and for the
+  /// word types decode() does not handle inline.
+  Event* decode_rare(std::uint32_t w, Event* out, DecodeContext& ctx, std::size_t i) {
+    switch (w >> 12) {
+      case 0x0:  // EVT_ADDR_Y
+        y_ = w & 0x7FFu;
+        y_valid_ = y_ < height_;
+        break;
+      case 0x2: {  // EVT_ADDR_X: one event
+        const std::uint32_t x = w & 0x7FFu;
+        if (!have_time_) {
+          ++ctx.counters.events_before_time_base;
+        } else if (y_valid_ && x < width_) {
+          *out++ = Event{t_us_, static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y_),
+                         static_cast<std::uint8_t>((w >> 11) & 1u)};
+        } else {
+          ++ctx.counters.events_outside_sensor;
+          ctx.note_problem(ctx.base_offset + i * kWordBytes);
+        }
+        break;
+      }
+      case 0x3:  // VECT_BASE_X
+        base_x_ = w & 0x7FFu;
+        base_polarity_ = static_cast<std::uint8_t>((w >> 11) & 1u);
+        break;
+      case 0x4:  // VECT_12
+        out = emit_vector(w & 0xFFFu, 12, out, ctx);
+        break;
+      case 0x5:  // VECT_8
+        out = emit_vector(w & 0xFFu, 8, out, ctx);
+        break;
+      case 0x6:  // EVT_TIME_LOW
+        time_low_ = w & 0xFFFu;
+        if (have_time_) update_time(ctx, i);
+        break;
+      case 0x8:  // EVT_TIME_HIGH
+        on_time_high(w & 0xFFFu, ctx, i);
+        break;
+      case 0xA:  // EXT_TRIGGER
+        if (have_time_) {
+          ctx.output.triggers->push_back(Trigger{t_us_, static_cast<std::uint8_t>((w >> 8) & 0xFu),
+                                                 static_cast<std::uint8_t>(w & 1u)});
+        }
+        break;
+      case 0x7:  // CONTINUED_4
+      case 0x9:  // padding (seen on some cameras)
+      case 0xD:  // IMU
+      case 0xE:  // OTHERS (monitoring, ERC counts)
+      case 0xF:  // CONTINUED_12
+        break;
+      default:  // 0x1, 0xB, 0xC are reserved
+        ++ctx.counters.invalid_words;
+        ctx.note_problem(ctx.base_offset + i * kWordBytes);
+        break;
+    }
+    return out;
+  }
+
   Event* emit_vector(std::uint32_t mask, std::uint32_t width_bits, Event* out, DecodeContext& ctx) {
     const std::uint32_t base = base_x_;
     base_x_ += width_bits;
@@ -153,13 +277,19 @@ class Evt3Decoder {
   }
 
   void update_time(DecodeContext& ctx, std::size_t word) {
-    const std::int64_t raw = time_base_us_ + loops_ + (std::int64_t{time_high_} << 12) + time_low_;
-    t_us_ = ctx.guard.admit(raw, ctx.counters, ctx.file, ctx.base_offset + word * kWordBytes);
+    high_part_us_ = time_base_us_ + loops_ + (std::int64_t{time_high_} << 12);
+    t_us_ = ctx.guard.admit(high_part_us_ + time_low_, ctx.counters, ctx.file,
+                            ctx.base_offset + word * kWordBytes);
   }
+
+  /// One block of kBlockWords words through AVX-512 (evt3_simd.cpp); false, with nothing
+  /// changed, when the block holds anything it leaves to the scalar loop.
+  bool decode_block_simd(const std::uint8_t* words, DecodeContext& ctx);
 
   std::uint32_t width_;
   std::uint32_t height_;
   std::int64_t time_base_us_;
+  bool simd_;
   std::uint32_t y_{0};
   bool y_valid_{false};
   std::uint32_t base_x_{0};
@@ -167,6 +297,7 @@ class Evt3Decoder {
   std::uint32_t time_high_{0};
   std::uint32_t time_low_{0};
   std::int64_t loops_{0};
+  std::int64_t high_part_us_{0};  // time_base + loops + TIME_HIGH, µs
   bool have_time_{false};
   std::int64_t t_us_{0};
 };

@@ -68,6 +68,7 @@ class RosEventDecoder {
   RosEventType type_;
   RosSerialization serialization_;
   std::optional<SensorGeometry> forced_geometry_;
+  bool simd_;
   SensorGeometry limits_{65535, 65535};
   Encoding encoding_{Encoding::kEvt3};
   std::string encoding_name_;

@@ -71,6 +71,9 @@ struct ReaderOptions {
   std::optional<SensorGeometry> geometry{};
   /// Forces a format instead of detecting it.
   std::optional<FileFormat> format{};
+  /// Use vectorised decoders where the CPU has them (AVX-512 for EVT 3.0). The events are
+  /// the same either way; false is for comparison and debugging.
+  bool simd{true};
 };
 
 /// @brief A streaming reader. Formats implement it; batch granularity makes the virtual call

@@ -1,0 +1,136 @@
+// Reader throughput, events/s on one core, decoding from memory (no disk in the loop).
+// Inputs: the real recordings, and the real EVT 2.0 "sparklers" recording re-encoded by
+// evmocap's writers, so that every format carries the same events.
+
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <evmocap/io/event_reader.hpp>
+#include <evmocap/io/event_writer.hpp>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+
+namespace {
+
+using namespace evmocap;
+using namespace evmocap::io;
+
+std::vector<std::uint8_t> read_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::filesystem::path real(const std::string& name) { return std::filesystem::path(EVMOCAP_REAL_DATA_DIR) / name; }
+
+/// The bytes of `events` written in `format`.
+std::vector<std::uint8_t> encode(const EventRecording& recording, FileFormat format) {
+  const auto path = std::filesystem::temp_directory_path() / ("evmocap-bench-" + std::to_string(::getpid()) + "." + std::string(to_string(format)));
+  WriterOptions options;
+  options.geometry = recording.info.geometry;
+  const auto writer = open_event_writer(path, format, options);
+  writer->write_triggers(recording.triggers);
+  writer->write(recording.events);
+  writer->close();
+  std::vector<std::uint8_t> bytes = read_file(path);
+  std::filesystem::remove(path);
+  return bytes;
+}
+
+const EventRecording& sparklers() {
+  static const EventRecording recording = read_all_events(real("prophesee-gen3-sparklers.evt2.raw"));
+  return recording;
+}
+
+/// A worst case for EVT 3: every event on a new row at a new time, so no vector words.
+const EventRecording& scattered() {
+  static const EventRecording recording = [] {
+    EventRecording r;
+    r.info.geometry = SensorGeometry{1280, 720};
+    std::uint32_t state = 1;
+    std::int64_t t = 0;
+    for (int i = 0; i < 2'000'000; ++i) {
+      state = state * 1664525u + 1013904223u;
+      t += (state >> 30) & 1u;
+      r.events.push_back(Event{t, static_cast<std::uint16_t>((state >> 8) % 1280),
+                               static_cast<std::uint16_t>((state >> 19) % 720), static_cast<std::uint8_t>(state & 1u)});
+    }
+    return r;
+  }();
+  return recording;
+}
+
+const std::vector<std::uint8_t>& input(const std::string& name) {
+  static std::map<std::string, std::vector<std::uint8_t>> cache;
+  auto it = cache.find(name);
+  if (it != cache.end()) return it->second;
+  std::vector<std::uint8_t> bytes;
+  if (name == "sparklers.evt3") bytes = encode(sparklers(), FileFormat::kEvt3);
+  else if (name == "sparklers.aedat4") bytes = encode(sparklers(), FileFormat::kAedat4);
+  else if (name == "sparklers.txt") bytes = encode(sparklers(), FileFormat::kText);
+  else if (name == "sparklers.dat") bytes = encode(sparklers(), FileFormat::kDat);
+  else if (name == "scattered.evt3") bytes = encode(scattered(), FileFormat::kEvt3);
+  else if (name == "scattered.evt2") bytes = encode(scattered(), FileFormat::kEvt2);
+  else bytes = read_file(real(name));
+  return cache.emplace(name, std::move(bytes)).first->second;
+}
+
+void decode(benchmark::State& state, const std::string& name, FileFormat format) {
+  const std::vector<std::uint8_t>& bytes = input(name);
+  ReaderOptions options;
+  options.format = format;
+  std::uint64_t events = 0;
+  for (auto _ : state) {
+    auto reader = open_event_reader(ByteReader::from_memory(bytes, name), options);
+    std::uint64_t n = 0;
+    while (const auto batch = reader->next()) {
+      n += batch->events.size();
+      benchmark::DoNotOptimize(batch->events.data());
+    }
+    events += n;
+    benchmark::DoNotOptimize(n);
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(events));
+  state.SetBytesProcessed(static_cast<std::int64_t>(bytes.size() * static_cast<std::size_t>(state.iterations())));
+  state.counters["events_per_file"] = static_cast<double>(events) / static_cast<double>(state.iterations());
+}
+
+void BM_Evt3_Decode_Sparklers(benchmark::State& s) { decode(s, "sparklers.evt3", FileFormat::kEvt3); }
+void BM_Evt3_Decode_Scattered(benchmark::State& s) { decode(s, "scattered.evt3", FileFormat::kEvt3); }
+void BM_Evt2_Decode_SparklersReal(benchmark::State& s) { decode(s, "prophesee-gen3-sparklers.evt2.raw", FileFormat::kEvt2); }
+void BM_Evt2_Decode_Scattered(benchmark::State& s) { decode(s, "scattered.evt2", FileFormat::kEvt2); }
+void BM_Aedat4Lz4_Decode_Sparklers(benchmark::State& s) { decode(s, "sparklers.aedat4", FileFormat::kAedat4); }
+void BM_Aedat4Lz4_Decode_Davis346Real(benchmark::State& s) { decode(s, "davis346-multistream.aedat4", FileFormat::kAedat4); }
+void BM_Text_Decode_Sparklers(benchmark::State& s) { decode(s, "sparklers.txt", FileFormat::kText); }
+void BM_Dat_Decode_Sparklers(benchmark::State& s) { decode(s, "sparklers.dat", FileFormat::kDat); }
+void BM_Rosbag1Evt3_Decode_Real(benchmark::State& s) { decode(s, "ros1-eventpacket-evt3.bag", FileFormat::kRosbag1); }
+void BM_McapLibcaerCmp_Decode_Real(benchmark::State& s) { decode(s, "ros2-eventpacket-libcaer.mcap", FileFormat::kRosbag2Mcap); }
+
+BENCHMARK(BM_Evt3_Decode_Sparklers)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Evt3_Decode_Scattered)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Evt2_Decode_SparklersReal)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Evt2_Decode_Scattered)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Aedat4Lz4_Decode_Sparklers)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Aedat4Lz4_Decode_Davis346Real)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Text_Decode_Sparklers)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dat_Decode_Sparklers)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Rosbag1Evt3_Decode_Real)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_McapLibcaerCmp_Decode_Real)->Unit(benchmark::kMillisecond);
+
+// Writers, for scale.
+void encode_bench(benchmark::State& state, FileFormat format) {
+  const EventRecording& recording = sparklers();
+  for (auto _ : state) benchmark::DoNotOptimize(encode(recording, format).size());
+  state.SetItemsProcessed(static_cast<std::int64_t>(recording.events.size() * static_cast<std::size_t>(state.iterations())));
+}
+void BM_Evt3_Encode_Sparklers(benchmark::State& s) { encode_bench(s, FileFormat::kEvt3); }
+void BM_Aedat4Lz4_Encode_Sparklers(benchmark::State& s) { encode_bench(s, FileFormat::kAedat4); }
+void BM_Text_Encode_Sparklers(benchmark::State& s) { encode_bench(s, FileFormat::kText); }
+BENCHMARK(BM_Evt3_Encode_Sparklers)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Aedat4Lz4_Encode_Sparklers)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Text_Encode_Sparklers)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
