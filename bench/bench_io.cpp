@@ -9,6 +9,7 @@
 #include <evmocap/io/event_writer.hpp>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <map>
 #include <string>
 
@@ -61,6 +62,35 @@ const EventRecording& scattered() {
   return recording;
 }
 
+/// A high-rate scene, as a 1280x720 sensor sees fast motion: vertical edges sweeping across the
+/// image, each firing a run of neighbouring pixels on a row at once (what EVT 3.0's vector words
+/// are for).
+const EventRecording& moving_edges() {
+  static const EventRecording recording = [] {
+    EventRecording r;
+    r.info.geometry = SensorGeometry{1280, 720};
+    std::uint32_t state = 7;
+    for (std::int64_t t = 0; r.events.size() < 3'000'000; ++t) {
+      for (int edge = 0; edge < 4; ++edge) {
+        const int x0 = static_cast<int>((t * 3 + edge * 320) % 1240);
+        for (int k = 0; k < 6; ++k) {
+          state = state * 1664525u + 1013904223u;
+          const auto y = static_cast<std::uint16_t>((state >> 8) % 720);
+          const int length = 8 + static_cast<int>((state >> 20) % 24);
+          for (int x = x0; x < x0 + length && x < 1280; ++x) {
+            r.events.push_back(Event{t, static_cast<std::uint16_t>(x), y, static_cast<std::uint8_t>(edge & 1)});
+          }
+        }
+      }
+    }
+    std::stable_sort(r.events.begin(), r.events.end(), [](const Event& a, const Event& b) {
+      return a.t_us != b.t_us ? a.t_us < b.t_us : a.y < b.y;
+    });
+    return r;
+  }();
+  return recording;
+}
+
 const std::vector<std::uint8_t>& input(const std::string& name) {
   static std::map<std::string, std::vector<std::uint8_t>> cache;
   auto it = cache.find(name);
@@ -72,14 +102,17 @@ const std::vector<std::uint8_t>& input(const std::string& name) {
   else if (name == "sparklers.dat") bytes = encode(sparklers(), FileFormat::kDat);
   else if (name == "scattered.evt3") bytes = encode(scattered(), FileFormat::kEvt3);
   else if (name == "scattered.evt2") bytes = encode(scattered(), FileFormat::kEvt2);
+  else if (name == "edges.evt3") bytes = encode(moving_edges(), FileFormat::kEvt3);
+  else if (name == "camera.evt3") bytes = encode(read_all_events(real("ros1-eventpacket-evt3.bag")), FileFormat::kEvt3);
   else bytes = read_file(real(name));
   return cache.emplace(name, std::move(bytes)).first->second;
 }
 
-void decode(benchmark::State& state, const std::string& name, FileFormat format) {
+void decode(benchmark::State& state, const std::string& name, FileFormat format, bool simd = true) {
   const std::vector<std::uint8_t>& bytes = input(name);
   ReaderOptions options;
   options.format = format;
+  options.simd = simd;
   std::uint64_t events = 0;
   for (auto _ : state) {
     auto reader = open_event_reader(ByteReader::from_memory(bytes, name), options);
@@ -98,6 +131,9 @@ void decode(benchmark::State& state, const std::string& name, FileFormat format)
 
 void BM_Evt3_Decode_Sparklers(benchmark::State& s) { decode(s, "sparklers.evt3", FileFormat::kEvt3); }
 void BM_Evt3_Decode_Scattered(benchmark::State& s) { decode(s, "scattered.evt3", FileFormat::kEvt3); }
+void BM_Evt3_Decode_MovingEdges(benchmark::State& s) { decode(s, "edges.evt3", FileFormat::kEvt3); }
+void BM_Evt3_Decode_CameraEvents(benchmark::State& s) { decode(s, "camera.evt3", FileFormat::kEvt3); }
+void BM_Evt3_Decode_SparklersScalar(benchmark::State& s) { decode(s, "sparklers.evt3", FileFormat::kEvt3, false); }
 void BM_Evt2_Decode_SparklersReal(benchmark::State& s) { decode(s, "prophesee-gen3-sparklers.evt2.raw", FileFormat::kEvt2); }
 void BM_Evt2_Decode_Scattered(benchmark::State& s) { decode(s, "scattered.evt2", FileFormat::kEvt2); }
 void BM_Aedat4Lz4_Decode_Sparklers(benchmark::State& s) { decode(s, "sparklers.aedat4", FileFormat::kAedat4); }
@@ -109,6 +145,9 @@ void BM_McapLibcaerCmp_Decode_Real(benchmark::State& s) { decode(s, "ros2-eventp
 
 BENCHMARK(BM_Evt3_Decode_Sparklers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt3_Decode_Scattered)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Evt3_Decode_MovingEdges)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Evt3_Decode_CameraEvents)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Evt3_Decode_SparklersScalar)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt2_Decode_SparklersReal)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt2_Decode_Scattered)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Aedat4Lz4_Decode_Sparklers)->Unit(benchmark::kMillisecond);

@@ -140,26 +140,6 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
   _mm512_store_si512(t24 + 16, t24_hi);
   _mm512_store_si512(ys, y);
 
-  // Vector words may still reach past the sensor's last column: check them before emitting.
-  std::uint32_t bx = base_x_;
-  {
-    std::uint32_t lanes = kvect;
-    while (lanes != 0) {
-      const auto i = static_cast<std::uint32_t>(std::countr_zero(lanes));
-      lanes &= lanes - 1;
-      const std::uint32_t w = load_le16(words + 2 * i);
-      const std::uint32_t kind = w >> 12;
-      if (kind == 0x3) {
-        bx = w & 0x7FFu;
-        continue;
-      }
-      const std::uint32_t span = kind == 0x4 ? 12 : 8;
-      const std::uint32_t bits = w & ((1u << span) - 1u);
-      if (bx + span > width_ && (bx >= width_ || (bits >> (width_ - bx)) != 0)) return false;
-      bx += span;
-    }
-  }
-
   // Emit, in word order, groups of 8 lanes.
   const __m512i p16 = _mm512_and_si512(_mm512_srli_epi16(v, 11), one);
   const __m512i pair_lo = _mm512_set_epi16(47, 15, 46, 14, 45, 13, 44, 12, 43, 11, 42, 10, 41, 9, 40, 8,
@@ -174,8 +154,10 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
   const __m512i base64 = _mm512_set1_epi64(base);
   const __m512i events_0123 = _mm512_set_epi64(11, 3, 10, 2, 9, 1, 8, 0);
   const __m512i events_4567 = _mm512_set_epi64(15, 7, 14, 6, 13, 5, 12, 4);
+  // Nothing is committed until the block is done: events written past ctx.output.out by a
+  // block that is then declined are scratch, overwritten by the scalar loop.
   Event* out = ctx.output.out;
-  bx = base_x_;
+  std::uint32_t bx = base_x_;
   std::uint32_t bp = base_polarity_;
   for (std::uint32_t g = 0; g < 4; ++g) {
     const std::uint32_t half = g >> 1;
@@ -214,6 +196,9 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
       } else {
         const std::uint32_t span = kind == 0x4 ? 12 : 8;
         std::uint32_t bits = w & ((1u << span) - 1u);
+        if (bx + span > width_ && (bx >= width_ || (bits >> (width_ - bx)) != 0)) {
+          return false;  // pixels past the last column: the scalar loop counts them
+        }
         const std::uint64_t tail = std::uint64_t{ys[i]} << 16 | std::uint64_t{bp} << 32;
         while (bits != 0) {
           store_pair(out++, t, tail | (bx + static_cast<std::uint32_t>(std::countr_zero(bits))));

@@ -107,6 +107,33 @@ class Evt3Decoder {
       for (; p < chunk_end; p += kWordBytes) {
         const std::uint32_t w = load_le16(p);
         const std::uint32_t type = w >> 12;
+        if (type - 0x3u < 3u && have_time_ && y < height) {
+          // Vector words (the common case of dense streams): decoded in place.
+          if (type == 0x3) {
+            base_x_ = w & 0x7FFu;
+            base_polarity_ = static_cast<std::uint8_t>((w >> 11) & 1u);
+            continue;
+          }
+          const std::uint32_t span = type == 0x4 ? 12 : 8;
+          std::uint32_t bits = w & ((1u << span) - 1u);
+          const std::uint32_t base = base_x_;
+          base_x_ = base + span;
+          if (base + span > width) [[unlikely]] {
+            const std::uint32_t fits = base >= width ? 0u : width - base;
+            const std::uint32_t beyond = fits >= 32 ? 0u : bits >> fits;
+            if (beyond != 0) {
+              ctx.counters.events_outside_sensor += static_cast<unsigned>(std::popcount(beyond));
+              ctx.note_problem(ctx.base_offset + static_cast<std::uint64_t>(p - bytes));
+            }
+            bits &= fits >= 32 ? ~0u : (1u << fits) - 1u;
+          }
+          while (bits != 0) {
+            store_event(out++, last_t, base + static_cast<std::uint32_t>(std::countr_zero(bits)), y,
+                        base_polarity_);
+            bits &= bits - 1;
+          }
+          continue;
+        }
         if (((kCommonTypes >> type) & 1u) == 0) [[unlikely]] {
           y_ = y;
           y_valid_ = y < height;
