@@ -6,6 +6,9 @@
 #include <aedat4_ioheader_generated.h>
 #include <aedat4_triggers_generated.h>
 
+#include <bit>
+#include <cstddef>
+#include <cstring>
 #include <evmocap/core/error.hpp>
 #include <evmocap/io/bytes.hpp>
 #include <map>
@@ -127,6 +130,11 @@ class Aedat4Reader final : public ReaderBase {
     const std::string xml = io->info_node() ? io->info_node()->str() : std::string();
     streams_ = parse_info_node(xml, bytes_, header_offset);
     info_.header.emplace_back("compression", fb::EnumNameCompressionType(compression_));
+    if (compression_ == fb::CompressionType::Lz4 || compression_ == fb::CompressionType::Lz4High) {
+      decompressor_.emplace(Decompressor::Codec::kLz4Frame);
+    } else if (compression_ == fb::CompressionType::Zstd || compression_ == fb::CompressionType::ZstdHigh) {
+      decompressor_.emplace(Decompressor::Codec::kZstd);
+    }
     for (const auto& [id, stream] : streams_) {
       info_.header.emplace_back("stream " + std::to_string(id), stream.type + " " + stream.source);
       if (stream.type == "EVTS" && events_stream_ < 0) {
@@ -202,32 +210,41 @@ class Aedat4Reader final : public ReaderBase {
   }
 
   std::span<const std::uint8_t> decompress(std::uint64_t at) {
+    if (!decompressor_) return packet_;
     try {
-      switch (compression_) {
-        case fb::CompressionType::None:
-          return packet_;
-        case fb::CompressionType::Lz4:
-        case fb::CompressionType::Lz4High:
-          decompress_lz4_frame(packet_, decompressed_, 0, kMaxDecompressedBytes);
-          return decompressed_;
-        case fb::CompressionType::Zstd:
-        case fb::CompressionType::ZstdHigh:
-          decompress_zstd(packet_, decompressed_, 0, kMaxDecompressedBytes);
-          return decompressed_;
-      }
+      return decompressor_->decompress(packet_, 0, kMaxDecompressedBytes);
     } catch (const DecompressionFailure& failure) {
       bytes_.fail("AEDAT 4 packet: " + failure.what, at);
     }
-    bytes_.fail("unknown AEDAT 4 compression", at);
   }
 
   void copy_pending(DecodeOutput& output) {
-    // Element layout (16 bytes, little-endian): i64 t, i16 x, i16 y, u8 on, 3 padding bytes.
-    static_assert(sizeof(fb::Event) == 16);
+    // Element layout (16 bytes, little-endian): i64 t, i16 x, i16 y, u8 on, 3 padding bytes:
+    // the layout of evmocap::Event. A run of elements that are in time order, on the sensor and
+    // with on in {0, 1} is copied as it is; anything else goes event by event.
+    static_assert(sizeof(fb::Event) == sizeof(Event) && offsetof(Event, polarity) == 12);
+    static_assert(std::endian::native == std::endian::little);
     const std::size_t n = std::min<std::size_t>(output.room(), pending_count_ - pending_index_);
+    const std::uint8_t* elements = pending_ + pending_index_ * sizeof(Event);
+    std::int64_t last = guard_.last_t_us();
+    std::uint32_t clean = 1;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint8_t* e = elements + i * sizeof(Event);
+      const auto t = static_cast<std::int64_t>(load_le64(e));
+      clean &= static_cast<std::uint32_t>(t >= last) & static_cast<std::uint32_t>(load_le16(e + 8) < limits_.width) &
+               static_cast<std::uint32_t>(load_le16(e + 10) < limits_.height) & static_cast<std::uint32_t>(e[12] <= 1);
+      last = t;
+    }
+    if (clean != 0) {
+      std::memcpy(output.out, elements, n * sizeof(Event));
+      output.out += n;
+      if (n > 0) guard_.set_last_t_us(last);
+      pending_index_ += n;
+      return;
+    }
     Event* out = output.out;
-    for (std::size_t i = pending_index_; i < pending_index_ + n; ++i) {
-      const std::uint8_t* e = pending_ + i * sizeof(fb::Event);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint8_t* e = elements + i * sizeof(Event);
       const auto t = static_cast<std::int64_t>(load_le64(e));
       const std::uint32_t x = load_le16(e + 8), y = load_le16(e + 10);  // negative int16 → >= 32768
       if (!limits_.contains(x, y)) {
@@ -249,7 +266,7 @@ class Aedat4Reader final : public ReaderBase {
   std::int32_t events_stream_{-1};
   SensorGeometry limits_{};
   std::vector<std::uint8_t> packet_;
-  std::vector<std::uint8_t> decompressed_;
+  std::optional<Decompressor> decompressor_;
   const std::uint8_t* pending_{nullptr};  // elements of the current event packet
   std::size_t pending_count_{0};
   std::size_t pending_index_{0};

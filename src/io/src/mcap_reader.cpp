@@ -81,7 +81,7 @@ class McapReader final : public RosReaderBase {
   bool next_message(RosMessage& message) override {
     while (true) {
       if (chunk_position_ < chunk_.size()) {
-        const std::span<const std::uint8_t> rest = std::span<const std::uint8_t>(chunk_).subspan(chunk_position_);
+        const std::span<const std::uint8_t> rest = chunk_.subspan(chunk_position_);
         if (rest.size() < 9) bytes_.fail("MCAP: truncated record in chunk", chunk_offset_);
         const std::uint8_t opcode = rest[0];
         const std::uint64_t length = load_le64(rest.data() + 1);
@@ -109,8 +109,9 @@ class McapReader final : public RosReaderBase {
         bytes_.skip(length, "MCAP record");
         continue;
       }
-      record_.resize(static_cast<std::size_t>(length));
-      bytes_.read_exact(record_.data(), record_.size(), "MCAP record");
+      std::vector<std::uint8_t>& target = opcode == kChunk ? chunk_record_ : record_;
+      target.resize(static_cast<std::size_t>(length));
+      bytes_.read_exact(target.data(), target.size(), "MCAP record");
       if (opcode == kChunk) {
         load_chunk(at);
         continue;
@@ -120,7 +121,7 @@ class McapReader final : public RosReaderBase {
   }
 
   void load_chunk(std::uint64_t at) {
-    RecordCursor cursor(record_, bytes_, at);
+    RecordCursor cursor(chunk_record_, bytes_, at);
     cursor.number<std::uint64_t>();  // message start time
     cursor.number<std::uint64_t>();  // message end time
     const auto uncompressed_size = cursor.number<std::uint64_t>();
@@ -131,20 +132,22 @@ class McapReader final : public RosReaderBase {
     if (uncompressed_size > kMaxRecordBytes) cursor.fail("chunk too large");
     chunk_offset_ = at;
     chunk_position_ = 0;
-    try {
-      if (compression.empty()) {
-        chunk_.assign(records.begin(), records.end());
-      } else if (compression == "zstd") {
-        decompress_zstd(records, chunk_, static_cast<std::size_t>(uncompressed_size),
-                        static_cast<std::size_t>(uncompressed_size));
-      } else if (compression == "lz4") {
-        decompress_lz4_frame(records, chunk_, static_cast<std::size_t>(uncompressed_size),
-                             static_cast<std::size_t>(uncompressed_size));
-      } else {
+    if (compression.empty()) {
+      chunk_ = records;  // a view into record_, which stays until the next chunk
+    } else {
+      if (compression != "zstd" && compression != "lz4") {
         cursor.fail("unsupported chunk compression '" + compression + "'");
       }
-    } catch (const DecompressionFailure& failure) {
-      cursor.fail("chunk: " + failure.what);
+      std::optional<Decompressor>& decompressor = compression == "zstd" ? zstd_ : lz4_;
+      try {
+        if (!decompressor) {
+          decompressor.emplace(compression == "zstd" ? Decompressor::Codec::kZstd : Decompressor::Codec::kLz4Frame);
+        }
+        chunk_ = decompressor->decompress(records, static_cast<std::size_t>(uncompressed_size),
+                                          static_cast<std::size_t>(uncompressed_size));
+      } catch (const DecompressionFailure& failure) {
+        cursor.fail("chunk: " + failure.what);
+      }
     }
     if (chunk_.size() != uncompressed_size) cursor.fail("chunk decompresses to the wrong size");
   }
@@ -186,7 +189,10 @@ class McapReader final : public RosReaderBase {
   }
 
   std::vector<std::uint8_t> record_;
-  std::vector<std::uint8_t> chunk_;
+  std::vector<std::uint8_t> chunk_record_;  // the chunk as stored
+  std::span<const std::uint8_t> chunk_;     // its records: chunk_record_ or a decompressor's buffer
+  std::optional<Decompressor> zstd_;
+  std::optional<Decompressor> lz4_;
   std::size_t chunk_position_{0};
   std::uint64_t chunk_offset_{0};
   std::map<std::uint16_t, std::string> schemas_;

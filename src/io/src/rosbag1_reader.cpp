@@ -87,9 +87,9 @@ class Rosbag1Reader final : public RosReaderBase {
       if (*op == kOpChunk) {
         load_chunk(header, data_length, at);
       } else if (*op == kOpConnection || *op == kOpMessageData) {
-        record_data_.resize(data_length);
-        bytes_.read_exact(record_data_.data(), record_data_.size(), "bag record data");
-        if (handle_record(*op, header, record_data_, at, message)) return true;
+        message_data_.resize(data_length);
+        bytes_.read_exact(message_data_.data(), message_data_.size(), "bag record data");
+        if (handle_record(*op, header, message_data_, at, message)) return true;
       } else {
         bytes_.skip(data_length, "bag record data");
       }
@@ -116,21 +116,21 @@ class Rosbag1Reader final : public RosReaderBase {
     if (!size || *size > kMaxDataBytes) bytes_.fail("bag chunk without a valid size", at);
     chunk_offset_ = at;
     chunk_position_ = 0;
-    if (compression == "none") {
-      chunk_.resize(data_length);
-      bytes_.read_exact(chunk_.data(), chunk_.size(), "bag chunk");
-      return;
-    }
     record_data_.resize(data_length);
     bytes_.read_exact(record_data_.data(), record_data_.size(), "bag chunk");
+    if (compression == "none") {
+      chunk_ = record_data_;
+      return;
+    }
+    std::optional<Decompressor>& decompressor = compression == "lz4" ? lz4_ : bzip2_;
+    if (compression != "lz4" && compression != "bz2") {
+      bytes_.fail("unsupported bag chunk compression '" + compression + "'", at);
+    }
     try {
-      if (compression == "lz4") {
-        decompress_lz4_frame(record_data_, chunk_, *size, *size);
-      } else if (compression == "bz2") {
-        decompress_bzip2(record_data_, chunk_, *size, *size);
-      } else {
-        bytes_.fail("unsupported bag chunk compression '" + compression + "'", at);
+      if (!decompressor) {
+        decompressor.emplace(compression == "lz4" ? Decompressor::Codec::kLz4Frame : Decompressor::Codec::kBzip2);
       }
+      chunk_ = decompressor->decompress(record_data_, *size, *size);
     } catch (const DecompressionFailure& failure) {
       bytes_.fail("bag chunk: " + failure.what, at);
     }
@@ -142,7 +142,7 @@ class Rosbag1Reader final : public RosReaderBase {
     const auto chunk_fail = [&](const std::string& what) -> void {
       bytes_.fail("in bag chunk: " + what, chunk_offset_);
     };
-    const std::span<const std::uint8_t> rest = std::span<const std::uint8_t>(chunk_).subspan(chunk_position_);
+    const std::span<const std::uint8_t> rest = chunk_.subspan(chunk_position_);
     if (rest.size() < 4) chunk_fail("truncated record");
     const std::uint32_t header_length = load_le32(rest.data());
     if (header_length > rest.size() - 4 || rest.size() - 4 - header_length < 4) chunk_fail("truncated record header");
@@ -174,8 +174,11 @@ class Rosbag1Reader final : public RosReaderBase {
   }
 
   std::vector<std::uint8_t> record_header_;
-  std::vector<std::uint8_t> record_data_;
-  std::vector<std::uint8_t> chunk_;
+  std::vector<std::uint8_t> record_data_;   // a chunk as stored
+  std::vector<std::uint8_t> message_data_;  // a record outside chunks
+  std::span<const std::uint8_t> chunk_;  // record_data_ or a decompressor's buffer
+  std::optional<Decompressor> lz4_;
+  std::optional<Decompressor> bzip2_;
   std::size_t chunk_position_{0};
   std::uint64_t chunk_offset_{0};
   std::optional<std::uint32_t> selected_conn_;

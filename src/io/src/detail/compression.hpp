@@ -1,11 +1,12 @@
 #pragma once
 
-// Internal: whole-frame decompression (LZ4 frame, ZSTD frame, bzip2 stream) and LZ4 frame
-// compression, with a bound on the decompressed size so that a corrupt or hostile length can
-// neither exhaust memory nor hang.
+// Internal: decompression of LZ4 frames, ZSTD frames and bzip2 streams into a reusable buffer,
+// with a bound on the decompressed size so that a corrupt or hostile length can neither exhaust
+// memory nor hang; and LZ4 frame compression for the writers.
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -17,18 +18,38 @@ struct DecompressionFailure {
   std::string what;
 };
 
-/// Decompresses one LZ4 frame (or several concatenated) into `out` (replaced).
-/// @param expected_size the decompressed size if the container states it, else 0.
-void decompress_lz4_frame(std::span<const std::uint8_t> in, std::vector<std::uint8_t>& out,
-                          std::size_t expected_size, std::size_t max_size);
-/// Decompresses ZSTD frame(s) into `out` (replaced).
-void decompress_zstd(std::span<const std::uint8_t> in, std::vector<std::uint8_t>& out,
-                     std::size_t expected_size, std::size_t max_size);
-/// Decompresses a bzip2 stream into `out` (replaced).
-void decompress_bzip2(std::span<const std::uint8_t> in, std::vector<std::uint8_t>& out,
-                      std::size_t expected_size, std::size_t max_size);
+/// Decompresses whole frames into a buffer that is kept between calls: no allocation and no
+/// zeroing once it has grown to the largest packet.
+class Decompressor {
+ public:
+  enum class Codec { kLz4Frame, kZstd, kBzip2 };
 
-/// Compresses `in` into one LZ4 frame (appended to `out`).
+  explicit Decompressor(Codec codec);
+  ~Decompressor();
+  Decompressor(const Decompressor&) = delete;
+  Decompressor& operator=(const Decompressor&) = delete;
+
+  /// Decompresses `in` (one or more concatenated frames).
+  /// @param expected_size the size the container states, or 0.
+  /// @return the decompressed bytes, valid until the next call.
+  /// @throws DecompressionFailure on corrupt or truncated input, or output beyond max_size.
+  std::span<const std::uint8_t> decompress(std::span<const std::uint8_t> in, std::size_t expected_size,
+                                           std::size_t max_size);
+
+ private:
+  void reserve(std::size_t size, std::size_t max_size);
+  std::size_t lz4(std::span<const std::uint8_t> in, std::size_t max_size);
+  std::size_t zstd(std::span<const std::uint8_t> in, std::size_t max_size);
+  std::size_t bzip2(std::span<const std::uint8_t> in, std::size_t max_size);
+
+  Codec codec_;
+  struct Contexts;
+  std::unique_ptr<Contexts> contexts_;
+  std::vector<std::uint8_t> buffer_;
+};
+
+/// Compresses `in` into one LZ4 frame (appended to `out`), with independent 64 KiB blocks and the
+/// content size in the frame header.
 void compress_lz4_frame(std::span<const std::uint8_t> in, std::vector<std::uint8_t>& out,
                         bool high_compression);
 
