@@ -27,7 +27,7 @@ namespace fb = evmocap::io::aedat4;
 
 constexpr std::string_view kMagic = "#!AER-DAT4.0\r\n";
 constexpr std::uint32_t kMaxHeaderBytes = 16u << 20;
-constexpr std::size_t kMaxPacketBytes = 256u << 20;
+constexpr std::size_t kMaxPacketBytes = 64u << 20;  // the largest window a ByteReader keeps
 constexpr std::size_t kMaxDecompressedBytes = 1024u << 20;
 
 struct StreamDescription {
@@ -166,9 +166,12 @@ class Aedat4Reader final : public ReaderBase {
       bytes_.skip(static_cast<std::uint64_t>(size), "AEDAT 4 packet");
       return;
     }
-    packet_.resize(static_cast<std::size_t>(size));
-    bytes_.read_exact(packet_.data(), packet_.size(), "AEDAT 4 packet");
-    const std::span<const std::uint8_t> content = decompress(at);
+    // Decompressed straight from the reader's window (no copy when reading from memory). An
+    // uncompressed packet is copied, because its events stay pending after the window moves.
+    const std::span<const std::uint8_t> stored = bytes_.peek(static_cast<std::size_t>(size));
+    if (stored.size() < static_cast<std::size_t>(size)) bytes_.fail("truncated AEDAT 4 packet", at);
+    const std::span<const std::uint8_t> content = decompress(stored, at);
+    bytes_.consume(stored.size());
     if (content.size() < 8) bytes_.fail("AEDAT 4 packet too short", at);
     const std::uint32_t prefixed = load_le32(content.data());
     if (prefixed > content.size() - 4) bytes_.fail("AEDAT 4 packet size prefix exceeds the packet", at);
@@ -209,10 +212,13 @@ class Aedat4Reader final : public ReaderBase {
     }
   }
 
-  std::span<const std::uint8_t> decompress(std::uint64_t at) {
-    if (!decompressor_) return packet_;
+  std::span<const std::uint8_t> decompress(std::span<const std::uint8_t> stored, std::uint64_t at) {
+    if (!decompressor_) {
+      packet_.assign(stored.begin(), stored.end());
+      return packet_;
+    }
     try {
-      return decompressor_->decompress(packet_, 0, kMaxDecompressedBytes);
+      return decompressor_->decompress(stored, 0, kMaxDecompressedBytes);
     } catch (const DecompressionFailure& failure) {
       bytes_.fail("AEDAT 4 packet: " + failure.what, at);
     }
