@@ -5,11 +5,11 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <evmocap/io/event_reader.hpp>
 #include <evmocap/io/event_writer.hpp>
 #include <filesystem>
 #include <fstream>
-#include <algorithm>
 #include <map>
 #include <string>
 
@@ -23,11 +23,15 @@ std::vector<std::uint8_t> read_file(const std::filesystem::path& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-std::filesystem::path real(const std::string& name) { return std::filesystem::path(EVMOCAP_REAL_DATA_DIR) / name; }
+std::filesystem::path real(const std::string& name) {
+  return std::filesystem::path(EVMOCAP_REAL_DATA_DIR) / name;
+}
 
 /// The bytes of `events` written in `format`.
 std::vector<std::uint8_t> encode(const EventRecording& recording, FileFormat format) {
-  const auto path = std::filesystem::temp_directory_path() / ("evmocap-bench-" + std::to_string(::getpid()) + "." + std::string(to_string(format)));
+  const auto path =
+      std::filesystem::temp_directory_path() /
+      ("evmocap-bench-" + std::to_string(::getpid()) + "." + std::string(to_string(format)));
   WriterOptions options;
   options.geometry = recording.info.geometry;
   const auto writer = open_event_writer(path, format, options);
@@ -40,7 +44,8 @@ std::vector<std::uint8_t> encode(const EventRecording& recording, FileFormat for
 }
 
 const EventRecording& sparklers() {
-  static const EventRecording recording = read_all_events(real("prophesee-gen3-sparklers.evt2.raw"));
+  static const EventRecording recording =
+      read_all_events(real("prophesee-gen3-sparklers.evt2.raw"));
   return recording;
 }
 
@@ -55,7 +60,8 @@ const EventRecording& scattered() {
       state = state * 1664525u + 1013904223u;
       t += (state >> 30) & 1u;
       r.events.push_back(Event{t, static_cast<std::uint16_t>((state >> 8) % 1280),
-                               static_cast<std::uint16_t>((state >> 19) % 720), static_cast<std::uint8_t>(state & 1u)});
+                               static_cast<std::uint16_t>((state >> 19) % 720),
+                               static_cast<std::uint8_t>(state & 1u)});
     }
     return r;
   }();
@@ -78,7 +84,8 @@ const EventRecording& moving_edges() {
           const auto y = static_cast<std::uint16_t>((state >> 8) % 720);
           const int length = 8 + static_cast<int>((state >> 20) % 24);
           for (int x = x0; x < x0 + length && x < 1280; ++x) {
-            r.events.push_back(Event{t, static_cast<std::uint16_t>(x), y, static_cast<std::uint8_t>(edge & 1)});
+            r.events.push_back(
+                Event{t, static_cast<std::uint16_t>(x), y, static_cast<std::uint8_t>(edge & 1)});
           }
         }
       }
@@ -96,15 +103,24 @@ const std::vector<std::uint8_t>& input(const std::string& name) {
   auto it = cache.find(name);
   if (it != cache.end()) return it->second;
   std::vector<std::uint8_t> bytes;
-  if (name == "sparklers.evt3") bytes = encode(sparklers(), FileFormat::kEvt3);
-  else if (name == "sparklers.aedat4") bytes = encode(sparklers(), FileFormat::kAedat4);
-  else if (name == "sparklers.txt") bytes = encode(sparklers(), FileFormat::kText);
-  else if (name == "sparklers.dat") bytes = encode(sparklers(), FileFormat::kDat);
-  else if (name == "scattered.evt3") bytes = encode(scattered(), FileFormat::kEvt3);
-  else if (name == "scattered.evt2") bytes = encode(scattered(), FileFormat::kEvt2);
-  else if (name == "edges.evt3") bytes = encode(moving_edges(), FileFormat::kEvt3);
-  else if (name == "camera.evt3") bytes = encode(read_all_events(real("ros1-eventpacket-evt3.bag")), FileFormat::kEvt3);
-  else bytes = read_file(real(name));
+  if (name == "sparklers.evt3")
+    bytes = encode(sparklers(), FileFormat::kEvt3);
+  else if (name == "sparklers.aedat4")
+    bytes = encode(sparklers(), FileFormat::kAedat4);
+  else if (name == "sparklers.txt")
+    bytes = encode(sparklers(), FileFormat::kText);
+  else if (name == "sparklers.dat")
+    bytes = encode(sparklers(), FileFormat::kDat);
+  else if (name == "scattered.evt3")
+    bytes = encode(scattered(), FileFormat::kEvt3);
+  else if (name == "scattered.evt2")
+    bytes = encode(scattered(), FileFormat::kEvt2);
+  else if (name == "edges.evt3")
+    bytes = encode(moving_edges(), FileFormat::kEvt3);
+  else if (name == "camera.evt3")
+    bytes = encode(read_all_events(real("ros1-eventpacket-evt3.bag")), FileFormat::kEvt3);
+  else
+    bytes = read_file(real(name));
   return cache.emplace(name, std::move(bytes)).first->second;
 }
 
@@ -125,23 +141,51 @@ void decode(benchmark::State& state, const std::string& name, FileFormat format,
     benchmark::DoNotOptimize(n);
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(events));
-  state.SetBytesProcessed(static_cast<std::int64_t>(bytes.size() * static_cast<std::size_t>(state.iterations())));
-  state.counters["events_per_file"] = static_cast<double>(events) / static_cast<double>(state.iterations());
+  state.SetBytesProcessed(
+      static_cast<std::int64_t>(bytes.size() * static_cast<std::size_t>(state.iterations())));
+  state.counters["events_per_file"] =
+      static_cast<double>(events) / static_cast<double>(state.iterations());
 }
 
-void BM_Evt3_Decode_Sparklers(benchmark::State& s) { decode(s, "sparklers.evt3", FileFormat::kEvt3); }
-void BM_Evt3_Decode_Scattered(benchmark::State& s) { decode(s, "scattered.evt3", FileFormat::kEvt3); }
-void BM_Evt3_Decode_MovingEdges(benchmark::State& s) { decode(s, "edges.evt3", FileFormat::kEvt3); }
-void BM_Evt3_Decode_CameraEvents(benchmark::State& s) { decode(s, "camera.evt3", FileFormat::kEvt3); }
-void BM_Evt3_Decode_SparklersScalar(benchmark::State& s) { decode(s, "sparklers.evt3", FileFormat::kEvt3, false); }
-void BM_Evt2_Decode_SparklersReal(benchmark::State& s) { decode(s, "prophesee-gen3-sparklers.evt2.raw", FileFormat::kEvt2); }
-void BM_Evt2_Decode_Scattered(benchmark::State& s) { decode(s, "scattered.evt2", FileFormat::kEvt2); }
-void BM_Aedat4Lz4_Decode_Sparklers(benchmark::State& s) { decode(s, "sparklers.aedat4", FileFormat::kAedat4); }
-void BM_Aedat4Lz4_Decode_Davis346Real(benchmark::State& s) { decode(s, "davis346-multistream.aedat4", FileFormat::kAedat4); }
-void BM_Text_Decode_Sparklers(benchmark::State& s) { decode(s, "sparklers.txt", FileFormat::kText); }
-void BM_Dat_Decode_Sparklers(benchmark::State& s) { decode(s, "sparklers.dat", FileFormat::kDat); }
-void BM_Rosbag1Evt3_Decode_Real(benchmark::State& s) { decode(s, "ros1-eventpacket-evt3.bag", FileFormat::kRosbag1); }
-void BM_McapLibcaerCmp_Decode_Real(benchmark::State& s) { decode(s, "ros2-eventpacket-libcaer.mcap", FileFormat::kRosbag2Mcap); }
+void BM_Evt3_Decode_Sparklers(benchmark::State& s) {
+  decode(s, "sparklers.evt3", FileFormat::kEvt3);
+}
+void BM_Evt3_Decode_Scattered(benchmark::State& s) {
+  decode(s, "scattered.evt3", FileFormat::kEvt3);
+}
+void BM_Evt3_Decode_MovingEdges(benchmark::State& s) {
+  decode(s, "edges.evt3", FileFormat::kEvt3);
+}
+void BM_Evt3_Decode_CameraEvents(benchmark::State& s) {
+  decode(s, "camera.evt3", FileFormat::kEvt3);
+}
+void BM_Evt3_Decode_SparklersScalar(benchmark::State& s) {
+  decode(s, "sparklers.evt3", FileFormat::kEvt3, false);
+}
+void BM_Evt2_Decode_SparklersReal(benchmark::State& s) {
+  decode(s, "prophesee-gen3-sparklers.evt2.raw", FileFormat::kEvt2);
+}
+void BM_Evt2_Decode_Scattered(benchmark::State& s) {
+  decode(s, "scattered.evt2", FileFormat::kEvt2);
+}
+void BM_Aedat4Lz4_Decode_Sparklers(benchmark::State& s) {
+  decode(s, "sparklers.aedat4", FileFormat::kAedat4);
+}
+void BM_Aedat4Lz4_Decode_Davis346Real(benchmark::State& s) {
+  decode(s, "davis346-multistream.aedat4", FileFormat::kAedat4);
+}
+void BM_Text_Decode_Sparklers(benchmark::State& s) {
+  decode(s, "sparklers.txt", FileFormat::kText);
+}
+void BM_Dat_Decode_Sparklers(benchmark::State& s) {
+  decode(s, "sparklers.dat", FileFormat::kDat);
+}
+void BM_Rosbag1Evt3_Decode_Real(benchmark::State& s) {
+  decode(s, "ros1-eventpacket-evt3.bag", FileFormat::kRosbag1);
+}
+void BM_McapLibcaerCmp_Decode_Real(benchmark::State& s) {
+  decode(s, "ros2-eventpacket-libcaer.mcap", FileFormat::kRosbag2Mcap);
+}
 
 BENCHMARK(BM_Evt3_Decode_Sparklers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt3_Decode_Scattered)->Unit(benchmark::kMillisecond);
@@ -161,11 +205,18 @@ BENCHMARK(BM_McapLibcaerCmp_Decode_Real)->Unit(benchmark::kMillisecond);
 void encode_bench(benchmark::State& state, FileFormat format) {
   const EventRecording& recording = sparklers();
   for (auto _ : state) benchmark::DoNotOptimize(encode(recording, format).size());
-  state.SetItemsProcessed(static_cast<std::int64_t>(recording.events.size() * static_cast<std::size_t>(state.iterations())));
+  state.SetItemsProcessed(static_cast<std::int64_t>(recording.events.size() *
+                                                    static_cast<std::size_t>(state.iterations())));
 }
-void BM_Evt3_Encode_Sparklers(benchmark::State& s) { encode_bench(s, FileFormat::kEvt3); }
-void BM_Aedat4Lz4_Encode_Sparklers(benchmark::State& s) { encode_bench(s, FileFormat::kAedat4); }
-void BM_Text_Encode_Sparklers(benchmark::State& s) { encode_bench(s, FileFormat::kText); }
+void BM_Evt3_Encode_Sparklers(benchmark::State& s) {
+  encode_bench(s, FileFormat::kEvt3);
+}
+void BM_Aedat4Lz4_Encode_Sparklers(benchmark::State& s) {
+  encode_bench(s, FileFormat::kAedat4);
+}
+void BM_Text_Encode_Sparklers(benchmark::State& s) {
+  encode_bench(s, FileFormat::kText);
+}
 BENCHMARK(BM_Evt3_Encode_Sparklers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Aedat4Lz4_Encode_Sparklers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Text_Encode_Sparklers)->Unit(benchmark::kMillisecond);

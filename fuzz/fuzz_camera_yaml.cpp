@@ -8,8 +8,8 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   try {
-    const evmocap::CameraModel camera =
-        evmocap::io::parse_camera_yaml(std::string_view(reinterpret_cast<const char*>(data), size), "fuzz");
+    const evmocap::CameraModel camera = evmocap::io::parse_camera_yaml(
+        std::string_view(reinterpret_cast<const char*>(data), size), "fuzz");
     static_cast<void>(camera.project(Eigen::Vector3d(0.1, 0.2, 1.0)));
     static_cast<void>(camera.unproject(Eigen::Vector2d(1.0, 2.0)));
   } catch (const evmocap::Error&) {

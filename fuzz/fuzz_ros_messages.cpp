@@ -14,7 +14,8 @@ using namespace evmocap::io::detail;
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;
   const RosEventType type = (data[0] & 1) ? RosEventType::kEventArray : RosEventType::kEventPacket;
-  const RosSerialization serialization = (data[0] & 2) ? RosSerialization::kCdr : RosSerialization::kRos1;
+  const RosSerialization serialization =
+      (data[0] & 2) ? RosSerialization::kCdr : RosSerialization::kRos1;
   const std::span<const std::uint8_t> message(data + 1, size - 1);
   ReaderOptions options;
   FileInfo info;

@@ -25,8 +25,14 @@ void write_with(FileFormat format, const std::filesystem::path& path, const Even
 std::vector<std::uint8_t> aedat3_seed(const EventBuffer& events) {
   test::Bytes b;
   b.text("#!AER-DAT3.1\r\n#Format: RAW\r\n#Source 1: DAVIS346B\r\n#!END-HEADER\r\n");
-  b.u16(1).u16(1).i32(8).i32(4).i32(0).i32(static_cast<std::int32_t>(events.size()))
-      .i32(static_cast<std::int32_t>(events.size())).i32(static_cast<std::int32_t>(events.size()));
+  b.u16(1)
+      .u16(1)
+      .i32(8)
+      .i32(4)
+      .i32(0)
+      .i32(static_cast<std::int32_t>(events.size()))
+      .i32(static_cast<std::int32_t>(events.size()))
+      .i32(static_cast<std::int32_t>(events.size()));
   for (const Event& e : events) {
     b.u32(std::uint32_t{e.x} << 17 | std::uint32_t{e.y} << 2 | std::uint32_t{e.polarity} << 1 | 1u)
         .i32(static_cast<std::int32_t>(e.t_us));
@@ -61,21 +67,25 @@ int main(int argc, char** argv) {
   test::write_file(seed_dir("fuzz_aedat3") / "seed.aedat3", aedat3_seed(events));
   test::write_file(seed_dir("fuzz_mcap") / "plain.mcap", test::mcap_file(false));
   test::write_file(seed_dir("fuzz_mcap") / "zstd.mcap", test::mcap_file(true));
-  test::write_file(seed_dir("fuzz_aedat4") / "zstd.aedat4",
-                   test::aedat4_file(test::fb::CompressionType::Zstd, {{1, 2, 3, true}, {2, 4, 5, false}}));
+  test::write_file(
+      seed_dir("fuzz_aedat4") / "zstd.aedat4",
+      test::aedat4_file(test::fb::CompressionType::Zstd, {{1, 2, 3, true}, {2, 4, 5, false}}));
   // EVT 2.1: a TIME_HIGH and a vector word.
   test::Bytes evt21;
   evt21.text("% evt 2.1\n% format EVT21;height=720;width=1280\n% end\n");
-  evt21.u64(std::uint64_t{8} << 60 | std::uint64_t{10} << 32).u64(std::uint64_t{1} << 60 | std::uint64_t{64} << 43 | 0xF0F0F0F0u);
+  evt21.u64(std::uint64_t{8} << 60 | std::uint64_t{10} << 32)
+      .u64(std::uint64_t{1} << 60 | std::uint64_t{64} << 43 | 0xF0F0F0F0u);
   test::write_file(seed_dir("fuzz_evt21") / "seed.raw", evt21.data);
   // A ROS 1 bag chunk with an EventArray; and the raw message for the message fuzzer.
   std::vector<std::uint8_t> array = test::cdr_event_array(test::kArrayEvents);
   array.insert(array.begin(), 0x03);  // EventArray, CDR
   test::write_file(seed_dir("fuzz_ros_messages") / "array.bin", array);
   test::write_file(seed_dir("fuzz_rosbag1") / "header.bag", std::string("#ROSBAG V2.0\n"));
-  test::write_file(seed_dir("fuzz_camera_yaml") / "ros.yaml",
-                   std::string("image_width: 640\nimage_height: 480\ncamera_matrix:\n  rows: 3\n  cols: 3\n"
-                               "  data: [500, 0, 320, 0, 500, 240, 0, 0, 1]\ndistortion_model: plumb_bob\n"
-                               "distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [-0.2, 0.05, 0, 0, 0]\n"));
+  test::write_file(
+      seed_dir("fuzz_camera_yaml") / "ros.yaml",
+      std::string(
+          "image_width: 640\nimage_height: 480\ncamera_matrix:\n  rows: 3\n  cols: 3\n"
+          "  data: [500, 0, 320, 0, 500, 240, 0, 0, 1]\ndistortion_model: plumb_bob\n"
+          "distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [-0.2, 0.05, 0, 0, 0]\n"));
   return 0;
 }

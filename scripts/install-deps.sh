@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  cmake ninja-build g++ pkg-config
+  cmake ninja-build g++ pkg-config clang-format
   clang libclang-rt-14-dev            # the sanitizer build and libFuzzer
   libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   liblz4-dev libzstd-dev libbz2-dev libflatbuffers-dev flatbuffers-compiler

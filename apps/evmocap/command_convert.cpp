@@ -30,7 +30,8 @@ io::FileFormat output_format(const ConvertArguments& args) {
   if (!args.to.empty()) {
     const auto format = io::format_from_name(args.to);
     if (!format || !io::can_write(*format)) {
-      throw ConfigError("--to", "cannot write '" + args.to + "' (writable: text, evt2, evt3, dat, aedat2, aedat4)");
+      throw ConfigError("--to", "cannot write '" + args.to +
+                                    "' (writable: text, evt2, evt3, dat, aedat2, aedat4)");
     }
     return *format;
   }
@@ -58,7 +59,8 @@ SensorGeometry geometry_from_events(const ConvertArguments& args) {
 
 void run_convert(const ConvertArguments& args) {
   const io::FileFormat format = output_format(args);
-  const std::unique_ptr<io::EventReader> reader = io::open_event_reader(args.input, args.reader.options());
+  const std::unique_ptr<io::EventReader> reader =
+      io::open_event_reader(args.input, args.reader.options());
   std::optional<io::EventBatchView> batch = reader->next();  // bags state their size in messages
   io::WriterOptions options;
   options.geometry = reader->info().geometry;
@@ -73,7 +75,8 @@ void run_convert(const ConvertArguments& args) {
               << options.geometry->width << "x" << options.geometry->height
               << " from its events (set it with --geometry)\n";
   }
-  const std::unique_ptr<io::EventWriter> writer = io::open_event_writer(args.output, format, options);
+  const std::unique_ptr<io::EventWriter> writer =
+      io::open_event_writer(args.output, format, options);
   ProgressBar progress("converting");
   for (; batch; batch = reader->next()) {
     writer->write_triggers(batch->triggers);
@@ -89,7 +92,8 @@ void run_convert(const ConvertArguments& args) {
   }
   std::cout << "wrote " << with_separators(writer->events_written()) << " events and "
             << with_separators(writer->triggers_written()) << " triggers to " << args.output << " ["
-            << io::to_string(format) << ", " << with_separators(writer->bytes_written()) << " bytes]\n";
+            << io::to_string(format) << ", " << with_separators(writer->bytes_written())
+            << " bytes]\n";
 }
 
 }  // namespace
@@ -98,11 +102,13 @@ void register_convert(CLI::App& app) {
   auto args = std::make_shared<ConvertArguments>();
   CLI::App* command = app.add_subcommand("convert", "Rewrite an event file in another format");
   command->add_option("input", args->input, "Event file (any supported format)")->required();
-  command->add_option("output", args->output, "File to write (replaced only when complete)")->required();
+  command->add_option("output", args->output, "File to write (replaced only when complete)")
+      ->required();
   command->add_option("--to", args->to,
                       "Output format: text, evt2, evt3, dat, aedat2, aedat4 (default: from the "
                       "output's extension: .txt .raw .dat .aedat .aedat4)");
-  command->add_flag("--text-us", args->text_microseconds, "Text output: integer microseconds instead of seconds");
+  command->add_flag("--text-us", args->text_microseconds,
+                    "Text output: integer microseconds instead of seconds");
   command->add_flag("--text-geometry-line", args->text_geometry_line,
                     "Text output: first line 'width height' (rpg_e2vid convention)");
   command->add_flag("--lz4-high", args->lz4_high, "AEDAT 4 output: LZ4 high compression");

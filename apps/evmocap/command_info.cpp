@@ -48,15 +48,17 @@ void print_text(const std::string& file, const io::FileInfo& info, const io::Rea
     std::printf("%-12s %s\n", label, value.c_str());
   };
   row("file", file);
-  row("format", std::string(io::describe(info.format)) + " [" + std::string(io::to_string(info.format)) + "]");
+  row("format", std::string(io::describe(info.format)) + " [" +
+                    std::string(io::to_string(info.format)) + "]");
   row("sensor", info.geometry ? std::to_string(info.geometry->width) + " x " +
                                     std::to_string(info.geometry->height)
                               : std::string("not stated"));
   if (!info.camera.empty()) row("camera", info.camera);
   if (!info.recording_date.empty()) row("recorded", info.recording_date);
-  if (!info.topic.empty()) row("topic", info.topic + (info.encoding.empty() ? "" : " (" + info.encoding + ")"));
-  row("events", with_separators(stats.count()) + "  (ON " + with_separators(stats.on()) +
-                    ", OFF " + with_separators(stats.off()) + ")");
+  if (!info.topic.empty())
+    row("topic", info.topic + (info.encoding.empty() ? "" : " (" + info.encoding + ")"));
+  row("events", with_separators(stats.count()) + "  (ON " + with_separators(stats.on()) + ", OFF " +
+                    with_separators(stats.off()) + ")");
   if (stats.count() > 0) {
     const double span_s = static_cast<double>(stats.t_last_us() - stats.t_first_us()) * 1e-6;
     char span[64];
@@ -71,8 +73,11 @@ void print_text(const std::string& file, const io::FileInfo& info, const io::Rea
   }
   row("triggers", with_separators(triggers));
   if (counters.packets > 0) row("packets", with_separators(counters.packets));
-  if (counters.time_high_words > 0) row("time words", with_separators(counters.time_high_words) + " TIME_HIGH");
-  if (counters.frame_packets + counters.imu_packets + counters.trigger_packets + counters.other_packets > 0) {
+  if (counters.time_high_words > 0)
+    row("time words", with_separators(counters.time_high_words) + " TIME_HIGH");
+  if (counters.frame_packets + counters.imu_packets + counters.trigger_packets +
+          counters.other_packets >
+      0) {
     row("other data", with_separators(counters.frame_packets) + " frame, " +
                           with_separators(counters.imu_packets) + " IMU, " +
                           with_separators(counters.trigger_packets) + " trigger, " +
@@ -83,7 +88,8 @@ void print_text(const std::string& file, const io::FileInfo& info, const io::Rea
 }
 
 void run_info(const InfoArguments& args) {
-  const std::unique_ptr<io::EventReader> reader = io::open_event_reader(args.file, args.reader.options());
+  const std::unique_ptr<io::EventReader> reader =
+      io::open_event_reader(args.file, args.reader.options());
   EventStatistics stats;
   std::uint64_t triggers = 0;
   ProgressBar progress("reading");
@@ -105,7 +111,8 @@ void run_info(const InfoArguments& args) {
 
 void register_info(CLI::App& app) {
   auto args = std::make_shared<InfoArguments>();
-  CLI::App* command = app.add_subcommand("info", "Describe an event file: format, sensor, counts, time and pixel ranges");
+  CLI::App* command = app.add_subcommand(
+      "info", "Describe an event file: format, sensor, counts, time and pixel ranges");
   command->add_option("file", args->file, "Event file (any supported format)")->required();
   command->add_flag("--json", args->json,
                     "Print one JSON object: format, width, height, events, on, off, t_first_us, "

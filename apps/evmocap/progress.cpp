@@ -12,7 +12,9 @@ ProgressBar::ProgressBar(std::string label)
       last_draw_(start_),
       enabled_(::isatty(STDERR_FILENO) == 1) {}
 
-ProgressBar::~ProgressBar() { finish(); }
+ProgressBar::~ProgressBar() {
+  finish();
+}
 
 void ProgressBar::update(std::uint64_t done, std::uint64_t total) {
   if (!enabled_ || total == 0) return;
@@ -21,7 +23,8 @@ void ProgressBar::update(std::uint64_t done, std::uint64_t total) {
     return;
   }
   last_draw_ = now;
-  const double fraction = done >= total ? 1.0 : static_cast<double>(done) / static_cast<double>(total);
+  const double fraction =
+      done >= total ? 1.0 : static_cast<double>(done) / static_cast<double>(total);
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   const double eta = fraction > 0 ? elapsed * (1.0 - fraction) / fraction : 0.0;
   constexpr int kWidth = 30;

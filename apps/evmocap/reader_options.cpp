@@ -34,11 +34,13 @@ void add_reader_options(CLI::App& command, ReaderArguments& arguments) {
   command.add_option("--format", arguments.format,
                      "Input format instead of detecting it: text, aedat2, aedat3, aedat4, evt2, "
                      "evt21, evt3, dat, rosbag1, rosbag2, mcap");
-  command.add_option("--topic", arguments.topic, "ROS bags: the event topic to read (default: the first)");
+  command.add_option("--topic", arguments.topic,
+                     "ROS bags: the event topic to read (default: the first)");
   command.add_option("--geometry", arguments.geometry,
                      "Sensor size WIDTHxHEIGHT, overriding what the file states");
-  command.add_option("--max-backward-step-us", arguments.max_backward_step_us,
-                     "Backward time steps up to this are clamped, larger ones are errors")
+  command
+      .add_option("--max-backward-step-us", arguments.max_backward_step_us,
+                  "Backward time steps up to this are clamped, larger ones are errors")
       ->check(CLI::NonNegativeNumber);
 }
 

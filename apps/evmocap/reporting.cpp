@@ -42,11 +42,13 @@ std::string describe_skips(const io::ReadCounters& c, const io::FileInfo& info) 
   if (parts.empty()) return {};
   std::string text;
   for (const std::string& p : parts) text += (text.empty() ? "" : "; ") + p;
-  if (c.first_problem_offset) text += " (first at byte " + std::to_string(*c.first_problem_offset) + ")";
+  if (c.first_problem_offset)
+    text += " (first at byte " + std::to_string(*c.first_problem_offset) + ")";
   return text;
 }
 
-void warn_skips(const std::string& file, const io::ReadCounters& counters, const io::FileInfo& info) {
+void warn_skips(const std::string& file, const io::ReadCounters& counters,
+                const io::FileInfo& info) {
   const std::string text = describe_skips(counters, info);
   if (!text.empty()) std::cerr << "evmocap: warning: " << file << ": " << text << '\n';
 }

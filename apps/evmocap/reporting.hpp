@@ -14,6 +14,7 @@ std::string with_separators(std::uint64_t n);
 /// @return the skips and repairs of a finished read, in words; empty when there were none.
 std::string describe_skips(const io::ReadCounters& counters, const io::FileInfo& info);
 /// @brief Prints describe_skips() as "evmocap: warning: FILE: ..." on stderr, if not empty.
-void warn_skips(const std::string& file, const io::ReadCounters& counters, const io::FileInfo& info);
+void warn_skips(const std::string& file, const io::ReadCounters& counters,
+                const io::FileInfo& info);
 
 }  // namespace evmocap::cli

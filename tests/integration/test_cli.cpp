@@ -27,8 +27,8 @@ std::string quote(const std::string& s) {
 }
 
 CommandResult evmocap(const std::vector<std::string>& args) {
-  const std::filesystem::path err_file =
-      std::filesystem::temp_directory_path() / ("evmocap-cli-" + std::to_string(::getpid()) + ".err");
+  const std::filesystem::path err_file = std::filesystem::temp_directory_path() /
+                                         ("evmocap-cli-" + std::to_string(::getpid()) + ".err");
   std::string command = quote(EVMOCAP_BINARY);
   for (const std::string& a : args) command += " " + quote(a);
   command += " 2>" + quote(err_file.string());
@@ -55,11 +55,15 @@ std::string with_separators(std::uintmax_t n) {
   return out;
 }
 
-std::string real(const std::string& name) { return std::string(EVMOCAP_REAL_DATA_DIR) + "/" + name; }
+std::string real(const std::string& name) {
+  return std::string(EVMOCAP_REAL_DATA_DIR) + "/" + name;
+}
 
 class TempDir {
  public:
-  TempDir() : path_(std::filesystem::temp_directory_path() / ("evmocap-cli-dir-" + std::to_string(::getpid()))) {
+  TempDir()
+      : path_(std::filesystem::temp_directory_path() /
+              ("evmocap-cli-dir-" + std::to_string(::getpid()))) {
     std::filesystem::create_directories(path_);
   }
   ~TempDir() { std::filesystem::remove_all(path_); }
@@ -77,8 +81,9 @@ TEST(Cli, InfoJsonIsExactlyTheContractObject) {
   const auto j = nlohmann::ordered_json::parse(run.out);
   std::vector<std::string> keys;
   for (const auto& item : j.items()) keys.push_back(item.key());
-  EXPECT_EQ(keys, (std::vector<std::string>{"format", "width", "height", "events", "on", "off", "t_first_us",
-                                            "t_last_us", "x_min", "x_max", "y_min", "y_max", "triggers"}));
+  EXPECT_EQ(keys, (std::vector<std::string>{"format", "width", "height", "events", "on", "off",
+                                            "t_first_us", "t_last_us", "x_min", "x_max", "y_min",
+                                            "y_max", "triggers"}));
   EXPECT_EQ(j["format"], "evt2");
   EXPECT_EQ(j["width"], 640);
   EXPECT_EQ(j["height"], 480);
@@ -103,7 +108,8 @@ TEST(Cli, InfoTextDescribesTheFile) {
 TEST(Cli, ErrorsAreOneLineWithFileAndByteAndExitOne) {
   TempDir dir;
   const std::string garbage("#!AER-DAT4.0\r\n\x10\x00\x00\x00short", 23);
-  std::ofstream(dir / "garbage.aedat4", std::ios::binary).write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
+  std::ofstream(dir / "garbage.aedat4", std::ios::binary)
+      .write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
   const CommandResult run = evmocap({"info", dir / "garbage.aedat4", "--json"});
   EXPECT_EQ(run.exit_code, 1);
   EXPECT_EQ(run.out, "");
@@ -111,7 +117,8 @@ TEST(Cli, ErrorsAreOneLineWithFileAndByteAndExitOne) {
                          ": truncated AEDAT 4 header: needs 16 bytes, 5 left at byte 18\n");
   const CommandResult missing = evmocap({"info", "/nonexistent.raw"});
   EXPECT_EQ(missing.exit_code, 1);
-  EXPECT_EQ(missing.err, "evmocap: error: /nonexistent.raw: cannot open: No such file or directory\n");
+  EXPECT_EQ(missing.err,
+            "evmocap: error: /nonexistent.raw: cannot open: No such file or directory\n");
 }
 
 TEST(Cli, UsageErrorsExitNonZero) {
@@ -124,10 +131,12 @@ TEST(Cli, UsageErrorsExitNonZero) {
 
 TEST(Cli, ConvertRoundTripsAndReportsWhatItWrote) {
   TempDir dir;
-  const CommandResult run = evmocap({"convert", real("ros1-eventpacket-evt3.bag"), dir / "out.raw"});
+  const CommandResult run =
+      evmocap({"convert", real("ros1-eventpacket-evt3.bag"), dir / "out.raw"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_EQ(run.out, "wrote 343,474 events and 4,157 triggers to " + (dir / "out.raw") + " [evt3, " +
-                         with_separators(std::filesystem::file_size(dir / "out.raw")) + " bytes]\n");
+  EXPECT_EQ(run.out, "wrote 343,474 events and 4,157 triggers to " + (dir / "out.raw") +
+                         " [evt3, " + with_separators(std::filesystem::file_size(dir / "out.raw")) +
+                         " bytes]\n");
   const CommandResult info = evmocap({"info", dir / "out.raw", "--json"});
   const auto j = nlohmann::json::parse(info.out);
   EXPECT_EQ(j["on"], 125183);
@@ -141,13 +150,16 @@ TEST(Cli, ConvertRoundTripsAndReportsWhatItWrote) {
 TEST(Cli, ConvertFailureLeavesNoOutput) {
   TempDir dir;
   // A declared sensor smaller than the events: the reader drops and reports the rest.
-  const CommandResult run = evmocap({"convert", real("davis346-multistream.aedat4"), dir / "small.raw", "--geometry", "100x100"});
+  const CommandResult run = evmocap(
+      {"convert", real("davis346-multistream.aedat4"), dir / "small.raw", "--geometry", "100x100"});
   EXPECT_EQ(run.exit_code, 0);  // the reader drops the events outside the declared 100x100 sensor
   EXPECT_NE(run.err.find("events outside the 100x100 sensor dropped"), std::string::npos);
-  const CommandResult bad = evmocap({"convert", real("davis346-multistream.aedat4"), dir / "x.mcap"});
+  const CommandResult bad =
+      evmocap({"convert", real("davis346-multistream.aedat4"), dir / "x.mcap"});
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.err.find("cannot tell the output format"), std::string::npos);
-  const CommandResult unknown = evmocap({"convert", real("davis346-multistream.aedat4"), dir / "y.raw", "--to", "mp4"});
+  const CommandResult unknown =
+      evmocap({"convert", real("davis346-multistream.aedat4"), dir / "y.raw", "--to", "mp4"});
   EXPECT_EQ(unknown.exit_code, 1);
   const CommandResult broken = evmocap({"convert", "/nonexistent.raw", dir / "z.raw"});
   EXPECT_EQ(broken.exit_code, 1);
@@ -157,7 +169,8 @@ TEST(Cli, ConvertFailureLeavesNoOutput) {
     for (int i = 0; i < 200000; ++i) text << i << " 1 2 1\n";
     text << "5 1 2 1\n";  // 0.2 s back in time
   }
-  const CommandResult late = evmocap({"convert", dir / "late-error.txt", dir / "late.raw", "--geometry", "640x480"});
+  const CommandResult late =
+      evmocap({"convert", dir / "late-error.txt", dir / "late.raw", "--geometry", "640x480"});
   EXPECT_EQ(late.exit_code, 1);
   EXPECT_NE(late.err.find("time goes backwards"), std::string::npos) << late.err;
   std::filesystem::remove(dir / "late-error.txt");

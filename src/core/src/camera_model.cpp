@@ -9,11 +9,13 @@
 namespace evmocap {
 namespace {
 
-constexpr std::size_t kPlumbBobCoefficients = 8;    // k1 k2 p1 p2 k3 k4 k5 k6
+constexpr std::size_t kPlumbBobCoefficients = 8;     // k1 k2 p1 p2 k3 k4 k5 k6
 constexpr std::size_t kEquidistantCoefficients = 4;  // k1 k2 k3 k4
 constexpr int kMaxUndistortIterations = 50;
 
-bool finite(double v) { return std::isfinite(v); }
+bool finite(double v) {
+  return std::isfinite(v);
+}
 
 /// theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8)
 double equidistant_theta_d(const std::vector<double>& k, double theta) {
@@ -104,8 +106,7 @@ CameraModel::CameraModel(Config config) : config_(std::move(config)) {
 
 Eigen::Matrix3d CameraModel::camera_matrix() const {
   Eigen::Matrix3d k;
-  k << config_.fx_px, config_.skew, config_.cx_px, 0.0, config_.fy_px, config_.cy_px, 0.0, 0.0,
-      1.0;
+  k << config_.fx_px, config_.skew, config_.cx_px, 0.0, config_.fy_px, config_.cy_px, 0.0, 0.0, 1.0;
   return k;
 }
 
@@ -161,9 +162,11 @@ Eigen::Vector2d CameraModel::undistort_normalized(const Eigen::Vector2d& distort
     constexpr double h = 1e-7;
     Eigen::Matrix2d jacobian;
     jacobian.col(0) = (distort_normalized(p + Eigen::Vector2d(h, 0)) -
-                       distort_normalized(p - Eigen::Vector2d(h, 0))) / (2 * h);
+                       distort_normalized(p - Eigen::Vector2d(h, 0))) /
+                      (2 * h);
     jacobian.col(1) = (distort_normalized(p + Eigen::Vector2d(0, h)) -
-                       distort_normalized(p - Eigen::Vector2d(0, h))) / (2 * h);
+                       distort_normalized(p - Eigen::Vector2d(0, h))) /
+                      (2 * h);
     const Eigen::Vector2d step = jacobian.partialPivLu().solve(residual);
     if (!step.allFinite()) break;
     p -= step;
@@ -179,8 +182,7 @@ std::optional<Eigen::Vector2d> CameraModel::project(const Eigen::Vector3d& point
       if (point_cam.z() <= 0) return std::nullopt;
       return normalized_to_pixel(Eigen::Vector2d::Zero());
     }
-    const double theta_d =
-        equidistant_theta_d(config_.coefficients, std::atan2(r, point_cam.z()));
+    const double theta_d = equidistant_theta_d(config_.coefficients, std::atan2(r, point_cam.z()));
     return normalized_to_pixel(point_cam.head<2>() * (theta_d / r));
   }
   if (point_cam.z() <= 1e-12) return std::nullopt;

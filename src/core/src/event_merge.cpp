@@ -54,8 +54,8 @@ void StreamMerger::push(std::size_t source, EventSpan batch) {
   if (batch.front().t_us < s.last_t_us ||
       !std::is_sorted(batch.begin(), batch.end(),
                       [](const Event& a, const Event& b) { return a.t_us < b.t_us; })) {
-    throw ConfigError("batch", "events of source " + std::to_string(source) +
-                                   " are not in time order");
+    throw ConfigError("batch",
+                      "events of source " + std::to_string(source) + " are not in time order");
   }
   // Drop what was already released, then append.
   s.pending.erase(s.pending.begin(), s.pending.begin() + static_cast<std::ptrdiff_t>(s.read_index));
@@ -96,9 +96,8 @@ std::size_t StreamMerger::pop_ready(EventBuffer& out) {
 }
 
 bool StreamMerger::finished() const {
-  return std::all_of(sources_.begin(), sources_.end(), [](const Source& s) {
-    return s.closed && s.read_index == s.pending.size();
-  });
+  return std::all_of(sources_.begin(), sources_.end(),
+                     [](const Source& s) { return s.closed && s.read_index == s.pending.size(); });
 }
 
 }  // namespace evmocap

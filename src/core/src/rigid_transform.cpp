@@ -31,8 +31,7 @@ Eigen::Matrix3d left_jacobian_inverse(const Eigen::Vector3d& phi) {
   const Eigen::Matrix3d w = skew(phi);
   if (theta < 1e-8) return Eigen::Matrix3d::Identity() - 0.5 * w + w * w / 12.0;
   const double t2 = theta * theta;
-  const double coefficient =
-      (1.0 - theta * std::sin(theta) / (2.0 * (1.0 - std::cos(theta)))) / t2;
+  const double coefficient = (1.0 - theta * std::sin(theta) / (2.0 * (1.0 - std::cos(theta)))) / t2;
   return Eigen::Matrix3d::Identity() - 0.5 * w + coefficient * w * w;
 }
 
@@ -82,7 +81,8 @@ Eigen::Matrix4d RigidTransform::matrix() const {
 }
 
 RigidTransform RigidTransform::from_matrix(const Eigen::Matrix4d& matrix) {
-  return {Eigen::Matrix3d(matrix.topLeftCorner<3, 3>()), Eigen::Vector3d(matrix.topRightCorner<3, 1>())};
+  return {Eigen::Matrix3d(matrix.topLeftCorner<3, 3>()),
+          Eigen::Vector3d(matrix.topRightCorner<3, 1>())};
 }
 
 RigidTransform RigidTransform::operator*(const RigidTransform& other) const {

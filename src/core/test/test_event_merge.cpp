@@ -18,7 +18,8 @@ std::vector<EventBuffer> random_sources(std::mt19937_64& rng, std::size_t count)
     for (int i = 0; i < n; ++i) {
       t += step(rng);
       // x carries the source, y the index within it, to check stability.
-      sources[s].push_back(Event{t, static_cast<std::uint16_t>(s), static_cast<std::uint16_t>(i), 0});
+      sources[s].push_back(
+          Event{t, static_cast<std::uint16_t>(s), static_cast<std::uint16_t>(i), 0});
     }
   }
   return sources;

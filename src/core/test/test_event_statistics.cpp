@@ -43,7 +43,8 @@ TEST(EventStatistics, MatchesBruteForceOverBatches) {
   EXPECT_EQ(stats.x_max(), xmax);
   EXPECT_EQ(stats.y_min(), ymin);
   EXPECT_EQ(stats.y_max(), ymax);
-  EXPECT_NEAR(stats.rate_hz(), static_cast<double>(all.size()) * 1e6 / static_cast<double>(tmax - tmin), 1e-6);
+  EXPECT_NEAR(stats.rate_hz(),
+              static_cast<double>(all.size()) * 1e6 / static_cast<double>(tmax - tmin), 1e-6);
 }
 
 TEST(EventStatistics, EmptyHasNoRate) {

@@ -42,7 +42,8 @@ TEST(RigidTransform, ExpOfLogIsIdentityMap) {
     EXPECT_TRUE(RigidTransform::exp(t.log()).is_approx(t, 1e-9, 1e-9));
   }
   // Near-identity uses the series expansion.
-  const RigidTransform tiny(so3_exp(Eigen::Vector3d(1e-11, -2e-11, 0)), Eigen::Vector3d(1e-3, 0, 0));
+  const RigidTransform tiny(so3_exp(Eigen::Vector3d(1e-11, -2e-11, 0)),
+                            Eigen::Vector3d(1e-3, 0, 0));
   EXPECT_TRUE(RigidTransform::exp(tiny.log()).is_approx(tiny, 1e-15, 1e-15));
 }
 
@@ -78,7 +79,8 @@ TEST(RigidTransform, OrthonormalizesRotationMatrices) {
   r(0, 0) += 1e-6;  // slightly off
   const RigidTransform t(r, Eigen::Vector3d::Zero());
   EXPECT_NEAR(t.rotation().norm(), 1.0, 1e-12);
-  EXPECT_TRUE((t.rotation_matrix() * t.rotation_matrix().transpose() - Eigen::Matrix3d::Identity()).isZero(1e-12));
+  EXPECT_TRUE((t.rotation_matrix() * t.rotation_matrix().transpose() - Eigen::Matrix3d::Identity())
+                  .isZero(1e-12));
 }
 
 }  // namespace

@@ -98,7 +98,8 @@ class Aedat2Reader final : public ReaderBase {
       // A binary record may start with '#'; a header line is text up to its newline.
       const std::span<const std::uint8_t> window = bytes_.peek(kMaxHeaderLine);
       const auto newline = std::find(window.begin(), window.end(), std::uint8_t{'\n'});
-      if (newline == window.end() || !is_text(std::span<const std::uint8_t>(window.begin(), newline))) {
+      if (newline == window.end() ||
+          !is_text(std::span<const std::uint8_t>(window.begin(), newline))) {
         break;
       }
       const std::string line = bytes_.read_line(kMaxHeaderLine, "AEDAT 2 header line");

@@ -25,18 +25,30 @@ constexpr std::uint32_t kTimestampReset = 1;
 /// Trigger channel and edge of a libcaer special event type, if it is an external input.
 std::optional<std::pair<std::uint8_t, std::uint8_t>> special_trigger(std::uint32_t type) {
   switch (type) {
-    case 2: return std::pair<std::uint8_t, std::uint8_t>{0, 1};   // input rising edge
-    case 3: return std::pair<std::uint8_t, std::uint8_t>{0, 0};   // input falling edge
-    case 4: return std::pair<std::uint8_t, std::uint8_t>{0, 1};   // input pulse
-    case 6: return std::pair<std::uint8_t, std::uint8_t>{1, 1};
-    case 7: return std::pair<std::uint8_t, std::uint8_t>{1, 0};
-    case 8: return std::pair<std::uint8_t, std::uint8_t>{1, 1};
-    case 9: return std::pair<std::uint8_t, std::uint8_t>{2, 1};
-    case 10: return std::pair<std::uint8_t, std::uint8_t>{2, 0};
-    case 11: return std::pair<std::uint8_t, std::uint8_t>{2, 1};
-    case 12: return std::pair<std::uint8_t, std::uint8_t>{3, 1};  // generator rising edge
-    case 13: return std::pair<std::uint8_t, std::uint8_t>{3, 0};
-    default: return std::nullopt;
+    case 2:
+      return std::pair<std::uint8_t, std::uint8_t>{0, 1};  // input rising edge
+    case 3:
+      return std::pair<std::uint8_t, std::uint8_t>{0, 0};  // input falling edge
+    case 4:
+      return std::pair<std::uint8_t, std::uint8_t>{0, 1};  // input pulse
+    case 6:
+      return std::pair<std::uint8_t, std::uint8_t>{1, 1};
+    case 7:
+      return std::pair<std::uint8_t, std::uint8_t>{1, 0};
+    case 8:
+      return std::pair<std::uint8_t, std::uint8_t>{1, 1};
+    case 9:
+      return std::pair<std::uint8_t, std::uint8_t>{2, 1};
+    case 10:
+      return std::pair<std::uint8_t, std::uint8_t>{2, 0};
+    case 11:
+      return std::pair<std::uint8_t, std::uint8_t>{2, 1};
+    case 12:
+      return std::pair<std::uint8_t, std::uint8_t>{3, 1};  // generator rising edge
+    case 13:
+      return std::pair<std::uint8_t, std::uint8_t>{3, 0};
+    default:
+      return std::nullopt;
   }
 }
 
@@ -102,9 +114,9 @@ class Aedat3Reader final : public ReaderBase {
       return;
     }
     if (lower_left_origin_) y = limits_.height - 1u - y;
-    *output.out++ = Event{admit(t, offset), static_cast<std::uint16_t>(x),
-                          static_cast<std::uint16_t>(y),
-                          static_cast<std::uint8_t>((data >> 1) & 1u)};
+    *output.out++ =
+        Event{admit(t, offset), static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y),
+              static_cast<std::uint8_t>((data >> 1) & 1u)};
   }
 
   std::int64_t admit(std::int64_t t, std::uint64_t offset) {
@@ -138,7 +150,8 @@ class Aedat3Reader final : public ReaderBase {
                       std::to_string(number) + ")",
                   at);
     }
-    const std::uint64_t payload = static_cast<std::uint64_t>(capacity) * static_cast<std::uint64_t>(event_size);
+    const std::uint64_t payload =
+        static_cast<std::uint64_t>(capacity) * static_cast<std::uint64_t>(event_size);
     if (payload > bytes_.remaining()) {
       bytes_.fail("truncated AEDAT 3 packet: needs " + std::to_string(payload) + " bytes, " +
                       std::to_string(bytes_.remaining()) + " left",
@@ -176,7 +189,8 @@ class Aedat3Reader final : public ReaderBase {
         lower_left_origin_ = text.starts_with("!AER-DAT3.0");
       } else if (text.starts_with("Source ")) {
         const std::size_t colon = text.find(':');
-        const std::string device(colon == std::string_view::npos ? "" : trim(text.substr(colon + 1)));
+        const std::string device(colon == std::string_view::npos ? ""
+                                                                 : trim(text.substr(colon + 1)));
         info_.header.emplace_back(std::string(text.substr(0, colon)), device);
         if (info_.camera.empty()) {
           info_.camera = device;

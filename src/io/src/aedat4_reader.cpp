@@ -44,8 +44,9 @@ std::map<std::int32_t, StreamDescription> parse_info_node(const std::string& xml
   pugi::xml_document doc;
   const pugi::xml_parse_result parsed = doc.load_buffer(xml.data(), xml.size());
   if (!parsed) {
-    bytes.fail(std::string("invalid AEDAT 4 stream description (XML: ") + parsed.description() + ")",
-               offset);
+    bytes.fail(
+        std::string("invalid AEDAT 4 stream description (XML: ") + parsed.description() + ")",
+        offset);
   }
   std::map<std::int32_t, StreamDescription> streams;
   const pugi::xml_node out_info = doc.select_node("//node[@name='outInfo']").node();
@@ -90,8 +91,9 @@ class Aedat4Reader final : public ReaderBase {
       if (bytes_.at_end() || (table_position_ > 0 && bytes_.offset() >= table_position_)) break;
       read_packet(output);
     }
-    const bool exhausted = pending_index_ >= pending_count_ &&
-                           (bytes_.at_end() || (table_position_ > 0 && bytes_.offset() >= table_position_));
+    const bool exhausted =
+        pending_index_ >= pending_count_ &&
+        (bytes_.at_end() || (table_position_ > 0 && bytes_.offset() >= table_position_));
     return end_batch(output, exhausted);
   }
 
@@ -132,7 +134,8 @@ class Aedat4Reader final : public ReaderBase {
     info_.header.emplace_back("compression", fb::EnumNameCompressionType(compression_));
     if (compression_ == fb::CompressionType::Lz4 || compression_ == fb::CompressionType::Lz4High) {
       decompressor_.emplace(Decompressor::Codec::kLz4Frame);
-    } else if (compression_ == fb::CompressionType::Zstd || compression_ == fb::CompressionType::ZstdHigh) {
+    } else if (compression_ == fb::CompressionType::Zstd ||
+               compression_ == fb::CompressionType::ZstdHigh) {
       decompressor_.emplace(Decompressor::Codec::kZstd);
     }
     for (const auto& [id, stream] : streams_) {
@@ -160,9 +163,12 @@ class Aedat4Reader final : public ReaderBase {
     const auto it = streams_.find(stream_id);
     const std::string type = it == streams_.end() ? std::string() : it->second.type;
     if (stream_id != events_stream_ && type != "TRIG") {
-      if (type == "FRME") ++counters_.frame_packets;
-      else if (type == "IMUS") ++counters_.imu_packets;
-      else ++counters_.other_packets;
+      if (type == "FRME")
+        ++counters_.frame_packets;
+      else if (type == "IMUS")
+        ++counters_.imu_packets;
+      else
+        ++counters_.other_packets;
       bytes_.skip(static_cast<std::uint64_t>(size), "AEDAT 4 packet");
       return;
     }
@@ -174,14 +180,16 @@ class Aedat4Reader final : public ReaderBase {
     bytes_.consume(stored.size());
     if (content.size() < 8) bytes_.fail("AEDAT 4 packet too short", at);
     const std::uint32_t prefixed = load_le32(content.data());
-    if (prefixed > content.size() - 4) bytes_.fail("AEDAT 4 packet size prefix exceeds the packet", at);
+    if (prefixed > content.size() - 4)
+      bytes_.fail("AEDAT 4 packet size prefix exceeds the packet", at);
     flatbuffers::Verifier verifier(content.data(), content.size());
     if (stream_id == events_stream_) {
       if (!verifier.VerifySizePrefixedBuffer<fb::EventPacket>(nullptr)) {
         bytes_.fail("corrupt AEDAT 4 event packet (FlatBuffer does not verify)", at);
       }
       ++counters_.packets;
-      const auto* elements = flatbuffers::GetSizePrefixedRoot<fb::EventPacket>(content.data())->elements();
+      const auto* elements =
+          flatbuffers::GetSizePrefixedRoot<fb::EventPacket>(content.data())->elements();
       // The verifier checks the vector's 4-byte alignment only, not the 8 bytes its structs need:
       // read the elements as bytes.
       pending_ = elements == nullptr ? nullptr : elements->Data();
@@ -194,7 +202,8 @@ class Aedat4Reader final : public ReaderBase {
       bytes_.fail("corrupt AEDAT 4 trigger packet (FlatBuffer does not verify)", at);
     }
     ++counters_.trigger_packets;
-    const auto* triggers = flatbuffers::GetSizePrefixedRoot<fb::TriggerPacket>(content.data())->elements();
+    const auto* triggers =
+        flatbuffers::GetSizePrefixedRoot<fb::TriggerPacket>(content.data())->elements();
     if (triggers == nullptr) return;
     for (const fb::Trigger* trigger : *triggers) {
       // External inputs only; frame and exposure markers of the APS are not sync triggers.
@@ -202,11 +211,20 @@ class Aedat4Reader final : public ReaderBase {
       std::uint8_t channel = 0, value = 1;
       switch (source) {
         case fb::TriggerSource::ExternalSignalRisingEdge:
-        case fb::TriggerSource::ExternalSignalPulse: break;
-        case fb::TriggerSource::ExternalSignalFallingEdge: value = 0; break;
-        case fb::TriggerSource::ExternalGeneratorRisingEdge: channel = 1; break;
-        case fb::TriggerSource::ExternalGeneratorFallingEdge: channel = 1; value = 0; break;
-        default: continue;
+        case fb::TriggerSource::ExternalSignalPulse:
+          break;
+        case fb::TriggerSource::ExternalSignalFallingEdge:
+          value = 0;
+          break;
+        case fb::TriggerSource::ExternalGeneratorRisingEdge:
+          channel = 1;
+          break;
+        case fb::TriggerSource::ExternalGeneratorFallingEdge:
+          channel = 1;
+          value = 0;
+          break;
+        default:
+          continue;
       }
       output.triggers->push_back(Trigger{trigger->timestamp(), channel, value});
     }
@@ -237,8 +255,10 @@ class Aedat4Reader final : public ReaderBase {
     for (std::size_t i = 0; i < n; ++i) {
       const std::uint8_t* e = elements + i * sizeof(Event);
       const auto t = static_cast<std::int64_t>(load_le64(e));
-      clean &= static_cast<std::uint32_t>(t >= last) & static_cast<std::uint32_t>(load_le16(e + 8) < limits_.width) &
-               static_cast<std::uint32_t>(load_le16(e + 10) < limits_.height) & static_cast<std::uint32_t>(e[12] <= 1);
+      clean &= static_cast<std::uint32_t>(t >= last) &
+               static_cast<std::uint32_t>(load_le16(e + 8) < limits_.width) &
+               static_cast<std::uint32_t>(load_le16(e + 10) < limits_.height) &
+               static_cast<std::uint32_t>(e[12] <= 1);
       last = t;
     }
     if (clean != 0) {

@@ -32,11 +32,12 @@ class Aedat2Writer final : public WriterBase {
   Aedat2Writer(const std::filesystem::path& path, const WriterOptions& options)
       : WriterBase(path, options, "AEDAT 2.0", SensorGeometry{640, 480}, true),
         layout_(options.geometry == SensorGeometry{128, 128} ? kDvs128Layout
-                                                              : davis_layout(*options.geometry)) {
+                                                             : davis_layout(*options.geometry)) {
     if (jaer_chip_class(geometry_) == nullptr) {
       throw ConfigError("geometry",
                         "AEDAT 2.0 describes jAER chips: 128x128 (DVS128), 240x180, 346x260 or "
-                        "640x480 (DAVIS), not " + std::to_string(geometry_.width) + "x" +
+                        "640x480 (DAVIS), not " +
+                            std::to_string(geometry_.width) + "x" +
                             std::to_string(geometry_.height),
                         out_.name());
     }
@@ -55,7 +56,8 @@ class Aedat2Writer final : public WriterBase {
 
   void close() override {
     if (!header_written_) start(pending_triggers_.empty() ? 0 : pending_triggers_.front().t_us);
-    flush_triggers(std::numeric_limits<std::int64_t>::max(), [this](const Trigger& t) { emit_trigger(t); });
+    flush_triggers(std::numeric_limits<std::int64_t>::max(),
+                   [this](const Trigger& t) { emit_trigger(t); });
     out_.commit();
   }
 
@@ -65,10 +67,12 @@ class Aedat2Writer final : public WriterBase {
     last_written_ = first_t_us;
     std::string h = "#!AER-DAT2.0\r\n";
     h += std::string("# This is a raw AE data file created by evmocap ") + kVersionString + "\r\n";
-    h += "# Data format is int32 address, int32 timestamp (8 bytes total), repeated for each event\r\n";
+    h += "# Data format is int32 address, int32 timestamp (8 bytes total), repeated for each "
+         "event\r\n";
     h += "# Timestamps tick is 1 us\r\n";
     h += std::string("# AEChip: ") + jaer_chip_class(geometry_) + "\r\n";
-    if (!options_.recording_date.empty()) h += "# Creation time: " + options_.recording_date + "\r\n";
+    if (!options_.recording_date.empty())
+      h += "# Creation time: " + options_.recording_date + "\r\n";
     if (base_us_ != 0) h += "# evmocap time_base_us: " + std::to_string(base_us_) + "\r\n";
     out_.write(h);
     header_written_ = true;
@@ -77,9 +81,8 @@ class Aedat2Writer final : public WriterBase {
   void emit_trigger(const Trigger& t) {
     if (!header_written_) start(t.t_us);
     // DVS128: the sync bit; DAVIS: bit 10 with the edge in bits 2..0 (3 rising, 2 falling).
-    const std::uint32_t address = layout_.geometry == SensorGeometry{128, 128}
-                                      ? 0x8000u
-                                      : 0x400u | (t.value != 0 ? 3u : 2u);
+    const std::uint32_t address =
+        layout_.geometry == SensorGeometry{128, 128} ? 0x8000u : 0x400u | (t.value != 0 ? 3u : 2u);
     record(address, std::max(t.t_us, last_written_));
   }
 
@@ -105,7 +108,8 @@ constexpr std::int32_t kEventsStream = 0;
 constexpr std::int32_t kTriggersStream = 1;
 
 std::string info_node(SensorGeometry g, const std::string& camera, const char* compression) {
-  const std::string size = "                <attr key=\"sizeX\" type=\"int\">" + std::to_string(g.width) +
+  const std::string size = "                <attr key=\"sizeX\" type=\"int\">" +
+                           std::to_string(g.width) +
                            "</attr>\n                <attr key=\"sizeY\" type=\"int\">" +
                            std::to_string(g.height) + "</attr>\n";
   const auto stream = [&](int id, const char* type, const char* name, const char* description,
@@ -114,15 +118,17 @@ std::string info_node(SensorGeometry g, const std::string& camera, const char* c
     return "        <node name=\"" + std::to_string(id) + "\" path=\"" + path + "\">\n" +
            "            <attr key=\"compression\" type=\"string\">" + compression + "</attr>\n" +
            "            <attr key=\"originalOutputName\" type=\"string\">" + name + "</attr>\n" +
-           "            <attr key=\"typeDescription\" type=\"string\">" + description + "</attr>\n" +
-           "            <attr key=\"typeIdentifier\" type=\"string\">" + type + "</attr>\n" +
-           "            <node name=\"info\" path=\"" + path + "info/\">\n" + (sized ? size : "") +
-           "                <attr key=\"source\" type=\"string\">" + camera + "</attr>\n" +
-           "            </node>\n        </node>\n";
+           "            <attr key=\"typeDescription\" type=\"string\">" + description +
+           "</attr>\n" + "            <attr key=\"typeIdentifier\" type=\"string\">" + type +
+           "</attr>\n" + "            <node name=\"info\" path=\"" + path + "info/\">\n" +
+           (sized ? size : "") + "                <attr key=\"source\" type=\"string\">" + camera +
+           "</attr>\n" + "            </node>\n        </node>\n";
   };
-  return "<dv version=\"2.0\">\n    <node name=\"outInfo\" path=\"/mainloop/Recorder/outInfo/\">\n" +
+  return "<dv version=\"2.0\">\n    <node name=\"outInfo\" "
+         "path=\"/mainloop/Recorder/outInfo/\">\n" +
          stream(kEventsStream, "EVTS", "events", "Array of events (polarity ON/OFF).", true) +
-         stream(kTriggersStream, "TRIG", "triggers", "External triggers and special signals.", false) +
+         stream(kTriggersStream, "TRIG", "triggers", "External triggers and special signals.",
+                false) +
          "    </node>\n</dv>\n";
 }
 
@@ -148,7 +154,8 @@ class Aedat4Writer final : public WriterBase {
   void write(EventSpan events) override {
     check(events);
     for (const Event& e : events) {
-      if (!pending_triggers_.empty() && pending_triggers_.front().t_us <= e.t_us) write_triggers_packet(e.t_us);
+      if (!pending_triggers_.empty() && pending_triggers_.front().t_us <= e.t_us)
+        write_triggers_packet(e.t_us);
       packet_.emplace_back(e.t_us, static_cast<std::int16_t>(e.x), static_cast<std::int16_t>(e.y),
                            e.polarity == kOn);
       if (packet_.size() == options_.aedat4_packet_events) write_events_packet();
@@ -194,8 +201,9 @@ class Aedat4Writer final : public WriterBase {
   void write_packet(std::int32_t stream, const flatbuffers::FlatBufferBuilder& builder) {
     compressed_.clear();
     try {
-      compress_lz4_frame(std::span<const std::uint8_t>(builder.GetBufferPointer(), builder.GetSize()),
-                         compressed_, options_.aedat4_lz4_high);
+      compress_lz4_frame(
+          std::span<const std::uint8_t>(builder.GetBufferPointer(), builder.GetSize()), compressed_,
+          options_.aedat4_lz4_high);
     } catch (const DecompressionFailure& failure) {
       throw IoError(failure.what, out_.name(), out_.offset());
     }

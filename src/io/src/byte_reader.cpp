@@ -47,7 +47,9 @@ ByteReader ByteReader::from_memory(std::span<const std::uint8_t> bytes, std::str
   return reader;
 }
 
-ByteReader::ByteReader(ByteReader&& other) noexcept { *this = std::move(other); }
+ByteReader::ByteReader(ByteReader&& other) noexcept {
+  *this = std::move(other);
+}
 
 ByteReader& ByteReader::operator=(ByteReader&& other) noexcept {
   if (this == &other) return *this;
@@ -161,8 +163,8 @@ std::string ByteReader::read_line(std::size_t max_length, std::string_view what)
   const std::span<const std::uint8_t> window = peek(max_length);
   const auto newline = std::find(window.begin(), window.end(), std::uint8_t{'\n'});
   if (newline == window.end()) {
-    fail("unterminated " + std::string(what) + " (no newline within " +
-             std::to_string(max_length) + " bytes)",
+    fail("unterminated " + std::string(what) + " (no newline within " + std::to_string(max_length) +
+             " bytes)",
          start);
   }
   std::size_t length = static_cast<std::size_t>(newline - window.begin());

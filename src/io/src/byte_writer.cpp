@@ -1,11 +1,11 @@
+#include "detail/byte_writer.hpp"
+
 #include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 #include <evmocap/core/error.hpp>
-
-#include "detail/byte_writer.hpp"
 
 namespace evmocap::io::detail {
 namespace {

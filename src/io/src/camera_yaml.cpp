@@ -12,7 +12,8 @@ namespace evmocap::io {
 namespace {
 
 /// The first of `keys` present in `node`.
-YAML::Node find(const YAML::Node& node, std::initializer_list<const char*> keys, std::string& found) {
+YAML::Node find(const YAML::Node& node, std::initializer_list<const char*> keys,
+                std::string& found) {
   for (const char* key : keys) {
     if (node[key]) {
       found = key;
@@ -23,22 +24,26 @@ YAML::Node find(const YAML::Node& node, std::initializer_list<const char*> keys,
   return YAML::Node(YAML::NodeType::Undefined);
 }
 
-std::vector<double> numbers(const YAML::Node& node, const std::string& key, const std::string& file) {
+std::vector<double> numbers(const YAML::Node& node, const std::string& key,
+                            const std::string& file) {
   const YAML::Node list = node.IsMap() && node["data"] ? node["data"] : node;
-  if (!list.IsSequence()) throw ConfigError(key, "expected a list of numbers (or a matrix with 'data')", file);
+  if (!list.IsSequence())
+    throw ConfigError(key, "expected a list of numbers (or a matrix with 'data')", file);
   std::vector<double> values;
   for (const YAML::Node& v : list) {
     try {
       values.push_back(v.as<double>());
     } catch (const YAML::Exception&) {
-      throw ConfigError(key, "'" + (v.IsScalar() ? v.Scalar() : std::string("?")) + "' is not a number", file);
+      throw ConfigError(
+          key, "'" + (v.IsScalar() ? v.Scalar() : std::string("?")) + "' is not a number", file);
     }
     if (!std::isfinite(values.back())) throw ConfigError(key, "values must be finite", file);
   }
   return values;
 }
 
-std::uint32_t positive_int(const YAML::Node& node, const std::string& key, const std::string& file) {
+std::uint32_t positive_int(const YAML::Node& node, const std::string& key,
+                           const std::string& file) {
   if (!node) throw ConfigError(key, "missing", file);
   long long value = 0;
   try {
@@ -53,7 +58,8 @@ std::uint32_t positive_int(const YAML::Node& node, const std::string& key, const
 CameraModel from_kalibr(const YAML::Node& cam, const std::string& file) {
   CameraModel::Config c;
   const std::string model = cam["camera_model"] ? cam["camera_model"].as<std::string>() : "pinhole";
-  if (model != "pinhole") throw ConfigError("camera_model", "only pinhole is supported, not '" + model + "'", file);
+  if (model != "pinhole")
+    throw ConfigError("camera_model", "only pinhole is supported, not '" + model + "'", file);
   const std::vector<double> k = numbers(cam["intrinsics"], "intrinsics", file);
   if (k.size() != 4) throw ConfigError("intrinsics", "expected [fu, fv, pu, pv]", file);
   const std::vector<double> size = numbers(cam["resolution"], "resolution", file);
@@ -64,11 +70,13 @@ CameraModel from_kalibr(const YAML::Node& cam, const std::string& file) {
   c.fy_px = k[1];
   c.cx_px = k[2];
   c.cy_px = k[3];
-  const std::string distortion = cam["distortion_model"] ? cam["distortion_model"].as<std::string>() : "none";
+  const std::string distortion =
+      cam["distortion_model"] ? cam["distortion_model"].as<std::string>() : "none";
   const auto parsed = distortion_model_from_string(distortion);
   if (!parsed) throw ConfigError("distortion_model", "unknown model '" + distortion + "'", file);
   c.distortion = *parsed;
-  if (cam["distortion_coeffs"]) c.coefficients = numbers(cam["distortion_coeffs"], "distortion_coeffs", file);
+  if (cam["distortion_coeffs"])
+    c.coefficients = numbers(cam["distortion_coeffs"], "distortion_coeffs", file);
   return CameraModel(std::move(c));
 }
 
@@ -93,10 +101,12 @@ CameraModel from_node(const YAML::Node& root, const std::string& file) {
     c.height_px = positive_int(height, height_key, file);
   }
 
-  const YAML::Node matrix = find(root, {"camera_matrix", "cameraMatrix", "K", "intrinsic_matrix"}, key);
+  const YAML::Node matrix =
+      find(root, {"camera_matrix", "cameraMatrix", "K", "intrinsic_matrix"}, key);
   if (!matrix) throw ConfigError(key, "missing", file);
   const std::vector<double> k = numbers(matrix, key, file);
-  if (k.size() != 9) throw ConfigError(key, "expected 9 numbers (3x3), got " + std::to_string(k.size()), file);
+  if (k.size() != 9)
+    throw ConfigError(key, "expected 9 numbers (3x3), got " + std::to_string(k.size()), file);
   if (k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0) {
     throw ConfigError(key, "not a camera matrix (want [fx s cx; 0 fy cy; 0 0 1])", file);
   }
@@ -107,7 +117,8 @@ CameraModel from_node(const YAML::Node& root, const std::string& file) {
   c.cy_px = k[5];
 
   const YAML::Node coefficients =
-      find(root, {"distortion_coefficients", "dist_coeffs", "distCoeffs", "distortion_coeffs", "D"}, key);
+      find(root, {"distortion_coefficients", "dist_coeffs", "distCoeffs", "distortion_coeffs", "D"},
+           key);
   if (coefficients) c.coefficients = numbers(coefficients, key, file);
   std::string model_key;
   const YAML::Node model = find(root, {"distortion_model", "distortionModel"}, model_key);
@@ -143,8 +154,8 @@ std::string list(const std::vector<double>& values) {
 std::vector<double> stated_coefficients(const CameraModel& camera) {
   std::vector<double> k = camera.config().coefficients;
   // plumb_bob is stored padded to 8; write 5 unless the rational terms are used.
-  if (camera.config().distortion == DistortionModel::kPlumbBob && k.size() == 8 &&
-      k[5] == 0.0 && k[6] == 0.0 && k[7] == 0.0) {
+  if (camera.config().distortion == DistortionModel::kPlumbBob && k.size() == 8 && k[5] == 0.0 &&
+      k[6] == 0.0 && k[7] == 0.0) {
     k.resize(5);
   }
   return k;
@@ -199,8 +210,12 @@ std::string to_camera_info_yaml(const CameraModel& camera, const std::string& ca
     << "image_height: " << c.height_px << "\n"
     << "camera_name: " << camera_name << "\n"
     << "camera_matrix:\n  rows: 3\n  cols: 3\n  data: " << list(k) << "\n"
-    << "distortion_model: " << (c.distortion == DistortionModel::kPlumbBob && d.size() == 8 ? "rational_polynomial" : to_string(c.distortion)) << "\n"
-    << "distortion_coefficients:\n  rows: 1\n  cols: " << d.size() << "\n  data: " << list(d) << "\n"
+    << "distortion_model: "
+    << (c.distortion == DistortionModel::kPlumbBob && d.size() == 8 ? "rational_polynomial"
+                                                                    : to_string(c.distortion))
+    << "\n"
+    << "distortion_coefficients:\n  rows: 1\n  cols: " << d.size() << "\n  data: " << list(d)
+    << "\n"
     << "rectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n"
     << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: " << list(p) << "\n";
   return s.str();
@@ -214,7 +229,8 @@ std::string to_opencv_yaml(const CameraModel& camera) {
   s << "%YAML:1.0\n---\n"
     << "image_width: " << c.width_px << "\n"
     << "image_height: " << c.height_px << "\n"
-    << "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: " << list(k) << "\n"
+    << "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: " << list(k)
+    << "\n"
     << "distortion_model: " << to_string(c.distortion) << "\n"
     << "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: " << d.size()
     << "\n   dt: d\n   data: " << list(d) << "\n";

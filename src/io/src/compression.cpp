@@ -19,7 +19,8 @@ struct Decompressor::Contexts {
 };
 
 Decompressor::Decompressor(Codec codec) : codec_(codec), contexts_(std::make_unique<Contexts>()) {
-  if (codec == Codec::kLz4Frame && LZ4F_isError(LZ4F_createDecompressionContext(&contexts_->lz4, LZ4F_VERSION))) {
+  if (codec == Codec::kLz4Frame &&
+      LZ4F_isError(LZ4F_createDecompressionContext(&contexts_->lz4, LZ4F_VERSION))) {
     throw DecompressionFailure{"cannot create an LZ4 context"};
   }
   if (codec == Codec::kZstd && (contexts_->zstd = ZSTD_createDStream()) == nullptr) {
@@ -37,14 +38,22 @@ void Decompressor::reserve(std::size_t size, std::size_t max_size) {
 }
 
 std::span<const std::uint8_t> Decompressor::decompress(std::span<const std::uint8_t> in,
-                                                       std::size_t expected_size, std::size_t max_size) {
-  reserve(expected_size > 0 ? expected_size : std::min(std::max<std::size_t>(in.size() * 4, 4096), max_size),
+                                                       std::size_t expected_size,
+                                                       std::size_t max_size) {
+  reserve(expected_size > 0 ? expected_size
+                            : std::min(std::max<std::size_t>(in.size() * 4, 4096), max_size),
           max_size);
   std::size_t size = 0;
   switch (codec_) {
-    case Codec::kLz4Frame: size = lz4(in, max_size); break;
-    case Codec::kZstd: size = zstd(in, max_size); break;
-    case Codec::kBzip2: size = bzip2(in, max_size); break;
+    case Codec::kLz4Frame:
+      size = lz4(in, max_size);
+      break;
+    case Codec::kZstd:
+      size = zstd(in, max_size);
+      break;
+    case Codec::kBzip2:
+      size = bzip2(in, max_size);
+      break;
   }
   return {buffer_.data(), size};
 }
@@ -54,7 +63,8 @@ std::size_t Decompressor::lz4(std::span<const std::uint8_t> in, std::size_t max_
   std::size_t in_pos = 0, out_pos = 0;
   std::size_t hint = 1;  // 0 once a frame is complete
   while (in_pos < in.size() || hint != 0) {
-    if (out_pos == buffer_.size()) reserve(std::max<std::size_t>(buffer_.size() * 2, 4096), max_size);
+    if (out_pos == buffer_.size())
+      reserve(std::max<std::size_t>(buffer_.size() * 2, 4096), max_size);
     std::size_t out_room = buffer_.size() - out_pos;
     std::size_t in_room = in.size() - in_pos;
     hint = LZ4F_decompress(contexts_->lz4, buffer_.data() + out_pos, &out_room,
@@ -77,7 +87,8 @@ std::size_t Decompressor::zstd(std::span<const std::uint8_t> in, std::size_t max
   std::size_t out_pos = 0;
   std::size_t pending = 1;  // 0 once a frame is complete and flushed
   while (input.pos < input.size || pending != 0) {
-    if (out_pos == buffer_.size()) reserve(std::max<std::size_t>(buffer_.size() * 2, 4096), max_size);
+    if (out_pos == buffer_.size())
+      reserve(std::max<std::size_t>(buffer_.size() * 2, 4096), max_size);
     ZSTD_outBuffer output{buffer_.data() + out_pos, buffer_.size() - out_pos, 0};
     const std::size_t in_before = input.pos;
     pending = ZSTD_decompressStream(contexts_->zstd, &output, &input);
@@ -97,21 +108,25 @@ std::size_t Decompressor::bzip2(std::span<const std::uint8_t> in, std::size_t ma
   if (BZ2_bzDecompressInit(&stream, 0, 0) != BZ_OK) {
     throw DecompressionFailure{"cannot create a bzip2 context"};
   }
-  const std::unique_ptr<bz_stream, decltype(&BZ2_bzDecompressEnd)> guard(&stream, &BZ2_bzDecompressEnd);
+  const std::unique_ptr<bz_stream, decltype(&BZ2_bzDecompressEnd)> guard(&stream,
+                                                                         &BZ2_bzDecompressEnd);
   // bzlib takes non-const pointers but does not write the input.
   stream.next_in = const_cast<char*>(reinterpret_cast<const char*>(in.data()));
   stream.avail_in = static_cast<unsigned>(std::min<std::size_t>(in.size(), 0xFFFFFFFFu));
   std::size_t out_pos = 0;
   while (true) {
-    if (out_pos == buffer_.size()) reserve(std::max<std::size_t>(buffer_.size() * 2, 4096), max_size);
+    if (out_pos == buffer_.size())
+      reserve(std::max<std::size_t>(buffer_.size() * 2, 4096), max_size);
     stream.next_out = reinterpret_cast<char*>(buffer_.data() + out_pos);
-    stream.avail_out = static_cast<unsigned>(std::min<std::size_t>(buffer_.size() - out_pos, 0xFFFFFFFFu));
+    stream.avail_out =
+        static_cast<unsigned>(std::min<std::size_t>(buffer_.size() - out_pos, 0xFFFFFFFFu));
     const unsigned before_in = stream.avail_in;
     const unsigned before_out = stream.avail_out;
     const int status = BZ2_bzDecompress(&stream);
     out_pos += before_out - stream.avail_out;
     if (status == BZ_STREAM_END) break;
-    if (status != BZ_OK) throw DecompressionFailure{"corrupt bzip2 stream (" + std::to_string(status) + ")"};
+    if (status != BZ_OK)
+      throw DecompressionFailure{"corrupt bzip2 stream (" + std::to_string(status) + ")"};
     if (stream.avail_in == 0 && before_in == 0 && stream.avail_out == before_out) {
       throw DecompressionFailure{"truncated bzip2 stream"};
     }
@@ -132,7 +147,8 @@ void compress_lz4_frame(std::span<const std::uint8_t> in, std::vector<std::uint8
   const std::size_t written =
       LZ4F_compressFrame(out.data() + start, bound, in.data(), in.size(), &preferences);
   if (LZ4F_isError(written)) {
-    throw DecompressionFailure{std::string("LZ4 compression failed: ") + LZ4F_getErrorName(written)};
+    throw DecompressionFailure{std::string("LZ4 compression failed: ") +
+                               LZ4F_getErrorName(written)};
   }
   out.resize(start + written);
 }

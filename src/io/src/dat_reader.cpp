@@ -65,8 +65,8 @@ class DatReader final : public ReaderBase {
           note_problem(offset);
           continue;
         }
-        const std::int64_t t = guard_.admit(time_base_us_ + epoch_us_ + raw_t, counters_,
-                                            bytes_.name(), offset);
+        const std::int64_t t =
+            guard_.admit(time_base_us_ + epoch_us_ + raw_t, counters_, bytes_.name(), offset);
         *output.out++ = Event{t, static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y),
                               static_cast<std::uint8_t>(polarity)};
       }
@@ -126,8 +126,7 @@ class DatReader final : public ReaderBase {
                     bytes_.offset() - 2);
       }
       if (type_and_size[1] != kRecordBytes) {
-        bytes_.fail("unsupported DAT event size " + std::to_string(type_and_size[1]) +
-                        " (want 8)",
+        bytes_.fail("unsupported DAT event size " + std::to_string(type_and_size[1]) + " (want 8)",
                     bytes_.offset() - 1);
       }
     }

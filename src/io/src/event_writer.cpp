@@ -58,21 +58,24 @@ void WriterBase::check(EventSpan events) {
   for (std::size_t i = 0; i < events.size(); ++i) {
     const Event& e = events[i];
     if (e.t_us < last) {
-      throw ConfigError("events", "event " + std::to_string(events_written_ + i) +
-                                      " goes back in time (" + std::to_string(e.t_us) + " us after " +
-                                      std::to_string(last) + " us)",
+      throw ConfigError("events",
+                        "event " + std::to_string(events_written_ + i) + " goes back in time (" +
+                            std::to_string(e.t_us) + " us after " + std::to_string(last) + " us)",
                         out_.name());
     }
     if (!geometry_.contains(e.x, e.y)) {
-      throw ConfigError("events", "event " + std::to_string(events_written_ + i) + " at (" +
-                                      std::to_string(e.x) + ", " + std::to_string(e.y) +
-                                      ") lies outside the " + std::to_string(geometry_.width) + "x" +
-                                      std::to_string(geometry_.height) + " sensor",
+      throw ConfigError("events",
+                        "event " + std::to_string(events_written_ + i) + " at (" +
+                            std::to_string(e.x) + ", " + std::to_string(e.y) +
+                            ") lies outside the " + std::to_string(geometry_.width) + "x" +
+                            std::to_string(geometry_.height) + " sensor",
                         out_.name());
     }
     if (e.polarity > 1) {
-      throw ConfigError("events", "event " + std::to_string(events_written_ + i) +
-                                      " has polarity " + std::to_string(e.polarity), out_.name());
+      throw ConfigError("events",
+                        "event " + std::to_string(events_written_ + i) + " has polarity " +
+                            std::to_string(e.polarity),
+                        out_.name());
     }
     last = e.t_us;
   }
@@ -94,7 +97,8 @@ class TextWriter final : public EventWriter {
   TextWriter(const std::filesystem::path& path, const WriterOptions& options)
       : out_(path), microseconds_(options.text_microseconds) {
     if (options.text_geometry_line) {
-      if (!options.geometry) throw ConfigError("geometry", "the text geometry line needs the sensor size");
+      if (!options.geometry)
+        throw ConfigError("geometry", "the text geometry line needs the sensor size");
       out_.write(std::to_string(options.geometry->width) + " " +
                  std::to_string(options.geometry->height) + "\n");
     }
@@ -105,12 +109,14 @@ class TextWriter final : public EventWriter {
     for (std::size_t i = 0; i < events.size(); ++i) {
       const Event& e = events[i];
       if (e.t_us < last_t_us_) {
-        throw ConfigError("events", "event " + std::to_string(events_written_ + i) + " goes back in time",
+        throw ConfigError("events",
+                          "event " + std::to_string(events_written_ + i) + " goes back in time",
                           out_.name());
       }
       if (geometry_ && !geometry_->contains(e.x, e.y)) {
-        throw ConfigError("events", "event " + std::to_string(events_written_ + i) + " lies outside the sensor",
-                          out_.name());
+        throw ConfigError(
+            "events", "event " + std::to_string(events_written_ + i) + " lies outside the sensor",
+            out_.name());
       }
       last_t_us_ = e.t_us;
       char* p = reinterpret_cast<char*>(out_.reserve(48));
@@ -134,8 +140,8 @@ class TextWriter final : public EventWriter {
  private:
   char* write_time(char* p, std::int64_t t_us) const {
     if (microseconds_) return std::to_chars(p, p + 24, t_us).ptr;
-    std::uint64_t magnitude = t_us < 0 ? static_cast<std::uint64_t>(-(t_us + 1)) + 1u
-                                       : static_cast<std::uint64_t>(t_us);
+    std::uint64_t magnitude =
+        t_us < 0 ? static_cast<std::uint64_t>(-(t_us + 1)) + 1u : static_cast<std::uint64_t>(t_us);
     if (t_us < 0) *p++ = '-';
     p = std::to_chars(p, p + 20, magnitude / 1000000u).ptr;
     *p++ = '.';
@@ -199,7 +205,8 @@ class Evt3Writer final : public WriterBase {
         ++j;
       }
       if (j - i >= 3) {
-        word(static_cast<std::uint16_t>(0x3000u | std::uint32_t{first.polarity} << 11 | first.x));  // VECT_BASE_X
+        word(static_cast<std::uint16_t>(0x3000u | std::uint32_t{first.polarity} << 11 |
+                                        first.x));  // VECT_BASE_X
         std::uint32_t base = first.x;
         std::size_t k = i;
         while (k < j) {
@@ -210,7 +217,8 @@ class Evt3Writer final : public WriterBase {
         }
       } else {
         for (std::size_t k = i; k < j; ++k) {
-          word(static_cast<std::uint16_t>(0x2000u | std::uint32_t{events[k].polarity} << 11 | events[k].x));  // EVT_ADDR_X
+          word(static_cast<std::uint16_t>(0x2000u | std::uint32_t{events[k].polarity} << 11 |
+                                          events[k].x));  // EVT_ADDR_X
         }
       }
       i = j;
@@ -220,7 +228,8 @@ class Evt3Writer final : public WriterBase {
 
   void close() override {
     if (!header_written_) start(pending_triggers_.empty() ? 0 : pending_triggers_.front().t_us);
-    flush_triggers(std::numeric_limits<std::int64_t>::max(), [this](const Trigger& t) { emit_trigger(t); });
+    flush_triggers(std::numeric_limits<std::int64_t>::max(),
+                   [this](const Trigger& t) { emit_trigger(t); });
     out_.commit();
   }
 
@@ -248,7 +257,10 @@ class Evt3Writer final : public WriterBase {
       // rule (a drop of 2048 or more is a loop) sees every loop of the counter.
       std::int64_t h = have_time_ ? high_ : high;
       do {
-        if (have_time_ && high - h > 1024) h += 1024; else h = high;
+        if (have_time_ && high - h > 1024)
+          h += 1024;
+        else
+          h = high;
         word(static_cast<std::uint16_t>(0x8000u | static_cast<std::uint32_t>(h & 0xFFF)));
         have_time_ = true;
       } while (h != high);
@@ -292,7 +304,8 @@ class Evt2Writer final : public WriterBase {
 
   void close() override {
     if (!header_written_) start(pending_triggers_.empty() ? 0 : pending_triggers_.front().t_us);
-    flush_triggers(std::numeric_limits<std::int64_t>::max(), [this](const Trigger& t) { emit_trigger(t); });
+    flush_triggers(std::numeric_limits<std::int64_t>::max(),
+                   [this](const Trigger& t) { emit_trigger(t); });
     out_.commit();
   }
 
@@ -306,7 +319,8 @@ class Evt2Writer final : public WriterBase {
   void emit_trigger(const Trigger& t) {
     if (!header_written_) start(t.t_us);
     const std::uint32_t lsb = set_time(std::max(t.t_us, time_us_));
-    store_le32(out_.reserve(4), 0xA0000000u | lsb << 22 | (t.channel & 0x1Fu) << 8 | (t.value & 1u));
+    store_le32(out_.reserve(4),
+               0xA0000000u | lsb << 22 | (t.channel & 0x1Fu) << 8 | (t.value & 1u));
   }
 
   /// Emits TIME_HIGH words as needed. @return the 6 low bits of the time.
@@ -317,7 +331,10 @@ class Evt2Writer final : public WriterBase {
       // Stay below the reader's wrap threshold (a drop of 2^27) for long gaps.
       std::int64_t h = have_time_ ? high_ : high;
       do {
-        if (have_time_ && high - h > (std::int64_t{1} << 26)) h += std::int64_t{1} << 26; else h = high;
+        if (have_time_ && high - h > (std::int64_t{1} << 26))
+          h += std::int64_t{1} << 26;
+        else
+          h = high;
         store_le32(out_.reserve(4), 0x80000000u | static_cast<std::uint32_t>(h & 0x0FFFFFFF));
         have_time_ = true;
       } while (h != high);
@@ -347,12 +364,14 @@ class DatWriter final : public WriterBase {
     for (const Event& e : events) {
       // The reader unwraps the 32-bit counter when it drops by more than 2^31.
       if (e.t_us - last_written_ >= (std::int64_t{1} << 31)) {
-        throw ConfigError("events", "DAT cannot hold a gap of 2^31 us (35.8 min) or more between events",
+        throw ConfigError("events",
+                          "DAT cannot hold a gap of 2^31 us (35.8 min) or more between events",
                           out_.name());
       }
       std::uint8_t* r = out_.reserve(8);
       store_le32(r, static_cast<std::uint32_t>((e.t_us - base_us_) & 0xFFFFFFFF));
-      store_le32(r + 4, std::uint32_t{e.x} | std::uint32_t{e.y} << 14 | std::uint32_t{e.polarity} << 28);
+      store_le32(r + 4,
+                 std::uint32_t{e.x} | std::uint32_t{e.y} << 14 | std::uint32_t{e.polarity} << 28);
       last_written_ = e.t_us;
     }
     events_written_ += events.size();
@@ -403,12 +422,18 @@ bool can_write(FileFormat format) {
 std::unique_ptr<EventWriter> open_event_writer(const std::filesystem::path& path, FileFormat format,
                                                const WriterOptions& options) {
   switch (format) {
-    case FileFormat::kText: return std::make_unique<detail::TextWriter>(path, options);
-    case FileFormat::kEvt2: return std::make_unique<detail::Evt2Writer>(path, options);
-    case FileFormat::kEvt3: return std::make_unique<detail::Evt3Writer>(path, options);
-    case FileFormat::kDat: return std::make_unique<detail::DatWriter>(path, options);
-    case FileFormat::kAedat2: return detail::open_aedat2_writer(path, options);
-    case FileFormat::kAedat4: return detail::open_aedat4_writer(path, options);
+    case FileFormat::kText:
+      return std::make_unique<detail::TextWriter>(path, options);
+    case FileFormat::kEvt2:
+      return std::make_unique<detail::Evt2Writer>(path, options);
+    case FileFormat::kEvt3:
+      return std::make_unique<detail::Evt3Writer>(path, options);
+    case FileFormat::kDat:
+      return std::make_unique<detail::DatWriter>(path, options);
+    case FileFormat::kAedat2:
+      return detail::open_aedat2_writer(path, options);
+    case FileFormat::kAedat4:
+      return detail::open_aedat4_writer(path, options);
     default:
       throw ConfigError("format", "cannot write " + std::string(describe(format)) +
                                       " (writable: text, evt2, evt3, dat, aedat2, aedat4)");

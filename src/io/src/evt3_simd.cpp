@@ -46,12 +46,11 @@ namespace {
 
 /// For each lane i, 1 + the index of the last set bit of `mask` at or before i, or 0 (u16 lanes).
 EVMOCAP_SIMD_TARGET inline __m512i last_index(std::uint32_t mask) {
-  const __m512i below_lo =
-      _mm512_set_epi32(0xFFFF, 0x7FFF, 0x3FFF, 0x1FFF, 0xFFF, 0x7FF, 0x3FF, 0x1FF, 0xFF, 0x7F, 0x3F,
-                       0x1F, 0xF, 0x7, 0x3, 0x1);
-  const __m512i below_hi = _mm512_set_epi32(
-      -1, 0x7FFFFFFF, 0x3FFFFFFF, 0x1FFFFFFF, 0xFFFFFFF, 0x7FFFFFF, 0x3FFFFFF, 0x1FFFFFF, 0xFFFFFF,
-      0x7FFFFF, 0x3FFFFF, 0x1FFFFF, 0xFFFFF, 0x7FFFF, 0x3FFFF, 0x1FFFF);
+  const __m512i below_lo = _mm512_set_epi32(0xFFFF, 0x7FFF, 0x3FFF, 0x1FFF, 0xFFF, 0x7FF, 0x3FF,
+                                            0x1FF, 0xFF, 0x7F, 0x3F, 0x1F, 0xF, 0x7, 0x3, 0x1);
+  const __m512i below_hi = _mm512_set_epi32(-1, 0x7FFFFFFF, 0x3FFFFFFF, 0x1FFFFFFF, 0xFFFFFFF,
+                                            0x7FFFFFF, 0x3FFFFFF, 0x1FFFFFF, 0xFFFFFF, 0x7FFFFF,
+                                            0x3FFFFF, 0x1FFFFF, 0xFFFFF, 0x7FFFF, 0x3FFFF, 0x1FFFF);
   const __m512i m = _mm512_set1_epi32(static_cast<int>(mask));
   const __m512i n32 = _mm512_set1_epi32(32);
   const __m512i lo = _mm512_sub_epi32(n32, _mm512_lzcnt_epi32(_mm512_and_si512(m, below_lo)));
@@ -62,10 +61,11 @@ EVMOCAP_SIMD_TARGET inline __m512i last_index(std::uint32_t mask) {
 
 /// Lane i gets x[i - 1]; lane 0 gets `first`.
 EVMOCAP_SIMD_TARGET inline __m512i shift_one_lane(__m512i x, std::uint16_t first) {
-  const __m512i previous = _mm512_set_epi16(30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17,
-                                            16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1,
-                                            0, 0);
-  return _mm512_mask_permutexvar_epi16(_mm512_set1_epi16(static_cast<short>(first)), ~1u, previous, x);
+  const __m512i previous =
+      _mm512_set_epi16(30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17, 16, 15, 14, 13, 12,
+                       11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0, 0);
+  return _mm512_mask_permutexvar_epi16(_mm512_set1_epi16(static_cast<short>(first)), ~1u, previous,
+                                       x);
 }
 
 EVMOCAP_SIMD_TARGET inline __mmask32 type_mask(__m512i type, int value) {
@@ -80,7 +80,8 @@ EVMOCAP_SIMD_TARGET inline void store_pair(Event* out, std::int64_t t, std::uint
 
 }  // namespace
 
-EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* words, DecodeContext& ctx) {
+EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* words,
+                                                        DecodeContext& ctx) {
   if (!have_time_ || t_us_ != high_part_us_ + time_low_) return false;  // no time yet, or clamped
   const __m512i v = _mm512_loadu_si512(words);
   const __m512i type = _mm512_srli_epi16(v, 12);
@@ -100,12 +101,13 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
   const __m512i y = _mm512_mask_permutexvar_epi16(_mm512_set1_epi16(static_cast<short>(y_)),
                                                   _mm512_test_epi16_mask(iy, iy),
                                                   _mm512_sub_epi16(iy, one), low11);
-  const __m512i th =
-      _mm512_mask_permutexvar_epi16(_mm512_set1_epi16(static_cast<short>(time_high_)),
-                                    _mm512_test_epi16_mask(ih, ih), _mm512_sub_epi16(ih, one), low12);
+  const __m512i th = _mm512_mask_permutexvar_epi16(
+      _mm512_set1_epi16(static_cast<short>(time_high_)), _mm512_test_epi16_mask(ih, ih),
+      _mm512_sub_epi16(ih, one), low12);
   // A TIME_HIGH dropping by 2048 or more is a loop of the counter: the scalar loop counts it.
   const __m512i th_before = shift_one_lane(th, static_cast<std::uint16_t>(time_high_));
-  if (_mm512_mask_cmpge_epu16_mask(kh, th_before, _mm512_add_epi16(low12, _mm512_set1_epi16(2048))) != 0) {
+  if (_mm512_mask_cmpge_epu16_mask(kh, th_before,
+                                   _mm512_add_epi16(low12, _mm512_set1_epi16(2048))) != 0) {
     return false;
   }
   // TIME_LOW in force: the last TIME_LOW if it follows the last changed TIME_HIGH, 0 if a
@@ -116,21 +118,24 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
   tl = _mm512_mask_mov_epi16(tl, _mm512_cmpgt_epu16_mask(il, ir),
                              _mm512_permutexvar_epi16(_mm512_sub_epi16(il, one), low12));
   // Time relative to the loop base, 24 bits per lane; it must not go down.
-  const __m512i t24_lo = _mm512_or_si512(
-      _mm512_slli_epi32(_mm512_cvtepu16_epi32(_mm512_castsi512_si256(th)), 12),
-      _mm512_cvtepu16_epi32(_mm512_castsi512_si256(tl)));
+  const __m512i t24_lo =
+      _mm512_or_si512(_mm512_slli_epi32(_mm512_cvtepu16_epi32(_mm512_castsi512_si256(th)), 12),
+                      _mm512_cvtepu16_epi32(_mm512_castsi512_si256(tl)));
   const __m512i t24_hi = _mm512_or_si512(
       _mm512_slli_epi32(_mm512_cvtepu16_epi32(_mm512_extracti64x4_epi64(th, 1)), 12),
       _mm512_cvtepu16_epi32(_mm512_extracti64x4_epi64(tl, 1)));
   const std::int64_t base = time_base_us_ + loops_;
   const auto last24 = static_cast<std::uint32_t>(t_us_ - base);
-  const __m512i before_lo = _mm512_alignr_epi32(t24_lo, _mm512_set1_epi32(static_cast<int>(last24)), 15);
+  const __m512i before_lo =
+      _mm512_alignr_epi32(t24_lo, _mm512_set1_epi32(static_cast<int>(last24)), 15);
   const __m512i before_hi = _mm512_alignr_epi32(t24_hi, t24_lo, 15);
-  if ((_mm512_cmplt_epu32_mask(t24_lo, before_lo) | _mm512_cmplt_epu32_mask(t24_hi, before_hi)) != 0) {
+  if ((_mm512_cmplt_epu32_mask(t24_lo, before_lo) | _mm512_cmplt_epu32_mask(t24_hi, before_hi)) !=
+      0) {
     return false;  // a step back: the scalar loop clamps and counts, or rejects it
   }
   const std::uint32_t kvect = kb | k12 | k8;
-  if (_mm512_mask_cmpge_epu16_mask(kx | k12 | k8, y, _mm512_set1_epi16(static_cast<short>(height_))) != 0 ||
+  if (_mm512_mask_cmpge_epu16_mask(kx | k12 | k8, y,
+                                   _mm512_set1_epi16(static_cast<short>(height_))) != 0 ||
       _mm512_mask_cmpge_epu16_mask(kx, low11, _mm512_set1_epi16(static_cast<short>(width_))) != 0) {
     return false;  // pixels off the sensor: the scalar loop counts them
   }
@@ -142,10 +147,12 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
 
   // Emit, in word order, groups of 8 lanes.
   const __m512i p16 = _mm512_and_si512(_mm512_srli_epi16(v, 11), one);
-  const __m512i pair_lo = _mm512_set_epi16(47, 15, 46, 14, 45, 13, 44, 12, 43, 11, 42, 10, 41, 9, 40, 8,
-                                           39, 7, 38, 6, 37, 5, 36, 4, 35, 3, 34, 2, 33, 1, 32, 0);
-  const __m512i pair_hi = _mm512_set_epi16(63, 31, 62, 30, 61, 29, 60, 28, 59, 27, 58, 26, 57, 25, 56, 24,
-                                           55, 23, 54, 22, 53, 21, 52, 20, 51, 19, 50, 18, 49, 17, 48, 16);
+  const __m512i pair_lo =
+      _mm512_set_epi16(47, 15, 46, 14, 45, 13, 44, 12, 43, 11, 42, 10, 41, 9, 40, 8, 39, 7, 38, 6,
+                       37, 5, 36, 4, 35, 3, 34, 2, 33, 1, 32, 0);
+  const __m512i pair_hi =
+      _mm512_set_epi16(63, 31, 62, 30, 61, 29, 60, 28, 59, 27, 58, 26, 57, 25, 56, 24, 55, 23, 54,
+                       22, 53, 21, 52, 20, 51, 19, 50, 18, 49, 17, 48, 16);
   const __m512i xy[2] = {_mm512_permutex2var_epi16(low11, pair_lo, y),
                          _mm512_permutex2var_epi16(low11, pair_hi, y)};
   const __m512i p32[2] = {_mm512_cvtepu16_epi32(_mm512_castsi512_si256(p16)),
@@ -163,20 +170,25 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
     const std::uint32_t half = g >> 1;
     if (((kvect >> (8 * g)) & 0xFFu) == 0) {
       const bool upper = (g & 1u) != 0;
-      const __m256i t8 = upper ? _mm512_extracti64x4_epi64(t32[half], 1) : _mm512_castsi512_si256(t32[half]);
-      const __m256i xy8 = upper ? _mm512_extracti64x4_epi64(xy[half], 1) : _mm512_castsi512_si256(xy[half]);
-      const __m256i p8 = upper ? _mm512_extracti64x4_epi64(p32[half], 1) : _mm512_castsi512_si256(p32[half]);
+      const __m256i t8 =
+          upper ? _mm512_extracti64x4_epi64(t32[half], 1) : _mm512_castsi512_si256(t32[half]);
+      const __m256i xy8 =
+          upper ? _mm512_extracti64x4_epi64(xy[half], 1) : _mm512_castsi512_si256(xy[half]);
+      const __m256i p8 =
+          upper ? _mm512_extracti64x4_epi64(p32[half], 1) : _mm512_castsi512_si256(p32[half]);
       const __m512i t64 = _mm512_add_epi64(_mm512_cvtepu32_epi64(t8), base64);
       const __m512i tail = _mm512_or_si512(_mm512_cvtepu32_epi64(xy8),
                                            _mm512_slli_epi64(_mm512_cvtepu32_epi64(p8), 32));
       const std::uint32_t bits = (kx >> (8 * g)) & 0xFFu;
       const std::uint32_t first = bits & 0xFu, second = bits >> 4;
       // Each event is two 64-bit lanes: its mask bit, doubled.
-      _mm512_storeu_si512(out, _mm512_maskz_compress_epi64(static_cast<__mmask8>(_pdep_u32(first, 0x55u) * 3u),
-                                                            _mm512_permutex2var_epi64(t64, events_0123, tail)));
+      _mm512_storeu_si512(
+          out, _mm512_maskz_compress_epi64(static_cast<__mmask8>(_pdep_u32(first, 0x55u) * 3u),
+                                           _mm512_permutex2var_epi64(t64, events_0123, tail)));
       out += std::popcount(first);
-      _mm512_storeu_si512(out, _mm512_maskz_compress_epi64(static_cast<__mmask8>(_pdep_u32(second, 0x55u) * 3u),
-                                                            _mm512_permutex2var_epi64(t64, events_4567, tail)));
+      _mm512_storeu_si512(
+          out, _mm512_maskz_compress_epi64(static_cast<__mmask8>(_pdep_u32(second, 0x55u) * 3u),
+                                           _mm512_permutex2var_epi64(t64, events_4567, tail)));
       out += std::popcount(second);
       continue;
     }
@@ -188,8 +200,9 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
       const std::int64_t t = base + t24[i];
       const std::uint32_t kind = w >> 12;
       if (kind == 0x2) {
-        store_pair(out++, t, std::uint64_t{w & 0x7FFu} | std::uint64_t{ys[i]} << 16 |
-                                 std::uint64_t{(w >> 11) & 1u} << 32);
+        store_pair(out++, t,
+                   std::uint64_t{w & 0x7FFu} | std::uint64_t{ys[i]} << 16 |
+                       std::uint64_t{(w >> 11) & 1u} << 32);
       } else if (kind == 0x3) {
         bx = w & 0x7FFu;
         bp = (w >> 11) & 1u;
@@ -212,7 +225,8 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
   for (std::uint32_t lanes = kt; lanes != 0; lanes &= lanes - 1) {
     const auto i = static_cast<std::uint32_t>(std::countr_zero(lanes));
     const std::uint32_t w = load_le16(words + 2 * i);
-    ctx.output.triggers->push_back(Trigger{base + t24[i], static_cast<std::uint8_t>((w >> 8) & 0xFu),
+    ctx.output.triggers->push_back(Trigger{base + t24[i],
+                                           static_cast<std::uint8_t>((w >> 8) & 0xFu),
                                            static_cast<std::uint8_t>(w & 1u)});
   }
   // Commit the state in force after the last lane.
@@ -232,8 +246,12 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
 
 #else  // not x86-64: the scalar loop only
 
-bool evt3_simd_available() { return false; }
-bool Evt3Decoder::decode_block_simd(const std::uint8_t*, DecodeContext&) { return false; }
+bool evt3_simd_available() {
+  return false;
+}
+bool Evt3Decoder::decode_block_simd(const std::uint8_t*, DecodeContext&) {
+  return false;
+}
 
 #endif
 

@@ -67,34 +67,56 @@ bool looks_like_text_events(std::span<const std::uint8_t> head) {
 
 std::string_view to_string(FileFormat format) {
   switch (format) {
-    case FileFormat::kText: return "text";
-    case FileFormat::kAedat2: return "aedat2";
-    case FileFormat::kAedat3: return "aedat3";
-    case FileFormat::kAedat4: return "aedat4";
-    case FileFormat::kEvt2: return "evt2";
-    case FileFormat::kEvt21: return "evt21";
-    case FileFormat::kEvt3: return "evt3";
-    case FileFormat::kDat: return "dat";
-    case FileFormat::kRosbag1: return "rosbag1";
-    case FileFormat::kRosbag2Sqlite: return "rosbag2";
-    case FileFormat::kRosbag2Mcap: return "mcap";
+    case FileFormat::kText:
+      return "text";
+    case FileFormat::kAedat2:
+      return "aedat2";
+    case FileFormat::kAedat3:
+      return "aedat3";
+    case FileFormat::kAedat4:
+      return "aedat4";
+    case FileFormat::kEvt2:
+      return "evt2";
+    case FileFormat::kEvt21:
+      return "evt21";
+    case FileFormat::kEvt3:
+      return "evt3";
+    case FileFormat::kDat:
+      return "dat";
+    case FileFormat::kRosbag1:
+      return "rosbag1";
+    case FileFormat::kRosbag2Sqlite:
+      return "rosbag2";
+    case FileFormat::kRosbag2Mcap:
+      return "mcap";
   }
   return "unknown";
 }
 
 std::string_view describe(FileFormat format) {
   switch (format) {
-    case FileFormat::kText: return "text (t x y p)";
-    case FileFormat::kAedat2: return "AEDAT 2.0 (jAER)";
-    case FileFormat::kAedat3: return "AEDAT 3.1 (cAER)";
-    case FileFormat::kAedat4: return "AEDAT 4.0 (DV)";
-    case FileFormat::kEvt2: return "Prophesee RAW, EVT 2.0";
-    case FileFormat::kEvt21: return "Prophesee RAW, EVT 2.1";
-    case FileFormat::kEvt3: return "Prophesee RAW, EVT 3.0";
-    case FileFormat::kDat: return "Prophesee DAT";
-    case FileFormat::kRosbag1: return "ROS 1 bag";
-    case FileFormat::kRosbag2Sqlite: return "ROS 2 bag (sqlite3)";
-    case FileFormat::kRosbag2Mcap: return "ROS 2 bag (MCAP)";
+    case FileFormat::kText:
+      return "text (t x y p)";
+    case FileFormat::kAedat2:
+      return "AEDAT 2.0 (jAER)";
+    case FileFormat::kAedat3:
+      return "AEDAT 3.1 (cAER)";
+    case FileFormat::kAedat4:
+      return "AEDAT 4.0 (DV)";
+    case FileFormat::kEvt2:
+      return "Prophesee RAW, EVT 2.0";
+    case FileFormat::kEvt21:
+      return "Prophesee RAW, EVT 2.1";
+    case FileFormat::kEvt3:
+      return "Prophesee RAW, EVT 3.0";
+    case FileFormat::kDat:
+      return "Prophesee DAT";
+    case FileFormat::kRosbag1:
+      return "ROS 1 bag";
+    case FileFormat::kRosbag2Sqlite:
+      return "ROS 2 bag (sqlite3)";
+    case FileFormat::kRosbag2Mcap:
+      return "ROS 2 bag (MCAP)";
   }
   return "unknown";
 }
@@ -164,7 +186,9 @@ std::optional<FileFormat> detect_format(std::span<const std::uint8_t> head,
   // Text that does not parse as events is still text when the name says so: the text reader
   // then names the offending line.
   if (format_from_extension(path) == FileFormat::kText && !head.empty() &&
-      std::all_of(head.begin(), head.end(), [](std::uint8_t c) { return c >= 0x20 || c == '\n' || c == '\r' || c == '\t'; })) {
+      std::all_of(head.begin(), head.end(), [](std::uint8_t c) {
+        return c >= 0x20 || c == '\n' || c == '\r' || c == '\t';
+      })) {
     return FileFormat::kText;
   }
   return std::nullopt;

@@ -73,7 +73,8 @@ class McapReader final : public RosReaderBase {
       : RosReaderBase(std::move(bytes), options, FileFormat::kRosbag2Mcap) {
     char magic[kMagic.size()];
     bytes_.read_exact(magic, sizeof magic, "MCAP magic");
-    if (std::string_view(magic, sizeof magic) != kMagic) bytes_.fail("not an MCAP file (bad magic)", 0);
+    if (std::string_view(magic, sizeof magic) != kMagic)
+      bytes_.fail("not an MCAP file (bad magic)", 0);
     set_geometry(std::nullopt);
   }
 
@@ -87,7 +88,8 @@ class McapReader final : public RosReaderBase {
         const std::uint64_t length = load_le64(rest.data() + 1);
         if (length > rest.size() - 9) bytes_.fail("MCAP: record exceeds its chunk", chunk_offset_);
         chunk_position_ += 9 + static_cast<std::size_t>(length);
-        if (handle(opcode, rest.subspan(9, static_cast<std::size_t>(length)), chunk_offset_, message)) {
+        if (handle(opcode, rest.subspan(9, static_cast<std::size_t>(length)), chunk_offset_,
+                   message)) {
           return true;
         }
         continue;
@@ -141,7 +143,8 @@ class McapReader final : public RosReaderBase {
       std::optional<Decompressor>& decompressor = compression == "zstd" ? zstd_ : lz4_;
       try {
         if (!decompressor) {
-          decompressor.emplace(compression == "zstd" ? Decompressor::Codec::kZstd : Decompressor::Codec::kLz4Frame);
+          decompressor.emplace(compression == "zstd" ? Decompressor::Codec::kZstd
+                                                     : Decompressor::Codec::kLz4Frame);
         }
         chunk_ = decompressor->decompress(records, static_cast<std::size_t>(uncompressed_size),
                                           static_cast<std::size_t>(uncompressed_size));
@@ -168,7 +171,8 @@ class McapReader final : public RosReaderBase {
       const auto schema = schemas_.find(schema_id);
       const std::string type = schema == schemas_.end() ? std::string() : schema->second;
       if (!selected_channel_) {
-        const auto serialization = encoding == "ros1" ? RosSerialization::kRos1 : RosSerialization::kCdr;
+        const auto serialization =
+            encoding == "ros1" ? RosSerialization::kRos1 : RosSerialization::kCdr;
         if ((encoding == "cdr" || encoding == "ros1") && offer_topic(topic, type, serialization)) {
           selected_channel_ = id;
         }

@@ -74,8 +74,8 @@ RawHeader parse_raw_header(ByteReader& bytes) {
     } else if (key == "geometry") {
       const std::size_t x = value.find('x');
       const auto w = parse_uint(std::string_view(value).substr(0, x));
-      const auto h = x == std::string::npos ? std::nullopt
-                                            : parse_uint(std::string_view(value).substr(x + 1));
+      const auto h =
+          x == std::string::npos ? std::nullopt : parse_uint(std::string_view(value).substr(x + 1));
       if (!w || !h) bytes.fail("invalid geometry '" + value + "' in RAW header", line_offset);
       from_geometry = checked_geometry(*w, *h, bytes, line_offset);
     } else if (key == "plugin_name") {
@@ -93,7 +93,7 @@ RawHeader parse_raw_header(ByteReader& bytes) {
       header.time_base_us = *base;
     }
   }
-  header.geometry = from_format ? from_format
+  header.geometry = from_format     ? from_format
                     : from_geometry ? from_geometry
                     : from_plugin   ? from_plugin
                                     : from_generation;
@@ -113,7 +113,8 @@ bool evt21_legacy_order(const RawHeader& header, ByteReader& bytes) {
       const std::uint64_t w = Evt21Decoder::logical_word(sample.data() + i, legacy);
       const auto type = static_cast<unsigned>(w >> 60);
       time_words += type == 8 && static_cast<std::uint32_t>(w) == 0;
-      valid_types += type == 0 || type == 1 || type == 8 || type == 0xA || type == 0xE || type == 0xF;
+      valid_types +=
+          type == 0 || type == 1 || type == 8 || type == 0xA || type == 0xE || type == 0xF;
     }
     return std::pair{time_words, valid_types};
   };
@@ -164,7 +165,8 @@ class RawReader final : public ReaderBase {
 std::unique_ptr<EventReader> open_raw_reader(ByteReader bytes, const ReaderOptions& options,
                                              FileFormat format) {
   RawHeader header = parse_raw_header(bytes);
-  const SensorGeometry limits = options.geometry.value_or(header.geometry.value_or(kEvtAddressLimits));
+  const SensorGeometry limits =
+      options.geometry.value_or(header.geometry.value_or(kEvtAddressLimits));
   const std::int64_t base = header.time_base_us;
   switch (format) {
     case FileFormat::kEvt2:
@@ -177,7 +179,8 @@ std::unique_ptr<EventReader> open_raw_reader(ByteReader bytes, const ReaderOptio
     }
     case FileFormat::kEvt3:
       return std::make_unique<RawReader<Evt3Decoder>>(std::move(bytes), options, format,
-                                                      std::move(header), Evt3Decoder(limits, base, options.simd));
+                                                      std::move(header),
+                                                      Evt3Decoder(limits, base, options.simd));
     default:
       throw ConfigError("format", "not a Prophesee RAW encoding");
   }

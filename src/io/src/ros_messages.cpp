@@ -58,9 +58,9 @@ class MessageCursor {
 
   void skip_header() {
     if (serialization_ == RosSerialization::kRos1) read<std::uint32_t>();  // seq
-    read<std::uint32_t>();  // stamp seconds
-    read<std::uint32_t>();  // stamp nanoseconds
-    read_string();          // frame_id
+    read<std::uint32_t>();                                                 // stamp seconds
+    read<std::uint32_t>();                                                 // stamp nanoseconds
+    read_string();                                                         // frame_id
   }
 
   void align(std::size_t n) {
@@ -93,7 +93,9 @@ class MessageCursor {
   std::size_t position_{0};
 };
 
-std::uint16_t clamp_u16(std::uint32_t v) { return static_cast<std::uint16_t>(std::min(v, 65535u)); }
+std::uint16_t clamp_u16(std::uint32_t v) {
+  return static_cast<std::uint16_t>(std::min(v, 65535u));
+}
 
 // libcaer_cmp word codes (event_camera_codecs).
 enum CmpCode : std::uint32_t {
@@ -111,7 +113,8 @@ enum CmpCode : std::uint32_t {
 std::optional<RosEventType> ros_event_type(std::string_view type_name) {
   if (type_name == "event_camera_msgs/EventPacket" ||
       type_name == "event_camera_msgs/msg/EventPacket" ||
-      type_name == "event_array_msgs/EventArray" || type_name == "event_array_msgs/msg/EventArray") {
+      type_name == "event_array_msgs/EventArray" ||
+      type_name == "event_array_msgs/msg/EventArray") {
     return RosEventType::kEventPacket;
   }
   if (type_name == "dvs_msgs/EventArray" || type_name == "dvs_msgs/msg/EventArray" ||
@@ -124,7 +127,10 @@ std::optional<RosEventType> ros_event_type(std::string_view type_name) {
 
 RosEventDecoder::RosEventDecoder(RosEventType type, RosSerialization serialization,
                                  const ReaderOptions& options)
-    : type_(type), serialization_(serialization), forced_geometry_(options.geometry), simd_(options.simd) {}
+    : type_(type),
+      serialization_(serialization),
+      forced_geometry_(options.geometry),
+      simd_(options.simd) {}
 
 void RosEventDecoder::start(const RosMessage& message, FileInfo& info, ReadCounters& counters,
                             const std::string& label) {
@@ -237,8 +243,8 @@ bool RosEventDecoder::decode(DecodeOutput& output, ReadCounters& counters, TimeG
   return done;
 }
 
-bool RosEventDecoder::decode_libcaer(DecodeOutput& output, ReadCounters& counters,
-                                     TimeGuard& guard, const std::string& file) {
+bool RosEventDecoder::decode_libcaer(DecodeOutput& output, ReadCounters& counters, TimeGuard& guard,
+                                     const std::string& file) {
   constexpr std::size_t kRecord = 8;
   while (payload_.size() - position_ >= kRecord && output.room() > 0) {
     const std::uint8_t* r = payload_.data() + position_;
@@ -261,8 +267,9 @@ bool RosEventDecoder::decode_libcaer(DecodeOutput& output, ReadCounters& counter
       continue;
     }
     const auto t_us = static_cast<std::int64_t>((libcaer_high_ns_ + low * 1000u) / 1000u);
-    *output.out++ = Event{guard.admit(t_us, counters, file, offset), static_cast<std::uint16_t>(x),
-                          static_cast<std::uint16_t>(y), static_cast<std::uint8_t>((data >> 1) & 1u)};
+    *output.out++ =
+        Event{guard.admit(t_us, counters, file, offset), static_cast<std::uint16_t>(x),
+              static_cast<std::uint16_t>(y), static_cast<std::uint8_t>((data >> 1) & 1u)};
   }
   if (payload_.size() - position_ < kRecord) {
     if (position_ < payload_.size()) ++counters.invalid_words;
@@ -307,8 +314,9 @@ bool RosEventDecoder::decode_libcaer_cmp(DecodeOutput& output, ReadCounters& cou
       case kCmpAddrY: {
         const std::uint32_t y = w & 0x7FFu;
         if (limits_.contains(cmp_x_, y)) {
-          *output.out++ = Event{event_time(offset), static_cast<std::uint16_t>(cmp_x_), static_cast<std::uint16_t>(y),
-                                static_cast<std::uint8_t>((w >> 11) & 1u)};
+          *output.out++ =
+              Event{event_time(offset), static_cast<std::uint16_t>(cmp_x_),
+                    static_cast<std::uint16_t>(y), static_cast<std::uint8_t>((w >> 11) & 1u)};
         } else {
           ++counters.events_outside_sensor;
         }

@@ -36,9 +36,10 @@ std::optional<EventBatchView> RosReaderBase::next() {
     for (const std::string& t : topics_seen_) seen += (seen.empty() ? "" : ", ") + t;
     throw FormatError(options_.topic.empty()
                           ? "no topic with an event message type (event_camera_msgs/EventPacket, "
-                            "dvs_msgs/EventArray); topics: " + (seen.empty() ? "none" : seen)
-                          : "no event topic named '" + options_.topic + "'; topics: " +
-                                (seen.empty() ? "none" : seen),
+                            "dvs_msgs/EventArray); topics: " +
+                                (seen.empty() ? "none" : seen)
+                          : "no event topic named '" + options_.topic +
+                                "'; topics: " + (seen.empty() ? "none" : seen),
                       bytes_.name());
   }
   return end_batch(output, exhausted_ && !(decoder_ && decoder_->pending()));

@@ -128,7 +128,8 @@ class Rosbag1Reader final : public RosReaderBase {
     }
     try {
       if (!decompressor) {
-        decompressor.emplace(compression == "lz4" ? Decompressor::Codec::kLz4Frame : Decompressor::Codec::kBzip2);
+        decompressor.emplace(compression == "lz4" ? Decompressor::Codec::kLz4Frame
+                                                  : Decompressor::Codec::kBzip2);
       }
       chunk_ = decompressor->decompress(record_data_, *size, *size);
     } catch (const DecompressionFailure& failure) {
@@ -145,7 +146,8 @@ class Rosbag1Reader final : public RosReaderBase {
     const std::span<const std::uint8_t> rest = chunk_.subspan(chunk_position_);
     if (rest.size() < 4) chunk_fail("truncated record");
     const std::uint32_t header_length = load_le32(rest.data());
-    if (header_length > rest.size() - 4 || rest.size() - 4 - header_length < 4) chunk_fail("truncated record header");
+    if (header_length > rest.size() - 4 || rest.size() - 4 - header_length < 4)
+      chunk_fail("truncated record header");
     const Fields header(rest.subspan(4, header_length), bytes_, chunk_offset_);
     const std::uint32_t data_length = load_le32(rest.data() + 4 + header_length);
     if (data_length > rest.size() - 8 - header_length) chunk_fail("truncated record data");
@@ -164,7 +166,8 @@ class Rosbag1Reader final : public RosReaderBase {
       const Fields connection(data, bytes_, at);
       const std::string topic(header.get("topic").value_or(connection.get("topic").value_or("")));
       const std::string type(connection.get("type").value_or(""));
-      if (!selected_conn_ && offer_topic(topic, type, RosSerialization::kRos1)) selected_conn_ = *conn;
+      if (!selected_conn_ && offer_topic(topic, type, RosSerialization::kRos1))
+        selected_conn_ = *conn;
       return false;
     }
     if (op != kOpMessageData || !selected_conn_ || *conn != *selected_conn_) return false;
@@ -176,7 +179,7 @@ class Rosbag1Reader final : public RosReaderBase {
   std::vector<std::uint8_t> record_header_;
   std::vector<std::uint8_t> record_data_;   // a chunk as stored
   std::vector<std::uint8_t> message_data_;  // a record outside chunks
-  std::span<const std::uint8_t> chunk_;  // record_data_ or a decompressor's buffer
+  std::span<const std::uint8_t> chunk_;     // record_data_ or a decompressor's buffer
   std::optional<Decompressor> lz4_;
   std::optional<Decompressor> bzip2_;
   std::size_t chunk_position_{0};

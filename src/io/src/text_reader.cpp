@@ -21,9 +21,15 @@ constexpr std::size_t kMaxLine = 4096;
 
 enum class TimeUnit { kUnknown, kSeconds, kMicroseconds };
 
-bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r'; }
-bool is_separator(char c) { return c == ' ' || c == '\t' || c == ','; }
-bool is_digit(char c) { return c >= '0' && c <= '9'; }
+bool is_space(char c) {
+  return c == ' ' || c == '\t' || c == '\r';
+}
+bool is_separator(char c) {
+  return c == ' ' || c == '\t' || c == ',';
+}
+bool is_digit(char c) {
+  return c >= '0' && c <= '9';
+}
 
 /// One parsed time token.
 struct TimeToken {
@@ -68,7 +74,8 @@ class TextReader final : public ReaderBase {
       const char* p = begin;
       const char* const lines_end = last_newline == end ? end : last_newline + 1;
       while (p < lines_end && output.room() > 0) {
-        const char* eol = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(lines_end - p)));
+        const char* eol =
+            static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(lines_end - p)));
         if (eol == nullptr) eol = lines_end;
         ++line_;
         parse_line(p, eol, output, bytes_.offset() + static_cast<std::uint64_t>(p - begin));
@@ -114,7 +121,8 @@ class TextReader final : public ReaderBase {
       polarity = *p == '+' ? kOn : kOff;
       p += 2;
     } else {
-      fail_line("polarity must be 0, 1, -1 or +1", offset + static_cast<std::uint64_t>(p - line_start));
+      fail_line("polarity must be 0, 1, -1 or +1",
+                offset + static_cast<std::uint64_t>(p - line_start));
     }
     while (p < end && is_space(*p)) ++p;
     if (p != end) {
@@ -217,7 +225,8 @@ class TextReader final : public ReaderBase {
   std::int64_t to_microseconds(const TimeToken& token, std::uint64_t offset) {
     if (unit_ == TimeUnit::kUnknown) {
       unit_ = token.has_point || token.has_exponent ? TimeUnit::kSeconds : TimeUnit::kMicroseconds;
-      info_.header.emplace_back("time unit", unit_ == TimeUnit::kSeconds ? "seconds" : "microseconds");
+      info_.header.emplace_back("time unit",
+                                unit_ == TimeUnit::kSeconds ? "seconds" : "microseconds");
     }
     std::int64_t magnitude = 0;
     if (unit_ == TimeUnit::kMicroseconds) {
@@ -227,8 +236,8 @@ class TextReader final : public ReaderBase {
       magnitude = static_cast<std::int64_t>(token.integer);
     } else {
       if (token.integer > 9000000000000ull) fail_line("time out of range", offset);
-      magnitude = static_cast<std::int64_t>(token.integer * 1000000u + token.micro) +
-                  (token.carry ? 1 : 0);
+      magnitude =
+          static_cast<std::int64_t>(token.integer * 1000000u + token.micro) + (token.carry ? 1 : 0);
     }
     return token.negative ? -magnitude : magnitude;
   }

@@ -35,10 +35,10 @@ void be_record(Bytes& b, std::uint32_t address, std::uint32_t t) {
 TEST(Aedat2, Dvs128FollowsJaerOrientationAndPolarity) {
   // jAER: x = 127 - raw x, rows from the bottom, raw polarity 0 = ON.
   Bytes b = aedat2_header("ch.unizh.ini.jaer.chip.retina.DVS128");
-  be_record(b, 0x0000, 10);                       // raw (0, 0), bit 0 clear
-  be_record(b, 127u << 8 | 127u << 1 | 1u, 20);   // raw (127, 127), bit 0 set
-  be_record(b, 5u << 8 | 3u << 1, 30);            // raw (3, 5)
-  be_record(b, 0x8000, 40);                       // external sync
+  be_record(b, 0x0000, 10);                      // raw (0, 0), bit 0 clear
+  be_record(b, 127u << 8 | 127u << 1 | 1u, 20);  // raw (127, 127), bit 0 set
+  be_record(b, 5u << 8 | 3u << 1, 30);           // raw (3, 5)
+  be_record(b, 0x8000, 40);                      // external sync
   const auto r = read_bytes(b.data, "a.aedat");
   ASSERT_EQ(r.events.size(), 3u);
   EXPECT_EQ(r.events[0], (Event{10, 127, 127, kOn}));
@@ -51,12 +51,12 @@ TEST(Aedat2, Dvs128FollowsJaerOrientationAndPolarity) {
 
 TEST(Aedat2, DavisLayoutSkipsApsAndReadsTriggers) {
   Bytes b = aedat2_header("eu.seebetter.ini.chips.davis.Davis346B");
-  be_record(b, 1u << 11, 5);                           // raw (0, 0) ON
-  be_record(b, 259u << 22 | 345u << 12, 6);            // raw (345, 259) OFF
-  be_record(b, 0x80000000u | 12345u, 7);               // APS sample
-  be_record(b, 1u << 10 | 3u, 8);                      // external input, rising
-  be_record(b, 1u << 10 | 2u, 9);                      // external input, falling
-  be_record(b, 300u << 22 | 1u << 11, 10);             // raw y 300: off the 346x260 sensor
+  be_record(b, 1u << 11, 5);                 // raw (0, 0) ON
+  be_record(b, 259u << 22 | 345u << 12, 6);  // raw (345, 259) OFF
+  be_record(b, 0x80000000u | 12345u, 7);     // APS sample
+  be_record(b, 1u << 10 | 3u, 8);            // external input, rising
+  be_record(b, 1u << 10 | 2u, 9);            // external input, falling
+  be_record(b, 300u << 22 | 1u << 11, 10);   // raw y 300: off the 346x260 sensor
   const auto r = read_bytes(b.data, "a.aedat");
   ASSERT_EQ(r.events.size(), 2u);
   EXPECT_EQ(r.events[0], (Event{5, 345, 259, kOn}));
@@ -70,18 +70,18 @@ TEST(Aedat2, DavisLayoutSkipsApsAndReadsTriggers) {
 
 TEST(Aedat2, TimestampWrapAndResetKeepTimeMonotonic) {
   Bytes b = aedat2_header("DVS128");
-  be_record(b, 0, 0x7FFFFFFFu);   // signed maximum
-  be_record(b, 0, 0x80000005u);   // negative as int32: unsigned it continues
+  be_record(b, 0, 0x7FFFFFFFu);  // signed maximum
+  be_record(b, 0, 0x80000005u);  // negative as int32: unsigned it continues
   be_record(b, 0, 0xFFFFFFF0u);
-  be_record(b, 0, 0x00000010u);   // the 32-bit wrap
-  be_record(b, 0, 0x00100020u);   // a second later
-  be_record(b, 0, 0x00000001u);   // a timestamp reset (big step back, not a wrap)
+  be_record(b, 0, 0x00000010u);  // the 32-bit wrap
+  be_record(b, 0, 0x00100020u);  // a second later
+  be_record(b, 0, 0x00000001u);  // a timestamp reset (big step back, not a wrap)
   be_record(b, 0, 0x00000011u);
   const auto r = read_bytes(b.data, "a.aedat");
   ASSERT_EQ(r.events.size(), 7u);
   EXPECT_EQ(r.events[1].t_us, 0x80000005);
   EXPECT_EQ(r.events[3].t_us, (std::int64_t{1} << 32) + 0x10);
-  EXPECT_EQ(r.events[5].t_us, r.events[4].t_us);           // continues where time was
+  EXPECT_EQ(r.events[5].t_us, r.events[4].t_us);  // continues where time was
   EXPECT_EQ(r.events[6].t_us, r.events[4].t_us + 0x10);
   EXPECT_EQ(r.counters.timestamp_resets, 1u);
 }
@@ -108,13 +108,22 @@ TEST(Aedat2, ARecordStartingWithHashIsData) {
 // AEDAT 3.1 ------------------------------------------------------------------------------------
 Bytes aedat3_header() {
   Bytes b;
-  b.text("#!AER-DAT3.1\r\n#Format: RAW\r\n#Source 1: DAVIS346B\r\n#Start-Time: 2020-01-02 03:04:05 (TZ+0000)\r\n#!END-HEADER\r\n");
+  b.text(
+      "#!AER-DAT3.1\r\n#Format: RAW\r\n#Source 1: DAVIS346B\r\n#Start-Time: 2020-01-02 03:04:05 "
+      "(TZ+0000)\r\n#!END-HEADER\r\n");
   return b;
 }
 
-void packet_header(Bytes& b, std::int16_t type, std::int32_t size, std::int32_t overflow, std::int32_t capacity,
-                   std::int32_t number) {
-  b.u16(static_cast<std::uint16_t>(type)).u16(1).i32(size).i32(4).i32(overflow).i32(capacity).i32(number).i32(number);
+void packet_header(Bytes& b, std::int16_t type, std::int32_t size, std::int32_t overflow,
+                   std::int32_t capacity, std::int32_t number) {
+  b.u16(static_cast<std::uint16_t>(type))
+      .u16(1)
+      .i32(size)
+      .i32(4)
+      .i32(overflow)
+      .i32(capacity)
+      .i32(number)
+      .i32(number);
 }
 
 std::uint32_t polarity_data(std::uint32_t x, std::uint32_t y, std::uint32_t p, bool valid = true) {
@@ -127,12 +136,12 @@ TEST(Aedat3, DecodesPolarityAndSpecialPackets) {
   b.u32(polarity_data(10, 20, 1)).i32(100);
   b.u32(polarity_data(11, 21, 0, false)).i32(101);  // invalid: skipped
   b.u32(polarity_data(345, 259, 0)).i32(102);
-  b.u32(0xDEADBEEF).i32(0);                          // capacity padding
-  packet_header(b, 2, 4, 0, 2, 2);                   // a frame packet: skipped whole
+  b.u32(0xDEADBEEF).i32(0);         // capacity padding
+  packet_header(b, 2, 4, 0, 2, 2);  // a frame packet: skipped whole
   b.u32(1).u32(2);
-  packet_header(b, 0, 8, 0, 1, 1);                   // special: external input rising edge
+  packet_header(b, 0, 8, 0, 1, 1);  // special: external input rising edge
   b.u32(2u << 1 | 1u).i32(150);
-  packet_header(b, 1, 8, 1, 1, 1);                   // overflow 1: t = 2^31 + ts
+  packet_header(b, 1, 8, 1, 1, 1);  // overflow 1: t = 2^31 + ts
   b.u32(polarity_data(1, 2, 1)).i32(7);
   const auto r = read_bytes(b.data, "a.aedat3");
   EXPECT_EQ(r.info.format, FileFormat::kAedat3);
@@ -185,7 +194,8 @@ using test::aedat4_file;
 namespace fb = evmocap::io::aedat4;
 
 TEST(Aedat4, ReadsZstdAndUncompressedPackets) {
-  const std::vector<fb::Event> events{{100, 1, 2, true}, {101, 639, 479, false}, {102, 640, 0, true}};
+  const std::vector<fb::Event> events{
+      {100, 1, 2, true}, {101, 639, 479, false}, {102, 640, 0, true}};
   for (const auto compression : {fb::CompressionType::None, fb::CompressionType::Zstd}) {
     const auto r = read_bytes(aedat4_file(compression, events), "a.aedat4");
     ASSERT_EQ(r.events.size(), 2u);

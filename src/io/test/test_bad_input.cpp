@@ -16,7 +16,8 @@ namespace {
 using test::TempDir;
 
 /// Reads a whole file; returns the error, or nullopt when it read to the end.
-std::optional<FormatError> try_read(const std::filesystem::path& path, std::size_t* events = nullptr) {
+std::optional<FormatError> try_read(const std::filesystem::path& path,
+                                    std::size_t* events = nullptr) {
   try {
     const EventRecording r = read_all_events(path);
     if (events != nullptr) *events = r.events.size();
@@ -36,9 +37,13 @@ std::vector<std::filesystem::path> sample_files(const TempDir& dir) {
   WriterOptions options;
   options.geometry = shape.geometry;
   options.aedat4_packet_events = 500;
-  for (const auto& [name, format] : std::vector<std::pair<std::string, FileFormat>>{
-           {"s.txt", FileFormat::kText}, {"s3.raw", FileFormat::kEvt3}, {"s2.raw", FileFormat::kEvt2},
-           {"s.dat", FileFormat::kDat}, {"s.aedat4", FileFormat::kAedat4}, {"s.aedat", FileFormat::kAedat2}}) {
+  for (const auto& [name, format] :
+       std::vector<std::pair<std::string, FileFormat>>{{"s.txt", FileFormat::kText},
+                                                       {"s3.raw", FileFormat::kEvt3},
+                                                       {"s2.raw", FileFormat::kEvt2},
+                                                       {"s.dat", FileFormat::kDat},
+                                                       {"s.aedat4", FileFormat::kAedat4},
+                                                       {"s.aedat", FileFormat::kAedat2}}) {
     const auto writer = open_event_writer(dir / name, format, options);
     writer->write(events);
     writer->close();
@@ -52,7 +57,8 @@ std::vector<std::filesystem::path> sample_files(const TempDir& dir) {
 
 TEST(BadInput, EmptyFilesAreErrorsAtByteZero) {
   TempDir dir;
-  for (const char* name : {"e.raw", "e.aedat4", "e.bag", "e.txt", "e.dat", "e.mcap", "e.db3", "e.aedat"}) {
+  for (const char* name :
+       {"e.raw", "e.aedat4", "e.bag", "e.txt", "e.dat", "e.mcap", "e.db3", "e.aedat"}) {
     test::write_file(dir / name, std::string());
     const auto error = try_read(dir / name);
     ASSERT_TRUE(error) << name;
@@ -89,7 +95,8 @@ TEST(BadInput, TruncationAnywhereIsAnErrorOrAShorterRead) {
     for (int i = 1; i < 40; ++i) {
       const std::size_t cut = bytes.size() * static_cast<std::size_t>(i) / 40;
       const auto path = dir / ("cut-" + file.filename().string());
-      test::write_file(path, std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(cut)));
+      test::write_file(path, std::vector<std::uint8_t>(
+                                 bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(cut)));
       std::size_t events = 0;
       const auto error = try_read(path, &events);
       if (error) {
@@ -111,7 +118,8 @@ TEST(BadInput, RandomByteFlipsNeverCrash) {
     const std::vector<std::uint8_t> original = test::read_file(file);
     for (int trial = 0; trial < 30; ++trial) {
       std::vector<std::uint8_t> bytes = original;
-      std::uniform_int_distribution<std::size_t> where(std::min<std::size_t>(64, bytes.size() - 1), bytes.size() - 1);
+      std::uniform_int_distribution<std::size_t> where(std::min<std::size_t>(64, bytes.size() - 1),
+                                                       bytes.size() - 1);
       for (int k = 0; k < 1 + trial; ++k) bytes[where(rng)] = static_cast<std::uint8_t>(rng());
       const auto path = dir / ("flip-" + file.filename().string());
       test::write_file(path, bytes);
@@ -129,7 +137,8 @@ TEST(BadInput, CorruptLz4AndZstdFramesAreErrorsAtThePacket) {
   options.geometry = SensorGeometry{64, 64};
   options.aedat4_packet_events = 100;
   EventBuffer events;
-  for (int i = 0; i < 1000; ++i) events.push_back(Event{i, static_cast<std::uint16_t>(i % 64), 3, kOn});
+  for (int i = 0; i < 1000; ++i)
+    events.push_back(Event{i, static_cast<std::uint16_t>(i % 64), 3, kOn});
   const auto writer = open_event_writer(dir / "ok.aedat4", FileFormat::kAedat4, options);
   writer->write(events);
   writer->close();
@@ -155,7 +164,8 @@ TEST(BadInput, CorruptLz4AndZstdFramesAreErrorsAtThePacket) {
 
 TEST(BadInput, LargeBackwardTimeStepsAreErrorsWithOffsets) {
   TempDir dir;
-  test::write_file(dir / "back.txt", std::string("0.100000 1 1 1\n0.200000 1 1 1\n0.150000 1 1 1\n"));
+  test::write_file(dir / "back.txt",
+                   std::string("0.100000 1 1 1\n0.200000 1 1 1\n0.150000 1 1 1\n"));
   const auto text = try_read(dir / "back.txt");
   ASSERT_TRUE(text);
   EXPECT_EQ(text->byte_offset(), 30u);
@@ -170,7 +180,8 @@ TEST(BadInput, LargeBackwardTimeStepsAreErrorsWithOffsets) {
 
 TEST(BadInput, CoordinatesOutsideTheSensorAreCountedSkips) {
   TempDir dir;
-  test::write_file(dir / "out.txt", std::string("64 64\n0.1 10 10 1\n0.2 64 10 1\n0.3 10 64 0\n0.4 63 63 0\n"));
+  test::write_file(dir / "out.txt",
+                   std::string("64 64\n0.1 10 10 1\n0.2 64 10 1\n0.3 10 64 0\n0.4 63 63 0\n"));
   const EventRecording r = read_all_events(dir / "out.txt");
   EXPECT_EQ(r.events.size(), 2u);
   EXPECT_EQ(r.counters.events_outside_sensor, 2u);
@@ -180,7 +191,8 @@ TEST(BadInput, CoordinatesOutsideTheSensorAreCountedSkips) {
 TEST(BadInput, InputsFuzzingOnceBrokeReadCleanly) {
   // Each file here once made a reader misbehave under the sanitizers (see fuzz/).
   std::size_t checked = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(EVMOCAP_TEST_DATA_DIR) / "fuzz-regressions")) {
+  for (const auto& entry : std::filesystem::directory_iterator(
+           std::filesystem::path(EVMOCAP_TEST_DATA_DIR) / "fuzz-regressions")) {
     ReaderOptions options;
     options.format = format_from_extension(entry.path());
     ASSERT_TRUE(options.format) << entry.path();

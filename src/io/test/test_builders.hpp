@@ -10,7 +10,8 @@
 
 namespace evmocap::io::test {
 
-inline const EventBuffer kArrayEvents{{1000001, 10, 20, kOn}, {1000002, 11, 21, kOff}, {1500000, 345, 259, kOn}};
+inline const EventBuffer kArrayEvents{
+    {1000001, 10, 20, kOn}, {1000002, 11, 21, kOff}, {1500000, 345, 259, kOn}};
 
 inline void cdr_string(Bytes& b, const std::string& s) {
   b.align(4).u32(static_cast<std::uint32_t>(s.size() + 1)).text(s).u8(0);
@@ -24,7 +25,9 @@ inline std::vector<std::uint8_t> cdr_event_array(const EventBuffer& events) {
   b.align(4).u32(260).u32(346).u32(static_cast<std::uint32_t>(events.size()));
   for (const Event& e : events) {
     b.align(2).u16(e.x).u16(e.y);
-    b.align(4).i32(static_cast<std::int32_t>(e.t_us / 1000000)).u32(static_cast<std::uint32_t>(e.t_us % 1000000 * 1000));
+    b.align(4)
+        .i32(static_cast<std::int32_t>(e.t_us / 1000000))
+        .u32(static_cast<std::uint32_t>(e.t_us % 1000000 * 1000));
     b.u8(e.polarity);
   }
   return b.data;
@@ -34,7 +37,9 @@ inline std::vector<std::uint8_t> cdr_event_array(const EventBuffer& events) {
 inline void mcap_record(Bytes& out, std::uint8_t opcode, const Bytes& content) {
   out.u8(opcode).u64(content.data.size()).bytes(content.data);
 }
-inline void mcap_string(Bytes& b, const std::string& s) { b.u32(static_cast<std::uint32_t>(s.size())).text(s); }
+inline void mcap_string(Bytes& b, const std::string& s) {
+  b.u32(static_cast<std::uint32_t>(s.size())).text(s);
+}
 
 inline std::vector<std::uint8_t> mcap_file(bool zstd) {
   Bytes f;
@@ -56,7 +61,8 @@ inline std::vector<std::uint8_t> mcap_file(bool zstd) {
   mcap_string(channel, "cdr");
   channel.u32(0);
   mcap_record(inner, 0x04, channel);
-  for (const EventBuffer& part : {EventBuffer(kArrayEvents.begin(), kArrayEvents.begin() + 1), EventBuffer(kArrayEvents.begin() + 1, kArrayEvents.end())}) {
+  for (const EventBuffer& part : {EventBuffer(kArrayEvents.begin(), kArrayEvents.begin() + 1),
+                                  EventBuffer(kArrayEvents.begin() + 1, kArrayEvents.end())}) {
     Bytes m;
     m.u16(3).u32(0).u64(0).u64(0).bytes(cdr_event_array(part));
     mcap_record(inner, 0x05, m);
@@ -85,20 +91,26 @@ inline std::vector<std::uint8_t> mcap_file(bool zstd) {
 namespace fb = evmocap::io::aedat4;
 
 /// An AEDAT 4 file of one 640x480 event stream in one packet.
-inline std::vector<std::uint8_t> aedat4_file(fb::CompressionType compression, const std::vector<fb::Event>& events) {
+inline std::vector<std::uint8_t> aedat4_file(fb::CompressionType compression,
+                                             const std::vector<fb::Event>& events) {
   const std::string xml =
       "<dv version=\"2.0\"><node name=\"outInfo\" path=\"/\"><node name=\"0\" path=\"/0/\">"
-      "<attr key=\"typeIdentifier\" type=\"string\">EVTS</attr><node name=\"info\" path=\"/0/info/\">"
+      "<attr key=\"typeIdentifier\" type=\"string\">EVTS</attr><node name=\"info\" "
+      "path=\"/0/info/\">"
       "<attr key=\"sizeX\" type=\"int\">640</attr><attr key=\"sizeY\" type=\"int\">480</attr>"
       "</node></node></node></dv>";
   flatbuffers::FlatBufferBuilder header;
-  fb::FinishSizePrefixedIOHeaderBuffer(header, fb::CreateIOHeader(header, compression, -1, header.CreateString(xml)));
+  fb::FinishSizePrefixedIOHeaderBuffer(
+      header, fb::CreateIOHeader(header, compression, -1, header.CreateString(xml)));
   flatbuffers::FlatBufferBuilder packet;
-  fb::FinishSizePrefixedEventPacketBuffer(packet, fb::CreateEventPacket(packet, packet.CreateVectorOfStructs(events)));
-  std::vector<std::uint8_t> content(packet.GetBufferPointer(), packet.GetBufferPointer() + packet.GetSize());
+  fb::FinishSizePrefixedEventPacketBuffer(
+      packet, fb::CreateEventPacket(packet, packet.CreateVectorOfStructs(events)));
+  std::vector<std::uint8_t> content(packet.GetBufferPointer(),
+                                    packet.GetBufferPointer() + packet.GetSize());
   if (compression == fb::CompressionType::Zstd) {
     std::vector<std::uint8_t> compressed(ZSTD_compressBound(content.size()));
-    compressed.resize(ZSTD_compress(compressed.data(), compressed.size(), content.data(), content.size(), 3));
+    compressed.resize(
+        ZSTD_compress(compressed.data(), compressed.size(), content.data(), content.size(), 3));
     content = compressed;
   }
   Bytes b;

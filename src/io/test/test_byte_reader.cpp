@@ -21,7 +21,8 @@ TEST(ByteReader, FileAndMemoryReadTheSameBytesAcrossWindows) {
   test::TempDir dir;
   test::write_file(dir / "f.bin", bytes);
   for (const bool from_file : {true, false}) {
-    ByteReader reader = from_file ? ByteReader::open_file(dir / "f.bin") : ByteReader::from_memory(bytes, "mem");
+    ByteReader reader =
+        from_file ? ByteReader::open_file(dir / "f.bin") : ByteReader::from_memory(bytes, "mem");
     EXPECT_EQ(reader.size(), bytes.size());
     std::vector<std::uint8_t> seen;
     std::size_t step = 1;
@@ -64,8 +65,10 @@ TEST(ByteReader, ShortReadsAreFormatErrorsAtTheirOffset) {
 
 TEST(ByteReader, ReadLineDropsCarriageReturn) {
   const std::string text = "% one\r\n% two\nrest";
-  ByteReader reader = ByteReader::from_memory(
-      std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()), "t");
+  ByteReader reader =
+      ByteReader::from_memory(std::span<const std::uint8_t>(
+                                  reinterpret_cast<const std::uint8_t*>(text.data()), text.size()),
+                              "t");
   EXPECT_EQ(reader.read_line(100, "line"), "% one");
   EXPECT_EQ(reader.read_line(100, "line"), "% two");
   EXPECT_EQ(reader.offset(), 13u);
@@ -77,7 +80,9 @@ TEST(ByteReader, MissingFilesAndDirectoriesAreIoErrors) {
 }
 
 std::optional<FileFormat> detect(const std::string& head, const std::string& name) {
-  return detect_format(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(head.data()), head.size()), name);
+  return detect_format(std::span<const std::uint8_t>(
+                           reinterpret_cast<const std::uint8_t*>(head.data()), head.size()),
+                       name);
 }
 
 TEST(FileFormat, DetectsByContentBeforeExtension) {

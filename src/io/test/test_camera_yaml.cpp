@@ -130,13 +130,26 @@ std::string config_error_key(const std::string& text) {
 }
 
 TEST(CameraYaml, ErrorsNameTheKeyAtFault) {
-  EXPECT_EQ(config_error_key("image_height: 480\ncamera_matrix: {data: [1,0,0,0,1,0,0,0,1]}\n"), "image_width");
+  EXPECT_EQ(config_error_key("image_height: 480\ncamera_matrix: {data: [1,0,0,0,1,0,0,0,1]}\n"),
+            "image_width");
   EXPECT_EQ(config_error_key("image_width: 640\nimage_height: 480\n"), "camera_matrix");
-  EXPECT_EQ(config_error_key("image_width: 640\nimage_height: 480\ncamera_matrix: {data: [1,0,0,0,1]}\n"), "camera_matrix");
-  EXPECT_EQ(config_error_key("image_width: 640\nimage_height: 480\ncamera_matrix: {data: [1,0,0,0,1,0,0,0,2]}\n"), "camera_matrix");
-  EXPECT_EQ(config_error_key("image_width: 640\nimage_height: 480\ncamera_matrix: {data: [0,0,0,0,1,0,0,0,1]}\n"), "fx");
-  EXPECT_EQ(config_error_key("image_width: -5\nimage_height: 480\ncamera_matrix: {data: [1,0,0,0,1,0,0,0,1]}\n"), "image_width");
-  EXPECT_EQ(config_error_key(std::string(kRosCameraInfo) + "distortion_model_unused: x\n").size() > 0, true);
+  EXPECT_EQ(
+      config_error_key("image_width: 640\nimage_height: 480\ncamera_matrix: {data: [1,0,0,0,1]}\n"),
+      "camera_matrix");
+  EXPECT_EQ(
+      config_error_key(
+          "image_width: 640\nimage_height: 480\ncamera_matrix: {data: [1,0,0,0,1,0,0,0,2]}\n"),
+      "camera_matrix");
+  EXPECT_EQ(
+      config_error_key(
+          "image_width: 640\nimage_height: 480\ncamera_matrix: {data: [0,0,0,0,1,0,0,0,1]}\n"),
+      "fx");
+  EXPECT_EQ(config_error_key(
+                "image_width: -5\nimage_height: 480\ncamera_matrix: {data: [1,0,0,0,1,0,0,0,1]}\n"),
+            "image_width");
+  EXPECT_EQ(
+      config_error_key(std::string(kRosCameraInfo) + "distortion_model_unused: x\n").size() > 0,
+      true);
   std::string wrong_model = kRosCameraInfo;
   wrong_model.replace(wrong_model.find("plumb_bob"), 9, "mei");
   EXPECT_EQ(config_error_key(wrong_model), "distortion_model");
@@ -150,7 +163,8 @@ TEST(CameraYaml, InvalidYamlIsAFormatErrorWithTheLine) {
     static_cast<void>(parse_camera_yaml("image_width: 640\ncamera_matrix: [1, 2\n", "broken.yaml"));
     FAIL();
   } catch (const FormatError& e) {
-    EXPECT_NE(std::string(e.what()).find("broken.yaml: invalid YAML at line"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("broken.yaml: invalid YAML at line"), std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(static_cast<void>(read_camera_yaml("/nonexistent/cam.yaml")), IoError);
 }

@@ -5,7 +5,6 @@
 #include <evmocap/core/error.hpp>
 #include <evmocap/core/event_slicing.hpp>
 #include <evmocap/io/event_reader.hpp>
-
 #include <random>
 
 #include "test_support.hpp"
@@ -26,13 +25,27 @@ EventRecording read_raw(const std::string& header, const Bytes& body, ReaderOpti
 constexpr const char* kEvt3Vga = "% evt 3.0\n% format EVT3;height=480;width=640\n% end\n";
 
 // EVT 3.0 words.
-std::uint16_t time_high(std::uint32_t v) { return static_cast<std::uint16_t>(0x8000 | v); }
-std::uint16_t time_low(std::uint32_t v) { return static_cast<std::uint16_t>(0x6000 | v); }
-std::uint16_t addr_y(std::uint32_t y) { return static_cast<std::uint16_t>(0x0000 | y); }
-std::uint16_t addr_x(std::uint32_t x, std::uint32_t p) { return static_cast<std::uint16_t>(0x2000 | p << 11 | x); }
-std::uint16_t vect_base_x(std::uint32_t x, std::uint32_t p) { return static_cast<std::uint16_t>(0x3000 | p << 11 | x); }
-std::uint16_t vect_12(std::uint32_t mask) { return static_cast<std::uint16_t>(0x4000 | mask); }
-std::uint16_t vect_8(std::uint32_t mask) { return static_cast<std::uint16_t>(0x5000 | mask); }
+std::uint16_t time_high(std::uint32_t v) {
+  return static_cast<std::uint16_t>(0x8000 | v);
+}
+std::uint16_t time_low(std::uint32_t v) {
+  return static_cast<std::uint16_t>(0x6000 | v);
+}
+std::uint16_t addr_y(std::uint32_t y) {
+  return static_cast<std::uint16_t>(0x0000 | y);
+}
+std::uint16_t addr_x(std::uint32_t x, std::uint32_t p) {
+  return static_cast<std::uint16_t>(0x2000 | p << 11 | x);
+}
+std::uint16_t vect_base_x(std::uint32_t x, std::uint32_t p) {
+  return static_cast<std::uint16_t>(0x3000 | p << 11 | x);
+}
+std::uint16_t vect_12(std::uint32_t mask) {
+  return static_cast<std::uint16_t>(0x4000 | mask);
+}
+std::uint16_t vect_8(std::uint32_t mask) {
+  return static_cast<std::uint16_t>(0x5000 | mask);
+}
 
 TEST(Evt3, DecodesSingleAndVectorEvents) {
   Bytes b;
@@ -205,7 +218,8 @@ TEST(Evt3, SimdAndScalarDecodersAgreeOnEveryWordMix) {
     const EventRecording& a = scalar.recording;
     const EventRecording& b = simd.recording;
     ASSERT_EQ(b.events.size(), a.events.size()) << "seed " << seed;
-    for (std::size_t i = 0; i < a.events.size(); ++i) ASSERT_EQ(b.events[i], a.events[i]) << "seed " << seed << " event " << i;
+    for (std::size_t i = 0; i < a.events.size(); ++i)
+      ASSERT_EQ(b.events[i], a.events[i]) << "seed " << seed << " event " << i;
     EXPECT_EQ(b.triggers, a.triggers) << "seed " << seed;
     EXPECT_EQ(b.counters.events_outside_sensor, a.counters.events_outside_sensor);
     EXPECT_EQ(b.counters.invalid_words, a.counters.invalid_words);
@@ -233,12 +247,16 @@ TEST(Evt3, SimdAndScalarAgreeOnTheRealRecordings) {
 std::uint32_t evt2_cd(std::uint32_t p, std::uint32_t lsb, std::uint32_t x, std::uint32_t y) {
   return p << 28 | lsb << 22 | x << 11 | y;
 }
-std::uint32_t evt2_high(std::uint32_t v) { return 0x80000000u | v; }
+std::uint32_t evt2_high(std::uint32_t v) {
+  return 0x80000000u | v;
+}
 
 TEST(Evt2, DecodesEventsTriggersAndThe34BitWrap) {
   Bytes b;
   b.u32(evt2_cd(1, 0, 1, 1));  // before TIME_HIGH: dropped
-  b.u32(evt2_high(0x0FFFFFFF)).u32(evt2_cd(1, 63, 639, 479)).u32(0xA0000000u | 5u << 22 | 3u << 8 | 1u);
+  b.u32(evt2_high(0x0FFFFFFF))
+      .u32(evt2_cd(1, 63, 639, 479))
+      .u32(0xA0000000u | 5u << 22 | 3u << 8 | 1u);
   b.u32(evt2_high(0)).u32(evt2_cd(0, 2, 0, 0));
   b.u32(0x50000000u);  // reserved
   const auto r = read_raw("% evt 2.0\n% format EVT2;height=480;width=640\n% end\n", b);
@@ -254,10 +272,13 @@ TEST(Evt2, DecodesEventsTriggersAndThe34BitWrap) {
 }
 
 // EVT 2.1: the logical 64-bit word, stored plain (GenX320) or legacy (IMX636) order.
-std::uint64_t evt21_events(std::uint64_t p, std::uint64_t lsb, std::uint64_t x, std::uint64_t y, std::uint32_t mask) {
+std::uint64_t evt21_events(std::uint64_t p, std::uint64_t lsb, std::uint64_t x, std::uint64_t y,
+                           std::uint32_t mask) {
   return p << 60 | lsb << 54 | x << 43 | y << 32 | mask;
 }
-std::uint64_t evt21_high(std::uint64_t v) { return std::uint64_t{0x8} << 60 | v << 32; }
+std::uint64_t evt21_high(std::uint64_t v) {
+  return std::uint64_t{0x8} << 60 | v << 32;
+}
 
 Bytes evt21_body(const std::vector<std::uint64_t>& words, bool legacy) {
   Bytes b;
@@ -266,11 +287,14 @@ Bytes evt21_body(const std::vector<std::uint64_t>& words, bool legacy) {
 }
 
 TEST(Evt21, DecodesBothByteOrders) {
-  const std::vector<std::uint64_t> words = {evt21_high(10), evt21_events(1, 3, 64, 100, 0x80000001u),
+  const std::vector<std::uint64_t> words = {evt21_high(10),
+                                            evt21_events(1, 3, 64, 100, 0x80000001u),
                                             evt21_events(0, 4, 1248, 719, 0xFFFFFFFFu)};
   for (const bool legacy : {false, true}) {
-    for (const std::string& endianness : {std::string(), std::string(legacy ? ";endianness=legacy" : ";endianness=little")}) {
-      const std::string header = "% evt 2.1\n% format EVT21" + endianness + ";height=720;width=1280\n% end\n";
+    for (const std::string& endianness :
+         {std::string(), std::string(legacy ? ";endianness=legacy" : ";endianness=little")}) {
+      const std::string header =
+          "% evt 2.1\n% format EVT21" + endianness + ";height=720;width=1280\n% end\n";
       const auto r = read_raw(header, evt21_body(words, legacy));
       ASSERT_EQ(r.events.size(), 2u + 32u) << "legacy " << legacy << " header " << header;
       EXPECT_EQ(r.events[0], (Event{(10 << 6) | 3, 64, 100, kOn}));

@@ -84,7 +84,8 @@ TEST_P(EventPacketEvt3Bags, DecodeToTheReadmeFigures) {
 }
 
 INSTANTIATE_TEST_SUITE_P(RealFiles, EventPacketEvt3Bags,
-                         ::testing::Values("ros1-eventpacket-evt3.bag", "ros2-eventpacket-evt3.db3"));
+                         ::testing::Values("ros1-eventpacket-evt3.bag",
+                                           "ros2-eventpacket-evt3.db3"));
 
 TEST(RealFiles, Ros1AndRos2BagsHoldTheSameEvents) {
   const Decoded a = decode("ros1-eventpacket-evt3.bag");
@@ -124,7 +125,8 @@ TEST(RealFiles, Ros2LibcaerRolloverStaysMonotonic) {
   // The rollover of the 31-bit µs counter must not show as a jump either way.
   std::int64_t largest_step = 0;
   for (std::size_t i = 1; i < d.recording.events.size(); ++i) {
-    largest_step = std::max(largest_step, d.recording.events[i].t_us - d.recording.events[i - 1].t_us);
+    largest_step =
+        std::max(largest_step, d.recording.events[i].t_us - d.recording.events[i - 1].t_us);
   }
   EXPECT_LT(largest_step, 100000);
 }

@@ -28,7 +28,11 @@ std::vector<std::uint8_t> ros1_event_array(const EventBuffer& events) {
   b.u32(0).u32(1).u32(0).u32(4).text("cam0");  // header: seq, stamp, frame_id
   b.u32(260).u32(346).u32(static_cast<std::uint32_t>(events.size()));
   for (const Event& e : events) {
-    b.u16(e.x).u16(e.y).u32(static_cast<std::uint32_t>(e.t_us / 1000000)).u32(static_cast<std::uint32_t>(e.t_us % 1000000 * 1000)).u8(e.polarity);
+    b.u16(e.x)
+        .u16(e.y)
+        .u32(static_cast<std::uint32_t>(e.t_us / 1000000))
+        .u32(static_cast<std::uint32_t>(e.t_us % 1000000 * 1000))
+        .u8(e.polarity);
   }
   return b.data;
 }
@@ -48,9 +52,12 @@ std::vector<std::uint8_t> cdr_event_packet(const std::string& encoding, std::uin
 }
 
 /// libcaer polarity records {u32 data, i32 t_us}.
-std::vector<std::uint8_t> libcaer_payload(const std::vector<std::pair<Event, std::int32_t>>& records) {
+std::vector<std::uint8_t> libcaer_payload(
+    const std::vector<std::pair<Event, std::int32_t>>& records) {
   Bytes b;
-  for (const auto& [e, t] : records) b.u32(std::uint32_t{e.x} << 17 | std::uint32_t{e.y} << 2 | std::uint32_t{e.polarity} << 1 | 1u).i32(t);
+  for (const auto& [e, t] : records)
+    b.u32(std::uint32_t{e.x} << 17 | std::uint32_t{e.y} << 2 | std::uint32_t{e.polarity} << 1 | 1u)
+        .i32(t);
   return b.data;
 }
 
@@ -58,7 +65,9 @@ std::vector<std::uint8_t> libcaer_payload(const std::vector<std::pair<Event, std
 void field(Bytes& b, const std::string& name, const std::vector<std::uint8_t>& value) {
   b.u32(static_cast<std::uint32_t>(name.size() + 1 + value.size())).text(name + "=").bytes(value);
 }
-std::vector<std::uint8_t> text_value(const std::string& s) { return {s.begin(), s.end()}; }
+std::vector<std::uint8_t> text_value(const std::string& s) {
+  return {s.begin(), s.end()};
+}
 template <typename T>
 std::vector<std::uint8_t> number_value(T v) {
   std::vector<std::uint8_t> out(sizeof(T));
@@ -123,7 +132,8 @@ std::vector<std::uint8_t> ros1_bag(const std::string& compression) {
   return bag.data;
 }
 
-EventRecording read_bytes(const std::vector<std::uint8_t>& bytes, const std::string& name, ReaderOptions options = {}) {
+EventRecording read_bytes(const std::vector<std::uint8_t>& bytes, const std::string& name,
+                          ReaderOptions options = {}) {
   test::TempDir dir;
   test::write_file(dir / name, bytes);
   return read_all_events(dir / name, options);
@@ -148,8 +158,10 @@ TEST(Rosbag1, TopicSelectionAndMissingTopics) {
     read_bytes(ros1_bag("none"), "a.bag", options);
     FAIL();
   } catch (const FormatError& e) {
-    EXPECT_NE(std::string(e.what()).find("no event topic named '/nothing'"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("/camera/image [sensor_msgs/Image]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no event topic named '/nothing'"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("/camera/image [sensor_msgs/Image]"), std::string::npos)
+        << e.what();
   }
 }
 
@@ -175,12 +187,14 @@ void sqlite_bag(const std::filesystem::path& path, const std::string& type,
                "INSERT INTO topics VALUES(1, '/imu', 'sensor_msgs/msg/Imu', 'cdr', '');",
                nullptr, nullptr, nullptr);
   sqlite3_stmt* topic = nullptr;
-  sqlite3_prepare_v2(db, "INSERT INTO topics VALUES(2, '/events', ?, 'cdr', '')", -1, &topic, nullptr);
+  sqlite3_prepare_v2(db, "INSERT INTO topics VALUES(2, '/events', ?, 'cdr', '')", -1, &topic,
+                     nullptr);
   sqlite3_bind_text(topic, 1, type.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_step(topic);
   sqlite3_finalize(topic);
   sqlite3_stmt* insert = nullptr;
-  sqlite3_prepare_v2(db, "INSERT INTO messages(topic_id, timestamp, data) VALUES(2, 0, ?)", -1, &insert, nullptr);
+  sqlite3_prepare_v2(db, "INSERT INTO messages(topic_id, timestamp, data) VALUES(2, 0, ?)", -1,
+                     &insert, nullptr);
   for (const auto& m : messages) {
     sqlite3_bind_blob(insert, 1, m.data(), static_cast<int>(m.size()), SQLITE_TRANSIENT);
     sqlite3_step(insert);
@@ -193,19 +207,22 @@ void sqlite_bag(const std::filesystem::path& path, const std::string& type,
 TEST(Rosbag2Sqlite, ReadsLibcaerPacketsWithRolloverInsideAMessage) {
   test::TempDir dir;
   const std::uint64_t base_ns = 1700000000000000000ull;
-  const auto first = libcaer_payload({{Event{0, 1, 2, kOn}, 2147483000}, {Event{0, 3, 4, kOff}, 100}});
+  const auto first =
+      libcaer_payload({{Event{0, 1, 2, kOn}, 2147483000}, {Event{0, 3, 4, kOff}, 100}});
   // The driver carries the high part of sensor time in time_base from message to message.
   const auto second = libcaer_payload({{Event{0, 5, 6, kOn}, 200}});
   const std::uint64_t second_base_ns = base_ns + (std::uint64_t{1} << 31) * 1000u;
   sqlite_bag(dir / "bag.db3", "event_camera_msgs/msg/EventPacket",
-             {cdr_event_packet("libcaer", base_ns, first), cdr_event_packet("libcaer", second_base_ns, second)});
+             {cdr_event_packet("libcaer", base_ns, first),
+              cdr_event_packet("libcaer", second_base_ns, second)});
   const auto r = read_all_events(dir / "bag.db3");
   EXPECT_EQ(r.info.topic, "/events");
   EXPECT_EQ(r.info.encoding, "libcaer");
   ASSERT_EQ(r.events.size(), 3u);
   const std::int64_t base_us = static_cast<std::int64_t>(base_ns / 1000);
   EXPECT_EQ(r.events[0], (Event{base_us + 2147483000, 1, 2, kOn}));
-  EXPECT_EQ(r.events[1], (Event{base_us + (std::int64_t{1} << 31) + 100, 3, 4, kOff}));  // rolled over
+  EXPECT_EQ(r.events[1],
+            (Event{base_us + (std::int64_t{1} << 31) + 100, 3, 4, kOff}));  // rolled over
   EXPECT_EQ(r.events[2].t_us, base_us + (std::int64_t{1} << 31) + 200);
 }
 
@@ -217,12 +234,14 @@ TEST(Rosbag2Sqlite, ReadsCdrEventArrays) {
 
 TEST(Rosbag2Sqlite, UnsupportedEncodingIsAClearError) {
   test::TempDir dir;
-  sqlite_bag(dir / "bag.db3", "event_camera_msgs/msg/EventPacket", {cdr_event_packet("mono", 0, {1, 2, 3, 4})});
+  sqlite_bag(dir / "bag.db3", "event_camera_msgs/msg/EventPacket",
+             {cdr_event_packet("mono", 0, {1, 2, 3, 4})});
   try {
     static_cast<void>(read_all_events(dir / "bag.db3"));
     FAIL();
   } catch (const FormatError& e) {
-    EXPECT_NE(std::string(e.what()).find("unsupported event encoding 'mono'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("unsupported event encoding 'mono'"), std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("(message id 1)"), std::string::npos) << e.what();
   }
 }

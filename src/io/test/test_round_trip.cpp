@@ -24,7 +24,9 @@ struct Case {
   bool text_microseconds{false};
 };
 
-std::ostream& operator<<(std::ostream& os, const Case& c) { return os << c.name; }
+std::ostream& operator<<(std::ostream& os, const Case& c) {
+  return os << c.name;
+}
 
 class WriterRoundTrip : public ::testing::TestWithParam<Case> {};
 
@@ -56,15 +58,15 @@ TEST_P(WriterRoundTrip, PreservesEveryEventOfGeneratedStreams) {
   TempDir dir;
   const std::vector<StreamShape> shapes = {
       {c.geometry, 0, 30000, 40, 0.2, 0.0, 0},
-      {c.geometry, 1633953690975950, 30000, 5, 0.5, 0.0, 0},      // Unix µs, dense bursts
-      {c.geometry, -25000000, 8000, 200, 0.1, 0.001, 9000000},    // negative, 9 s gaps
-      {c.geometry, 16777000, 8000, 30, 0.3, 0.002, 20000000},     // gaps across 2^24 µs wraps
+      {c.geometry, 1633953690975950, 30000, 5, 0.5, 0.0, 0},    // Unix µs, dense bursts
+      {c.geometry, -25000000, 8000, 200, 0.1, 0.001, 9000000},  // negative, 9 s gaps
+      {c.geometry, 16777000, 8000, 30, 0.3, 0.002, 20000000},   // gaps across 2^24 µs wraps
   };
   std::uint64_t seed = 1;
   for (const StreamShape& shape : shapes) {
     const EventBuffer events = random_stream(seed++, shape);
-    const std::vector<Trigger> triggers{{events[10].t_us, 0, 1}, {events[5000].t_us, 0, 0},
-                                        {events.back().t_us, 0, 1}};
+    const std::vector<Trigger> triggers{
+        {events[10].t_us, 0, 1}, {events[5000].t_us, 0, 0}, {events.back().t_us, 0, 1}};
     const EventRecording back = write_and_read(c, events, triggers, dir);
     ASSERT_EQ(back.events.size(), events.size()) << "shape t0 " << shape.t0_us;
     for (std::size_t i = 0; i < events.size(); ++i) {
@@ -101,7 +103,8 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"davis.aedat", FileFormat::kAedat2, {346, 260}, true, true}),
     [](const ::testing::TestParamInfo<Case>& parameter) {
       std::string name = parameter.param.name;
-      for (char& ch : name) if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+      for (char& ch : name)
+        if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
       return name;
     });
 
@@ -110,10 +113,11 @@ TEST(WriterRoundTrip, RealRecordingsSurviveEveryWriter) {
   for (const char* name : {"prophesee-gen3-sparklers.evt2.raw", "davis346-multistream.aedat4",
                            "ros1-eventpacket-evt3.bag"}) {
     const EventRecording original = read_all_events(test::real_file(name));
-    for (const Case c : {Case{"txt", FileFormat::kText, *original.info.geometry, false, false},
-                         Case{"raw", FileFormat::kEvt3, *original.info.geometry, true, true},
-                         Case{"dat", FileFormat::kDat, *original.info.geometry, false, false},
-                         Case{"aedat4", FileFormat::kAedat4, *original.info.geometry, true, true}}) {
+    for (const Case c :
+         {Case{"txt", FileFormat::kText, *original.info.geometry, false, false},
+          Case{"raw", FileFormat::kEvt3, *original.info.geometry, true, true},
+          Case{"dat", FileFormat::kDat, *original.info.geometry, false, false},
+          Case{"aedat4", FileFormat::kAedat4, *original.info.geometry, true, true}}) {
       const EventRecording back = write_and_read(c, original.events, original.triggers, dir, 65536);
       ASSERT_EQ(back.events, original.events) << name << " via " << c.name;
       if (c.keeps_triggers) {
@@ -135,8 +139,8 @@ TEST(EventWriter, RejectsEventsOutOfOrderOrOutsideTheSensor) {
   TempDir dir;
   WriterOptions options;
   options.geometry = SensorGeometry{100, 100};
-  for (const FileFormat format : {FileFormat::kText, FileFormat::kEvt3, FileFormat::kEvt2, FileFormat::kDat,
-                                  FileFormat::kAedat4}) {
+  for (const FileFormat format : {FileFormat::kText, FileFormat::kEvt3, FileFormat::kEvt2,
+                                  FileFormat::kDat, FileFormat::kAedat4}) {
     const auto writer = open_event_writer(dir / "out", format, options);
     writer->write(EventBuffer{{10, 1, 1, kOn}});
     EXPECT_THROW(writer->write(EventBuffer{{9, 1, 1, kOn}}), ConfigError) << to_string(format);
@@ -146,14 +150,19 @@ TEST(EventWriter, RejectsEventsOutOfOrderOrOutsideTheSensor) {
 
 TEST(EventWriter, NeedsASensorSizeThatTheFormatCanHold) {
   TempDir dir;
-  EXPECT_THROW(static_cast<void>(open_event_writer(dir / "a.raw", FileFormat::kEvt3, WriterOptions{})), ConfigError);
+  EXPECT_THROW(
+      static_cast<void>(open_event_writer(dir / "a.raw", FileFormat::kEvt3, WriterOptions{})),
+      ConfigError);
   WriterOptions big;
   big.geometry = SensorGeometry{4096, 100};
-  EXPECT_THROW(static_cast<void>(open_event_writer(dir / "a.raw", FileFormat::kEvt3, big)), ConfigError);
+  EXPECT_THROW(static_cast<void>(open_event_writer(dir / "a.raw", FileFormat::kEvt3, big)),
+               ConfigError);
   WriterOptions odd;
   odd.geometry = SensorGeometry{300, 200};
-  EXPECT_THROW(static_cast<void>(open_event_writer(dir / "a.aedat", FileFormat::kAedat2, odd)), ConfigError);
-  EXPECT_THROW(static_cast<void>(open_event_writer(dir / "a.bag", FileFormat::kRosbag1, odd)), ConfigError);
+  EXPECT_THROW(static_cast<void>(open_event_writer(dir / "a.aedat", FileFormat::kAedat2, odd)),
+               ConfigError);
+  EXPECT_THROW(static_cast<void>(open_event_writer(dir / "a.bag", FileFormat::kRosbag1, odd)),
+               ConfigError);
   EXPECT_FALSE(can_write(FileFormat::kRosbag2Mcap));
 }
 

@@ -20,12 +20,15 @@ namespace evmocap {
 
 // Readable gtest output for the core value types.
 inline void PrintTo(const Event& e, std::ostream* os) {
-  *os << "{t " << e.t_us << " us, (" << e.x << ", " << e.y << "), " << (e.polarity ? "ON" : "OFF") << "}";
+  *os << "{t " << e.t_us << " us, (" << e.x << ", " << e.y << "), " << (e.polarity ? "ON" : "OFF")
+      << "}";
 }
 inline void PrintTo(const Trigger& t, std::ostream* os) {
   *os << "{t " << t.t_us << " us, channel " << int{t.channel} << ", value " << int{t.value} << "}";
 }
-inline void PrintTo(const SensorGeometry& g, std::ostream* os) { *os << g.width << "x" << g.height; }
+inline void PrintTo(const SensorGeometry& g, std::ostream* os) {
+  *os << g.width << "x" << g.height;
+}
 
 }  // namespace evmocap
 
@@ -50,7 +53,9 @@ class TempDir {
   }
   TempDir(const TempDir&) = delete;
   TempDir& operator=(const TempDir&) = delete;
-  [[nodiscard]] std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+  [[nodiscard]] std::filesystem::path operator/(const std::string& name) const {
+    return path_ / name;
+  }
   [[nodiscard]] const std::filesystem::path& path() const { return path_; }
 
  private:
@@ -59,7 +64,8 @@ class TempDir {
 
 inline void write_file(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes) {
   std::ofstream out(path, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
 }
 inline void write_file(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
@@ -85,7 +91,8 @@ struct StreamShape {
 inline EventBuffer random_stream(std::uint64_t seed, const StreamShape& shape) {
   std::mt19937_64 rng(seed);
   std::uniform_int_distribution<int> step(0, shape.max_step_us);
-  std::uniform_int_distribution<int> xs(0, shape.geometry.width - 1), ys(0, shape.geometry.height - 1);
+  std::uniform_int_distribution<int> xs(0, shape.geometry.width - 1),
+      ys(0, shape.geometry.height - 1);
   std::uniform_int_distribution<int> pol(0, 1), burst_length(2, 40), stride(1, 3);
   std::uniform_real_distribution<double> u(0, 1);
   EventBuffer events;
@@ -113,13 +120,22 @@ inline EventBuffer random_stream(std::uint64_t seed, const StreamShape& shape) {
 /// Appends little-endian values.
 class Bytes {
  public:
-  Bytes& u8(std::uint8_t v) { data.push_back(v); return *this; }
+  Bytes& u8(std::uint8_t v) {
+    data.push_back(v);
+    return *this;
+  }
   Bytes& u16(std::uint16_t v) { return raw(&v, 2); }
   Bytes& u32(std::uint32_t v) { return raw(&v, 4); }
   Bytes& u64(std::uint64_t v) { return raw(&v, 8); }
   Bytes& i32(std::int32_t v) { return raw(&v, 4); }
-  Bytes& text(const std::string& s) { data.insert(data.end(), s.begin(), s.end()); return *this; }
-  Bytes& bytes(const std::vector<std::uint8_t>& b) { data.insert(data.end(), b.begin(), b.end()); return *this; }
+  Bytes& text(const std::string& s) {
+    data.insert(data.end(), s.begin(), s.end());
+    return *this;
+  }
+  Bytes& bytes(const std::vector<std::uint8_t>& b) {
+    data.insert(data.end(), b.begin(), b.end());
+    return *this;
+  }
   Bytes& raw(const void* p, std::size_t n) {
     const std::size_t at = data.size();
     data.resize(at + n);

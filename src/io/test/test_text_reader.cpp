@@ -24,7 +24,8 @@ std::string error_of(const std::string& text) {
 }
 
 TEST(TextReader, SecondsAreConvertedExactlyToMicroseconds) {
-  const auto r = read_text("0.000001 1 2 1\n1468940293.951359000 3 4 0\n1468940293.9513595 5 6 1\n");
+  const auto r =
+      read_text("0.000001 1 2 1\n1468940293.951359000 3 4 0\n1468940293.9513595 5 6 1\n");
   ASSERT_EQ(r.events.size(), 3u);
   EXPECT_EQ(r.events[0], (Event{1, 1, 2, kOn}));
   EXPECT_EQ(r.events[1], (Event{1468940293951359, 3, 4, kOff}));
@@ -39,7 +40,8 @@ TEST(TextReader, IntegerTimesAreMicroseconds) {
 }
 
 TEST(TextReader, AcceptsSignedPolaritySeparatorsCommentsAndCrlf) {
-  const auto r = read_text("# t x y p\n\n0.5,10,20,-1\r\n0.6\t11\t21\t+1\n 0.7  12  22  1  \n1e0 13 23 0\n");
+  const auto r =
+      read_text("# t x y p\n\n0.5,10,20,-1\r\n0.6\t11\t21\t+1\n 0.7  12  22  1  \n1e0 13 23 0\n");
   ASSERT_EQ(r.events.size(), 4u);
   EXPECT_EQ(r.events[0], (Event{500000, 10, 20, kOff}));
   EXPECT_EQ(r.events[1], (Event{600000, 11, 21, kOn}));
@@ -62,7 +64,9 @@ TEST(TextReader, LastLineWithoutNewline) {
 
 TEST(TextReader, ManyLinesAcrossBufferBoundaries) {
   std::string text;
-  for (int i = 0; i < 200000; ++i) text += std::to_string(i) + " " + std::to_string(i % 640) + " 7 " + std::to_string(i % 2) + "\n";
+  for (int i = 0; i < 200000; ++i)
+    text +=
+        std::to_string(i) + " " + std::to_string(i % 640) + " 7 " + std::to_string(i % 2) + "\n";
   ReaderOptions options;
   options.batch_events = 1000;
   const auto r = read_text(text, options);
@@ -74,14 +78,19 @@ TEST(TextReader, ManyLinesAcrossBufferBoundaries) {
 }
 
 TEST(TextReader, ErrorsNameTheLineAndByte) {
-  EXPECT_EQ(error_of("0.1 1 2 1\n0.2 3 x 0\n").find("line 2: y must be a non-negative integer at byte 10") != std::string::npos, true)
+  EXPECT_EQ(
+      error_of("0.1 1 2 1\n0.2 3 x 0\n")
+              .find("line 2: y must be a non-negative integer at byte 10") != std::string::npos,
+      true)
       << error_of("0.1 1 2 1\n0.2 3 x 0\n");
   EXPECT_NE(error_of("0.1 1 2 1\n0.2 3 4 7\n").find("line 2: polarity"), std::string::npos);
-  EXPECT_NE(error_of("0.1 1 2 1 9\n").find("unexpected text after the polarity"), std::string::npos);
+  EXPECT_NE(error_of("0.1 1 2 1 9\n").find("unexpected text after the polarity"),
+            std::string::npos);
   EXPECT_NE(error_of("0.1 1 70000 1\n").find("exceeds 65535"), std::string::npos);
   EXPECT_NE(error_of("0.1 1 2\n").find("missing polarity"), std::string::npos);
   EXPECT_NE(error_of("100 1 2 1\n100.5 1 2 1\n").find("not an integer"), std::string::npos);
-  EXPECT_NE(error_of("0.2 1 2 1\n0.1 1 2 1\n").find("time goes backwards by 100000 us"), std::string::npos);
+  EXPECT_NE(error_of("0.2 1 2 1\n0.1 1 2 1\n").find("time goes backwards by 100000 us"),
+            std::string::npos);
 }
 
 TEST(TextReader, SmallBackwardStepsAreClampedAndCounted) {

@@ -38,8 +38,8 @@ struct Aedat2Layout {
   }
 };
 
-inline constexpr Aedat2Layout kDvs128Layout{1, 0x7F, 8, 0x7F, 0, false, 0xFFFF0000u, 0x8000u,
-                                            SensorGeometry{128, 128}, "DVS128"};
+inline constexpr Aedat2Layout kDvs128Layout{
+    1, 0x7F, 8, 0x7F, 0, false, 0xFFFF0000u, 0x8000u, SensorGeometry{128, 128}, "DVS128"};
 
 inline Aedat2Layout davis_layout(SensorGeometry geometry) {
   return Aedat2Layout{12, 0x3FF, 22, 0x1FF, 11, true, 0x80000000u, 0x400u, geometry, "DAVIS"};
@@ -56,7 +56,8 @@ inline std::optional<SensorGeometry> inivation_geometry(std::string_view name) {
   if (n.find("davis640") != std::string::npos) return SensorGeometry{640, 480};
   if (n.find("davis208") != std::string::npos) return SensorGeometry{208, 192};
   if (n.find("davis128") != std::string::npos) return SensorGeometry{128, 128};
-  if (n.find("dvxplorer_lite") != std::string::npos || n.find("dvxplorer lite") != std::string::npos) {
+  if (n.find("dvxplorer_lite") != std::string::npos ||
+      n.find("dvxplorer lite") != std::string::npos) {
     return SensorGeometry{320, 240};
   }
   if (n.find("dvxplorer") != std::string::npos || n.find("dvxp") != std::string::npos) {

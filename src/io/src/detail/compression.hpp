@@ -33,8 +33,8 @@ class Decompressor {
   /// @param expected_size the size the container states, or 0.
   /// @return the decompressed bytes, valid until the next call.
   /// @throws DecompressionFailure on corrupt or truncated input, or output beyond max_size.
-  std::span<const std::uint8_t> decompress(std::span<const std::uint8_t> in, std::size_t expected_size,
-                                           std::size_t max_size);
+  std::span<const std::uint8_t> decompress(std::span<const std::uint8_t> in,
+                                           std::size_t expected_size, std::size_t max_size);
 
  private:
   void reserve(std::size_t size, std::size_t max_size);

@@ -7,8 +7,8 @@
 #include <algorithm>
 #include <bit>
 #include <cstddef>
-#include <cstring>
 #include <cstdint>
+#include <cstring>
 #include <evmocap/io/bytes.hpp>
 #include <string>
 
@@ -38,7 +38,9 @@ class Evt3Decoder {
   /// @param time_base_us added to every decoded time (0 for raw sensor time).
   /// @param simd use the AVX-512 block decoder when the CPU has it (identical results).
   Evt3Decoder(SensorGeometry limits, std::int64_t time_base_us, bool simd = true)
-      : width_(limits.width), height_(limits.height), time_base_us_(time_base_us),
+      : width_(limits.width),
+        height_(limits.height),
+        time_base_us_(time_base_us),
         simd_(simd && evt3_simd_available()) {}
 
   static constexpr std::size_t kWordBytes = 2;
@@ -158,7 +160,8 @@ class Evt3Decoder {
           // such TIME_LOW once, or rejects a large step.
           if (low_mask != 0) {
             ctx.guard.set_last_t_us(last_t);
-            ctx.guard.admit(t, ctx.counters, ctx.file, ctx.base_offset + static_cast<std::uint64_t>(p - bytes));
+            ctx.guard.admit(t, ctx.counters, ctx.file,
+                            ctx.base_offset + static_cast<std::uint64_t>(p - bytes));
           }
           t = last_t;
         }
@@ -192,7 +195,8 @@ class Evt3Decoder {
   static void store_event(Event* out, std::int64_t t_us, std::uint32_t x, std::uint32_t y,
                           std::uint32_t polarity) {
     static_assert(std::endian::native == std::endian::little);
-    const std::uint64_t tail = std::uint64_t{x} | std::uint64_t{y} << 16 | std::uint64_t{polarity} << 32;
+    const std::uint64_t tail =
+        std::uint64_t{x} | std::uint64_t{y} << 16 | std::uint64_t{polarity} << 32;
     auto* bytes = reinterpret_cast<unsigned char*>(out);
     std::memcpy(bytes, &t_us, sizeof t_us);
     std::memcpy(bytes + 8, &tail, sizeof tail);
@@ -426,7 +430,9 @@ class Evt21Decoder {
   /// @param legacy_order true for the IMX636 byte order (fields in the low 32 bits, valid mask
   /// in the high 32 bits of the little-endian 64-bit word).
   Evt21Decoder(SensorGeometry limits, std::int64_t time_base_us, bool legacy_order)
-      : width_(limits.width), height_(limits.height), time_base_us_(time_base_us),
+      : width_(limits.width),
+        height_(limits.height),
+        time_base_us_(time_base_us),
         legacy_order_(legacy_order) {}
 
   static constexpr std::size_t kWordBytes = 8;
@@ -486,9 +492,9 @@ class Evt21Decoder {
         }
         case 0xA:
           if (have_time_high_) {
-            ctx.output.triggers->push_back(
-                Trigger{checked_time(w, ctx, i), static_cast<std::uint8_t>((w >> 40) & 0x1Fu),
-                        static_cast<std::uint8_t>((w >> 32) & 1u)});
+            ctx.output.triggers->push_back(Trigger{checked_time(w, ctx, i),
+                                                   static_cast<std::uint8_t>((w >> 40) & 0x1Fu),
+                                                   static_cast<std::uint8_t>((w >> 32) & 1u)});
           }
           break;
         case 0xE:

@@ -33,7 +33,8 @@ inline std::vector<std::string_view> split(std::string_view s, char separator) {
   std::size_t start = 0;
   while (start <= s.size()) {
     const std::size_t end = s.find(separator, start);
-    parts.push_back(s.substr(start, end == std::string_view::npos ? std::string_view::npos : end - start));
+    parts.push_back(
+        s.substr(start, end == std::string_view::npos ? std::string_view::npos : end - start));
     if (end == std::string_view::npos) break;
     start = end + 1;
   }

@@ -30,13 +30,13 @@ class CameraModel {
  public:
   /// @brief Intrinsics and distortion; validated by the constructor.
   struct Config {
-    std::uint32_t width_px{0};   ///< image width in pixels, > 0
-    std::uint32_t height_px{0};  ///< image height in pixels, > 0
-    double fx_px{0.0};           ///< focal length along x, pixels, > 0
-    double fy_px{0.0};           ///< focal length along y, pixels, > 0
-    double cx_px{0.0};           ///< principal point x, pixels
-    double cy_px{0.0};           ///< principal point y, pixels
-    double skew{0.0};            ///< K(0,1), usually 0
+    std::uint32_t width_px{0};                           ///< image width in pixels, > 0
+    std::uint32_t height_px{0};                          ///< image height in pixels, > 0
+    double fx_px{0.0};                                   ///< focal length along x, pixels, > 0
+    double fy_px{0.0};                                   ///< focal length along y, pixels, > 0
+    double cx_px{0.0};                                   ///< principal point x, pixels
+    double cy_px{0.0};                                   ///< principal point y, pixels
+    double skew{0.0};                                    ///< K(0,1), usually 0
     DistortionModel distortion{DistortionModel::kNone};  ///< lens model
     /// plumb_bob: 4, 5 or 8 values (k1 k2 p1 p2 k3 k4 k5 k6); equidistant: 4 (k1..k4); none: 0
     /// or all zero.

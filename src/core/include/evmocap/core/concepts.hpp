@@ -25,7 +25,9 @@ concept EventSink = requires(T& sink, const Event& event, const Trigger& trigger
 
 /// @brief A stage that consumes time-ordered batches of events.
 template <typename T>
-concept EventProcessor = requires(T& stage, EventSpan batch) { stage.process(batch); };
+concept EventProcessor = requires(T& stage, EventSpan batch) {
+  stage.process(batch);
+};
 
 static_assert(Timestamped<Event>);
 static_assert(Timestamped<Trigger>);

@@ -32,7 +32,8 @@ struct Event {
 static_assert(sizeof(Event) == 16, "Event must stay 16 bytes");
 static_assert(alignof(Event) == 8);
 static_assert(offsetof(Event, t_us) == 0, "time comes first");
-static_assert(offsetof(Event, x) == 8 && offsetof(Event, y) == 10 && offsetof(Event, polarity) == 12);
+static_assert(offsetof(Event, x) == 8 && offsetof(Event, y) == 10 &&
+              offsetof(Event, polarity) == 12);
 static_assert(std::is_trivial_v<Event>, "Event must be trivial (cheap scratch buffers)");
 static_assert(std::is_trivially_copyable_v<Event>);
 static_assert(std::is_standard_layout_v<Event>);

@@ -62,6 +62,7 @@ class RigidTransform {
 /// @brief The skew-symmetric (cross-product) matrix of v.
 [[nodiscard]] Eigen::Matrix3d skew(const Eigen::Vector3d& v);
 /// @return the angle of the rotation a^-1 b, radians in [0, pi].
-[[nodiscard]] double rotation_angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
+[[nodiscard]] double rotation_angle_between(const Eigen::Quaterniond& a,
+                                            const Eigen::Quaterniond& b);
 
 }  // namespace evmocap

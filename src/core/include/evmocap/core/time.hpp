@@ -35,7 +35,9 @@ class Timestamp {
   }
   friend constexpr Timestamp operator+(Timestamp t, Duration d) { return t += d; }
   friend constexpr Timestamp operator-(Timestamp t, Duration d) { return t -= d; }
-  friend constexpr Duration operator-(Timestamp a, Timestamp b) { return Duration{a.t_us_ - b.t_us_}; }
+  friend constexpr Duration operator-(Timestamp a, Timestamp b) {
+    return Duration{a.t_us_ - b.t_us_};
+  }
   friend constexpr auto operator<=>(Timestamp, Timestamp) = default;
 
  private:
@@ -49,6 +51,8 @@ class Timestamp {
 }
 
 /// @return a Duration in seconds, as double.
-[[nodiscard]] constexpr double to_seconds(Duration d) { return static_cast<double>(d.count()) * 1e-6; }
+[[nodiscard]] constexpr double to_seconds(Duration d) {
+  return static_cast<double>(d.count()) * 1e-6;
+}
 
 }  // namespace evmocap

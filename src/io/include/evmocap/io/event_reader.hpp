@@ -19,30 +19,30 @@ namespace evmocap::io {
 
 /// @brief What a file says about itself, known once the reader is open.
 struct FileInfo {
-  FileFormat format{FileFormat::kText};        ///< the container/encoding
-  std::optional<SensorGeometry> geometry{};    ///< sensor size, when the file states or implies it
-  std::string camera{};                        ///< sensor, chip, plugin or source name, if stated
-  std::string recording_date{};                ///< wall-clock date from the header, if stated
+  FileFormat format{FileFormat::kText};         ///< the container/encoding
+  std::optional<SensorGeometry> geometry{};     ///< sensor size, when the file states or implies it
+  std::string camera{};                         ///< sensor, chip, plugin or source name, if stated
+  std::string recording_date{};                 ///< wall-clock date from the header, if stated
   std::optional<std::int64_t> start_time_us{};  ///< first time the file declares (header), if any
-  std::string topic{};                         ///< ROS topic read (bags only)
-  std::string encoding{};                      ///< ROS payload encoding (evt3, libcaer, ...)
+  std::string topic{};                          ///< ROS topic read (bags only)
+  std::string encoding{};                       ///< ROS payload encoding (evt3, libcaer, ...)
   /// Header entries as the file spells them, for display.
   std::vector<std::pair<std::string, std::string>> header{};
 };
 
 /// @brief What was skipped or repaired while reading; reported by `evmocap info`.
 struct ReadCounters {
-  std::uint64_t events_outside_sensor{0};  ///< events whose pixel lies outside the geometry
-  std::uint64_t invalid_words{0};          ///< reserved or undecodable words/records, skipped
+  std::uint64_t events_outside_sensor{0};    ///< events whose pixel lies outside the geometry
+  std::uint64_t invalid_words{0};            ///< reserved or undecodable words/records, skipped
   std::uint64_t events_before_time_base{0};  ///< EVT events before the first time word
-  std::uint64_t time_clamped{0};  ///< events moved forward to keep time non-decreasing
-  std::uint64_t timestamp_resets{0};  ///< sensor timestamp resets rebased (AEDAT 2/3)
-  std::uint64_t time_high_words{0};   ///< EVT TIME_HIGH words seen
-  std::uint64_t packets{0};           ///< event packets/messages read
-  std::uint64_t other_packets{0};     ///< packets/messages of other streams, skipped
-  std::uint64_t frame_packets{0};     ///< AEDAT 4 frame packets skipped
-  std::uint64_t imu_packets{0};       ///< AEDAT 4 IMU packets skipped
-  std::uint64_t trigger_packets{0};   ///< AEDAT 4 trigger packets read
+  std::uint64_t time_clamped{0};             ///< events moved forward to keep time non-decreasing
+  std::uint64_t timestamp_resets{0};         ///< sensor timestamp resets rebased (AEDAT 2/3)
+  std::uint64_t time_high_words{0};          ///< EVT TIME_HIGH words seen
+  std::uint64_t packets{0};                  ///< event packets/messages read
+  std::uint64_t other_packets{0};            ///< packets/messages of other streams, skipped
+  std::uint64_t frame_packets{0};            ///< AEDAT 4 frame packets skipped
+  std::uint64_t imu_packets{0};              ///< AEDAT 4 IMU packets skipped
+  std::uint64_t trigger_packets{0};          ///< AEDAT 4 trigger packets read
   std::optional<std::uint64_t> first_problem_offset{};  ///< byte offset of the first skip
 
   /// @return total events and words dropped (not counting repairs).
@@ -53,7 +53,7 @@ struct ReadCounters {
 
 /// @brief One batch handed out by a reader: a view valid until the next call to next().
 struct EventBatchView {
-  EventSpan events{};                  ///< events, time non-decreasing across all batches
+  EventSpan events{};                   ///< events, time non-decreasing across all batches
   std::span<const Trigger> triggers{};  ///< external triggers in this stretch of the file
 };
 
