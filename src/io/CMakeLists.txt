@@ -52,6 +52,7 @@ if(EVMOCAP_BUILD_TESTS)
       test/test_bad_input.cpp
       test/test_byte_reader.cpp
       test/test_camera_yaml.cpp
+      test/test_dat.cpp
       test/test_evt_formats.cpp
       test/test_real_files.cpp
       test/test_ros_containers.cpp
