@@ -46,7 +46,7 @@ class Aedat2Writer final : public WriterBase {
 
   void write(EventSpan events) override {
     check(events);
-    if (!header_written_ && !events.empty()) start(events.front().t_us);
+    if (!events.empty()) ensure_header(events.front().t_us);
     for (const Event& e : events) {
       flush_triggers(e.t_us, [this](const Trigger& t) { emit_trigger(t); });
       record(layout_.encode(e), e.t_us);
@@ -54,15 +54,8 @@ class Aedat2Writer final : public WriterBase {
     events_written_ += events.size();
   }
 
-  void close() override {
-    if (!header_written_) start(pending_triggers_.empty() ? 0 : pending_triggers_.front().t_us);
-    flush_triggers(std::numeric_limits<std::int64_t>::max(),
-                   [this](const Trigger& t) { emit_trigger(t); });
-    out_.commit();
-  }
-
  private:
-  void start(std::int64_t first_t_us) {
+  void write_header(std::int64_t first_t_us) override {
     base_us_ = counter_base(first_t_us, 32);
     last_written_ = first_t_us;
     std::string h = "#!AER-DAT2.0\r\n";
@@ -75,11 +68,10 @@ class Aedat2Writer final : public WriterBase {
       h += "# Creation time: " + options_.recording_date + "\r\n";
     if (base_us_ != 0) h += "# evmocap time_base_us: " + std::to_string(base_us_) + "\r\n";
     out_.write(h);
-    header_written_ = true;
   }
 
-  void emit_trigger(const Trigger& t) {
-    if (!header_written_) start(t.t_us);
+  void emit_trigger(const Trigger& t) override {
+    ensure_header(t.t_us);
     // DVS128: the sync bit; DAVIS: bit 10 with the edge in bits 2..0 (3 rising, 2 falling).
     const std::uint32_t address =
         layout_.geometry == SensorGeometry{128, 128} ? 0x8000u : 0x400u | (t.value != 0 ? 3u : 2u);
@@ -98,7 +90,6 @@ class Aedat2Writer final : public WriterBase {
   }
 
   Aedat2Layout layout_;
-  bool header_written_{false};
   std::int64_t base_us_{0};
   std::int64_t last_written_{0};
 };
@@ -168,6 +159,7 @@ class Aedat4Writer final : public WriterBase {
     write_triggers_packet(std::numeric_limits<std::int64_t>::max());
     out_.commit();
   }
+  void write_header(std::int64_t) override {}  // written by the constructor
 
  private:
   void write_events_packet() {

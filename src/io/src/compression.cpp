@@ -134,6 +134,22 @@ std::size_t Decompressor::bzip2(std::span<const std::uint8_t> in, std::size_t ma
   return out_pos;
 }
 
+std::optional<Decompressor::Codec> codec_from_name(std::string_view name) {
+  if (name == "lz4") return Decompressor::Codec::kLz4Frame;
+  if (name == "bz2") return Decompressor::Codec::kBzip2;
+  if (name == "zstd") return Decompressor::Codec::kZstd;
+  return std::nullopt;
+}
+
+std::span<const std::uint8_t> DecompressorSet::decompress(Decompressor::Codec codec,
+                                                          std::span<const std::uint8_t> in,
+                                                          std::size_t expected_size,
+                                                          std::size_t max_size) {
+  std::optional<Decompressor>& decompressor = by_codec_[static_cast<std::size_t>(codec)];
+  if (!decompressor) decompressor.emplace(codec);
+  return decompressor->decompress(in, expected_size, max_size);
+}
+
 void compress_lz4_frame(std::span<const std::uint8_t> in, std::vector<std::uint8_t>& out,
                         bool high_compression) {
   LZ4F_preferences_t preferences{};

@@ -29,17 +29,9 @@ class DatReader final : public ReaderBase {
   std::optional<EventBatchView> next() override {
     DecodeOutput output = begin_batch();
     while (output.room() > 0) {
-      std::span<const std::uint8_t> window = bytes_.peek_some();
-      if (window.size() < kRecordBytes) window = bytes_.peek(kRecordBytes);
-      if (window.size() < kRecordBytes) {
-        if (!window.empty()) {
-          ++counters_.invalid_words;
-          note_problem(bytes_.offset());
-          bytes_.consume(window.size());
-        }
-        break;
-      }
-      const std::size_t records = std::min(window.size() / kRecordBytes, output.room());
+      const std::span<const std::uint8_t> window = next_records(kRecordBytes, output.room());
+      if (window.empty()) break;
+      const std::size_t records = window.size() / kRecordBytes;
       const std::uint64_t base = bytes_.offset();
       for (std::size_t i = 0; i < records; ++i) {
         const std::uint8_t* r = window.data() + i * kRecordBytes;

@@ -53,6 +53,13 @@ void WriterBase::write_triggers(std::span<const Trigger> triggers) {
   }
 }
 
+void WriterBase::close() {
+  ensure_header(pending_triggers_.empty() ? 0 : pending_triggers_.front().t_us);
+  flush_triggers(std::numeric_limits<std::int64_t>::max(),
+                 [this](const Trigger& t) { emit_trigger(t); });
+  out_.commit();
+}
+
 void WriterBase::check(EventSpan events) {
   std::int64_t last = last_t_us_;
   for (std::size_t i = 0; i < events.size(); ++i) {
@@ -187,7 +194,7 @@ class Evt3Writer final : public WriterBase {
 
   void write(EventSpan events) override {
     check(events);
-    if (!header_written_ && !events.empty()) start(events.front().t_us);
+    if (!events.empty()) ensure_header(events.front().t_us);
     std::size_t i = 0;
     while (i < events.size()) {
       const Event& first = events[i];
@@ -226,24 +233,16 @@ class Evt3Writer final : public WriterBase {
     events_written_ += events.size();
   }
 
-  void close() override {
-    if (!header_written_) start(pending_triggers_.empty() ? 0 : pending_triggers_.front().t_us);
-    flush_triggers(std::numeric_limits<std::int64_t>::max(),
-                   [this](const Trigger& t) { emit_trigger(t); });
-    out_.commit();
-  }
-
  private:
-  void start(std::int64_t first_t_us) {
+  void write_header(std::int64_t first_t_us) override {
     base_us_ = counter_base(first_t_us, 24);
     out_.write(raw_header(options_, "3.0", "EVT3", base_us_));
-    header_written_ = true;
   }
 
   void word(std::uint16_t w) { store_le16(out_.reserve(2), w); }
 
-  void emit_trigger(const Trigger& t) {
-    if (!header_written_) start(t.t_us);
+  void emit_trigger(const Trigger& t) override {
+    ensure_header(t.t_us);
     set_time(std::max(t.t_us, time_us_));
     word(static_cast<std::uint16_t>(0xA000u | (t.channel & 0xFu) << 8 | (t.value & 1u)));
   }
@@ -274,7 +273,6 @@ class Evt3Writer final : public WriterBase {
     time_us_ = t_us;
   }
 
-  bool header_written_{false};
   std::int64_t base_us_{0};
   bool have_time_{false};
   std::int64_t high_{0};
@@ -292,7 +290,7 @@ class Evt2Writer final : public WriterBase {
 
   void write(EventSpan events) override {
     check(events);
-    if (!header_written_ && !events.empty()) start(events.front().t_us);
+    if (!events.empty()) ensure_header(events.front().t_us);
     for (const Event& e : events) {
       flush_triggers(e.t_us, [this](const Trigger& t) { emit_trigger(t); });
       const std::uint32_t lsb = set_time(e.t_us);
@@ -302,22 +300,14 @@ class Evt2Writer final : public WriterBase {
     events_written_ += events.size();
   }
 
-  void close() override {
-    if (!header_written_) start(pending_triggers_.empty() ? 0 : pending_triggers_.front().t_us);
-    flush_triggers(std::numeric_limits<std::int64_t>::max(),
-                   [this](const Trigger& t) { emit_trigger(t); });
-    out_.commit();
-  }
-
  private:
-  void start(std::int64_t first_t_us) {
+  void write_header(std::int64_t first_t_us) override {
     base_us_ = counter_base(first_t_us, 34);
     out_.write(raw_header(options_, "2.0", "EVT2", base_us_));
-    header_written_ = true;
   }
 
-  void emit_trigger(const Trigger& t) {
-    if (!header_written_) start(t.t_us);
+  void emit_trigger(const Trigger& t) override {
+    ensure_header(t.t_us);
     const std::uint32_t lsb = set_time(std::max(t.t_us, time_us_));
     store_le32(out_.reserve(4),
                0xA0000000u | lsb << 22 | (t.channel & 0x1Fu) << 8 | (t.value & 1u));
@@ -344,7 +334,6 @@ class Evt2Writer final : public WriterBase {
     return static_cast<std::uint32_t>(relative & 0x3F);
   }
 
-  bool header_written_{false};
   std::int64_t base_us_{0};
   bool have_time_{false};
   std::int64_t high_{0};
@@ -360,7 +349,7 @@ class DatWriter final : public WriterBase {
 
   void write(EventSpan events) override {
     check(events);
-    if (!header_written_ && !events.empty()) start(events.front().t_us);
+    if (!events.empty()) ensure_header(events.front().t_us);
     for (const Event& e : events) {
       // The reader unwraps the 32-bit counter when it drops by more than 2^31.
       if (e.t_us - last_written_ >= (std::int64_t{1} << 31)) {
@@ -377,13 +366,8 @@ class DatWriter final : public WriterBase {
     events_written_ += events.size();
   }
 
-  void close() override {
-    if (!header_written_) start(0);
-    out_.commit();
-  }
-
  private:
-  void start(std::int64_t first_t_us) {
+  void write_header(std::int64_t first_t_us) override {
     base_us_ = counter_base(first_t_us, 32);
     last_written_ = first_t_us;
     std::string h = "% Data file containing CD events.\n% Version 2\n";
@@ -394,10 +378,8 @@ class DatWriter final : public WriterBase {
     out_.write(h);
     const std::uint8_t type_and_size[2] = {0x0C, 8};
     out_.write(type_and_size, 2);
-    header_written_ = true;
   }
 
-  bool header_written_{false};
   std::int64_t base_us_{0};
   std::int64_t last_written_{0};
 };

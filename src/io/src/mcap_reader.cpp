@@ -137,17 +137,14 @@ class McapReader final : public RosReaderBase {
     if (compression.empty()) {
       chunk_ = records;  // a view into record_, which stays until the next chunk
     } else {
-      if (compression != "zstd" && compression != "lz4") {
+      const std::optional<Decompressor::Codec> codec = codec_from_name(compression);
+      if (!codec || *codec == Decompressor::Codec::kBzip2) {
         cursor.fail("unsupported chunk compression '" + compression + "'");
       }
-      std::optional<Decompressor>& decompressor = compression == "zstd" ? zstd_ : lz4_;
       try {
-        if (!decompressor) {
-          decompressor.emplace(compression == "zstd" ? Decompressor::Codec::kZstd
-                                                     : Decompressor::Codec::kLz4Frame);
-        }
-        chunk_ = decompressor->decompress(records, static_cast<std::size_t>(uncompressed_size),
-                                          static_cast<std::size_t>(uncompressed_size));
+        chunk_ =
+            decompressors_.decompress(*codec, records, static_cast<std::size_t>(uncompressed_size),
+                                      static_cast<std::size_t>(uncompressed_size));
       } catch (const DecompressionFailure& failure) {
         cursor.fail("chunk: " + failure.what);
       }
@@ -195,8 +192,7 @@ class McapReader final : public RosReaderBase {
   std::vector<std::uint8_t> record_;
   std::vector<std::uint8_t> chunk_record_;  // the chunk as stored
   std::span<const std::uint8_t> chunk_;     // its records: chunk_record_ or a decompressor's buffer
-  std::optional<Decompressor> zstd_;
-  std::optional<Decompressor> lz4_;
+  DecompressorSet decompressors_;
   std::size_t chunk_position_{0};
   std::uint64_t chunk_offset_{0};
   std::map<std::uint16_t, std::string> schemas_;

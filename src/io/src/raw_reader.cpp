@@ -137,16 +137,8 @@ class RawReader final : public ReaderBase {
     DecodeOutput output = begin_batch();
     DecodeContext ctx{output, counters_, guard_, bytes_.name(), 0};
     while (output.room() >= kRoomNeeded) {
-      std::span<const std::uint8_t> window = bytes_.peek_some();
-      if (window.size() < Decoder::kWordBytes) window = bytes_.peek(Decoder::kWordBytes);
-      if (window.size() < Decoder::kWordBytes) {
-        if (!window.empty()) {  // a trailing partial word is discarded, and reported
-          ++counters_.invalid_words;
-          note_problem(bytes_.offset());
-          bytes_.consume(window.size());
-        }
-        break;
-      }
+      const std::span<const std::uint8_t> window = next_records(Decoder::kWordBytes);
+      if (window.empty()) break;
       ctx.base_offset = bytes_.offset();
       const std::size_t used = decoder_.decode(window.data(), window.size(), ctx);
       bytes_.consume(used);

@@ -40,6 +40,22 @@ std::optional<EventBatchView> ReaderBase::end_batch(const DecodeOutput& output,
   return EventBatchView{EventSpan(events_.get(), n), triggers_};
 }
 
+std::span<const std::uint8_t> ReaderBase::next_records(std::size_t record_bytes,
+                                                       std::size_t max_records) {
+  std::span<const std::uint8_t> window = bytes_.peek_some();
+  if (window.size() < record_bytes) window = bytes_.peek(record_bytes);
+  if (window.size() < record_bytes) {
+    if (!window.empty()) {  // a partial record at the end of the file is discarded, and reported
+      ++counters_.invalid_words;
+      note_problem(bytes_.offset());
+      bytes_.consume(window.size());
+    }
+    return {};
+  }
+  const std::size_t records = std::min(window.size() / record_bytes, max_records);
+  return window.first(records * record_bytes);
+}
+
 void ReaderBase::set_geometry(std::optional<SensorGeometry> stated) {
   info_.geometry = options_.geometry ? options_.geometry : stated;
 }

@@ -122,16 +122,10 @@ class Rosbag1Reader final : public RosReaderBase {
       chunk_ = record_data_;
       return;
     }
-    std::optional<Decompressor>& decompressor = compression == "lz4" ? lz4_ : bzip2_;
-    if (compression != "lz4" && compression != "bz2") {
-      bytes_.fail("unsupported bag chunk compression '" + compression + "'", at);
-    }
+    const std::optional<Decompressor::Codec> codec = codec_from_name(compression);
+    if (!codec) bytes_.fail("unsupported bag chunk compression '" + compression + "'", at);
     try {
-      if (!decompressor) {
-        decompressor.emplace(compression == "lz4" ? Decompressor::Codec::kLz4Frame
-                                                  : Decompressor::Codec::kBzip2);
-      }
-      chunk_ = decompressor->decompress(record_data_, *size, *size);
+      chunk_ = decompressors_.decompress(*codec, record_data_, *size, *size);
     } catch (const DecompressionFailure& failure) {
       bytes_.fail("bag chunk: " + failure.what, at);
     }
@@ -180,8 +174,7 @@ class Rosbag1Reader final : public RosReaderBase {
   std::vector<std::uint8_t> record_data_;   // a chunk as stored
   std::vector<std::uint8_t> message_data_;  // a record outside chunks
   std::span<const std::uint8_t> chunk_;     // record_data_ or a decompressor's buffer
-  std::optional<Decompressor> lz4_;
-  std::optional<Decompressor> bzip2_;
+  DecompressorSet decompressors_;
   std::size_t chunk_position_{0};
   std::uint64_t chunk_offset_{0};
   std::optional<std::uint32_t> selected_conn_;

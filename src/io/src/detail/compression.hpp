@@ -4,11 +4,14 @@
 // with a bound on the decompressed size so that a corrupt or hostile length can neither exhaust
 // memory nor hang; and LZ4 frame compression for the writers.
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace evmocap::io::detail {
@@ -46,6 +49,21 @@ class Decompressor {
   struct Contexts;
   std::unique_ptr<Contexts> contexts_;
   std::vector<std::uint8_t> buffer_;
+};
+
+/// The codec a container names a compression by ("lz4", "bz2", "zstd"), if known.
+[[nodiscard]] std::optional<Decompressor::Codec> codec_from_name(std::string_view name);
+
+/// One decompressor per codec, created on first use: a container's chunks may use several.
+class DecompressorSet {
+ public:
+  /// @throws DecompressionFailure as Decompressor::decompress.
+  std::span<const std::uint8_t> decompress(Decompressor::Codec codec,
+                                           std::span<const std::uint8_t> in,
+                                           std::size_t expected_size, std::size_t max_size);
+
+ private:
+  std::array<std::optional<Decompressor>, 3> by_codec_{};
 };
 
 /// Compresses `in` into one LZ4 frame (appended to `out`), with independent 64 KiB blocks and the

@@ -333,11 +333,39 @@ class Evt3Decoder {
   std::int64_t t_us_{0};
 };
 
+/// The time base of EVT 2.0 and 2.1: TIME_HIGH words carry bits 33..6 of a 34-bit counter that
+/// wraps after about 4.8 hours; events add 6 low bits.
+class Evt2TimeHigh {
+ public:
+  explicit Evt2TimeHigh(std::int64_t time_base_us) : time_base_us_(time_base_us) {}
+
+  /// Takes a TIME_HIGH value (28 bits). A value far below the previous one is a wrap.
+  void update(std::int64_t high, ReadCounters& counters) {
+    ++counters.time_high_words;
+    if (seen_ && high + (std::int64_t{1} << 27) < high_) loops_ += std::int64_t{1} << 34;
+    high_ = high;
+    seen_ = true;
+    base_us_ = time_base_us_ + loops_ + (high << 6);
+  }
+  [[nodiscard]] bool seen() const { return seen_; }
+  /// @return the time of an event with these 6 low bits.
+  [[nodiscard]] std::int64_t time(std::uint64_t low6) const {
+    return base_us_ + static_cast<std::int64_t>(low6 & 0x3Fu);
+  }
+
+ private:
+  std::int64_t time_base_us_;
+  std::int64_t high_{0};
+  std::int64_t loops_{0};
+  std::int64_t base_us_{0};
+  bool seen_{false};
+};
+
 /// EVT 2.0: 32-bit words, one event each.
 class Evt2Decoder {
  public:
   Evt2Decoder(SensorGeometry limits, std::int64_t time_base_us)
-      : width_(limits.width), height_(limits.height), time_base_us_(time_base_us) {}
+      : width_(limits.width), height_(limits.height), time_high_(time_base_us) {}
 
   static constexpr std::size_t kWordBytes = 4;
 
@@ -350,7 +378,7 @@ class Evt2Decoder {
       const std::uint32_t w = load_le32(bytes + i * kWordBytes);
       const std::uint32_t type = w >> 28;
       if (type <= 1) [[likely]] {  // CD_OFF, CD_ON
-        if (!have_time_high_) [[unlikely]] {
+        if (!time_high_.seen()) [[unlikely]] {
           ++ctx.counters.events_before_time_base;
           continue;
         }
@@ -366,20 +394,11 @@ class Evt2Decoder {
         continue;
       }
       switch (type) {
-        case 0x8: {  // EVT_TIME_HIGH: timestamp bits 33..6
-          ++ctx.counters.time_high_words;
-          const std::int64_t high = w & 0x0FFFFFFFu;
-          // The 34-bit counter wraps after ~4.8 h: a high part far below the previous one.
-          if (have_time_high_ && high + (std::int64_t{1} << 27) < time_high_) {
-            loops_ += std::int64_t{1} << 34;
-          }
-          time_high_ = high;
-          have_time_high_ = true;
-          high_base_us_ = time_base_us_ + loops_ + (high << 6);
+        case 0x8:  // EVT_TIME_HIGH: timestamp bits 33..6
+          time_high_.update(w & 0x0FFFFFFFu, ctx.counters);
           break;
-        }
         case 0xA:  // EXT_TRIGGER
-          if (have_time_high_) {
+          if (time_high_.seen()) {
             ctx.output.triggers->push_back(Trigger{event_time(w, ctx, i),
                                                    static_cast<std::uint8_t>((w >> 8) & 0x1Fu),
                                                    static_cast<std::uint8_t>(w & 1u)});
@@ -404,7 +423,7 @@ class Evt2Decoder {
   // The guard's check, inlined on a local copy of the last time (the guard is synchronised on
   // the slow path and at the end of each call).
   std::int64_t event_time(std::uint32_t w, DecodeContext& ctx, std::size_t word) {
-    const std::int64_t t = high_base_us_ + ((w >> 22) & 0x3Fu);
+    const std::int64_t t = time_high_.time(w >> 22);
     if (t >= last_t_us_) [[likely]] {
       last_t_us_ = t;
       return t;
@@ -416,12 +435,8 @@ class Evt2Decoder {
 
   std::uint32_t width_;
   std::uint32_t height_;
-  std::int64_t time_base_us_;
-  std::int64_t time_high_{0};
-  std::int64_t loops_{0};
-  std::int64_t high_base_us_{0};
+  Evt2TimeHigh time_high_;
   std::int64_t last_t_us_{TimeGuard::kNoTime};
-  bool have_time_high_{false};
 };
 
 /// EVT 2.1: 64-bit words, up to 32 events each (a row segment of 32 pixels).
@@ -432,8 +447,8 @@ class Evt21Decoder {
   Evt21Decoder(SensorGeometry limits, std::int64_t time_base_us, bool legacy_order)
       : width_(limits.width),
         height_(limits.height),
-        time_base_us_(time_base_us),
-        legacy_order_(legacy_order) {}
+        legacy_order_(legacy_order),
+        time_high_(time_base_us) {}
 
   static constexpr std::size_t kWordBytes = 8;
   static constexpr std::size_t kMaxEventsPerWord = 32;
@@ -456,7 +471,7 @@ class Evt21Decoder {
         case 0x0:
         case 0x1: {
           auto mask = static_cast<std::uint32_t>(w);
-          if (!have_time_high_) {
+          if (!time_high_.seen()) {
             ctx.counters.events_before_time_base += static_cast<unsigned>(std::popcount(mask));
             break;
           }
@@ -479,19 +494,11 @@ class Evt21Decoder {
           }
           break;
         }
-        case 0x8: {
-          ++ctx.counters.time_high_words;
-          const auto high = static_cast<std::int64_t>((w >> 32) & 0x0FFFFFFFu);
-          if (have_time_high_ && high + (std::int64_t{1} << 27) < time_high_) {
-            loops_ += std::int64_t{1} << 34;
-          }
-          time_high_ = high;
-          have_time_high_ = true;
-          high_base_us_ = time_base_us_ + loops_ + (high << 6);
+        case 0x8:
+          time_high_.update(static_cast<std::int64_t>((w >> 32) & 0x0FFFFFFFu), ctx.counters);
           break;
-        }
         case 0xA:
-          if (have_time_high_) {
+          if (time_high_.seen()) {
             ctx.output.triggers->push_back(Trigger{checked_time(w, ctx, i),
                                                    static_cast<std::uint8_t>((w >> 40) & 0x1Fu),
                                                    static_cast<std::uint8_t>((w >> 32) & 1u)});
@@ -512,18 +519,14 @@ class Evt21Decoder {
 
  private:
   std::int64_t checked_time(std::uint64_t w, DecodeContext& ctx, std::size_t word) {
-    const std::int64_t t = high_base_us_ + static_cast<std::int64_t>((w >> 54) & 0x3Fu);
-    return ctx.guard.admit(t, ctx.counters, ctx.file, ctx.base_offset + word * kWordBytes);
+    return ctx.guard.admit(time_high_.time(w >> 54), ctx.counters, ctx.file,
+                           ctx.base_offset + word * kWordBytes);
   }
 
   std::uint32_t width_;
   std::uint32_t height_;
-  std::int64_t time_base_us_;
   bool legacy_order_;
-  std::int64_t time_high_{0};
-  std::int64_t loops_{0};
-  std::int64_t high_base_us_{0};
-  bool have_time_high_{false};
+  Evt2TimeHigh time_high_;
 };
 
 }  // namespace evmocap::io::detail

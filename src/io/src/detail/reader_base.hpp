@@ -70,6 +70,11 @@ class ReaderBase : public EventReader {
   void note_problem(std::uint64_t offset) {
     if (!counters_.first_problem_offset) counters_.first_problem_offset = offset;
   }
+  /// The next whole records (each `record_bytes` long) buffered in the input, at most
+  /// `max_records`; empty at the end. A trailing partial record is consumed and counted as an
+  /// invalid word. The caller consumes what it decodes.
+  [[nodiscard]] std::span<const std::uint8_t> next_records(std::size_t record_bytes,
+                                                           std::size_t max_records = SIZE_MAX);
   /// The geometry the file states, unless the options override it.
   void set_geometry(std::optional<SensorGeometry> stated);
   /// Decoding limits: the geometry, or `fallback` per axis when none is known.

@@ -16,12 +16,25 @@ class WriterBase : public EventWriter {
  public:
   void write_triggers(std::span<const Trigger> triggers) override;
   [[nodiscard]] std::uint64_t bytes_written() const override { return out_.offset(); }
+  /// Writes the header if no event came, the triggers still queued, and moves the file into place.
+  void close() override;
 
  protected:
   /// @param limits the largest sensor the format can describe.
   /// @param keeps_triggers whether the format stores triggers.
   WriterBase(const std::filesystem::path& path, const WriterOptions& options, std::string format,
              SensorGeometry limits, bool keeps_triggers);
+
+  /// Writes the header once, before the first record: formats with a counter base need the
+  /// first time for it.
+  void ensure_header(std::int64_t first_t_us) {
+    if (header_written_) return;
+    write_header(first_t_us);
+    header_written_ = true;
+  }
+  virtual void write_header(std::int64_t first_t_us) = 0;
+  /// Writes one trigger among the events (formats that keep triggers).
+  virtual void emit_trigger(const Trigger&) {}
 
   /// Validates a batch and advances last_t_us_.
   /// @throws ConfigError when events go back in time or leave the sensor.
@@ -42,6 +55,7 @@ class WriterBase : public EventWriter {
   SensorGeometry geometry_;
   std::int64_t last_t_us_{std::numeric_limits<std::int64_t>::min()};
   std::deque<Trigger> pending_triggers_;
+  bool header_written_{false};
 
  private:
   bool keeps_triggers_;
