@@ -66,17 +66,12 @@ class Aedat2Reader final : public ReaderBase {
 
   std::int64_t record_time(std::uint32_t raw, std::uint64_t offset) {
     // jAER's counter is a signed 32-bit µs count; read unsigned it is monotonic up to 2^32.
-    if (has_time_ && raw < last_raw_ && last_raw_ - raw > (1u << 31)) {
-      epoch_us_ += std::int64_t{1} << 32;
-    }
-    last_raw_ = raw;
-    has_time_ = true;
-    std::int64_t t = epoch_us_ + raw;
+    std::int64_t t = time_.unwrap(raw);
     if (guard_.is_large_backward_step(t)) {
       // A timestamp reset (jAER inserts them, e.g. on sync): continue from where time was.
       ++counters_.timestamp_resets;
       note_problem(offset);
-      epoch_us_ += guard_.last_t_us() - t;
+      time_.shift(guard_.last_t_us() - t);
       t = guard_.last_t_us();
     }
     return guard_.admit(t, counters_, bytes_.name(), offset);
@@ -108,7 +103,7 @@ class Aedat2Reader final : public ReaderBase {
       } else if (text.starts_with("evmocap time_base_us:")) {  // see docs/formats.md
         const auto base = parse_int(text.substr(21));
         if (!base) bytes_.fail("invalid time_base_us header line");
-        epoch_us_ = *base;
+        time_ = Wrapped32Time(*base);
       }
     }
     const std::string chip_lower = to_lower(chip);
@@ -138,9 +133,7 @@ class Aedat2Reader final : public ReaderBase {
 
   Aedat2Layout layout_;
   SensorGeometry limits_{};
-  std::int64_t epoch_us_{0};
-  std::uint32_t last_raw_{0};
-  bool has_time_{false};
+  Wrapped32Time time_;
 };
 
 }  // namespace

@@ -35,14 +35,8 @@ class DatReader final : public ReaderBase {
       const std::uint64_t base = bytes_.offset();
       for (std::size_t i = 0; i < records; ++i) {
         const std::uint8_t* r = window.data() + i * kRecordBytes;
-        const std::uint32_t raw_t = load_le32(r);
+        const std::int64_t t_us = time_.unwrap(load_le32(r));
         const std::uint32_t data = load_le32(r + 4);
-        // The 32-bit microsecond counter wraps after 71.6 minutes.
-        if (has_time_ && raw_t < last_raw_t_ && last_raw_t_ - raw_t > (1u << 31)) {
-          epoch_us_ += std::int64_t{1} << 32;
-        }
-        last_raw_t_ = raw_t;
-        has_time_ = true;
         const std::uint32_t x = data & 0x3FFFu;
         const std::uint32_t y = (data >> 14) & 0x3FFFu;
         const std::uint32_t polarity = data >> 28;
@@ -57,8 +51,7 @@ class DatReader final : public ReaderBase {
           note_problem(offset);
           continue;
         }
-        const std::int64_t t =
-            guard_.admit(time_base_us_ + epoch_us_ + raw_t, counters_, bytes_.name(), offset);
+        const std::int64_t t = guard_.admit(t_us, counters_, bytes_.name(), offset);
         *output.out++ = Event{t, static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y),
                               static_cast<std::uint8_t>(polarity)};
       }
@@ -102,7 +95,7 @@ class DatReader final : public ReaderBase {
       } else if (k == "time_base_us") {  // evmocap's extension, see docs/formats.md
         const auto base = parse_int(value);
         if (!base) bytes_.fail("invalid time_base_us '" + value + "'", line_offset);
-        time_base_us_ = *base;
+        time_ = Wrapped32Time(*base);
       }
       if (width && height) {
         set_geometry(checked_geometry(*width, *height, bytes_, line_offset));
@@ -125,10 +118,7 @@ class DatReader final : public ReaderBase {
   }
 
   SensorGeometry limits_{};
-  std::int64_t time_base_us_{0};
-  std::int64_t epoch_us_{0};
-  std::uint32_t last_raw_t_{0};
-  bool has_time_{false};
+  Wrapped32Time time_;
 };
 
 }  // namespace

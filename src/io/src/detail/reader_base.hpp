@@ -46,6 +46,29 @@ class TimeGuard {
   std::int64_t last_t_us_{kNoTime};
 };
 
+/// Unwraps an unsigned 32-bit microsecond counter (DAT, AEDAT 2.0: it wraps after 71.6 min): a
+/// value far below the previous one is the counter starting over.
+class Wrapped32Time {
+ public:
+  /// @param base_us added to every time (a header's time base).
+  explicit Wrapped32Time(std::int64_t base_us = 0) : offset_us_(base_us) {}
+  /// @return the full time of a raw counter value.
+  std::int64_t unwrap(std::uint32_t raw) {
+    if (seen_ && raw < last_raw_ && last_raw_ - raw > (1u << 31))
+      offset_us_ += std::int64_t{1} << 32;
+    last_raw_ = raw;
+    seen_ = true;
+    return offset_us_ + raw;
+  }
+  /// Shifts all later times (a timestamp reset continuing where time was).
+  void shift(std::int64_t us) { offset_us_ += us; }
+
+ private:
+  std::int64_t offset_us_;
+  std::uint32_t last_raw_{0};
+  bool seen_{false};
+};
+
 /// Where decoders write: a bounded event array and the trigger list.
 struct DecodeOutput {
   Event* out{nullptr};      ///< next free slot
