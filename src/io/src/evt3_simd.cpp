@@ -97,26 +97,34 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
   const __m512i one = _mm512_set1_epi16(1);
   const __m512i low12 = _mm512_and_si512(v, _mm512_set1_epi16(0xFFF));
   const __m512i low11 = _mm512_and_si512(v, _mm512_set1_epi16(0x7FF));
-  const __m512i iy = last_index(ky), il = last_index(kl), ih = last_index(kh);
+  const __m512i iy = last_index(ky), il = last_index(kl);
   const __m512i y = _mm512_mask_permutexvar_epi16(_mm512_set1_epi16(static_cast<short>(y_)),
                                                   _mm512_test_epi16_mask(iy, iy),
                                                   _mm512_sub_epi16(iy, one), low11);
-  const __m512i th = _mm512_mask_permutexvar_epi16(
-      _mm512_set1_epi16(static_cast<short>(time_high_)), _mm512_test_epi16_mask(ih, ih),
-      _mm512_sub_epi16(ih, one), low12);
-  // A TIME_HIGH dropping by 2048 or more is a loop of the counter: the scalar loop counts it.
-  const __m512i th_before = shift_one_lane(th, static_cast<std::uint16_t>(time_high_));
-  if (_mm512_mask_cmpge_epu16_mask(kh, th_before,
-                                   _mm512_add_epi16(low12, _mm512_set1_epi16(2048))) != 0) {
-    return false;
-  }
-  // TIME_LOW in force: the last TIME_LOW if it follows the last changed TIME_HIGH, 0 if a
-  // changed TIME_HIGH follows it, else the carried value.
-  const __m512i ir = last_index(kh & _mm512_cmpneq_epi16_mask(low12, th_before));
+  const __m512i carried_th = _mm512_set1_epi16(static_cast<short>(time_high_));
+  __m512i th = carried_th;
   __m512i tl = _mm512_set1_epi16(static_cast<short>(time_low_));
-  tl = _mm512_mask_mov_epi16(tl, _mm512_cmpgt_epu16_mask(ir, zero), zero);
-  tl = _mm512_mask_mov_epi16(tl, _mm512_cmpgt_epu16_mask(il, ir),
-                             _mm512_permutexvar_epi16(_mm512_sub_epi16(il, one), low12));
+  const __m512i tl_from_word = _mm512_permutexvar_epi16(_mm512_sub_epi16(il, one), low12);
+  if (_mm512_mask_cmpneq_epi16_mask(kh, low12, carried_th) == 0) {
+    // Every TIME_HIGH in the block repeats the value in force (cameras send them that way):
+    // the time high part is constant and TIME_LOW is never reset.
+    tl = _mm512_mask_mov_epi16(tl, _mm512_cmpgt_epu16_mask(il, zero), tl_from_word);
+  } else {
+    const __m512i ih = last_index(kh);
+    th = _mm512_mask_permutexvar_epi16(carried_th, _mm512_test_epi16_mask(ih, ih),
+                                       _mm512_sub_epi16(ih, one), low12);
+    // A TIME_HIGH dropping by 2048 or more is a loop of the counter: the scalar loop counts it.
+    const __m512i th_before = shift_one_lane(th, static_cast<std::uint16_t>(time_high_));
+    if (_mm512_mask_cmpge_epu16_mask(kh, th_before,
+                                     _mm512_add_epi16(low12, _mm512_set1_epi16(2048))) != 0) {
+      return false;
+    }
+    // TIME_LOW in force: the last TIME_LOW if it follows the last changed TIME_HIGH, 0 if a
+    // changed TIME_HIGH follows it, else the carried value.
+    const __m512i ir = last_index(kh & _mm512_cmpneq_epi16_mask(low12, th_before));
+    tl = _mm512_mask_mov_epi16(tl, _mm512_cmpgt_epu16_mask(ir, zero), zero);
+    tl = _mm512_mask_mov_epi16(tl, _mm512_cmpgt_epu16_mask(il, ir), tl_from_word);
+  }
   // Time relative to the loop base, 24 bits per lane; it must not go down.
   const __m512i t24_lo =
       _mm512_or_si512(_mm512_slli_epi32(_mm512_cvtepu16_epi32(_mm512_castsi512_si256(th)), 12),
