@@ -5,7 +5,7 @@ endif()
 
 set(EVMOCAP_FUZZ_READERS
   text:kText aedat2:kAedat2 aedat3:kAedat3 aedat4:kAedat4 evt2:kEvt2 evt21:kEvt21 evt3:kEvt3
-  dat:kDat rosbag1:kRosbag1 mcap:kRosbag2Mcap)
+  dat:kDat rosbag1:kRosbag1 rosbag2:kRosbag2Sqlite mcap:kRosbag2Mcap)
 set(EVMOCAP_FUZZ_TARGETS)
 foreach(entry ${EVMOCAP_FUZZ_READERS})
   string(REPLACE ":" ";" parts ${entry})
@@ -34,7 +34,7 @@ endforeach()
 
 # Seed inputs, written by evmocap's own writers and the test builders.
 add_executable(evmocap_fuzz_seeds make_seeds.cpp)
-target_link_libraries(evmocap_fuzz_seeds PRIVATE evmocap::io flatbuffers::flatbuffers zstd::libzstd_shared)
+target_link_libraries(evmocap_fuzz_seeds PRIVATE evmocap::io flatbuffers::flatbuffers zstd::libzstd_shared SQLite::SQLite3)
 target_include_directories(evmocap_fuzz_seeds PRIVATE ${PROJECT_SOURCE_DIR}/src/io/test)
 target_include_directories(evmocap_fuzz_seeds SYSTEM PRIVATE ${EVMOCAP_FBS_OUT})
 add_dependencies(evmocap_fuzz_seeds evmocap_io_flatbuffers)

@@ -1,6 +1,8 @@
 // Writes one small valid starting input per fuzz target into DIR/<target>/, from evmocap's own
 // writers and the test builders (no real recording is copied).
 
+#include <sqlite3.h>
+
 #include <evmocap/io/event_writer.hpp>
 #include <iostream>
 
@@ -81,6 +83,29 @@ int main(int argc, char** argv) {
   array.insert(array.begin(), 0x03);  // EventArray, CDR
   test::write_file(seed_dir("fuzz_ros_messages") / "array.bin", array);
   test::write_file(seed_dir("fuzz_rosbag1") / "header.bag", std::string("#ROSBAG V2.0\n"));
+  // A small ROS 2 sqlite bag with one CDR EventArray message.
+  {
+    const std::filesystem::path bag = seed_dir("fuzz_rosbag2") / "seed.db3";
+    sqlite3* db = nullptr;
+    sqlite3_open(bag.c_str(), &db);
+    sqlite3_exec(db,
+                 "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT, type TEXT, "
+                 "serialization_format TEXT,"
+                 " offered_qos_profiles TEXT);"
+                 "CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER, timestamp "
+                 "INTEGER, data BLOB);"
+                 "INSERT INTO topics VALUES(1, '/events', 'dvs_msgs/msg/EventArray', 'cdr', '');",
+                 nullptr, nullptr, nullptr);
+    const std::vector<std::uint8_t> message = test::cdr_event_array(test::kArrayEvents);
+    sqlite3_stmt* insert = nullptr;
+    sqlite3_prepare_v2(db, "INSERT INTO messages(topic_id, timestamp, data) VALUES(1, 0, ?)", -1,
+                       &insert, nullptr);
+    sqlite3_bind_blob(insert, 1, message.data(), static_cast<int>(message.size()),
+                      SQLITE_TRANSIENT);
+    sqlite3_step(insert);
+    sqlite3_finalize(insert);
+    sqlite3_close(db);
+  }
   test::write_file(
       seed_dir("fuzz_camera_yaml") / "ros.yaml",
       std::string(

@@ -42,10 +42,7 @@ std::unique_ptr<EventReader> dispatch(ByteReader bytes, const ReaderOptions& opt
     case FileFormat::kRosbag2Mcap:
       return detail::open_mcap_reader(std::move(bytes), options);
     case FileFormat::kRosbag2Sqlite:
-      if (bytes.path().empty()) {
-        throw FormatError("ROS 2 sqlite bags can only be read from a file", bytes.name());
-      }
-      return detail::open_rosbag2_sqlite_reader(bytes.path(), options);
+      return detail::open_rosbag2_sqlite_reader(std::move(bytes), options);
   }
   throw FormatError("unsupported format", bytes.name());
 }

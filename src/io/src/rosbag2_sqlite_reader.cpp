@@ -17,13 +17,26 @@ using Statement = std::unique_ptr<sqlite3_stmt, decltype(&sqlite3_finalize)>;
 
 class Rosbag2SqliteReader final : public RosReaderBase {
  public:
-  Rosbag2SqliteReader(const std::filesystem::path& path, const ReaderOptions& options)
-      : RosReaderBase(ByteReader::open_file(path), options, FileFormat::kRosbag2Sqlite) {
+  /// Opens a file by path, or bytes in memory (read-only, without copying them).
+  Rosbag2SqliteReader(ByteReader bytes, const ReaderOptions& options)
+      : RosReaderBase(std::move(bytes), options, FileFormat::kRosbag2Sqlite) {
     set_geometry(std::nullopt);
     sqlite3* db = nullptr;
-    const int opened = sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
+    const bool in_memory = bytes_.path().empty();
+    const int opened = sqlite3_open_v2(in_memory ? ":memory:" : bytes_.path().c_str(), &db,
+                                       SQLITE_OPEN_READONLY, nullptr);
     db_.reset(db);
     if (opened != SQLITE_OK) fail("cannot open as sqlite3");
+    if (in_memory) {
+      const std::span<const std::uint8_t> all = bytes_.peek_all();
+      // sqlite does not write a read-only database, so casting away const is safe.
+      if (sqlite3_deserialize(db_.get(), "main", const_cast<unsigned char*>(all.data()),
+                              static_cast<sqlite3_int64>(all.size()),
+                              static_cast<sqlite3_int64>(all.size()),
+                              SQLITE_DESERIALIZE_READONLY) != SQLITE_OK) {
+        fail("cannot open as sqlite3 (" + std::string(sqlite3_errmsg(db_.get())) + ")");
+      }
+    }
     const Statement topics_statement =
         prepare("SELECT id, name, type, serialization_format FROM topics ORDER BY id");
     sqlite3_stmt* topics = topics_statement.get();
@@ -101,9 +114,9 @@ class Rosbag2SqliteReader final : public RosReaderBase {
 
 }  // namespace
 
-std::unique_ptr<EventReader> open_rosbag2_sqlite_reader(const std::filesystem::path& path,
+std::unique_ptr<EventReader> open_rosbag2_sqlite_reader(ByteReader bytes,
                                                         const ReaderOptions& options) {
-  return std::make_unique<Rosbag2SqliteReader>(path, options);
+  return std::make_unique<Rosbag2SqliteReader>(std::move(bytes), options);
 }
 
 }  // namespace evmocap::io::detail

@@ -226,10 +226,17 @@ TEST(Rosbag2Sqlite, ReadsLibcaerPacketsWithRolloverInsideAMessage) {
   EXPECT_EQ(r.events[2].t_us, base_us + (std::int64_t{1} << 31) + 200);
 }
 
-TEST(Rosbag2Sqlite, ReadsCdrEventArrays) {
+TEST(Rosbag2Sqlite, ReadsCdrEventArraysFromFileAndFromMemory) {
   test::TempDir dir;
   sqlite_bag(dir / "bag.db3", "dvs_msgs/msg/EventArray", {cdr_event_array(kEvents)});
   EXPECT_EQ(read_all_events(dir / "bag.db3").events, kEvents);
+  const std::vector<std::uint8_t> bytes = test::read_file(dir / "bag.db3");
+  const auto reader = open_event_reader(ByteReader::from_memory(bytes, "memory bag"));
+  EventBuffer events;
+  while (const auto batch = reader->next())
+    events.insert(events.end(), batch->events.begin(), batch->events.end());
+  EXPECT_EQ(events, kEvents);
+  EXPECT_EQ(reader->info().format, FileFormat::kRosbag2Sqlite);
 }
 
 TEST(Rosbag2Sqlite, UnsupportedEncodingIsAClearError) {

@@ -17,7 +17,7 @@ std::unique_ptr<EventReader> open_aedat3_reader(ByteReader bytes, const ReaderOp
 std::unique_ptr<EventReader> open_aedat4_reader(ByteReader bytes, const ReaderOptions& options);
 std::unique_ptr<EventReader> open_rosbag1_reader(ByteReader bytes, const ReaderOptions& options);
 std::unique_ptr<EventReader> open_mcap_reader(ByteReader bytes, const ReaderOptions& options);
-std::unique_ptr<EventReader> open_rosbag2_sqlite_reader(const std::filesystem::path& path,
+std::unique_ptr<EventReader> open_rosbag2_sqlite_reader(ByteReader bytes,
                                                         const ReaderOptions& options);
 
 }  // namespace evmocap::io::detail

@@ -48,6 +48,12 @@ class ByteReader {
   [[nodiscard]] std::span<const std::uint8_t> peek(std::size_t n);
   /// @brief Like peek(), but returns whatever is buffered (refilling when empty), up to `limit`.
   [[nodiscard]] std::span<const std::uint8_t> peek_some(std::size_t limit = SIZE_MAX);
+  /// @brief All the data, for a reader that must hand the whole of it to a library (memory
+  /// mode only; empty for files).
+  [[nodiscard]] std::span<const std::uint8_t> peek_all() const {
+    return memory_ != nullptr ? std::span<const std::uint8_t>(memory_, size_)
+                              : std::span<const std::uint8_t>();
+  }
   /// @brief Advances past `n` bytes already returned by peek().
   void consume(std::size_t n);
 

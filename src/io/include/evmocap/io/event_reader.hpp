@@ -109,8 +109,7 @@ class EventReader {
 [[nodiscard]] std::unique_ptr<EventReader> open_event_reader(const std::filesystem::path& path,
                                                              const ReaderOptions& options = {});
 
-/// @brief Opens a reader over bytes already in memory (fuzzing, tests). ROS 2 sqlite bags need a
-/// file and are refused here.
+/// @brief Opens a reader over bytes already in memory (fuzzing, tests, embedding).
 [[nodiscard]] std::unique_ptr<EventReader> open_event_reader(ByteReader bytes,
                                                              const ReaderOptions& options = {});
 
