@@ -10,6 +10,7 @@ packages=(
   liblz4-dev libzstd-dev libbz2-dev libflatbuffers-dev flatbuffers-compiler
   libsqlite3-dev libpugixml-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libopencv-dev                       # pictures (imgcodecs, imgproc) and, later, pose (calib3d)
 )
 
 missing=()

@@ -9,5 +9,7 @@ namespace evmocap::cli {
 
 void register_info(CLI::App& app);
 void register_convert(CLI::App& app);
+void register_simulate(CLI::App& app);
+void register_render(CLI::App& app);
 
 }  // namespace evmocap::cli

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   evmocap::cli::register_info(app);
   evmocap::cli::register_convert(app);
+  evmocap::cli::register_simulate(app);
+  evmocap::cli::register_render(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -4,6 +4,7 @@ evmocap_add_stage(core
     src/error.cpp
     src/event_merge.cpp
     src/rigid_transform.cpp
+    src/trajectory.cpp
   PUBLIC_DEPS Eigen3::Eigen)
 
 if(EVMOCAP_BUILD_TESTS)

@@ -37,9 +37,13 @@ evmocap_add_stage(io
     src/rosbag2_sqlite_reader.cpp
     src/mcap_reader.cpp
     src/text_reader.cpp
-  PUBLIC_DEPS evmocap::core
+    src/text_file.cpp
+    src/tum.cpp
+    src/marker_yaml.cpp
+    src/yaml_fields.cpp
+  PUBLIC_DEPS evmocap::core yaml-cpp
   PRIVATE_DEPS flatbuffers::flatbuffers zstd::libzstd_shared PkgConfig::LZ4 SQLite::SQLite3
-    BZip2::BZip2 pugixml::pugixml yaml-cpp)
+    BZip2::BZip2 pugixml::pugixml)
 add_dependencies(evmocap_io evmocap_io_flatbuffers)
 # Generated code is not ours: include it as a system header so our warnings do not apply.
 target_include_directories(evmocap_io SYSTEM PRIVATE ${EVMOCAP_FBS_OUT})
@@ -58,6 +62,7 @@ if(EVMOCAP_BUILD_TESTS)
       test/test_ros_containers.cpp
       test/test_round_trip.cpp
       test/test_text_reader.cpp
+      test/test_trajectory_markers.cpp
     DEPS flatbuffers::flatbuffers zstd::libzstd_shared PkgConfig::LZ4 SQLite::SQLite3 BZip2::BZip2)
   target_include_directories(evmocap_io_tests SYSTEM PRIVATE ${EVMOCAP_FBS_OUT})
   add_dependencies(evmocap_io_tests evmocap_io_flatbuffers)

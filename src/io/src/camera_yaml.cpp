@@ -3,6 +3,7 @@
 #include <cmath>
 #include <evmocap/core/error.hpp>
 #include <evmocap/io/camera_yaml.hpp>
+#include <evmocap/io/text_file.hpp>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -161,13 +162,6 @@ std::vector<double> stated_coefficients(const CameraModel& camera) {
   return k;
 }
 
-void write_text(const std::string& text, const std::filesystem::path& path) {
-  std::ofstream out(path);
-  out << text;
-  out.close();
-  if (!out) throw IoError("cannot write", path.string());
-}
-
 }  // namespace
 
 CameraModel parse_camera_yaml(std::string_view text, const std::string& name) {
@@ -239,11 +233,11 @@ std::string to_opencv_yaml(const CameraModel& camera) {
 
 void write_camera_info_yaml(const CameraModel& camera, const std::filesystem::path& path,
                             const std::string& camera_name) {
-  write_text(to_camera_info_yaml(camera, camera_name), path);
+  write_text_file(path, to_camera_info_yaml(camera, camera_name));
 }
 
 void write_opencv_yaml(const CameraModel& camera, const std::filesystem::path& path) {
-  write_text(to_opencv_yaml(camera), path);
+  write_text_file(path, to_opencv_yaml(camera));
 }
 
 }  // namespace evmocap::io

@@ -1,0 +1,188 @@
+// evmocap render EVENTS --out DIR --window 5ms: event frames as a PNG sequence.
+// evmocap spectrum EVENTS --out FILE.png: the per-pixel transition frequency histogram.
+
+#include <charconv>
+#include <cmath>
+#include <evmocap/core/error.hpp>
+#include <evmocap/eval/event_image.hpp>
+#include <evmocap/io/event_reader.hpp>
+#include <evmocap/io/text_file.hpp>
+#include <evmocap/markers/transitions.hpp>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "commands.hpp"
+#include "progress.hpp"
+#include "reader_options.hpp"
+#include "reporting.hpp"
+
+namespace evmocap::cli {
+namespace {
+
+/// "5ms", "200us", "0.5s" or a bare number of seconds, in microseconds.
+std::int64_t parse_duration_us(const std::string& text, const std::string& option) {
+  double value = 0.0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  const std::string unit(end, text.data() + text.size());
+  double scale = 0.0;
+  if (unit.empty() || unit == "s")
+    scale = 1e6;
+  else if (unit == "ms")
+    scale = 1e3;
+  else if (unit == "us")
+    scale = 1.0;
+  if (error != std::errc() || scale == 0.0 || !std::isfinite(value) || value < 0.0)
+    throw ConfigError(option, "expected a duration like 5ms, 200us or 0.5s, not '" + text + "'");
+  return static_cast<std::int64_t>(std::llround(value * scale));
+}
+
+struct RenderArguments {
+  std::string input;
+  std::string out;
+  std::string window{"10ms"};
+  std::string start{"0s"};
+  std::string every{};
+  int frames{10};
+  int scale{0};
+  ReaderArguments reader;
+};
+
+void run_render(const RenderArguments& args) {
+  const std::int64_t window_us = parse_duration_us(args.window, "--window");
+  if (window_us <= 0) throw ConfigError("--window", "must be > 0");
+  const std::int64_t start_us = parse_duration_us(args.start, "--start");
+  const std::int64_t every_us =
+      args.every.empty() ? window_us : parse_duration_us(args.every, "--every");
+  if (every_us <= 0) throw ConfigError("--every", "must be > 0");
+  if (args.frames <= 0) throw ConfigError("--frames", "must be > 0");
+  const auto reader = io::open_event_reader(args.input, args.reader.options());
+  auto batch = reader->next();
+  const auto geometry = reader->info().geometry;
+  if (!geometry)
+    throw ConfigError("--geometry", "the file states no sensor size; give --geometry", args.input);
+  const int scale =
+      args.scale > 0 ? args.scale : std::max(1, 512 / std::max<int>(geometry->width, 1));
+  std::filesystem::create_directories(args.out);
+  eval::EventFrame frame(*geometry);
+  std::int64_t t0_us = 0;
+  bool have_t0 = false;
+  int written = 0;
+  std::int64_t frame_begin = 0;
+  const auto flush = [&] {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%05d.png", written);
+    eval::write_png(
+        eval::with_caption(frame.draw(scale),
+                           "t = " + std::to_string((frame_begin - t0_us) / 1000) + " ms, " +
+                               args.window + ", " + with_separators(frame.events()) + " events"),
+        std::filesystem::path(args.out) / name);
+    frame.clear();
+    ++written;
+  };
+  for (; batch && written < args.frames; batch = reader->next()) {
+    for (const Event& e : batch->events) {
+      if (!have_t0) {
+        t0_us = e.t_us;
+        have_t0 = true;
+        frame_begin = t0_us + start_us;
+      }
+      while (written < args.frames && e.t_us >= frame_begin + every_us) {
+        flush();
+        frame_begin += every_us;
+      }
+      if (written >= args.frames) break;
+      if (e.t_us >= frame_begin && e.t_us < frame_begin + window_us) frame.add({&e, 1});
+    }
+  }
+  if (written < args.frames && frame.events() > 0) flush();
+  std::cout << "wrote " << written << " frames to " << args.out << "\n";
+}
+
+struct SpectrumArguments {
+  std::string input;
+  std::string out;
+  double bin_hz{10.0};
+  double max_hz{2500.0};
+  std::string marks;
+  ReaderArguments reader;
+};
+
+void run_spectrum(const SpectrumArguments& args) {
+  if (!(args.bin_hz > 0.0) || !(args.max_hz > args.bin_hz))
+    throw ConfigError("--bin-hz", "need 0 < --bin-hz < --max-hz");
+  const auto reader = io::open_event_reader(args.input, args.reader.options());
+  auto batch = reader->next();
+  const auto geometry = reader->info().geometry;
+  if (!geometry)
+    throw ConfigError("--geometry", "the file states no sensor size; give --geometry", args.input);
+  markers::TransitionDetector detector(*geometry);
+  markers::FrequencyHistogram histogram(args.bin_hz, args.max_hz);
+  ProgressBar progress("reading");
+  for (; batch; batch = reader->next()) {
+    detector.add(batch->events, [&](const markers::Transition& t) { histogram.add(t); });
+    progress.update(reader->bytes_consumed(), reader->bytes_total());
+  }
+  progress.finish();
+  std::vector<double> x;
+  std::vector<double> y;
+  std::string csv = "frequency_hz,transitions\n";
+  for (std::size_t i = 0; i < histogram.counts().size(); ++i) {
+    x.push_back(histogram.centre_hz(i));
+    y.push_back(static_cast<double>(histogram.counts()[i]));
+    csv +=
+        std::to_string(histogram.centre_hz(i)) + "," + std::to_string(histogram.counts()[i]) + "\n";
+  }
+  std::vector<double> marks;
+  std::size_t start = 0;
+  while (start < args.marks.size()) {
+    const std::size_t comma = std::min(args.marks.find(',', start), args.marks.size());
+    try {
+      marks.push_back(std::stod(args.marks.substr(start, comma - start)));
+    } catch (const std::exception&) {
+      throw ConfigError("--marks", "expected numbers separated by commas");
+    }
+    start = comma + 1;
+  }
+  eval::write_png(eval::draw_bar_chart(x, y,
+                                       "Per-pixel transition frequencies: " +
+                                           std::filesystem::path(args.input).filename().string(),
+                                       "frequency (Hz)", "transitions", marks),
+                  args.out);
+  std::filesystem::path csv_path = args.out;
+  csv_path.replace_extension(".csv");
+  io::write_text_file(csv_path, csv);
+  std::cout << "wrote " << args.out << " and " << csv_path.string() << "\n";
+}
+
+}  // namespace
+
+void register_render(CLI::App& app) {
+  auto args = std::make_shared<RenderArguments>();
+  CLI::App* command = app.add_subcommand("render", "Draw event frames as PNG images");
+  command->add_option("input", args->input, "Event file")->required();
+  command->add_option("--out", args->out, "Folder for frame_NNNNN.png")->required();
+  command->add_option("--window", args->window, "Events per frame, e.g. 5ms (default 10ms)");
+  command->add_option("--start", args->start, "Time of the first frame after the first event");
+  command->add_option("--every", args->every, "Time between frame starts (default: --window)");
+  command->add_option("--frames", args->frames, "Number of frames (default 10)");
+  command->add_option("--scale", args->scale,
+                      "Screen pixels per sensor pixel (default: ~512 wide)");
+  add_reader_options(*command, args->reader);
+  command->callback([args] { run_render(*args); });
+
+  auto spectrum = std::make_shared<SpectrumArguments>();
+  CLI::App* spectrum_command = app.add_subcommand(
+      "spectrum", "Histogram of per-pixel transition frequencies (how blinking LEDs show up)");
+  spectrum_command->add_option("input", spectrum->input, "Event file")->required();
+  spectrum_command->add_option("--out", spectrum->out, "PNG to write (a CSV is written beside it)")
+      ->required();
+  spectrum_command->add_option("--bin-hz", spectrum->bin_hz, "Bin width (default 10 Hz)");
+  spectrum_command->add_option("--max-hz", spectrum->max_hz, "Highest frequency (default 2500 Hz)");
+  spectrum_command->add_option("--marks", spectrum->marks, "Frequencies to mark, e.g. 740,1030");
+  add_reader_options(*spectrum_command, spectrum->reader);
+  spectrum_command->callback([spectrum] { run_spectrum(*spectrum); });
+}
+
+}  // namespace evmocap::cli

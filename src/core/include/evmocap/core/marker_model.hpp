@@ -1,0 +1,37 @@
+#pragma once
+
+/// @file
+/// @brief The marker model: rigid bodies and the blinking LEDs fixed to them.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace evmocap {
+
+/// @brief One active marker: an LED blinking at a known frequency at a body-frame position.
+struct MarkerLed {
+  int id{0};                                            ///< unique within its body
+  double frequency_hz{0.0};                             ///< blink frequency, > 0
+  Eigen::Vector3d position_m{Eigen::Vector3d::Zero()};  ///< in the body frame
+};
+
+/// @brief A tracked rigid body and its markers.
+struct MarkerBody {
+  std::string name;
+  std::vector<MarkerLed> leds;
+};
+
+/// @brief Every body a tracker looks for.
+struct MarkerModel {
+  std::vector<MarkerBody> bodies;
+
+  /// @return the body of that name, or nullptr.
+  [[nodiscard]] const MarkerBody* find(const std::string& name) const {
+    for (const MarkerBody& body : bodies)
+      if (body.name == name) return &body;
+    return nullptr;
+  }
+};
+
+}  // namespace evmocap

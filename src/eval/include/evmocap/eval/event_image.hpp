@@ -1,0 +1,74 @@
+#pragma once
+
+/// @file
+/// @brief Pictures of events: an event frame (ON and OFF counts per pixel over a window, drawn
+/// in two colours) and simple charts, written as PNG.
+
+#include <cstdint>
+#include <evmocap/core/event.hpp>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace evmocap::eval {
+
+/// @brief An 8-bit RGB picture, row-major, 3 bytes per pixel.
+struct RgbImage {
+  int width{0};
+  int height{0};
+  std::vector<std::uint8_t> pixels;
+
+  RgbImage() = default;
+  RgbImage(int w, int h, std::uint8_t grey)
+      : width(w),
+        height(h),
+        pixels(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3, grey) {}
+  /// @return the index of pixel (x, y)'s red byte.
+  [[nodiscard]] std::size_t offset(int x, int y) const {
+    return (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+            static_cast<std::size_t>(x)) *
+           3;
+  }
+  void set(int x, int y, std::uint8_t r, std::uint8_t g, std::uint8_t b) {
+    if (x < 0 || y < 0 || x >= width || y >= height) return;
+    std::uint8_t* p = &pixels[offset(x, y)];
+    p[0] = r;
+    p[1] = g;
+    p[2] = b;
+  }
+};
+
+/// @brief ON/OFF event counts per pixel.
+class EventFrame {
+ public:
+  explicit EventFrame(SensorGeometry geometry);
+  void add(EventSpan events);
+  void clear();
+  [[nodiscard]] std::uint64_t events() const { return events_; }
+  /// @brief Draws the frame: dark grey where nothing happened, ON in warm, OFF in cool colours,
+  /// brighter with more events; each sensor pixel becomes scale x scale pixels.
+  [[nodiscard]] RgbImage draw(int scale = 1) const;
+
+ private:
+  SensorGeometry geometry_;
+  std::vector<std::uint32_t> on_;
+  std::vector<std::uint32_t> off_;
+  std::uint64_t events_{0};
+};
+
+/// @brief A bar chart of `values` over x, with axis labels and optional marked x positions.
+[[nodiscard]] RgbImage draw_bar_chart(const std::vector<double>& x,
+                                      const std::vector<double>& values, const std::string& title,
+                                      const std::string& x_label, const std::string& y_label,
+                                      const std::vector<double>& marks = {}, int width = 900,
+                                      int height = 420);
+
+/// @brief Puts images side by side (tops aligned) with a gap.
+[[nodiscard]] RgbImage side_by_side(const std::vector<RgbImage>& images, int gap_px = 8);
+/// @brief Writes a caption above an image.
+[[nodiscard]] RgbImage with_caption(const RgbImage& image, const std::string& caption);
+
+/// @brief Writes a PNG. @throws IoError.
+void write_png(const RgbImage& image, const std::filesystem::path& path);
+
+}  // namespace evmocap::eval

@@ -1,0 +1,46 @@
+#include <gtest/gtest.h>
+
+#include <evmocap/markers/transitions.hpp>
+#include <vector>
+
+namespace evmocap::markers {
+namespace {
+
+TEST(Transitions, PolarityChangesGiveTransitionsAndPeriods) {
+  TransitionDetector detector(SensorGeometry{4, 4});
+  // Pixel (1, 2): ON ON OFF OFF ON OFF ON: rises at 300 and 700, falls at 200, 500 and 900.
+  const std::vector<Event> events = {
+      {100, 1, 2, kOn},  {150, 1, 2, kOn},  {200, 1, 2, kOff}, {250, 1, 2, kOff}, {300, 1, 2, kOn},
+      {400, 3, 0, kOff}, {500, 1, 2, kOff}, {700, 1, 2, kOn},  {900, 1, 2, kOff},
+  };
+  std::vector<Transition> found;
+  detector.add(events, [&](const Transition& t) { found.push_back(t); });
+  ASSERT_EQ(found.size(), 5u);
+  EXPECT_FALSE(found[0].rising);
+  EXPECT_EQ(found[0].t_us, 200);
+  EXPECT_EQ(found[0].interval_us, 0);
+  EXPECT_TRUE(found[1].rising);
+  EXPECT_EQ(found[1].interval_us, 0);
+  EXPECT_EQ(found[2].interval_us, 300);  // falls at 200 and 500
+  EXPECT_EQ(found[3].interval_us, 400);  // rises at 300 and 700
+  EXPECT_EQ(found[4].interval_us, 400);  // falls at 500 and 900
+  for (const Transition& t : found) {
+    EXPECT_EQ(t.x, 1);
+    EXPECT_EQ(t.y, 2);
+  }
+}
+
+TEST(Transitions, HistogramBinsFrequencies) {
+  FrequencyHistogram histogram(10.0, 2000.0);
+  histogram.add({0, 0, 0, true, 1000});  // 1000 Hz
+  histogram.add({0, 0, 0, true, 1000});
+  histogram.add({0, 0, 0, true, 0});    // no period yet: ignored
+  histogram.add({0, 0, 0, true, 100});  // 10 kHz: beyond the range
+  EXPECT_EQ(histogram.counts()[100], 2u);
+  std::uint64_t total = 0;
+  for (const auto c : histogram.counts()) total += c;
+  EXPECT_EQ(total, 2u);
+}
+
+}  // namespace
+}  // namespace evmocap::markers
