@@ -10,5 +10,10 @@ evmocap_add_stage(sim
 if(EVMOCAP_BUILD_TESTS)
   evmocap_add_stage_tests(sim
     SOURCES
-      test/test_pixel_model.cpp)
+      test/test_pixel_model.cpp
+      test/test_simulator.cpp
+      test/test_motion_scenario.cpp
+    DEPS evmocap::markers)
+  target_compile_definitions(evmocap_sim_tests PRIVATE
+    EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 endif()

@@ -3,7 +3,8 @@ add_executable(evmocap_integration_tests test_cli.cpp)
 target_link_libraries(evmocap_integration_tests PRIVATE GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(evmocap_integration_tests PRIVATE
   EVMOCAP_BINARY="$<TARGET_FILE:evmocap>"
-  EVMOCAP_REAL_DATA_DIR="${EVMOCAP_REAL_DATA_DIR}")
+  EVMOCAP_REAL_DATA_DIR="${EVMOCAP_REAL_DATA_DIR}"
+  EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 add_dependencies(evmocap_integration_tests evmocap)
 evmocap_target_flags(evmocap_integration_tests)
 gtest_discover_tests(evmocap_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration)

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -182,3 +183,103 @@ TEST(Cli, ConvertFailureLeavesNoOutput) {
 }
 
 }  // namespace
+
+// ---- evmocap simulate -------------------------------------------------------------------
+
+namespace {
+
+std::filesystem::path fresh_folder(const std::string& name) {
+  const auto folder = std::filesystem::temp_directory_path() /
+                      ("evmocap-sim-" + std::to_string(::getpid()) + "-" + name);
+  std::filesystem::remove_all(folder);
+  return folder;
+}
+
+std::string file_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::string scenario(const std::string& name) {
+  return std::string(EVMOCAP_SCENARIO_DIR) + "/" + name + ".yaml";
+}
+
+}  // namespace
+
+TEST(CliSimulate, WritesEventsCalibrationMarkersAndGroundTruth) {
+  const auto out = fresh_folder("flip");
+  const CommandResult run =
+      evmocap({"simulate", scenario("thesis-flip"), "--out", out.string(), "--duration", "0.3"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  for (const char* file :
+       {"events.aedat", "camera.yaml", "markers.yaml", "scenario.yaml", "summary.json",
+        "gt/ardrone_world.tum", "gt/ardrone_camera.tum", "gt/leds.csv", "gt/boxes.csv"})
+    EXPECT_TRUE(std::filesystem::exists(out / file)) << file;
+  const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
+  const CommandResult info = evmocap({"info", (out / "events.aedat").string(), "--json"});
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  const auto decoded = nlohmann::json::parse(info.out);
+  EXPECT_EQ(decoded["format"], "aedat2");
+  EXPECT_EQ(decoded["width"], 128);
+  EXPECT_EQ(decoded["events"], summary["events"]);
+  EXPECT_GT(decoded["events"].get<long>(), 10000);
+  EXPECT_EQ(file_text(out / "scenario.yaml"), file_text(scenario("thesis-flip")));
+  // 0.3 s of 1 kHz ground truth for four LEDs.
+  const std::string leds = file_text(out / "gt/leds.csv");
+  EXPECT_EQ(leds.substr(0, leds.find('\n')), "t_s,body,marker,u_px,v_px,visible");
+  EXPECT_EQ(std::count(leds.begin(), leds.end(), '\n'), 1 + 300 * 4);
+  const std::string markers = file_text(out / "markers.yaml");
+  EXPECT_NE(markers.find("frequency_hz: 1610"), std::string::npos);
+  std::filesystem::remove_all(out);
+}
+
+TEST(CliSimulate, SameSeedSameBytes) {
+  const auto a = fresh_folder("a");
+  const auto b = fresh_folder("b");
+  const auto c = fresh_folder("c");
+  for (const auto& [folder, seed] : {std::pair{a, "5"}, std::pair{b, "5"}, std::pair{c, "6"}}) {
+    const CommandResult run = evmocap({"simulate", scenario("thesis-hover"), "--out",
+                                       folder.string(), "--duration", "0.2", "--seed", seed});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+  }
+  EXPECT_EQ(file_text(a / "events.aedat"), file_text(b / "events.aedat"));
+  EXPECT_EQ(file_text(a / "gt/leds.csv"), file_text(b / "gt/leds.csv"));
+  EXPECT_NE(file_text(a / "events.aedat"), file_text(c / "events.aedat"));
+  for (const auto& folder : {a, b, c}) std::filesystem::remove_all(folder);
+}
+
+TEST(CliSimulate, BadScenarioNamesTheKeyAndWritesNothing) {
+  const auto folder = fresh_folder("bad");
+  std::filesystem::create_directories(folder);
+  std::string text = file_text(scenario("thesis-hover"));
+  text.replace(text.find("frequency_hz: 1030"), 18, "frequency_hz: -1030");
+  std::ofstream(folder / "bad.yaml") << text;
+  const auto out = folder / "out";
+  const CommandResult run =
+      evmocap({"simulate", (folder / "bad.yaml").string(), "--out", out.string()});
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.err.find("bodies[0].leds[1].frequency_hz"), std::string::npos) << run.err;
+  EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  // Nothing else was left beside it either.
+  std::size_t entries = 0;
+  for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(folder)) ++entries;
+  EXPECT_EQ(entries, 1u);
+  std::filesystem::remove_all(folder);
+}
+
+TEST(CliSimulate, RefusesToOverwriteUnlessForced) {
+  const auto out = fresh_folder("keep");
+  std::filesystem::create_directories(out);
+  std::ofstream(out / "precious.txt") << "data";
+  const CommandResult refused =
+      evmocap({"simulate", scenario("thesis-hover"), "--out", out.string(), "--duration", "0.05"});
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_TRUE(std::filesystem::exists(out / "precious.txt"));
+  const CommandResult forced = evmocap({"simulate", scenario("thesis-hover"), "--out", out.string(),
+                                        "--duration", "0.05", "--force", "--format", "text"});
+  ASSERT_EQ(forced.exit_code, 0) << forced.err;
+  EXPECT_FALSE(std::filesystem::exists(out / "precious.txt"));
+  EXPECT_TRUE(std::filesystem::exists(out / "events.txt"));
+  std::filesystem::remove_all(out);
+}

@@ -67,13 +67,14 @@ BodyShape::BodyShape(const FrameConfig& frame) : frame_(frame) {
     outline_.emplace_back(frame_.hub_radius_m * std::cos(a), frame_.hub_radius_m * std::sin(a),
                           0.0);
   }
-  for (const Eigen::Vector2d& rotor : rotors_)
-    for (int k = 0; k < kSamples; ++k) {
-      const double a = kTwoPi * k / kSamples;
-      outline_.emplace_back(rotor.x() + frame_.propeller_radius_m * std::cos(a),
-                            rotor.y() + frame_.propeller_radius_m * std::sin(a),
-                            frame_.propeller_height_m);
-    }
+  // Propeller circles, in their plane and in the frame plane (the arms' ends lie below them).
+  for (const double z : {frame_.propeller_height_m, 0.0})
+    for (const Eigen::Vector2d& rotor : rotors_)
+      for (int k = 0; k < kSamples; ++k) {
+        const double a = kTwoPi * k / kSamples;
+        outline_.emplace_back(rotor.x() + frame_.propeller_radius_m * std::cos(a),
+                              rotor.y() + frame_.propeller_radius_m * std::sin(a), z);
+      }
   radius_m_ = frame_.arm_length_m + frame_.propeller_radius_m + frame_.propeller_height_m;
   motor_radius_m_ = 1.3 * frame_.arm_width_m;
   reach_m_ = std::max(frame_.hub_radius_m, frame_.arm_length_m + motor_radius_m_);

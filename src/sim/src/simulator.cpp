@@ -538,11 +538,15 @@ class Simulator::Impl {
 
   /// Delivers pending events older than `until_s` through the read-out arbiter.
   void release(double until_s, const std::function<void(EventSpan)>& on_events) {
-    std::sort(pending_.begin(), pending_.end(), [](const PendingEvent& a, const PendingEvent& b) {
+    // What was left from the last call is sorted already: sort the new events and merge.
+    const auto earlier = [](const PendingEvent& a, const PendingEvent& b) {
       if (a.t_s != b.t_s) return a.t_s < b.t_s;
       if (a.y != b.y) return a.y < b.y;
       return a.x < b.x;
-    });
+    };
+    const auto fresh = pending_.begin() + static_cast<std::ptrdiff_t>(pending_sorted_);
+    std::sort(fresh, pending_.end(), earlier);
+    std::inplace_merge(pending_.begin(), fresh, pending_.end(), earlier);
     const ReadoutConfig& readout = scenario_.sensor.readout;
     const double spacing_s = 1.0 / readout.max_rate_eps;
     const double max_delay_s = readout.max_delay_us * 1e-6;
@@ -564,6 +568,7 @@ class Simulator::Impl {
       last_t_us_ = out_.back().t_us;
     }
     pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(released));
+    pending_sorted_ = pending_.size();
     stats_.events += out_.size();
     if (!out_.empty() && on_events) on_events(EventSpan(out_));
   }
@@ -644,7 +649,9 @@ class Simulator::Impl {
     double x_max = -x_min;
     double y_max = -x_min;
     std::size_t seen = 0;
-    const auto& outline = shapes_[body].outline();
+    // The silhouette's outline and the LEDs, which may stick out below it.
+    std::vector<Eigen::Vector3d> outline = shapes_[body].outline();
+    for (const LedConfig& led : scenario_.bodies[body].leds) outline.push_back(led.position_m);
     for (const Eigen::Vector3d& point : outline) {
       const Eigen::Vector3d p = camera_from_body * point;
       if (p.z() <= 0.0) continue;
@@ -727,6 +734,7 @@ class Simulator::Impl {
   double next_shot_s_{kNever};
 
   std::vector<PendingEvent> pending_;
+  std::size_t pending_sorted_{0};  // leading part of pending_ already in time order
   std::vector<Event> out_;
   double readout_free_s_{-kNever};
   std::int64_t last_t_us_{std::numeric_limits<std::int64_t>::min()};

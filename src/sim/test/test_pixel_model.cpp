@@ -42,7 +42,8 @@ TEST(PixelModel, LogStepOfKThresholdsGivesKEvents) {
     ASSERT_EQ(on_events.size(), static_cast<std::size_t>(k)) << "k = " << k;
     for (const Emitted& e : on_events) EXPECT_TRUE(e.on);
     const double down = std::exp(-(k + 0.05) * config.threshold_off);
-    const auto off_events = step_response(pixels, 100.0, 100.0 * down, 0.1);
+    PixelArray fresh(1, config, 1);
+    const auto off_events = step_response(fresh, 100.0, 100.0 * down, 0.1);
     ASSERT_EQ(off_events.size(), static_cast<std::size_t>(k));
     for (const Emitted& e : off_events) EXPECT_FALSE(e.on);
   }
@@ -62,14 +63,31 @@ TEST(PixelModel, CrossingTimesFollowTheFirstOrderResponse) {
   }
 }
 
-TEST(PixelModel, RefractoryPeriodHoldsAndDelaysButKeepsTheCount) {
+TEST(PixelModel, RefractoryPeriodHoldsAndSwallowsTheChangeWithinIt) {
   PixelConfig config = ideal_pixel();
   config.refractory_us = 100.0;
   PixelArray pixels(1, config, 1);
-  const auto events = step_response(pixels, 100.0, 100.0 * std::exp(6.05 * 0.2), 0.1);
-  ASSERT_EQ(events.size(), 6u);
-  for (std::size_t n = 1; n < events.size(); ++n)
-    EXPECT_GE(events[n].t_s - events[n - 1].t_s, 100e-6 - 1e-12);
+  // A fast photoreceptor: the step is over within the first refractory period, so only the
+  // first threshold is reported (the reference follows the level while held in reset).
+  const auto fast = step_response(pixels, 1e5, 1e5 * std::exp(6.05 * 0.2), 0.1);
+  ASSERT_EQ(fast.size(), 1u);
+  // A slow one (cutoff ~ 16 Hz): every threshold is crossed well after the last refractory
+  // period ended, so all six are reported, at least 100 us apart.
+  config.cutoff_max_hz = 16.0;
+  PixelArray slow_pixels(1, config, 1);
+  const auto slow = step_response(slow_pixels, 1e5, 1e5 * std::exp(6.5 * 0.2), 1.0);
+  ASSERT_EQ(slow.size(), 6u);
+  for (std::size_t n = 1; n < slow.size(); ++n)
+    EXPECT_GE(slow[n].t_s - slow[n - 1].t_s, 100e-6 - 1e-12);
+  // Whatever the input, two events of a pixel are never closer than the refractory period.
+  PixelArray busy(1, config, 1);
+  busy.settle(0, 100.0);
+  std::vector<double> times;
+  for (int k = 0; k < 200; ++k)
+    busy.integrate(0, k * 1e-4, (k + 1) * 1e-4, k % 2 == 0 ? 1e6 : 1.0,
+                   [&](double t_s, bool) { times.push_back(t_s); });
+  ASSERT_GT(times.size(), 20u);
+  for (std::size_t n = 1; n < times.size(); ++n) EXPECT_GE(times[n] - times[n - 1], 100e-6 - 1e-12);
 }
 
 TEST(PixelModel, NoEventsBelowThreshold) {

@@ -58,6 +58,11 @@ class PixelArray {
 
   /// @brief Integrates one pixel over [t_begin_s, t_end_s) with constant illuminance `lux`,
   /// calling emit(t_s, polarity) for each event, in time order.
+  ///
+  /// An event resets the pixel's reference to the filtered level, and during the refractory
+  /// period the reference follows the level (the change detector is held in reset), so
+  /// change that happens within it is not reported: a fast step of k thresholds gives k
+  /// events only when the refractory period is short against the photoreceptor's rise.
   template <class Emit>
   inline void integrate(std::size_t pixel, double t_begin_s, double t_end_s, double lux,
                         Emit&& emit) {
@@ -68,8 +73,19 @@ class PixelArray {
     double last_event_s = last_event_s_[pixel];
     const double on = threshold_on_[pixel];
     const double off = threshold_off_[pixel];
+    const auto evolve = [&](double from_s, double to_s) {
+      level = input + (level - input) * std::exp(-(to_s - from_s) / tau_s);
+    };
     double t = t_begin_s;
     while (t < t_end_s) {
+      const double refractory_end_s = last_event_s + refractory_s_;
+      if (t < refractory_end_s) {  // held in reset: the reference follows the level
+        const double until_s = std::min(refractory_end_s, t_end_s);
+        evolve(t, until_s);
+        reference = level;
+        t = until_s;
+        continue;
+      }
       double target;
       bool polarity;
       if (input >= reference + on) {
@@ -79,24 +95,20 @@ class PixelArray {
         target = reference - off;
         polarity = false;
       } else {
-        break;  // no crossing before the filter settles
+        break;  // the filter settles before the next threshold
       }
-      // Time for level to reach target on the way to input: level(t+d) = input +
-      // (level - input) exp(-d / tau).
-      const double remaining = level - input;
-      const double wanted = target - input;
-      double crossing_s = t;
-      if ((polarity && level < target) || (!polarity && level > target))
-        crossing_s = t + tau_s * std::log(remaining / wanted);
-      const double event_s = std::max(crossing_s, last_event_s + refractory_s_);
-      if (event_s >= t_end_s) break;
-      level = input + remaining * std::exp(-(event_s - t) / tau_s);
-      t = event_s;
+      // level(t + d) = input + (level - input) exp(-d / tau) reaches target at d:
+      const double crossing_s = (polarity ? level >= target : level <= target)
+                                    ? t
+                                    : t + tau_s * std::log((level - input) / (target - input));
+      if (crossing_s >= t_end_s) break;
+      level = target;
       reference = target;
-      last_event_s = event_s;
-      emit(event_s, polarity);
+      t = crossing_s;
+      last_event_s = crossing_s;
+      emit(crossing_s, polarity);
     }
-    level = input + (level - input) * std::exp(-(t_end_s - t) / tau_s);
+    if (t < t_end_s) evolve(t, t_end_s);
     log_filtered_[pixel] = static_cast<float>(level);
     log_reference_[pixel] = static_cast<float>(reference);
     last_event_s_[pixel] = last_event_s;
