@@ -3,3 +3,8 @@ add_executable(bench_io bench_io.cpp)
 target_link_libraries(bench_io PRIVATE evmocap::io benchmark::benchmark)
 target_compile_definitions(bench_io PRIVATE EVMOCAP_REAL_DATA_DIR="${EVMOCAP_REAL_DATA_DIR}")
 evmocap_target_flags(bench_io)
+
+add_executable(bench_sim bench_sim.cpp)
+target_link_libraries(bench_sim PRIVATE evmocap::sim benchmark::benchmark)
+target_compile_definitions(bench_sim PRIVATE EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+evmocap_target_flags(bench_sim)

@@ -24,7 +24,9 @@ add_executable(fuzz_evt3_simd fuzz_evt3_simd.cpp)
 target_link_libraries(fuzz_evt3_simd PRIVATE evmocap::io)
 add_executable(fuzz_camera_yaml fuzz_camera_yaml.cpp)
 target_link_libraries(fuzz_camera_yaml PRIVATE evmocap::io)
-list(APPEND EVMOCAP_FUZZ_TARGETS fuzz_ros_messages fuzz_camera_yaml fuzz_evt3_simd)
+add_executable(fuzz_scenario fuzz_scenario.cpp)
+target_link_libraries(fuzz_scenario PRIVATE evmocap::sim)
+list(APPEND EVMOCAP_FUZZ_TARGETS fuzz_ros_messages fuzz_camera_yaml fuzz_evt3_simd fuzz_scenario)
 
 foreach(target ${EVMOCAP_FUZZ_TARGETS})
   evmocap_target_flags(${target})
@@ -38,5 +40,7 @@ target_link_libraries(evmocap_fuzz_seeds PRIVATE evmocap::io flatbuffers::flatbu
 target_include_directories(evmocap_fuzz_seeds PRIVATE ${PROJECT_SOURCE_DIR}/src/io/test)
 target_include_directories(evmocap_fuzz_seeds SYSTEM PRIVATE ${EVMOCAP_FBS_OUT})
 add_dependencies(evmocap_fuzz_seeds evmocap_io_flatbuffers)
+target_compile_definitions(evmocap_fuzz_seeds PRIVATE
+  EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 evmocap_target_flags(evmocap_fuzz_seeds)
 target_compile_definitions(evmocap_fuzz_seeds PRIVATE EVMOCAP_REAL_DATA_DIR="${EVMOCAP_REAL_DATA_DIR}")

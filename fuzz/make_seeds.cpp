@@ -112,5 +112,9 @@ int main(int argc, char** argv) {
           "image_width: 640\nimage_height: 480\ncamera_matrix:\n  rows: 3\n  cols: 3\n"
           "  data: [500, 0, 320, 0, 500, 240, 0, 0, 1]\ndistortion_model: plumb_bob\n"
           "distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [-0.2, 0.05, 0, 0, 0]\n"));
+  for (const auto& entry : std::filesystem::directory_iterator(EVMOCAP_SCENARIO_DIR))
+    if (entry.path().extension() == ".yaml")
+      std::filesystem::copy_file(entry.path(), seed_dir("fuzz_scenario") / entry.path().filename(),
+                                 std::filesystem::copy_options::overwrite_existing);
   return 0;
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The main job on a fresh machine: install, build, then run evmocap on a real recording.
-# Writes ./evmocap-demo/.
+# The main job on a fresh machine: install, build, then simulate the thesis' flip scenario, draw
+# it, and run evmocap on a real recording. Writes ./evmocap-demo/.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/scripts/install-deps.sh"
@@ -9,6 +9,15 @@ evmocap="$root/build/release/apps/evmocap/evmocap"
 data="$root/../shared/data/real"
 out="$PWD/evmocap-demo"
 mkdir -p "$out"
+
+echo "== evmocap simulate scenarios/thesis-flip.yaml (DVS128, LED-marked quadrotor, six flips)"
+"$evmocap" simulate "$root/scenarios/thesis-flip.yaml" --out "$out/thesis-flip" --force
+"$evmocap" info "$out/thesis-flip/events.aedat"
+"$evmocap" render "$out/thesis-flip/events.aedat" --out "$out/thesis-flip/frames" --window 5ms \
+  --every 100ms --frames 80 --scale 3
+"$evmocap" spectrum "$out/thesis-flip/events.aedat" --out "$out/thesis-flip/spectrum.png" \
+  --max-hz 2000 --marks 740,1030,1320,1610
+echo
 
 recording="$data/prophesee-gen3-sparklers.evt2.raw"
 echo "== evmocap info $recording"

@@ -129,7 +129,7 @@ void run_spectrum(const SpectrumArguments& args) {
   std::vector<double> y;
   std::string csv = "frequency_hz,transitions\n";
   for (std::size_t i = 0; i < histogram.counts().size(); ++i) {
-    x.push_back(histogram.centre_hz(i));
+    x.push_back(static_cast<double>(i) * histogram.bin_hz());
     y.push_back(static_cast<double>(histogram.counts()[i]));
     csv +=
         std::to_string(histogram.centre_hz(i)) + "," + std::to_string(histogram.counts()[i]) + "\n";

@@ -12,6 +12,8 @@ namespace evmocap::io {
 std::string read_text_file(const std::filesystem::path& path) {
   std::error_code error;
   if (std::filesystem::is_directory(path, error)) throw IoError("is a directory", path.string());
+  if (std::filesystem::exists(path, error) && !std::filesystem::is_regular_file(path, error))
+    throw IoError("not a regular file", path.string());
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError("cannot open", path.string());
   std::ostringstream text;

@@ -11,7 +11,6 @@ namespace evmocap::sim {
 namespace {
 
 using io::YamlFields;
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 std::vector<Eigen::Vector3d> points(YamlFields& fields, const std::string& key) {

@@ -197,9 +197,18 @@ class Simulator::Impl {
           background_[i] = static_cast<float>(albedo_along(rays_[i].cast<double>()));
           continue;
         }
+        // Sub-pixel rays interpolated from the neighbouring pixels' rays (exact enough at a
+        // quarter pixel, and far cheaper than undistorting each).
         double sum = 0.0;
-        for (const auto& offset : kOffsets)
-          sum += albedo_along(camera_.unproject(Eigen::Vector2d(x + offset[0], y + offset[1])));
+        for (const auto& offset : kOffsets) {
+          const int nx = std::clamp(x + (offset[0] > 0 ? 1 : -1), 0, width_ - 1);
+          const int ny = std::clamp(y + (offset[1] > 0 ? 1 : -1), 0, height_ - 1);
+          const Eigen::Vector3d centre = rays_[i].cast<double>();
+          const Eigen::Vector3d ray =
+              centre + 0.25 * (rays_[index(nx, y)].cast<double>() - centre) * (nx != x) +
+              0.25 * (rays_[index(x, ny)].cast<double>() - centre) * (ny != y);
+          sum += albedo_along(ray.normalized());
+        }
         background_[i] = static_cast<float>(sum / kSubRays);
       }
   }

@@ -171,7 +171,7 @@ TEST(ScenarioFile, EveryShippedScenarioLoadsAndRuns) {
     if (entry.path().extension() != ".yaml") continue;
     SCOPED_TRACE(entry.path().string());
     Scenario s = load_scenario(entry.path());
-    s.duration_s = 0.02;
+    s.duration_s = 0.005;  // a few render intervals: this checks loading and running
     Simulator simulator(std::move(s));
     simulator.run([](EventSpan) {}, nullptr);
     ++count;
