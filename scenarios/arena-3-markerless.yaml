@@ -1,6 +1,6 @@
 # The paper's setup: a Prophesee Gen3 VGA camera on the ceiling, 2.8 m above an arena of
-# 183 x 183 cm covered in white foam mats; 3 Tello-class drones at 0.6 to 1.2 m flying the
-# paper's Figure 4 patterns (square, circle, lawnmower, cubic spline).
+# 183 x 183 cm covered in white foam mats; 3 Tello-class drones at 80 cm (as in the paper)
+# flying its Figure 4 patterns (square, circle, lawnmower, cubic spline).
 name: arena-3-markerless
 description: VGA on the ceiling, three drones without markers (square, circle, lawnmower)
 seed: 3
@@ -58,7 +58,7 @@ bodies:
       blade_albedo: 0.35
     motion:
       type: circle
-      centre_m: [0.0, 0.0, 1.0]
+      centre_m: [0.0, 0.0, 0.8]
       radius_m: 0.45
       period_s: 6.0
   - name: tello3
@@ -74,7 +74,7 @@ bodies:
       blade_albedo: 0.35
     motion:
       type: lawnmower
-      centre_m: [0.0, 0.0, 0.6]
+      centre_m: [0.0, 0.0, 0.8]
       width_m: 1.2
       length_m: 1.2
       lanes: 4

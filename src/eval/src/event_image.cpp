@@ -33,9 +33,9 @@ RgbImage from_mat(const cv::Mat& bgr) {
 
 std::string format_number(double value) {
   char text[32];
-  if (std::abs(value) >= 1e6 || (std::abs(value) < 1e-2 && value != 0.0))
+  if (std::abs(value) >= 1e7 || (std::abs(value) < 1e-2 && value != 0.0))
     std::snprintf(text, sizeof text, "%.1e", value);
-  else if (std::abs(value - std::round(value)) < 1e-9)
+  else if (std::abs(value) >= 100.0 || std::abs(value - std::round(value)) < 1e-9)
     std::snprintf(text, sizeof text, "%.0f", value);
   else
     std::snprintf(text, sizeof text, "%.2f", value);

@@ -261,6 +261,9 @@ Scenario parse_scenario(const std::string& text, const std::string& file,
     s.sensor.motion.frequency_hz = m.number("frequency_hz", 0.0, 1000.0);
     m.finish();
   }
+  if (sensor.has("carrier"))
+    s.sensor.carrier =
+        read_motion(sensor.map("carrier"), s.seed * 7919ULL, folder, RigidTransform());
   if (sensor.has("pixel")) read_pixel(sensor.map("pixel"), s.sensor.pixel);
   if (sensor.has("noise")) read_noise(sensor.map("noise"), s.sensor.noise);
   if (sensor.has("readout")) {

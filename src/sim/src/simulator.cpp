@@ -83,9 +83,10 @@ class Simulator::Impl {
         random_(scenario_.seed),
         frame_dt_s_(1.0 / scenario_.render_rate_hz) {
     const LightingConfig& light = scenario_.lighting;
+    const CameraMotionConfig& shake = scenario_.sensor.motion;
     camera_moves_ =
-        scenario_.sensor.motion.frequency_hz > 0.0 &&
-        (scenario_.sensor.motion.amplitude_deg > 0.0 || scenario_.sensor.motion.amplitude_m > 0.0);
+        scenario_.sensor.carrier != nullptr ||
+        (shake.frequency_hz > 0.0 && (shake.amplitude_deg > 0.0 || shake.amplitude_m > 0.0));
     global_light_changes_ =
         (light.flicker_hz > 0.0 && light.flicker_depth > 0.0) || light.strobe_rate_hz > 0.0;
     for (std::size_t b = 0; b < scenario_.bodies.size(); ++b) {
@@ -108,11 +109,36 @@ class Simulator::Impl {
 
   // ---- setup ----------------------------------------------------------------------------
 
+  /// Camera rays of every pixel centre. The lens is undistorted exactly on a grid every
+  /// kRayGrid pixels and interpolated in between (distortion is smooth: the interpolation
+  /// error is far below a pixel, and undistorting each pixel would dominate the setup time).
   void build_rays() {
+    constexpr int kRayGrid = 8;
+    const int grid_w = (width_ - 1) / kRayGrid + 2;
+    const int grid_h = (height_ - 1) / kRayGrid + 2;
+    std::vector<Eigen::Vector2d> grid(static_cast<std::size_t>(grid_w) *
+                                      static_cast<std::size_t>(grid_h));
+    for (int gy = 0; gy < grid_h; ++gy)
+      for (int gx = 0; gx < grid_w; ++gx) {
+        const Eigen::Vector3d ray =
+            camera_.unproject(Eigen::Vector2d(gx * kRayGrid, gy * kRayGrid));
+        grid[static_cast<std::size_t>(gy * grid_w + gx)] = ray.head<2>() / ray.z();
+      }
     rays_.resize(pixel_count_);
     for (int y = 0; y < height_; ++y)
-      for (int x = 0; x < width_; ++x)
-        rays_[index(x, y)] = camera_.unproject(Eigen::Vector2d(x, y)).cast<float>();
+      for (int x = 0; x < width_; ++x) {
+        const int gx = x / kRayGrid;
+        const int gy = y / kRayGrid;
+        const double fx = static_cast<double>(x - gx * kRayGrid) / kRayGrid;
+        const double fy = static_cast<double>(y - gy * kRayGrid) / kRayGrid;
+        const auto at = [&](int i, int j) {
+          return grid[static_cast<std::size_t>((gy + j) * grid_w + gx + i)];
+        };
+        const Eigen::Vector2d normalized = (1 - fy) * ((1 - fx) * at(0, 0) + fx * at(1, 0)) +
+                                           fy * ((1 - fx) * at(0, 1) + fx * at(1, 1));
+        rays_[index(x, y)] =
+            Eigen::Vector3d(normalized.x(), normalized.y(), 1.0).normalized().cast<float>();
+      }
   }
 
   void build_noise() {
@@ -167,9 +193,12 @@ class Simulator::Impl {
   }
 
   [[nodiscard]] RigidTransform world_from_camera(double t_s) const {
-    if (!camera_moves_) return scenario_.sensor.world_from_camera;
-    return scenario_.sensor.world_from_camera *
-           detail::camera_shake(scenario_.sensor.motion, t_s, scenario_.seed);
+    const SensorConfig& sensor = scenario_.sensor;
+    if (!camera_moves_) return sensor.world_from_camera;
+    RigidTransform pose =
+        sensor.world_from_camera * detail::camera_shake(sensor.motion, t_s, scenario_.seed);
+    if (sensor.carrier) pose = sensor.carrier->pose_at(t_s) * pose;
+    return pose;
   }
 
   /// Background reflectance; `supersample` averages 2 x 2 rays per pixel (for a static camera,

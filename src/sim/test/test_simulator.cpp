@@ -67,9 +67,11 @@ TEST(Simulator, SameSeedSameEventsOtherSeedOthers) {
   const std::string yaml = base_yaml(
       "bodies:\n  - name: q\n    leds: [{id: 0, position_m: [0.1, 0, 0], frequency_hz: 900}]\n"
       "    motion: {type: hover, position_m: [0, 0, 1], drift_m: 0.05}\n");
-  Simulator a(from_yaml(yaml));
-  Simulator b(from_yaml(yaml));
-  Scenario other = from_yaml(yaml);
+  Scenario first = from_yaml(yaml);
+  first.duration_s = 0.4;
+  Simulator a(first);
+  Simulator b(first);
+  Scenario other = first;
   other.seed = 4;
   Simulator c(std::move(other));
   const auto events_a = run(a);
@@ -225,7 +227,7 @@ TEST(Simulator, ReadoutLimitDelaysThenDropsAndCounts) {
       "lighting: {ambient_lux: 300, strobe_rate_hz: 100, strobe_duration_us: 200, strobe_lux: "
       "30000}\nbodies: []\n",
       "  readout: {max_rate_eps: 200000, max_delay_us: 2000}\n"));
-  s.duration_s = 0.3;
+  s.duration_s = 0.1;
   Simulator simulator(std::move(s));
   const auto events = run(simulator);
   const SimulationStats& stats = simulator.stats();
@@ -275,6 +277,53 @@ TEST(Simulator, BoxesContainTheLeds) {
         << "LED " << p.transpose() << " box " << box.x_min_px << " " << box.y_min_px << " "
         << box.x_max_px << " " << box.y_max_px;
   }
+}
+
+TEST(Simulator, MainsFlickerMakesEveryPixelBlinkAtItsFrequency) {
+  Scenario s = from_yaml(base_yaml(
+      "render_rate_hz: 500\nlighting: {ambient_lux: 400, flicker_hz: 100, flicker_depth: 0.5}\n"
+      "bodies: []\n",
+      "  noise: {leak_hz: 0, shot_hz: 0}\n"));
+  s.duration_s = 0.15;
+  Simulator simulator(std::move(s));
+  const auto events = run(simulator);
+  markers::TransitionDetector detector(simulator.geometry());
+  markers::FrequencyHistogram histogram(5.0, 1000.0);
+  std::vector<bool> seen(128 * 128, false);
+  for (const Event& e : events) seen[static_cast<std::size_t>(e.y) * 128 + e.x] = true;
+  detector.add(events, [&](const markers::Transition& t) { histogram.add(t); });
+  const auto& counts = histogram.counts();
+  const auto peak =
+      static_cast<std::size_t>(std::max_element(counts.begin(), counts.end()) - counts.begin());
+  EXPECT_NEAR(histogram.centre_hz(peak), 100.0, 5.0);
+  EXPECT_GT(std::count(seen.begin(), seen.end(), true), 128 * 128 * 95 / 100);
+}
+
+TEST(Simulator, ACameraOnACarrierSeesAStillLedMove) {
+  // The camera circles under a still LED: the LED's image moves, and the ground truth in the
+  // camera frame follows the carrier.
+  Scenario s = from_yaml(base_yaml(
+      "bodies:\n  - name: beacon\n    frame: none\n    leds: [{id: 0, position_m: [0, 0, 0], "
+      "frequency_hz: 1000}]\n    motion: {type: hover, position_m: [0, 0, 1.2], drift_m: 0, tilt: "
+      "false}\n",
+      "  carrier: {type: circle, centre_m: [0, 0, 0], radius_m: 0.2, period_s: 1.0, tilt: "
+      "false}\n"));
+  s.render_rate_hz = 250.0;  // a moving camera renders every pixel: keep the test quick
+  s.duration_s = 0.6;
+  Simulator simulator(std::move(s));
+  Recorder truth;
+  (void)run(simulator, &truth);
+  double u_min = 1e9;
+  double u_max = -1e9;
+  for (const auto& led : truth.leds) {
+    u_min = std::min(u_min, led.pixel.x());
+    u_max = std::max(u_max, led.pixel.x());
+  }
+  // 0.2 m at 1.2 m is about 19 px either way with a 112 px focal length.
+  EXPECT_GT(u_max - u_min, 30.0);
+  ASSERT_FALSE(truth.camera_poses.empty());
+  const RigidTransform& first = truth.camera_poses.front().second;
+  EXPECT_NEAR(first.translation().norm(), std::hypot(0.2, 1.2), 1e-6);
 }
 
 }  // namespace

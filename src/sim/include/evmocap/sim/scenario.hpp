@@ -58,8 +58,10 @@ struct CameraMotionConfig {
 struct SensorConfig {
   std::string preset{"dvs128"};
   CameraModel::Config camera{};
-  RigidTransform world_from_camera{};  ///< camera pose in the world (z forward, y down)
+  RigidTransform world_from_camera{};  ///< camera pose (z forward, y down), on its carrier if any
   CameraMotionConfig motion{};
+  /// The camera rides on a moving carrier (a drone): its pose is carrier(t) * world_from_camera.
+  std::shared_ptr<const Motion> carrier{};
   PixelConfig pixel{};
   NoiseConfig noise{};
   ReadoutConfig readout{};
