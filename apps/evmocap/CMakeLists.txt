@@ -4,9 +4,10 @@ add_executable(evmocap
   command_convert.cpp
   command_simulate.cpp
   command_render.cpp
+  command_track.cpp
   progress.cpp
   reader_options.cpp
   reporting.cpp)
-target_link_libraries(evmocap PRIVATE evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(evmocap PRIVATE evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::pose evmocap::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
 evmocap_target_flags(evmocap)
 install(TARGETS evmocap)

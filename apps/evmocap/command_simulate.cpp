@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "output_folder.hpp"
 #include "progress.hpp"
 #include "reporting.hpp"
 
@@ -36,13 +37,6 @@ struct SimulateArguments {
   double duration_s{0.0};
   bool force{false};
 };
-
-std::string file_safe(const std::string& name) {
-  std::string safe = name;
-  for (char& c : safe)
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_') c = '_';
-  return safe;
-}
 
 std::string events_file_name(io::FileFormat format) {
   switch (format) {
@@ -108,46 +102,6 @@ class TruthFiles final : public sim::GroundTruthSink {
   io::TextFileWriter boxes_;
 };
 
-/// A sibling folder that becomes `target` on commit() and is removed otherwise.
-class StagingFolder {
- public:
-  StagingFolder(fs::path target, bool force) : target_(std::move(target)), force_(force) {
-    std::error_code error;
-    if (fs::exists(target_, error) && !fs::is_directory(target_, error))
-      throw IoError("exists and is not a folder", target_.string());
-    if (fs::is_directory(target_, error) && !fs::is_empty(target_, error) && !force_)
-      throw IoError("folder exists and is not empty (use --force to replace it)", target_.string());
-    path_ = target_;
-    path_ += ".partial-" + std::to_string(::getpid());
-    fs::remove_all(path_, error);
-    if (!fs::create_directories(path_ / "gt", error))
-      throw IoError("cannot create folder: " + error.message(), path_.string());
-  }
-  ~StagingFolder() {
-    std::error_code error;
-    if (!committed_) fs::remove_all(path_, error);
-  }
-  StagingFolder(const StagingFolder&) = delete;
-  StagingFolder& operator=(const StagingFolder&) = delete;
-
-  [[nodiscard]] const fs::path& path() const { return path_; }
-  void commit() {
-    std::error_code error;
-    if (fs::exists(target_, error)) fs::remove_all(target_, error);
-    if (error) throw IoError("cannot replace: " + error.message(), target_.string());
-    fs::rename(path_, target_, error);
-    if (error)
-      throw IoError("cannot move the output into place: " + error.message(), target_.string());
-    committed_ = true;
-  }
-
- private:
-  fs::path target_;
-  fs::path path_;
-  bool force_;
-  bool committed_{false};
-};
-
 void run_simulate(const SimulateArguments& args) {
   sim::Scenario scenario = sim::load_scenario(args.scenario);
   if (args.seed >= 0) scenario.seed = static_cast<std::uint64_t>(args.seed);
@@ -165,6 +119,7 @@ void run_simulate(const SimulateArguments& args) {
   const sim::Scenario& s = simulator.scenario();
   StagingFolder staging(args.out, args.force);
   const fs::path dir = staging.path();
+  fs::create_directories(dir / "gt");
 
   io::WriterOptions options;
   options.geometry = simulator.geometry();

@@ -11,5 +11,6 @@ void register_info(CLI::App& app);
 void register_convert(CLI::App& app);
 void register_simulate(CLI::App& app);
 void register_render(CLI::App& app);
+void register_track(CLI::App& app);
 
 }  // namespace evmocap::cli

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   evmocap::cli::register_convert(app);
   evmocap::cli::register_simulate(app);
   evmocap::cli::register_render(app);
+  evmocap::cli::register_track(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,5 +1,6 @@
 #include "reporting.hpp"
 
+#include <cctype>
 #include <iostream>
 #include <vector>
 
@@ -51,6 +52,13 @@ void warn_skips(const std::string& file, const io::ReadCounters& counters,
                 const io::FileInfo& info) {
   const std::string text = describe_skips(counters, info);
   if (!text.empty()) std::cerr << "evmocap: warning: " << file << ": " << text << '\n';
+}
+
+std::string file_safe(const std::string& name) {
+  std::string safe = name;
+  for (char& c : safe)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_') c = '_';
+  return safe;
 }
 
 }  // namespace evmocap::cli

@@ -11,6 +11,10 @@ namespace evmocap::cli {
 
 /// @return n with thousands separators: 1,234,567.
 std::string with_separators(std::uint64_t n);
+
+/// @return `name` with every character but letters, digits, - and _ replaced by _ (for file
+/// names made from body names).
+std::string file_safe(const std::string& name);
 /// @return the skips and repairs of a finished read, in words; empty when there were none.
 std::string describe_skips(const io::ReadCounters& counters, const io::FileInfo& info);
 /// @brief Prints describe_skips() as "evmocap: warning: FILE: ..." on stderr, if not empty.

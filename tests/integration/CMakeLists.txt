@@ -17,3 +17,12 @@ target_compile_definitions(evmocap_large_file_test PRIVATE EVMOCAP_BINARY="$<TAR
 add_dependencies(evmocap_large_file_test evmocap)
 evmocap_target_flags(evmocap_large_file_test)
 gtest_discover_tests(evmocap_large_file_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS large TIMEOUT 900)
+
+# The LED pipeline on simulated scenarios, scored against ground truth (libraries, no CLI).
+add_executable(evmocap_pipeline_tests test_pipeline.cpp)
+target_link_libraries(evmocap_pipeline_tests PRIVATE evmocap::sim evmocap::markers evmocap::pose
+  GTest::gtest GTest::gtest_main)
+target_compile_definitions(evmocap_pipeline_tests PRIVATE
+  EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+evmocap_target_flags(evmocap_pipeline_tests)
+gtest_discover_tests(evmocap_pipeline_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS pipeline)

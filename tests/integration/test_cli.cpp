@@ -283,3 +283,69 @@ TEST(CliSimulate, RefusesToOverwriteUnlessForced) {
   EXPECT_TRUE(std::filesystem::exists(out / "events.txt"));
   std::filesystem::remove_all(out);
 }
+
+// ---- evmocap track ----------------------------------------------------------------------
+
+TEST(CliTrack, TracksASimulatedFlightIntoTheContractFiles) {
+  const auto sim = fresh_folder("track-sim");
+  const auto out = fresh_folder("track-out");
+  ASSERT_EQ(
+      evmocap({"simulate", scenario("thesis-hover"), "--out", sim.string(), "--duration", "0.5"})
+          .exit_code,
+      0);
+  const CommandResult run =
+      evmocap({"track", (sim / "events.aedat").string(), "--camera", (sim / "camera.yaml").string(),
+               "--markers", (sim / "markers.yaml").string(), "--out", out.string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
+  for (const char* key : {"events", "events_per_s", "latency_us", "poses", "gaps"})
+    EXPECT_TRUE(summary.contains(key)) << key;
+  EXPECT_TRUE(summary["latency_us"].contains("p50"));
+  EXPECT_TRUE(summary["latency_us"].contains("p99"));
+  EXPECT_GT(summary["poses"]["ardrone"].get<int>(), 400);  // 0.5 s at about 1 kHz
+  const std::string observations = file_text(out / "observations.csv");
+  EXPECT_EQ(observations.substr(0, observations.find('\n')), "t_s,body,marker,u_px,v_px,quality");
+  const std::string tum = file_text(out / "ardrone.tum");
+  EXPECT_GT(std::count(tum.begin(), tum.end(), '\n'), 400);
+  std::filesystem::remove_all(sim);
+  std::filesystem::remove_all(out);
+}
+
+TEST(CliTrack, BadInputGivesOneClearError) {
+  const auto sim = fresh_folder("track-bad");
+  ASSERT_EQ(
+      evmocap({"simulate", scenario("thesis-hover"), "--out", sim.string(), "--duration", "0.05"})
+          .exit_code,
+      0);
+  // A camera whose size differs from the events.
+  std::string camera = file_text(sim / "camera.yaml");
+  camera.replace(camera.find("image_width: 128"), 16, "image_width: 346");
+  std::ofstream(sim / "wrong_camera.yaml") << camera;
+  const CommandResult size = evmocap(
+      {"track", (sim / "events.aedat").string(), "--camera", (sim / "wrong_camera.yaml").string(),
+       "--markers", (sim / "markers.yaml").string(), "--out", (sim / "out").string()});
+  EXPECT_EQ(size.exit_code, 1);
+  EXPECT_NE(size.err.find("346x128"), std::string::npos) << size.err;
+  // Two markers at one frequency, and a duplicate id.
+  std::string markers = file_text(sim / "markers.yaml");
+  std::string same_frequency = markers;
+  same_frequency.replace(same_frequency.find("frequency_hz: 1030"), 18, "frequency_hz: 740");
+  std::ofstream(sim / "same_frequency.yaml") << same_frequency;
+  const CommandResult frequency = evmocap(
+      {"track", (sim / "events.aedat").string(), "--camera", (sim / "camera.yaml").string(),
+       "--markers", (sim / "same_frequency.yaml").string(), "--out", (sim / "out").string()});
+  EXPECT_EQ(frequency.exit_code, 1);
+  EXPECT_NE(frequency.err.find("740"), std::string::npos) << frequency.err;
+  std::string same_id = markers;
+  same_id.replace(same_id.find("id: 1,"), 6, "id: 0,");
+  std::ofstream(sim / "same_id.yaml") << same_id;
+  const CommandResult id =
+      evmocap({"track", (sim / "events.aedat").string(), "--camera", (sim / "camera.yaml").string(),
+               "--markers", (sim / "same_id.yaml").string(), "--out", (sim / "out").string()});
+  EXPECT_EQ(id.exit_code, 1);
+  EXPECT_NE(id.err.find("markers[1].id"), std::string::npos) << id.err;
+  for (const CommandResult* r : {&size, &frequency, &id})
+    EXPECT_EQ(std::count(r->err.begin(), r->err.end(), '\n'), 1) << r->err;
+  EXPECT_FALSE(std::filesystem::exists(sim / "out"));
+  std::filesystem::remove_all(sim);
+}

@@ -21,7 +21,10 @@ MarkerModel parse_marker_yaml(const std::string& text, const std::string& file) 
     if (!names.insert(body.name).second)
       throw body_fields.error("name", "body '" + body.name + "' is named twice");
     std::set<long long> ids;
-    for (YamlFields& led_fields : body_fields.maps("leds")) {
+    // "markers" is the contract's key; "leds" is accepted as well.
+    const std::string list_key =
+        body_fields.has("markers") || !body_fields.has("leds") ? "markers" : "leds";
+    for (YamlFields& led_fields : body_fields.maps(list_key)) {
       MarkerLed led;
       const long long id = led_fields.integer("id", 0, std::numeric_limits<int>::max());
       if (!ids.insert(id).second)
@@ -32,7 +35,7 @@ MarkerModel parse_marker_yaml(const std::string& text, const std::string& file) 
       led.position_m = led_fields.vector3("position_m");
       body.leds.push_back(led);
     }
-    if (body.leds.empty()) throw body_fields.error("leds", "a body needs at least one LED");
+    if (body.leds.empty()) throw body_fields.error(list_key, "a body needs at least one marker");
     model.bodies.push_back(std::move(body));
   }
   if (model.bodies.empty()) throw top.error("bodies", "expected at least one body");
@@ -48,7 +51,7 @@ std::string to_marker_yaml(const MarkerModel& model) {
   out.precision(9);
   out << "# evmocap marker model: LED positions in the body frame\nbodies:\n";
   for (const MarkerBody& body : model.bodies) {
-    out << "  - name: \"" << body.name << "\"\n    leds:\n";
+    out << "  - name: \"" << body.name << "\"\n    markers:\n";
     for (const MarkerLed& led : body.leds)
       out << "      - {id: " << led.id << ", frequency_hz: " << led.frequency_hz
           << ", position_m: [" << led.position_m.x() << ", " << led.position_m.y() << ", "

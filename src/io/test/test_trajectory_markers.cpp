@@ -87,16 +87,22 @@ TEST(MarkerYaml, ErrorsNameTheKey) {
     }
     return std::string("no error");
   };
-  EXPECT_EQ(key_of("bodies:\n  - name: a\n    leds:\n      - {id: 0, frequency_hz: -5, "
+  EXPECT_EQ(key_of("bodies:\n  - name: a\n    markers:\n      - {id: 0, frequency_hz: -5, "
                    "position_m: [0, 0, 0]}\n"),
-            "bodies[0].leds[0].frequency_hz");
-  EXPECT_EQ(key_of("bodies:\n  - name: a\n    leds:\n      - {id: 0, frequency_hz: 5, "
+            "bodies[0].markers[0].frequency_hz");
+  EXPECT_EQ(key_of("bodies:\n  - name: a\n    markers:\n      - {id: 0, frequency_hz: 5, "
                    "position_m: [0, 0, 0]}\n      - {id: 0, frequency_hz: 6, position_m: [0, 0, "
                    "0]}\n"),
-            "bodies[0].leds[1].id");
-  EXPECT_EQ(key_of("bodies:\n  - name: a\n    leds:\n      - {id: 0, frequency_hz: 5}\n"),
-            "bodies[0].leds[0].position_m");
+            "bodies[0].markers[1].id");
+  EXPECT_EQ(key_of("bodies:\n  - name: a\n    markers:\n      - {id: 0, frequency_hz: 5}\n"),
+            "bodies[0].markers[0].position_m");
   EXPECT_EQ(key_of("bodies: []\n"), "bodies");
+  EXPECT_EQ(key_of("bodies:\n  - name: a\n"), "bodies[0].markers");
+  // "leds" is read as "markers".
+  const MarkerModel leds = parse_marker_yaml(
+      "bodies:\n  - name: a\n    leds:\n      - {id: 3, frequency_hz: 5, position_m: [0, 0, 1]}\n",
+      "m.yaml");
+  EXPECT_EQ(leds.bodies[0].leds[0].id, 3);
   EXPECT_THROW((void)parse_marker_yaml("bodies: [\n", "m.yaml"), FormatError);
 }
 

@@ -4,6 +4,7 @@
 /// @brief The marker model: rigid bodies and the blinking LEDs fixed to them.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,17 @@ struct MarkerModel {
       if (body.name == name) return &body;
     return nullptr;
   }
+};
+
+/// @brief One LED's image position at a time: what the marker stage produces and the pose
+/// stage consumes (the observations CSV `t_s,body,marker,u_px,v_px`).
+struct MarkerObservation {
+  std::int64_t t_us{0};  ///< time of the newest event it uses
+  std::size_t body{0};   ///< index into the marker model's bodies
+  int marker{0};         ///< the LED's id
+  double u_px{0.0};      ///< distorted image position, pixels
+  double v_px{0.0};
+  double quality{0.0};  ///< support (summed weight); higher is better
 };
 
 }  // namespace evmocap

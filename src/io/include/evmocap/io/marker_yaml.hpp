@@ -1,9 +1,9 @@
 #pragma once
 
 /// @file
-/// @brief The marker model file (YAML): bodies, each with a name and its LEDs (id, frequency_hz,
-/// position_m in the body frame). Keys other than these are ignored on reading, so that files
-/// may carry more (the simulator adds duty cycle and radiance).
+/// @brief The marker model file (YAML): `bodies`, each with a `name` and its `markers` (LEDs: id,
+/// frequency_hz, position_m in the body frame); `leds` is accepted for `markers`. Other keys
+/// are ignored on reading, so that files may carry more.
 
 #include <evmocap/core/marker_model.hpp>
 #include <filesystem>

@@ -1,0 +1,175 @@
+// evmocap track EVENTS --camera CAM.yaml --markers MARKERS.yaml --out DIR: LED markers to poses.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <evmocap/core/error.hpp>
+#include <evmocap/io/camera_yaml.hpp>
+#include <evmocap/io/event_reader.hpp>
+#include <evmocap/io/marker_yaml.hpp>
+#include <evmocap/io/text_file.hpp>
+#include <evmocap/io/tum.hpp>
+#include <evmocap/markers/marker_tracker.hpp>
+#include <evmocap/pose/pnp.hpp>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "output_folder.hpp"
+#include "progress.hpp"
+#include "reader_options.hpp"
+#include "reporting.hpp"
+
+namespace evmocap::cli {
+namespace {
+
+struct TrackArguments {
+  std::string events;
+  std::string camera;
+  std::string markers;
+  std::string out;
+  double window_us{1000.0};
+  double sigma_hz{30.0};
+  double gap_s{0.01};
+  bool force{false};
+  ReaderArguments reader;
+};
+
+double percentile(std::vector<double> values, double fraction) {
+  if (values.empty()) return 0.0;
+  const auto k = static_cast<std::size_t>(fraction * static_cast<double>(values.size() - 1));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
+
+void run_track(const TrackArguments& args) {
+  const CameraModel camera = io::read_camera_yaml(args.camera);
+  const MarkerModel model = io::read_marker_yaml(args.markers);
+  const auto reader = io::open_event_reader(args.events, args.reader.options());
+  auto batch = reader->next();
+  const auto geometry = reader->info().geometry;
+  const SensorGeometry sensor{static_cast<std::uint16_t>(camera.width_px()),
+                              static_cast<std::uint16_t>(camera.height_px())};
+  if (geometry && !(*geometry == sensor))
+    throw ConfigError("--camera",
+                      "the camera is " + std::to_string(sensor.width) + "x" +
+                          std::to_string(sensor.height) + " but the events are from a " +
+                          std::to_string(geometry->width) + "x" + std::to_string(geometry->height) +
+                          " sensor",
+                      args.camera);
+  markers::MarkerTracker::Config config;
+  config.maps.window_us = args.window_us;
+  config.maps.sigma_hz = args.sigma_hz;
+  markers::MarkerTracker tracker(sensor, model, config);
+  pose::PnpSolver solver(camera, model);
+
+  StagingFolder staging(args.out, args.force);
+  const std::filesystem::path dir = staging.path();
+  std::vector<std::unique_ptr<io::TumWriter>> trajectories;
+  for (const MarkerBody& body : model.bodies)
+    trajectories.push_back(std::make_unique<io::TumWriter>(
+        dir / (file_safe(body.name) + ".tum"),
+        "camera_from_body of " + body.name + ": t tx ty tz qx qy qz qw"));
+  io::TextFileWriter observations_csv(dir / "observations.csv");
+  observations_csv.write("t_s,body,marker,u_px,v_px,quality\n");
+
+  std::vector<std::size_t> pose_counts(model.bodies.size(), 0);
+  std::vector<double> last_pose_s(model.bodies.size(), -1.0);
+  std::vector<double> first_pose_s(model.bodies.size(), -1.0);
+  std::vector<std::vector<std::pair<double, double>>> gaps(model.bodies.size());
+  std::vector<double> latencies_us;
+  std::uint64_t events = 0;
+  double processing_s = 0.0;
+  std::chrono::steady_clock::time_point chunk_start;
+  const auto on_observations = [&](std::span<const MarkerObservation> observations) {
+    for (const MarkerObservation& o : observations)
+      observations_csv.printf("%.6f,%s,%d,%.4f,%.4f,%.3f\n", static_cast<double>(o.t_us) * 1e-6,
+                              model.bodies[o.body].name.c_str(), o.marker, o.u_px, o.v_px,
+                              o.quality);
+    for (std::size_t b = 0; b < model.bodies.size(); ++b) {
+      const auto estimate = solver.solve(b, observations);
+      if (!estimate) continue;
+      latencies_us.push_back(
+          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - chunk_start)
+              .count());
+      const double t_s = static_cast<double>(estimate->t_us) * 1e-6;
+      trajectories[b]->write({t_s, estimate->camera_from_body});
+      if (last_pose_s[b] >= 0.0 && t_s - last_pose_s[b] > args.gap_s)
+        gaps[b].emplace_back(last_pose_s[b], t_s);
+      if (first_pose_s[b] < 0.0) first_pose_s[b] = t_s;
+      last_pose_s[b] = t_s;
+      ++pose_counts[b];
+    }
+  };
+  ProgressBar progress("tracking");
+  // Events are handed over in small chunks, as a live sensor delivers them, so that the
+  // latency measured is that of a stream, not of a whole file read at once.
+  constexpr std::size_t kChunk = 4096;
+  for (; batch; batch = reader->next()) {
+    const EventSpan all = batch->events;
+    for (std::size_t begin = 0; begin < all.size(); begin += kChunk) {
+      const EventSpan chunk = all.subspan(begin, std::min(kChunk, all.size() - begin));
+      chunk_start = std::chrono::steady_clock::now();
+      tracker.add(chunk, on_observations);
+      processing_s +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - chunk_start).count();
+    }
+    events += all.size();
+    progress.update(reader->bytes_consumed(), reader->bytes_total());
+  }
+  progress.finish();
+  for (auto& writer : trajectories) writer->close();
+  observations_csv.close();
+
+  nlohmann::ordered_json summary;
+  summary["events"] = events;
+  summary["events_per_s"] = processing_s > 0.0 ? static_cast<double>(events) / processing_s : 0.0;
+  summary["latency_us"] = {{"p50", percentile(latencies_us, 0.5)},
+                           {"p99", percentile(latencies_us, 0.99)}};
+  nlohmann::ordered_json poses = nlohmann::ordered_json::object();
+  nlohmann::ordered_json gap_json = nlohmann::ordered_json::object();
+  for (std::size_t b = 0; b < model.bodies.size(); ++b) {
+    poses[model.bodies[b].name] = pose_counts[b];
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
+    for (const auto& [start, end] : gaps[b]) list.push_back({start, end});
+    gap_json[model.bodies[b].name] = list;
+  }
+  summary["poses"] = poses;
+  summary["gaps"] = gap_json;
+  summary["window_us"] = args.window_us;
+  io::write_text_file(dir / "summary.json", summary.dump(2) + "\n");
+  staging.commit();
+
+  std::cout << "tracked " << with_separators(events) << " events ("
+            << static_cast<double>(events) / std::max(processing_s, 1e-9) / 1e6 << " M events/s): ";
+  for (std::size_t b = 0; b < model.bodies.size(); ++b)
+    std::cout << (b ? ", " : "") << model.bodies[b].name << " " << with_separators(pose_counts[b])
+              << " poses";
+  std::cout << " -> " << args.out << "\n";
+}
+
+}  // namespace
+
+void register_track(CLI::App& app) {
+  auto args = std::make_shared<TrackArguments>();
+  CLI::App* command = app.add_subcommand(
+      "track", "Track LED-marked bodies: events to marker observations and poses");
+  command->add_option("events", args->events, "Event file")->required();
+  command
+      ->add_option("--camera", args->camera, "Camera calibration (ROS camera_info or OpenCV YAML)")
+      ->required();
+  command->add_option("--markers", args->markers, "Marker model (YAML)")->required();
+  command->add_option("--out", args->out, "Output folder (written completely or not at all)")
+      ->required();
+  command->add_option("--window-us", args->window_us, "Weight map window (default 1000 us)");
+  command->add_option("--sigma-hz", args->sigma_hz, "Frequency tolerance (default 30 Hz)");
+  command->add_option("--gap-s", args->gap_s, "A pause longer than this is a gap (default 0.01 s)");
+  command->add_flag("--force", args->force, "Replace a non-empty output folder");
+  add_reader_options(*command, args->reader);
+  command->callback([args] { run_track(*args); });
+}
+
+}  // namespace evmocap::cli

@@ -1,0 +1,126 @@
+#pragma once
+
+/// @file
+/// @brief Steps two to four of the thesis pipeline: each transition's interval is weighted
+/// against every target LED frequency (a Gaussian, thesis: sigma = 30 Hz), the weights
+/// accumulate per pixel in one map per frequency over a window, and at the end of each window
+/// the strongest local maxima of each map become LED candidates.
+///
+/// Beyond the thesis: the weighting is done on the period (a Gaussian in frequency, mapped to
+/// the interval domain), a missed edge (an interval of two periods) still counts with a lower
+/// weight, and each candidate's position is the weighted centroid of the blob around its
+/// maximum rather than the maximum pixel, which removes the thesis' oscillation between the
+/// pixels of one LED's blob.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <evmocap/core/event.hpp>
+#include <evmocap/markers/transitions.hpp>
+#include <span>
+#include <vector>
+
+namespace evmocap::markers {
+
+/// @brief Settings of the frequency weighting and the maxima search.
+struct FrequencyMapConfig {
+  double sigma_hz{30.0};           ///< thesis: 30 Hz
+  double window_us{1000.0};        ///< weights accumulate over this window (thesis: 10 ms; the
+                                   ///< IROS 2013 paper about one blink period)
+  double alias_weight{0.5};        ///< weight of an interval of two periods (a missed edge)
+  int maxima_per_frequency{3};     ///< thesis: 3
+  double min_separation_px{15.0};  ///< between maxima of one map (thesis: 15 px)
+  double min_weight{1.5};          ///< support a maximum needs to be a candidate
+  int centroid_radius_px{2};       ///< blob around a maximum used for the sub-pixel position
+};
+
+/// @brief An LED candidate: a local maximum of one frequency's weight map.
+struct Candidate {
+  std::int64_t t_us;   ///< time of the newest event of the window it was found in
+  std::size_t target;  ///< index into the target frequencies
+  double u_px;         ///< weighted centroid of the blob
+  double v_px;
+  double weight;  ///< summed weight of the blob
+};
+
+/// @brief One weight map per target frequency over flat per-pixel arrays; allocation-free per
+/// event once warmed up.
+class FrequencyMaps {
+ public:
+  /// @param frequencies_hz the LED frequencies looked for, each > 0.
+  FrequencyMaps(SensorGeometry geometry, std::vector<double> frequencies_hz,
+                FrequencyMapConfig config = {});
+
+  [[nodiscard]] const FrequencyMapConfig& config() const { return config_; }
+  [[nodiscard]] const std::vector<double>& frequencies_hz() const { return frequencies_hz_; }
+
+  /// @brief Feeds time-ordered events; at each window end calls
+  /// on_window(std::int64_t newest_event_us, std::span<const Candidate>) with the time of the
+  /// window's newest event and its candidates (maybe none).
+  template <class OnWindow>
+  void add(EventSpan events, OnWindow&& on_window) {
+    for (const Event& e : events) {
+      if (!started_) {
+        window_end_us_ = e.t_us + window_us_;
+        newest_us_ = e.t_us;
+        started_ = true;
+      }
+      while (e.t_us >= window_end_us_) {
+        close_window();
+        on_window(newest_us_, std::span<const Candidate>(candidates_));
+        window_end_us_ += window_us_;
+      }
+      newest_us_ = e.t_us;
+      transitions_.add({&e, 1}, [this](const Transition& t) { weigh(t); });
+    }
+  }
+
+  /// @return the weight of a pixel in one map (in the window being accumulated).
+  [[nodiscard]] float weight(std::size_t target, std::uint16_t x, std::uint16_t y) const {
+    return maps_[target * pixel_count_ + static_cast<std::size_t>(y) * width_ + x];
+  }
+
+ private:
+  /// Adds a transition's weights to the maps.
+  void weigh(const Transition& t) {
+    if (t.interval_us <= 0) return;
+    const auto interval = static_cast<double>(t.interval_us);
+    const std::size_t pixel = static_cast<std::size_t>(t.y) * width_ + t.x;
+    for (std::size_t k = 0; k < periods_us_.size(); ++k) {
+      double w = gaussian(interval, periods_us_[k], period_sigma_us_[k]);
+      if (config_.alias_weight > 0.0)
+        w = std::max(w, config_.alias_weight *
+                            gaussian(interval, 2.0 * periods_us_[k], 2.0 * period_sigma_us_[k]));
+      if (w < 1e-3) continue;
+      float& cell = maps_[k * pixel_count_ + pixel];
+      if (cell == 0.0f) touched_.push_back(static_cast<std::uint32_t>(k * pixel_count_ + pixel));
+      cell += static_cast<float>(w);
+    }
+  }
+
+  static double gaussian(double x, double mean, double sigma) {
+    const double z = (x - mean) / sigma;
+    return z * z > 18.0 ? 0.0 : std::exp(-0.5 * z * z);
+  }
+
+  void close_window();
+
+  FrequencyMapConfig config_;
+  std::vector<double> frequencies_hz_;
+  std::vector<double> periods_us_;
+  std::vector<double> period_sigma_us_;
+  std::size_t width_;
+  std::size_t height_;
+  std::size_t pixel_count_;
+  std::int64_t window_us_;
+  TransitionDetector transitions_;
+  std::vector<float> maps_;
+  std::vector<std::uint32_t> touched_;
+  std::vector<Candidate> candidates_;
+  std::vector<std::uint32_t> order_;
+  bool started_{false};
+  std::int64_t window_end_us_{0};
+  std::int64_t newest_us_{0};
+};
+
+}  // namespace evmocap::markers

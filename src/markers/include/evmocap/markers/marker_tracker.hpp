@@ -1,0 +1,88 @@
+#pragma once
+
+/// @file
+/// @brief Steps five and six of the thesis pipeline, and the whole of it behind one interface:
+/// one particle filter per LED (sub-pixel position, creation time, an uncertainty that grows
+/// with the largest image speed, expiry, merging by uncertainty-weighted interpolation and a
+/// product of Gaussians), then per body the best combination of particles at distinct
+/// positions (product of weights, particles sorted by weight, branches bounded by the weakest
+/// hypothesis kept).
+
+#include <cstdint>
+#include <evmocap/core/event.hpp>
+#include <evmocap/core/marker_model.hpp>
+#include <evmocap/markers/frequency_maps.hpp>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace evmocap::markers {
+
+/// @brief Settings of the particle filters and the combination search.
+struct TrackerConfig {
+  int particles_per_led{5};
+  double candidate_sigma_px{2.0};     ///< uncertainty of a new candidate (thesis: 2 px)
+  double max_image_speed_px_s{3000};  ///< how fast the uncertainty grows
+  double expiry_sigma_px{8.0};        ///< a particle this uncertain is deleted
+  double min_distinct_px{3.0};        ///< two LEDs of one combination are at least this apart
+  int min_leds{3};                    ///< fewer visible LEDs: no observation of the body
+  int hypotheses{8};                  ///< combinations kept during the search
+};
+
+/// @brief Events in, marker observations out: the thesis pipeline for every body of a marker
+/// model at once.
+class MarkerTracker {
+ public:
+  struct Config {
+    FrequencyMapConfig maps{};
+    TrackerConfig tracker{};
+  };
+
+  /// @throws ConfigError when the model has no LED, or two LEDs share a frequency.
+  MarkerTracker(SensorGeometry geometry, MarkerModel model, Config config);
+
+  /// @brief Feeds time-ordered events; calls on_observations(std::span<const MarkerObservation>)
+  /// once per window with every body seen in it (bodies with fewer than min_leds LEDs are left
+  /// out).
+  void add(EventSpan events,
+           const std::function<void(std::span<const MarkerObservation>)>& on_observations);
+
+  [[nodiscard]] const MarkerModel& model() const { return model_; }
+  [[nodiscard]] std::uint64_t windows() const { return windows_; }
+
+ private:
+  struct Particle {
+    double u_px, v_px;  // filtered position
+    double weight;
+    double sigma_px;
+    std::int64_t t_created_us;
+    std::int64_t t_updated_us;
+    double measured_u_px, measured_v_px;  // the last candidate merged into it
+    bool fresh;                           // updated in the current window
+  };
+  struct Led {
+    std::size_t body;
+    int id;
+    std::vector<Particle> particles;
+  };
+
+  void update(std::span<const Candidate> candidates);
+  void combine(std::size_t body, std::int64_t t_us);
+  void search(std::size_t depth, double score, std::vector<int>& choice);
+
+  MarkerModel model_;
+  Config config_;
+  FrequencyMaps maps_;
+  std::vector<Led> leds_;                            // in target (frequency) order
+  std::vector<std::vector<std::size_t>> body_leds_;  // per body: indices into leds_
+  std::vector<MarkerObservation> out_;
+  std::uint64_t windows_{0};
+  // Combination search state.
+  std::vector<std::size_t> search_leds_;
+  std::vector<double> bound_;
+  std::vector<std::pair<double, std::vector<int>>> best_;
+  std::int64_t window_us_{0};
+};
+
+}  // namespace evmocap::markers

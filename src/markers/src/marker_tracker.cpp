@@ -1,0 +1,175 @@
+#include <algorithm>
+#include <cmath>
+#include <evmocap/core/error.hpp>
+#include <evmocap/markers/marker_tracker.hpp>
+#include <limits>
+
+namespace evmocap::markers {
+namespace {
+
+std::vector<double> frequencies_of(const MarkerModel& model) {
+  std::vector<double> frequencies;
+  for (const MarkerBody& body : model.bodies)
+    for (const MarkerLed& led : body.leds) frequencies.push_back(led.frequency_hz);
+  return frequencies;
+}
+
+const MarkerModel& checked(const MarkerModel& model) {
+  std::vector<double> frequencies = frequencies_of(model);
+  if (frequencies.empty()) throw ConfigError("bodies", "the marker model has no LED");
+  std::sort(frequencies.begin(), frequencies.end());
+  for (std::size_t i = 1; i < frequencies.size(); ++i)
+    if (frequencies[i] == frequencies[i - 1])
+      throw ConfigError("frequency_hz", "two markers blink at " + std::to_string(frequencies[i]) +
+                                            " Hz: frequencies must differ");
+  return model;
+}
+
+}  // namespace
+
+MarkerTracker::MarkerTracker(SensorGeometry geometry, MarkerModel model, Config config)
+    : model_(checked(model)),
+      config_(config),
+      maps_(geometry, frequencies_of(model_), config.maps) {
+  if (config_.tracker.particles_per_led < 1) throw ConfigError("particles_per_led", "must be >= 1");
+  if (!(config_.tracker.candidate_sigma_px > 0.0))
+    throw ConfigError("candidate_sigma_px", "must be > 0");
+  if (config_.tracker.min_leds < 1) throw ConfigError("min_leds", "must be >= 1");
+  body_leds_.resize(model_.bodies.size());
+  for (std::size_t b = 0; b < model_.bodies.size(); ++b)
+    for (const MarkerLed& led : model_.bodies[b].leds) {
+      body_leds_[b].push_back(leds_.size());
+      leds_.push_back({b, led.id, {}});
+    }
+}
+
+void MarkerTracker::add(
+    EventSpan events,
+    const std::function<void(std::span<const MarkerObservation>)>& on_observations) {
+  maps_.add(events, [&](std::int64_t newest_us, std::span<const Candidate> candidates) {
+    ++windows_;
+    window_us_ = newest_us;
+    update(candidates);
+    out_.clear();
+    for (std::size_t b = 0; b < body_leds_.size(); ++b) combine(b, newest_us);
+    if (!out_.empty() && on_observations) on_observations(out_);
+  });
+}
+
+void MarkerTracker::update(std::span<const Candidate> candidates) {
+  const TrackerConfig& c = config_.tracker;
+  const double window_s = config_.maps.window_us * 1e-6;
+  const double growth2 = std::pow(c.max_image_speed_px_s * window_s, 2.0);
+  // Age every particle: its uncertainty grows with how far an LED may have moved.
+  for (Led& led : leds_) {
+    for (Particle& p : led.particles) {
+      p.sigma_px = std::sqrt(p.sigma_px * p.sigma_px + growth2);
+      p.fresh = false;
+    }
+    std::erase_if(led.particles, [&](const Particle& p) { return p.sigma_px > c.expiry_sigma_px; });
+  }
+  const double candidate_var = c.candidate_sigma_px * c.candidate_sigma_px;
+  for (const Candidate& candidate : candidates) {
+    Led& led = leds_[candidate.target];
+    Particle* nearest = nullptr;
+    double nearest_d2 = std::numeric_limits<double>::infinity();
+    for (Particle& p : led.particles) {
+      const double du = p.u_px - candidate.u_px;
+      const double dv = p.v_px - candidate.v_px;
+      const double d2 = du * du + dv * dv;
+      if (d2 <= 9.0 * p.sigma_px * p.sigma_px && d2 < nearest_d2) {
+        nearest = &p;
+        nearest_d2 = d2;
+      }
+    }
+    if (nearest != nullptr) {
+      // Uncertainty-weighted interpolation; the new uncertainty is the product of Gaussians.
+      Particle& p = *nearest;
+      const double var = p.sigma_px * p.sigma_px;
+      const double to_candidate = var / (var + candidate_var);
+      p.u_px += to_candidate * (candidate.u_px - p.u_px);
+      p.v_px += to_candidate * (candidate.v_px - p.v_px);
+      p.sigma_px = std::sqrt(var * candidate_var / (var + candidate_var));
+      p.weight = 0.5 * p.weight + candidate.weight;
+      p.t_updated_us = candidate.t_us;
+      p.measured_u_px = candidate.u_px;
+      p.measured_v_px = candidate.v_px;
+      p.fresh = true;
+      continue;
+    }
+    const Particle fresh{candidate.u_px,       candidate.v_px, candidate.weight,
+                         c.candidate_sigma_px, candidate.t_us, candidate.t_us,
+                         candidate.u_px,       candidate.v_px, true};
+    if (static_cast<int>(led.particles.size()) < c.particles_per_led) {
+      led.particles.push_back(fresh);
+    } else {
+      auto oldest = std::min_element(
+          led.particles.begin(), led.particles.end(),
+          [](const Particle& a, const Particle& b) { return a.t_updated_us < b.t_updated_us; });
+      *oldest = fresh;
+    }
+  }
+  for (Led& led : leds_)
+    std::sort(led.particles.begin(), led.particles.end(),
+              [](const Particle& a, const Particle& b) { return a.weight > b.weight; });
+}
+
+void MarkerTracker::combine(std::size_t body, std::int64_t t_us) {
+  search_leds_ = body_leds_[body];
+  best_.clear();
+  // Upper bound of what the LEDs from `depth` on can still add (the log of their best weight).
+  bound_.assign(search_leds_.size() + 1, 0.0);
+  for (std::size_t d = search_leds_.size(); d-- > 0;) {
+    double best = 0.0;
+    for (const Particle& p : leds_[search_leds_[d]].particles)
+      if (p.fresh) best = std::max(best, std::log(std::max(p.weight, 1.0)) + 1.0);
+    bound_[d] = bound_[d + 1] + best;
+  }
+  std::vector<int> choice(search_leds_.size(), -1);
+  search(0, 0.0, choice);
+  if (best_.empty()) return;
+  const std::vector<int>& chosen = best_.front().second;
+  for (std::size_t d = 0; d < chosen.size(); ++d) {
+    if (chosen[d] < 0) continue;
+    const Led& led = leds_[search_leds_[d]];
+    const Particle& p = led.particles[static_cast<std::size_t>(chosen[d])];
+    out_.push_back({t_us, body, led.id, p.measured_u_px, p.measured_v_px, p.weight});
+  }
+}
+
+void MarkerTracker::search(std::size_t depth, double score, std::vector<int>& choice) {
+  const TrackerConfig& c = config_.tracker;
+  const auto kept = static_cast<std::size_t>(std::max(c.hypotheses, 1));
+  if (best_.size() >= kept && score + bound_[depth] <= best_.back().first) return;
+  if (depth == search_leds_.size()) {
+    const auto used = std::count_if(choice.begin(), choice.end(), [](int i) { return i >= 0; });
+    if (used < c.min_leds) return;
+    best_.emplace_back(score, choice);
+    std::sort(best_.begin(), best_.end(),
+              [](const auto& a, const auto& b) { return a.first > b.first; });
+    if (best_.size() > kept) best_.pop_back();
+    return;
+  }
+  const Led& led = leds_[search_leds_[depth]];
+  const double min_distinct2 = c.min_distinct_px * c.min_distinct_px;
+  for (std::size_t i = 0; i < led.particles.size(); ++i) {
+    const Particle& p = led.particles[i];
+    if (!p.fresh) continue;  // only LEDs seen in this window are reported
+    bool distinct = true;
+    for (std::size_t d = 0; d < depth && distinct; ++d) {
+      if (choice[d] < 0) continue;
+      const Particle& q = leds_[search_leds_[d]].particles[static_cast<std::size_t>(choice[d])];
+      const double du = p.u_px - q.u_px;
+      const double dv = p.v_px - q.v_px;
+      distinct = du * du + dv * dv >= min_distinct2;
+    }
+    if (!distinct) continue;
+    choice[depth] = static_cast<int>(i);
+    // Product of weights, as a sum of logs; +1 per LED so that more LEDs always score more.
+    search(depth + 1, score + std::log(std::max(p.weight, 1.0)) + 1.0, choice);
+  }
+  choice[depth] = -1;
+  search(depth + 1, score, choice);
+}
+
+}  // namespace evmocap::markers

@@ -1,0 +1,129 @@
+#include <gtest/gtest.h>
+
+#include <evmocap/core/error.hpp>
+#include <evmocap/markers/frequency_maps.hpp>
+#include <evmocap/sim/scenario_yaml.hpp>
+#include <evmocap/sim/simulator.hpp>
+#include <map>
+
+namespace evmocap::markers {
+namespace {
+
+/// A pixel blinking at `frequency_hz`: ON at each rise, OFF at each fall.
+void blink(std::vector<Event>& events, std::uint16_t x, std::uint16_t y, double frequency_hz,
+           std::int64_t until_us) {
+  const double period_us = 1e6 / frequency_hz;
+  for (int n = 0;; ++n) {
+    const auto rise = static_cast<std::int64_t>(n * period_us);
+    if (rise >= until_us) break;
+    events.push_back({rise, x, y, kOn});
+    events.push_back({rise + static_cast<std::int64_t>(period_us / 2), x, y, kOff});
+  }
+}
+
+TEST(FrequencyMaps, EachBlinkingPixelLightsItsOwnMap) {
+  std::vector<Event> events;
+  blink(events, 10, 20, 740.0, 20000);
+  blink(events, 11, 20, 740.0, 20000);
+  blink(events, 40, 30, 1610.0, 20000);
+  std::sort(events.begin(), events.end(),
+            [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  FrequencyMapConfig config;
+  config.window_us = 5000;
+  FrequencyMaps maps(SensorGeometry{64, 48}, {740.0, 1030.0, 1320.0, 1610.0}, config);
+  std::vector<Candidate> found;
+  maps.add(events, [&](std::int64_t, std::span<const Candidate> c) {
+    found.insert(found.end(), c.begin(), c.end());
+  });
+  ASSERT_FALSE(found.empty());
+  std::map<std::size_t, int> per_target;
+  for (const Candidate& c : found) {
+    ++per_target[c.target];
+    if (c.target == 0) {
+      EXPECT_NEAR(c.u_px, 10.5, 1e-6);  // the centroid of the two pixels
+      EXPECT_NEAR(c.v_px, 20.0, 1e-6);
+    } else {
+      EXPECT_EQ(c.target, 3u);
+      EXPECT_NEAR(c.u_px, 40.0, 1e-6);
+    }
+  }
+  EXPECT_EQ(per_target[1], 0);
+  EXPECT_EQ(per_target[2], 0);
+  EXPECT_GE(per_target[0], 3);
+  EXPECT_GE(per_target[3], 3);
+}
+
+TEST(FrequencyMaps, AMissedEdgeStillCountsAtTheRightFrequency) {
+  // Every other blink missing: intervals of two periods of 1610 Hz (an apparent 805 Hz).
+  std::vector<Event> events;
+  const double period_us = 1e6 / 1610.0;
+  for (int n = 0; n < 40; n += 2) {
+    const auto rise = static_cast<std::int64_t>(n * period_us);
+    events.push_back({rise, 5, 5, kOn});
+    events.push_back({rise + 300, 5, 5, kOff});
+  }
+  FrequencyMapConfig config;
+  config.window_us = 30000;
+  FrequencyMaps maps(SensorGeometry{16, 16}, {740.0, 1610.0}, config);
+  std::vector<Candidate> found;
+  maps.add(events, [&](std::int64_t, std::span<const Candidate> c) {
+    found.insert(found.end(), c.begin(), c.end());
+  });
+  events = {{40000, 0, 0, kOn}};  // closes the window
+  maps.add(events, [&](std::int64_t, std::span<const Candidate> c) {
+    found.insert(found.end(), c.begin(), c.end());
+  });
+  ASSERT_FALSE(found.empty());
+  double weight_740 = 0.0;
+  double weight_1610 = 0.0;
+  for (const Candidate& c : found) (c.target == 0 ? weight_740 : weight_1610) += c.weight;
+  // 1242 us is 2.0 sigma from 740 Hz's period but exactly two of 1610 Hz's.
+  EXPECT_GT(weight_1610, 3.0 * weight_740);
+}
+
+TEST(FrequencyMaps, BadSettingsAreRefused) {
+  EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {}), ConfigError);
+  EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {-3.0}), ConfigError);
+  FrequencyMapConfig config;
+  config.window_us = 0;
+  EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {100.0}, config), ConfigError);
+}
+
+TEST(FrequencyMaps, FindsTheSimulatedLedsWithinAPixelOfTheirGroundTruth) {
+  sim::Scenario scenario =
+      sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/thesis-hover.yaml");
+  scenario.duration_s = 0.5;
+  sim::Simulator simulator(scenario);
+  struct Truth final : sim::GroundTruthSink {
+    std::map<std::pair<std::int64_t, int>, Eigen::Vector2d> pixels;
+    void on_pose(double, std::size_t, const RigidTransform&, const RigidTransform&) override {}
+    void on_box(double, std::size_t, const sim::BoxTruth&) override {}
+    void on_led(double t_s, std::size_t, int id, const Eigen::Vector2d& p, bool) override {
+      pixels[{std::llround(t_s * 1000.0), id}] = p;
+    }
+  } truth;
+  std::vector<Event> events;
+  simulator.run([&](EventSpan batch) { events.insert(events.end(), batch.begin(), batch.end()); },
+                &truth);
+  FrequencyMaps maps(simulator.geometry(), {740.0, 1030.0, 1320.0, 1610.0});
+  double worst = 0.0;
+  int checked = 0;
+  maps.add(events, [&](std::int64_t, std::span<const Candidate> candidates) {
+    for (std::size_t target = 0; target < 4; ++target) {
+      const Candidate* best = nullptr;
+      for (const Candidate& c : candidates)
+        if (c.target == target && (best == nullptr || c.weight > best->weight)) best = &c;
+      if (best == nullptr || best->t_us < 20000) continue;
+      // The window covers the last 1 ms: compare with the ground truth in its middle.
+      const auto it = truth.pixels.find({(best->t_us - 500) / 1000, static_cast<int>(target)});
+      ASSERT_NE(it, truth.pixels.end());
+      worst = std::max(worst, (Eigen::Vector2d(best->u_px, best->v_px) - it->second).norm());
+      ++checked;
+    }
+  });
+  EXPECT_GT(checked, 4 * 200);
+  EXPECT_LT(worst, 1.0);
+}
+
+}  // namespace
+}  // namespace evmocap::markers

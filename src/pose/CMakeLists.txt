@@ -1,0 +1,12 @@
+evmocap_add_stage(pose
+  SOURCES
+    src/pnp.cpp
+  PUBLIC_DEPS evmocap::core
+  PRIVATE_DEPS opencv_core opencv_calib3d)
+target_include_directories(evmocap_pose SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+if(EVMOCAP_BUILD_TESTS)
+  evmocap_add_stage_tests(pose
+    SOURCES
+      test/test_pnp.cpp)
+endif()

@@ -1,0 +1,57 @@
+#pragma once
+
+/// @file
+/// @brief A body's pose from its LEDs' image positions in one camera: IPPE for coplanar LED
+/// layouts (both of its solutions, the ambiguous one chosen by continuity with the previous
+/// pose), SQPnP otherwise, three LEDs from the previous pose, then a Levenberg-Marquardt
+/// refinement, all on pixels undistorted by the camera model.
+
+#include <cstdint>
+#include <evmocap/core/camera_model.hpp>
+#include <evmocap/core/marker_model.hpp>
+#include <evmocap/core/rigid_transform.hpp>
+#include <optional>
+#include <span>
+#include <vector>
+
+namespace evmocap::pose {
+
+/// @brief A pose and how good it is.
+struct PoseEstimate {
+  std::int64_t t_us{0};  ///< time of the newest event behind it
+  std::size_t body{0};
+  RigidTransform camera_from_body{};
+  int markers_used{0};
+  double reprojection_rms_px{0.0};
+};
+
+struct PnpConfig {
+  double max_reprojection_px{2.0};  ///< worse fits are refused
+  /// Above this angle to the previous pose, a three-LED solution is refused.
+  double max_rotation_step_deg{45.0};
+};
+
+/// @brief Solves poses body by body, remembering each body's last pose for continuity.
+class PnpSolver {
+ public:
+  /// @throws ConfigError when a body has fewer than three markers.
+  PnpSolver(CameraModel camera, MarkerModel model, PnpConfig config = {});
+
+  /// @brief The pose of `body` from observations of its markers (one time; unknown marker ids
+  /// are ignored). @return nullopt when there are too few, the fit is poor or ambiguous.
+  std::optional<PoseEstimate> solve(std::size_t body,
+                                    std::span<const MarkerObservation> observations);
+
+  /// @brief Forgets a body's previous pose (e.g. after a long gap).
+  void reset(std::size_t body) { previous_.at(body).reset(); }
+  [[nodiscard]] const MarkerModel& model() const { return model_; }
+
+ private:
+  CameraModel camera_;
+  MarkerModel model_;
+  PnpConfig config_;
+  std::vector<bool> coplanar_;
+  std::vector<std::optional<RigidTransform>> previous_;
+};
+
+}  // namespace evmocap::pose

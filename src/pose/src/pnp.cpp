@@ -1,0 +1,211 @@
+#include <cmath>
+#include <evmocap/core/error.hpp>
+#include <evmocap/pose/pnp.hpp>
+#include <limits>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+namespace evmocap::pose {
+namespace {
+
+RigidTransform from_opencv(const cv::Mat& rvec, const cv::Mat& tvec) {
+  cv::Mat rotation_cv;
+  cv::Rodrigues(rvec, rotation_cv);
+  Eigen::Matrix3d rotation;
+  cv::cv2eigen(rotation_cv, rotation);
+  return RigidTransform(
+      rotation, Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
+}
+
+void to_opencv(const RigidTransform& pose, cv::Mat& rvec, cv::Mat& tvec) {
+  cv::Mat rotation_cv;
+  cv::eigen2cv(pose.rotation_matrix(), rotation_cv);
+  cv::Rodrigues(rotation_cv, rvec);
+  tvec = (cv::Mat_<double>(3, 1) << pose.translation().x(), pose.translation().y(),
+          pose.translation().z());
+}
+
+bool is_coplanar(const std::vector<MarkerLed>& leds) {
+  if (leds.size() < 4) return true;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const MarkerLed& led : leds) mean += led.position_m;
+  mean /= static_cast<double>(leds.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const MarkerLed& led : leds)
+    scatter += (led.position_m - mean) * (led.position_m - mean).transpose();
+  const Eigen::Vector3d singular = Eigen::JacobiSVD<Eigen::Matrix3d>(scatter).singularValues();
+  return singular[2] <= 1e-6 * singular[0];
+}
+
+/// Levenberg-Marquardt on SE(3) (left perturbation) over normalized image coordinates: a few
+/// microseconds for a handful of points, with no allocation.
+RigidTransform refine(RigidTransform pose, const std::vector<Eigen::Vector3d>& points,
+                      const std::vector<Eigen::Vector2d>& normalized, int iterations) {
+  double lambda = 1e-6;
+  const auto cost_of = [&](const RigidTransform& candidate) {
+    double cost = 0.0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector3d q = candidate * points[i];
+      if (q.z() <= 1e-9) return std::numeric_limits<double>::infinity();
+      cost += (q.head<2>() / q.z() - normalized[i]).squaredNorm();
+    }
+    return cost;
+  };
+  double cost = cost_of(pose);
+  for (int iteration = 0; iteration < iterations; ++iteration) {
+    Eigen::Matrix<double, 6, 6> h = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector3d q = pose * points[i];
+      const double inv_z = 1.0 / q.z();
+      const Eigen::Vector2d r = q.head<2>() * inv_z - normalized[i];
+      Eigen::Matrix<double, 2, 3> projection;
+      projection << inv_z, 0.0, -q.x() * inv_z * inv_z, 0.0, inv_z, -q.y() * inv_z * inv_z;
+      Eigen::Matrix<double, 3, 6> motion;
+      motion.leftCols<3>() = Eigen::Matrix3d::Identity();
+      motion.rightCols<3>() = -skew(q);
+      const Eigen::Matrix<double, 2, 6> j = projection * motion;
+      h += j.transpose() * j;
+      g += j.transpose() * r;
+    }
+    Eigen::Matrix<double, 6, 6> damped = h;
+    damped.diagonal() *= 1.0 + lambda;
+    const Eigen::Matrix<double, 6, 1> step = damped.ldlt().solve(-g);
+    const RigidTransform candidate = RigidTransform::exp(step) * pose;
+    const double candidate_cost = cost_of(candidate);
+    if (candidate_cost < cost) {
+      pose = candidate;
+      lambda *= 0.1;
+      const bool converged = cost - candidate_cost < 1e-14;
+      cost = candidate_cost;
+      if (converged) break;
+    } else {
+      lambda *= 10.0;
+    }
+  }
+  return pose;
+}
+
+}  // namespace
+
+PnpSolver::PnpSolver(CameraModel camera, MarkerModel model, PnpConfig config)
+    : camera_(std::move(camera)), model_(std::move(model)), config_(config) {
+  for (const MarkerBody& body : model_.bodies) {
+    if (body.leds.size() < 3)
+      throw ConfigError("bodies",
+                        "body '" + body.name + "' needs at least three markers for a pose");
+    coplanar_.push_back(is_coplanar(body.leds));
+  }
+  previous_.resize(model_.bodies.size());
+}
+
+std::optional<PoseEstimate> PnpSolver::solve(std::size_t body,
+                                             std::span<const MarkerObservation> observations) {
+  const MarkerBody& model = model_.bodies.at(body);
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> image;       // undistorted, normalized
+  std::vector<Eigen::Vector2d> pixels;  // as observed
+  std::vector<Eigen::Vector3d> points;
+  std::vector<Eigen::Vector2d> normalized;
+  std::int64_t t_us = 0;
+  const Eigen::Matrix3d k_inverse = camera_.camera_matrix().inverse();
+  for (const MarkerObservation& o : observations) {
+    if (o.body != body) continue;
+    const MarkerLed* led = nullptr;
+    for (const MarkerLed& candidate : model.leds)
+      if (candidate.id == o.marker) led = &candidate;
+    if (led == nullptr) continue;
+    const auto undistorted = camera_.undistort_pixel({o.u_px, o.v_px});
+    if (!undistorted) continue;
+    const Eigen::Vector3d n = k_inverse * Eigen::Vector3d(undistorted->x(), undistorted->y(), 1.0);
+    object.emplace_back(led->position_m.x(), led->position_m.y(), led->position_m.z());
+    image.emplace_back(n.x() / n.z(), n.y() / n.z());
+    pixels.emplace_back(o.u_px, o.v_px);
+    points.push_back(led->position_m);
+    normalized.emplace_back(n.x() / n.z(), n.y() / n.z());
+    t_us = std::max(t_us, o.t_us);
+  }
+  const std::size_t n = object.size();
+  if (n < 3) return std::nullopt;
+  const cv::Mat identity = cv::Mat::eye(3, 3, CV_64F);
+  const cv::Mat no_distortion;
+  std::optional<RigidTransform>& previous = previous_[body];
+
+  const auto rms_px = [&](const RigidTransform& candidate) {
+    double sum = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto projected = camera_.project(candidate * points[i]);
+      if (!projected) return std::numeric_limits<double>::infinity();
+      sum += (*projected - pixels[i]).squaredNorm();
+    }
+    return std::sqrt(sum / static_cast<double>(n));
+  };
+  // Tracking: start from the previous pose. A good fit there needs no global solve.
+  if (previous) {
+    const RigidTransform tracked = refine(*previous, points, normalized, 10);
+    const double rms = rms_px(tracked);
+    if (rms <= config_.max_reprojection_px &&
+        (n >= 4 || rotation_angle_between(tracked.rotation(), previous->rotation()) <=
+                       config_.max_rotation_step_deg * 3.14159265358979323846 / 180.0)) {
+      previous = tracked;
+      return PoseEstimate{t_us, body, tracked, static_cast<int>(n), rms};
+    }
+  }
+  std::vector<RigidTransform> solutions;
+  try {
+    if (n >= 4) {
+      std::vector<cv::Mat> rvecs;
+      std::vector<cv::Mat> tvecs;
+      cv::solvePnPGeneric(object, image, identity, no_distortion, rvecs, tvecs, false,
+                          coplanar_[body] ? cv::SOLVEPNP_IPPE : cv::SOLVEPNP_SQPNP);
+      for (std::size_t i = 0; i < rvecs.size(); ++i)
+        solutions.push_back(from_opencv(rvecs[i], tvecs[i]));
+    } else if (previous) {
+      cv::Mat rvec;
+      cv::Mat tvec;
+      to_opencv(*previous, rvec, tvec);
+      if (cv::solvePnP(object, image, identity, no_distortion, rvec, tvec, true,
+                       cv::SOLVEPNP_ITERATIVE))
+        solutions.push_back(from_opencv(rvec, tvec));
+    }
+  } catch (const cv::Exception&) {
+    return std::nullopt;  // degenerate geometry
+  }
+  // Refine each, score by reprojection error in pixels (through the lens model).
+  struct Scored {
+    RigidTransform pose;
+    double rms_px;
+  };
+  std::vector<Scored> scored;
+  for (const RigidTransform& solution : solutions) {
+    const RigidTransform refined = refine(solution, points, normalized, 10);
+    const double rms = rms_px(refined);
+    if (std::isfinite(rms) && refined.translation().z() > 0.0) scored.push_back({refined, rms});
+  }
+  if (scored.empty()) return std::nullopt;
+  // The best fit; between fits that are both good (IPPE's two-fold ambiguity), the one
+  // closest to the previous pose.
+  std::sort(scored.begin(), scored.end(),
+            [](const Scored& a, const Scored& b) { return a.rms_px < b.rms_px; });
+  const Scored* chosen = &scored.front();
+  if (previous && scored.size() > 1) {
+    double best_angle = rotation_angle_between(chosen->pose.rotation(), previous->rotation());
+    for (const Scored& s : scored) {
+      if (s.rms_px > std::max(2.0 * scored.front().rms_px, 0.5)) continue;
+      const double angle = rotation_angle_between(s.pose.rotation(), previous->rotation());
+      if (angle < best_angle) {
+        best_angle = angle;
+        chosen = &s;
+      }
+    }
+  }
+  if (chosen->rms_px > config_.max_reprojection_px) return std::nullopt;
+  if (n == 3 && previous &&
+      rotation_angle_between(chosen->pose.rotation(), previous->rotation()) >
+          config_.max_rotation_step_deg * 3.14159265358979323846 / 180.0)
+    return std::nullopt;
+  previous = chosen->pose;
+  return PoseEstimate{t_us, body, chosen->pose, static_cast<int>(n), chosen->rms_px};
+}
+
+}  // namespace evmocap::pose
