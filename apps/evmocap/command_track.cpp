@@ -10,7 +10,7 @@
 #include <evmocap/io/text_file.hpp>
 #include <evmocap/io/tum.hpp>
 #include <evmocap/markers/marker_tracker.hpp>
-#include <evmocap/pose/pnp.hpp>
+#include <evmocap/pose/body_tracker.hpp>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -64,7 +64,7 @@ void run_track(const TrackArguments& args) {
   config.maps.window_us = args.window_us;
   config.maps.sigma_hz = args.sigma_hz;
   markers::MarkerTracker tracker(sensor, model, config);
-  pose::PnpSolver solver(camera, model);
+  pose::BodyTracker solver(camera, model);
 
   StagingFolder staging(args.out, args.force);
   const std::filesystem::path dir = staging.path();
@@ -90,7 +90,7 @@ void run_track(const TrackArguments& args) {
                               model.bodies[o.body].name.c_str(), o.marker, o.u_px, o.v_px,
                               o.quality);
     for (std::size_t b = 0; b < model.bodies.size(); ++b) {
-      const auto estimate = solver.solve(b, observations);
+      const auto estimate = solver.update(b, observations);
       if (!estimate) continue;
       latencies_us.push_back(
           std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - chunk_start)

@@ -1,6 +1,8 @@
 evmocap_add_stage(pose
   SOURCES
     src/pnp.cpp
+    src/pose_filter.cpp
+    src/body_tracker.cpp
   PUBLIC_DEPS evmocap::core
   PRIVATE_DEPS opencv_core opencv_calib3d)
 target_include_directories(evmocap_pose SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

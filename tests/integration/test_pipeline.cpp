@@ -7,7 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <evmocap/markers/marker_tracker.hpp>
-#include <evmocap/pose/pnp.hpp>
+#include <evmocap/pose/body_tracker.hpp>
 #include <evmocap/sim/scenario_yaml.hpp>
 #include <evmocap/sim/simulator.hpp>
 #include <map>
@@ -42,7 +42,7 @@ struct Score {
   double translation_max_m{0.0};
 };
 
-Score run_pipeline(const std::string& name, double duration_s) {
+Score run_pipeline(const std::string& name, double duration_s, bool filtered) {
   sim::Scenario scenario =
       sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/" + name + ".yaml");
   scenario.duration_s = duration_s;
@@ -50,11 +50,14 @@ Score run_pipeline(const std::string& name, double duration_s) {
   PoseTruth truth;
   markers::MarkerTracker tracker(simulator.geometry(), simulator.marker_model(), {});
   pose::PnpSolver solver(simulator.camera(), simulator.marker_model());
+  pose::BodyTracker body_tracker(simulator.camera(), simulator.marker_model());
   std::vector<pose::PoseEstimate> poses;
   simulator.run(
       [&](EventSpan events) {
         tracker.add(events, [&](std::span<const MarkerObservation> observations) {
-          if (const auto estimate = solver.solve(0, observations)) poses.push_back(*estimate);
+          const auto estimate =
+              filtered ? body_tracker.update(0, observations) : solver.solve(0, observations);
+          if (estimate) poses.push_back(*estimate);
         });
       },
       &truth);
@@ -90,10 +93,25 @@ Score run_pipeline(const std::string& name, double duration_s) {
 // Per-window PnP without a pose filter yet: translation is already under the 3 cm, the
 // rotation (roll and pitch of a 21 px square seen face-on) is not yet under its 3 degrees.
 TEST(Pipeline, ThesisHoverPosesMatchTheGroundTruth) {
-  const Score score = run_pipeline("thesis-hover", 2.0);
+  const Score score = run_pipeline("thesis-hover", 2.0, false);
   ASSERT_GT(score.poses, 1800);  // a pose per 1 ms window
   EXPECT_LT(score.translation_sum_m / score.poses, 0.015);
   EXPECT_LT(score.translation_max_m, 0.06);
+  EXPECT_LT(score.rotation_sum_deg / score.poses, 10.0);
+}
+
+TEST(Pipeline, ThesisHoverFiltered) {
+  const Score score = run_pipeline("thesis-hover", 2.0, true);
+  ASSERT_GT(score.poses, 1800);
+  EXPECT_LT(score.translation_sum_m / score.poses, 0.015);
+  EXPECT_LT(score.rotation_sum_deg / score.poses, 10.0);
+}
+
+TEST(Pipeline, ThesisFlipKeepsTrackingOutsideTheFlips) {
+  // Hover, then two flips (1.0 to 1.56 s and 2.2 to 2.76 s).
+  const Score score = run_pipeline("thesis-flip", 3.0, true);
+  EXPECT_GT(score.poses, 2000);
+  EXPECT_LT(score.translation_sum_m / score.poses, 0.02);
   EXPECT_LT(score.rotation_sum_deg / score.poses, 10.0);
 }
 

@@ -1,0 +1,62 @@
+#pragma once
+
+/// @file
+/// @brief A constant-velocity filter on SE(3) that fuses LED observations directly: an
+/// error-state Kalman filter whose state is the pose camera_from_body and its twist rate
+/// (left perturbation), predicted with constant velocity and updated with each LED's
+/// reprojection residual (undistorted, normalized coordinates); outlying LEDs are gated by
+/// their Mahalanobis distance.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <evmocap/core/rigid_transform.hpp>
+#include <optional>
+#include <vector>
+
+namespace evmocap::pose {
+
+struct PoseFilterConfig {
+  double observation_sigma{0.004};         ///< LED position noise, normalized units (px / f)
+  double angular_acceleration_rad_s2{50};  ///< process noise (a flip peaks near 120 rad/s^2)
+  double linear_acceleration_m_s2{10};
+  double gate_chi2{16.0};  ///< per-LED gate on the 2-dof Mahalanobis distance
+};
+
+/// @brief One LED seen at the filter's time: its body-frame position and its undistorted,
+/// normalized image position (x / z, y / z).
+struct FilterObservation {
+  Eigen::Vector3d point_body;
+  Eigen::Vector2d normalized;
+};
+
+class PoseFilter {
+ public:
+  explicit PoseFilter(PoseFilterConfig config = {}) : config_(config) {}
+
+  /// @brief Starts (or restarts) at a pose with zero velocity and a broad uncertainty.
+  void reset(const RigidTransform& camera_from_body, double t_s);
+  [[nodiscard]] bool initialised() const { return initialised_; }
+
+  /// @brief Predicts to t_s, then updates with the observations.
+  /// @return how many observations passed the gate.
+  int update(double t_s, const std::vector<FilterObservation>& observations);
+
+  [[nodiscard]] const RigidTransform& pose() const { return pose_; }
+  [[nodiscard]] double time_s() const { return t_s_; }
+  /// @return the 6x6 covariance of the pose ([translation, rotation] perturbation).
+  [[nodiscard]] Eigen::Matrix<double, 6, 6> pose_covariance() const {
+    return covariance_.topLeftCorner<6, 6>();
+  }
+
+ private:
+  void predict(double t_s);
+
+  PoseFilterConfig config_;
+  bool initialised_{false};
+  double t_s_{0.0};
+  RigidTransform pose_;
+  Eigen::Matrix<double, 6, 1> velocity_{Eigen::Matrix<double, 6, 1>::Zero()};
+  Eigen::Matrix<double, 12, 12> covariance_{Eigen::Matrix<double, 12, 12>::Identity()};
+};
+
+}  // namespace evmocap::pose

@@ -1,0 +1,69 @@
+#include <cmath>
+#include <evmocap/pose/pose_filter.hpp>
+
+namespace evmocap::pose {
+
+void PoseFilter::reset(const RigidTransform& camera_from_body, double t_s) {
+  pose_ = camera_from_body;
+  velocity_.setZero();
+  covariance_.setZero();
+  covariance_.diagonal() << 0.01 * 0.01, 0.01 * 0.01, 0.01 * 0.01,  // 1 cm
+      0.05 * 0.05, 0.05 * 0.05, 0.05 * 0.05,                        // 3 degrees
+      1.0, 1.0, 1.0,                                                // 1 m/s
+      4.0, 4.0, 4.0;                                                // 2 rad/s
+  t_s_ = t_s;
+  initialised_ = true;
+}
+
+void PoseFilter::predict(double t_s) {
+  const double dt = t_s - t_s_;
+  if (dt <= 0.0) return;
+  pose_ = RigidTransform::exp(velocity_ * dt) * pose_;
+  Eigen::Matrix<double, 12, 12> f = Eigen::Matrix<double, 12, 12>::Identity();
+  f.topRightCorner<6, 6>() = Eigen::Matrix<double, 6, 6>::Identity() * dt;
+  // White acceleration noise, integrated over dt.
+  Eigen::Matrix<double, 12, 12> q = Eigen::Matrix<double, 12, 12>::Zero();
+  const double a2 = config_.linear_acceleration_m_s2 * config_.linear_acceleration_m_s2;
+  const double alpha2 = config_.angular_acceleration_rad_s2 * config_.angular_acceleration_rad_s2;
+  for (int i = 0; i < 6; ++i) {
+    const double s2 = i < 3 ? a2 : alpha2;
+    q(i, i) = s2 * dt * dt * dt / 3.0;
+    q(i, i + 6) = q(i + 6, i) = s2 * dt * dt / 2.0;
+    q(i + 6, i + 6) = s2 * dt;
+  }
+  covariance_ = f * covariance_ * f.transpose() + q;
+  t_s_ = t_s;
+}
+
+int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observations) {
+  predict(t_s);
+  const double r = config_.observation_sigma * config_.observation_sigma;
+  int used = 0;
+  // Sequential updates, one LED at a time (2x2 innovations), each gated on its own.
+  for (const FilterObservation& o : observations) {
+    const Eigen::Vector3d q = pose_ * o.point_body;
+    if (q.z() <= 1e-6) continue;
+    const double inv_z = 1.0 / q.z();
+    const Eigen::Vector2d innovation = o.normalized - q.head<2>() * inv_z;
+    Eigen::Matrix<double, 2, 3> projection;
+    projection << inv_z, 0.0, -q.x() * inv_z * inv_z, 0.0, inv_z, -q.y() * inv_z * inv_z;
+    Eigen::Matrix<double, 3, 6> motion;
+    motion.leftCols<3>() = Eigen::Matrix3d::Identity();
+    motion.rightCols<3>() = -skew(q);
+    Eigen::Matrix<double, 2, 12> h = Eigen::Matrix<double, 2, 12>::Zero();
+    h.leftCols<6>() = projection * motion;
+    const Eigen::Matrix2d s = h * covariance_ * h.transpose() + r * Eigen::Matrix2d::Identity();
+    const Eigen::Matrix2d s_inverse = s.inverse();
+    if (innovation.dot(s_inverse * innovation) > config_.gate_chi2) continue;
+    const Eigen::Matrix<double, 12, 2> gain = covariance_ * h.transpose() * s_inverse;
+    const Eigen::Matrix<double, 12, 1> correction = gain * innovation;
+    pose_ = RigidTransform::exp(correction.head<6>()) * pose_;
+    velocity_ += correction.tail<6>();
+    covariance_ = (Eigen::Matrix<double, 12, 12>::Identity() - gain * h) * covariance_;
+    covariance_ = 0.5 * (covariance_ + covariance_.transpose());
+    ++used;
+  }
+  return used;
+}
+
+}  // namespace evmocap::pose
