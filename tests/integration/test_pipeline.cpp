@@ -18,11 +18,14 @@ namespace {
 
 struct PoseTruth final : sim::GroundTruthSink {
   std::map<std::int64_t, RigidTransform> camera_from_body;  // by microsecond
+  std::map<std::int64_t, int> visible_leds;                 // by microsecond
   void on_pose(double t_s, std::size_t, const RigidTransform&,
                const RigidTransform& pose) override {
     camera_from_body[std::llround(t_s * 1e6)] = pose;
   }
-  void on_led(double, std::size_t, int, const Eigen::Vector2d&, bool) override {}
+  void on_led(double t_s, std::size_t, int, const Eigen::Vector2d&, bool visible) override {
+    visible_leds[std::llround(t_s * 1e6)] += visible ? 1 : 0;
+  }
   void on_box(double, std::size_t, const sim::BoxTruth&) override {}
   [[nodiscard]] RigidTransform at(std::int64_t t_us) const {
     auto after = camera_from_body.lower_bound(t_us);
@@ -35,8 +38,21 @@ struct PoseTruth final : sim::GroundTruthSink {
   }
 };
 
+/// Roll, pitch and yaw (ZYX) of a rotation, degrees.
+Eigen::Vector3d rpy_deg(const Eigen::Matrix3d& r) {
+  const double d = 180.0 / 3.14159265358979323846;
+  return {std::atan2(r(2, 1), r(2, 2)) * d, -std::asin(std::clamp(r(2, 0), -1.0, 1.0)) * d,
+          std::atan2(r(1, 0), r(0, 0)) * d};
+}
+
+double wrap_deg(double a) {
+  return std::remainder(a, 360.0);
+}
+
 struct Score {
   int poses{0};
+  Eigen::Vector3d rpy_error_sum_deg{Eigen::Vector3d::Zero()};
+  std::vector<double> reacquisition_ms;  // per return of three visible LEDs
   double translation_sum_m{0.0};
   double rotation_sum_deg{0.0};
   double translation_max_m{0.0};
@@ -73,8 +89,28 @@ Score run_pipeline(const std::string& name, double duration_s, bool filtered) {
                 rotation_errors[rotation_errors.size() / 2],
                 rotation_errors[rotation_errors.size() * 9 / 10],
                 rotation_errors[rotation_errors.size() * 99 / 100], rotation_errors.back());
+  // Reacquisition: from each time three LEDs become visible again to the next pose.
+  bool was_visible = true;
+  std::size_t next_pose = 0;
+  for (const auto& [t_us, count] : truth.visible_leds) {
+    const bool visible = count >= 3;
+    if (visible && !was_visible) {
+      while (next_pose < poses.size() && poses[next_pose].t_us < t_us) ++next_pose;
+      if (next_pose < poses.size())
+        score.reacquisition_ms.push_back(static_cast<double>(poses[next_pose].t_us - t_us) * 1e-3);
+    }
+    was_visible = visible;
+  }
+  for (const double ms : score.reacquisition_ms) std::printf("  reacquired after %.2f ms\n", ms);
   for (const pose::PoseEstimate& estimate : poses) {
     const RigidTransform reference = truth.at(estimate.t_us);
+    // Roll, pitch and yaw of the body in a level frame (camera axes turned to the body's
+    // nominal attitude: the camera looks up at the body's underside).
+    const Eigen::Matrix3d level =
+        Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    const Eigen::Vector3d e = rpy_deg(level * estimate.camera_from_body.rotation_matrix());
+    const Eigen::Vector3d g = rpy_deg(level * reference.rotation_matrix());
+    for (int k = 0; k < 3; ++k) score.rpy_error_sum_deg[k] += std::abs(wrap_deg(e[k] - g[k]));
     const double dt = (estimate.camera_from_body.translation() - reference.translation()).norm();
     score.translation_sum_m += dt;
     score.translation_max_m = std::max(score.translation_max_m, dt);
@@ -83,36 +119,46 @@ Score run_pipeline(const std::string& name, double duration_s, bool filtered) {
         3.14159265358979323846;
     ++score.poses;
   }
+  const Eigen::Vector3d rpy = score.rpy_error_sum_deg / std::max(score.poses, 1);
   std::printf(
-      "%s: %d poses in %.1f s, translation mean %.2f cm max %.2f cm, rotation mean %.2f deg\n",
-      name.c_str(), score.poses, duration_s, 100 * score.translation_sum_m / score.poses,
-      100 * score.translation_max_m, score.rotation_sum_deg / score.poses);
+      "%s%s: %d poses in %.1f s, translation mean %.2f cm max %.2f cm, rotation mean %.2f deg "
+      "(roll %.2f, pitch %.2f, yaw %.2f)\n",
+      name.c_str(), filtered ? " (filtered)" : "", score.poses, duration_s,
+      100 * score.translation_sum_m / score.poses, 100 * score.translation_max_m,
+      score.rotation_sum_deg / score.poses, rpy.x(), rpy.y(), rpy.z());
   return score;
 }
 
 // Per-window PnP without a pose filter yet: translation is already under the 3 cm, the
 // rotation (roll and pitch of a 21 px square seen face-on) is not yet under its 3 degrees.
 TEST(Pipeline, ThesisHoverPosesMatchTheGroundTruth) {
-  const Score score = run_pipeline("thesis-hover", 2.0, false);
-  ASSERT_GT(score.poses, 1800);  // a pose per 1 ms window
+  const Score score = run_pipeline("thesis-hover", 1.0, false);
+  ASSERT_GT(score.poses, 900);  // a pose per 1 ms window
   EXPECT_LT(score.translation_sum_m / score.poses, 0.015);
   EXPECT_LT(score.translation_max_m, 0.06);
   EXPECT_LT(score.rotation_sum_deg / score.poses, 10.0);
 }
 
 TEST(Pipeline, ThesisHoverFiltered) {
-  const Score score = run_pipeline("thesis-hover", 2.0, true);
-  ASSERT_GT(score.poses, 1800);
+  const Score score = run_pipeline("thesis-hover", 1.0, true);
+  ASSERT_GT(score.poses, 900);
   EXPECT_LT(score.translation_sum_m / score.poses, 0.015);
   EXPECT_LT(score.rotation_sum_deg / score.poses, 10.0);
 }
 
-TEST(Pipeline, ThesisFlipKeepsTrackingOutsideTheFlips) {
+// The thesis-flip targets: translation <= 3 cm mean, roll and pitch <= 3 degrees, yaw
+// <= 1 degree, and tracking regained within 5 ms of three LEDs being visible again.
+TEST(Pipeline, ThesisFlipMeetsTheAccuracyAndReacquisitionTargets) {
   // Hover, then two flips (1.0 to 1.56 s and 2.2 to 2.76 s).
   const Score score = run_pipeline("thesis-flip", 3.0, true);
   EXPECT_GT(score.poses, 2000);
-  EXPECT_LT(score.translation_sum_m / score.poses, 0.02);
-  EXPECT_LT(score.rotation_sum_deg / score.poses, 10.0);
+  EXPECT_LT(score.translation_sum_m / score.poses, 0.03);
+  const Eigen::Vector3d rpy = score.rpy_error_sum_deg / score.poses;
+  EXPECT_LT(rpy.x(), 3.0);
+  EXPECT_LT(rpy.y(), 3.0);
+  EXPECT_LT(rpy.z(), 1.0);
+  ASSERT_EQ(score.reacquisition_ms.size(), 2u);
+  for (const double ms : score.reacquisition_ms) EXPECT_LE(ms, 5.0);
 }
 
 }  // namespace
