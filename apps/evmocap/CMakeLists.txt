@@ -5,6 +5,7 @@ add_executable(evmocap
   command_simulate.cpp
   command_render.cpp
   command_track.cpp
+  command_pose.cpp
   progress.cpp
   reader_options.cpp
   reporting.cpp)

@@ -68,11 +68,7 @@ void run_track(const TrackArguments& args) {
 
   StagingFolder staging(args.out, args.force);
   const std::filesystem::path dir = staging.path();
-  std::vector<std::unique_ptr<io::TumWriter>> trajectories;
-  for (const MarkerBody& body : model.bodies)
-    trajectories.push_back(std::make_unique<io::TumWriter>(
-        dir / (file_safe(body.name) + ".tum"),
-        "camera_from_body of " + body.name + ": t tx ty tz qx qy qz qw"));
+  std::vector<std::unique_ptr<io::TumWriter>> trajectories = open_body_trajectories(dir, model);
   io::TextFileWriter observations_csv(dir / "observations.csv");
   observations_csv.write("t_s,body,marker,u_px,v_px,quality\n");
 

@@ -12,5 +12,6 @@ void register_convert(CLI::App& app);
 void register_simulate(CLI::App& app);
 void register_render(CLI::App& app);
 void register_track(CLI::App& app);
+void register_pose(CLI::App& app);
 
 }  // namespace evmocap::cli

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   evmocap::cli::register_simulate(app);
   evmocap::cli::register_render(app);
   evmocap::cli::register_track(app);
+  evmocap::cli::register_pose(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

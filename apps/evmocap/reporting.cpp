@@ -61,4 +61,14 @@ std::string file_safe(const std::string& name) {
   return safe;
 }
 
+std::vector<std::unique_ptr<io::TumWriter>> open_body_trajectories(const std::filesystem::path& dir,
+                                                                   const MarkerModel& model) {
+  std::vector<std::unique_ptr<io::TumWriter>> trajectories;
+  for (const MarkerBody& body : model.bodies)
+    trajectories.push_back(std::make_unique<io::TumWriter>(
+        dir / (file_safe(body.name) + ".tum"),
+        "camera_from_body of " + body.name + ": t tx ty tz qx qy qz qw"));
+  return trajectories;
+}
+
 }  // namespace evmocap::cli

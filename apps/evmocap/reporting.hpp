@@ -4,8 +4,13 @@
 // line on stderr, and thousands separators for counts.
 
 #include <cstdint>
+#include <evmocap/core/marker_model.hpp>
 #include <evmocap/io/event_reader.hpp>
+#include <evmocap/io/tum.hpp>
+#include <filesystem>
+#include <memory>
 #include <string>
+#include <vector>
 
 namespace evmocap::cli {
 
@@ -15,6 +20,10 @@ std::string with_separators(std::uint64_t n);
 /// @return `name` with every character but letters, digits, - and _ replaced by _ (for file
 /// names made from body names).
 std::string file_safe(const std::string& name);
+
+/// @return one TUM writer per body of `model`, `DIR/<body>.tum`, for camera_from_body poses.
+std::vector<std::unique_ptr<io::TumWriter>> open_body_trajectories(const std::filesystem::path& dir,
+                                                                   const MarkerModel& model);
 /// @return the skips and repairs of a finished read, in words; empty when there were none.
 std::string describe_skips(const io::ReadCounters& counters, const io::FileInfo& info);
 /// @brief Prints describe_skips() as "evmocap: warning: FILE: ..." on stderr, if not empty.

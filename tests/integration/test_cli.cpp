@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -348,4 +349,63 @@ TEST(CliTrack, BadInputGivesOneClearError) {
     EXPECT_EQ(std::count(r->err.begin(), r->err.end(), '\n'), 1) << r->err;
   EXPECT_FALSE(std::filesystem::exists(sim / "out"));
   std::filesystem::remove_all(sim);
+}
+
+// ---- evmocap pose -----------------------------------------------------------------------
+
+namespace {
+
+std::vector<std::vector<double>> tum_rows(const std::filesystem::path& path) {
+  std::vector<std::vector<double>> rows;
+  std::istringstream in(file_text(path));
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    std::vector<double> row(8);
+    for (double& v : row) fields >> v;
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST(CliPose, GroundTruthLedPixelsGiveTheGroundTruthPose) {
+  const auto sim = fresh_folder("pose-sim");
+  const auto out = fresh_folder("pose-out");
+  ASSERT_EQ(
+      evmocap({"simulate", scenario("thesis-hover"), "--out", sim.string(), "--duration", "0.3"})
+          .exit_code,
+      0);
+  // gt/leds.csv follows the observations contract (with an extra visible column).
+  const CommandResult run = evmocap({"pose", "--observations", (sim / "gt/leds.csv").string(),
+                                     "--camera", (sim / "camera.yaml").string(), "--markers",
+                                     (sim / "markers.yaml").string(), "--out", out.string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto estimated = tum_rows(out / "ardrone.tum");
+  const auto truth = tum_rows(sim / "gt/ardrone_camera.tum");
+  ASSERT_EQ(estimated.size(), truth.size());  // a pose at every observation time
+  double worst_m = 0.0;
+  for (std::size_t i = 0; i < estimated.size(); ++i) {
+    ASSERT_NEAR(estimated[i][0], truth[i][0], 1e-6);
+    worst_m =
+        std::max(worst_m, std::hypot(estimated[i][1] - truth[i][1], estimated[i][2] - truth[i][2],
+                                     estimated[i][3] - truth[i][3]));
+  }
+  EXPECT_LT(worst_m, 0.002);  // exact pixels (4 decimals): a pose within 2 mm
+  const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
+  EXPECT_DOUBLE_EQ(summary["coverage"]["ardrone"].get<double>(), 1.0);
+  // An unknown body is a clear error naming the line.
+  std::string csv = file_text(sim / "gt/leds.csv");
+  csv.replace(csv.find(",ardrone,"), 9, ",nobody,");
+  std::ofstream(sim / "bad.csv") << csv;
+  const CommandResult bad =
+      evmocap({"pose", "--observations", (sim / "bad.csv").string(), "--camera",
+               (sim / "camera.yaml").string(), "--markers", (sim / "markers.yaml").string(),
+               "--out", (sim / "bad-out").string()});
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("line 2: body 'nobody'"), std::string::npos) << bad.err;
+  std::filesystem::remove_all(sim);
+  std::filesystem::remove_all(out);
 }

@@ -1,0 +1,131 @@
+// evmocap pose --observations OBS.csv --camera CAM.yaml --markers MARKERS.yaml --out DIR: the
+// pose stage alone, from 2D marker observations to one pose per body and observation time.
+
+#include <algorithm>
+#include <evmocap/core/error.hpp>
+#include <evmocap/io/camera_yaml.hpp>
+#include <evmocap/io/marker_yaml.hpp>
+#include <evmocap/io/observations_csv.hpp>
+#include <evmocap/io/text_file.hpp>
+#include <evmocap/io/tum.hpp>
+#include <evmocap/pose/body_tracker.hpp>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "output_folder.hpp"
+#include "reporting.hpp"
+
+namespace evmocap::cli {
+namespace {
+
+struct PoseArguments {
+  std::string observations;
+  std::string camera;
+  std::string markers;
+  std::string out;
+  double gap_s{0.05};
+  double pixel_sigma{1.0};
+  double max_reprojection_px{5.0};
+  bool force{false};
+};
+
+void run_pose(const PoseArguments& args) {
+  const CameraModel camera = io::read_camera_yaml(args.camera);
+  const MarkerModel model = io::read_marker_yaml(args.markers);
+  const std::vector<MarkerObservation> observations =
+      io::read_observations_csv(args.observations, model);
+  if (!(args.pixel_sigma > 0.0)) throw ConfigError("--pixel-sigma", "must be > 0");
+  if (!(args.max_reprojection_px > 0.0)) throw ConfigError("--max-reprojection-px", "must be > 0");
+  // Observations from elsewhere are noisier than evmocap's own and the calibration may be
+  // approximate: the filter's noise and the PnP acceptance follow the options.
+  pose::BodyTrackerConfig config;
+  config.filter.observation_sigma = args.pixel_sigma / camera.config().fx_px;
+  config.pnp.max_reprojection_px = args.max_reprojection_px;
+  pose::BodyTracker tracker(camera, model, config);
+
+  StagingFolder staging(args.out, args.force);
+  const std::filesystem::path dir = staging.path();
+  std::vector<std::unique_ptr<io::TumWriter>> trajectories = open_body_trajectories(dir, model);
+  const std::size_t bodies = model.bodies.size();
+  std::vector<std::size_t> times(bodies, 0);
+  std::vector<std::size_t> poses(bodies, 0);
+  std::vector<double> last_pose_s(bodies, -1.0);
+  std::vector<std::vector<std::pair<double, double>>> gaps(bodies);
+  // One update per body and observation time.
+  std::size_t begin = 0;
+  while (begin < observations.size()) {
+    std::size_t end = begin;
+    while (end < observations.size() && observations[end].t_us == observations[begin].t_us) ++end;
+    const std::span<const MarkerObservation> group(observations.data() + begin, end - begin);
+    const double t_s = static_cast<double>(observations[begin].t_us) * 1e-6;
+    for (std::size_t b = 0; b < bodies; ++b) {
+      if (std::none_of(group.begin(), group.end(),
+                       [&](const MarkerObservation& o) { return o.body == b; }))
+        continue;
+      ++times[b];
+      const auto estimate = tracker.update(b, group);
+      if (!estimate) continue;
+      trajectories[b]->write({t_s, estimate->camera_from_body});
+      if (last_pose_s[b] >= 0.0 && t_s - last_pose_s[b] > args.gap_s)
+        gaps[b].emplace_back(last_pose_s[b], t_s);
+      last_pose_s[b] = t_s;
+      ++poses[b];
+    }
+    begin = end;
+  }
+  for (auto& writer : trajectories) writer->close();
+  nlohmann::ordered_json summary;
+  summary["observations"] = observations.size();
+  nlohmann::ordered_json pose_json = nlohmann::ordered_json::object();
+  nlohmann::ordered_json coverage = nlohmann::ordered_json::object();
+  nlohmann::ordered_json gap_json = nlohmann::ordered_json::object();
+  for (std::size_t b = 0; b < bodies; ++b) {
+    pose_json[model.bodies[b].name] = poses[b];
+    coverage[model.bodies[b].name] =
+        times[b] > 0 ? static_cast<double>(poses[b]) / static_cast<double>(times[b]) : 0.0;
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
+    for (const auto& [start, stop] : gaps[b]) list.push_back({start, stop});
+    gap_json[model.bodies[b].name] = list;
+  }
+  summary["poses"] = pose_json;
+  summary["coverage"] = coverage;
+  summary["gaps"] = gap_json;
+  io::write_text_file(dir / "summary.json", summary.dump(2) + "\n");
+  staging.commit();
+  std::cout << "posed " << with_separators(observations.size()) << " observations: ";
+  for (std::size_t b = 0; b < bodies; ++b)
+    std::cout << (b ? ", " : "") << model.bodies[b].name << " " << with_separators(poses[b])
+              << " of " << with_separators(times[b]) << " times";
+  std::cout << " -> " << args.out << "\n";
+}
+
+}  // namespace
+
+void register_pose(CLI::App& app) {
+  auto args = std::make_shared<PoseArguments>();
+  CLI::App* command =
+      app.add_subcommand("pose", "Poses from 2D marker observations (the pose stage alone)");
+  command
+      ->add_option("--observations", args->observations,
+                   "Observations CSV: t_s,body,marker,u_px,v_px")
+      ->required();
+  command
+      ->add_option("--camera", args->camera, "Camera calibration (ROS camera_info or OpenCV YAML)")
+      ->required();
+  command->add_option("--markers", args->markers, "Marker model (YAML)")->required();
+  command->add_option("--out", args->out, "Output folder (written completely or not at all)")
+      ->required();
+  command->add_option("--gap-s", args->gap_s, "A pause longer than this is a gap (default 0.05 s)");
+  command->add_option("--pixel-sigma", args->pixel_sigma,
+                      "Noise of the observed positions, pixels (default 1)");
+  command->add_option("--max-reprojection-px", args->max_reprojection_px,
+                      "Worst RMS reprojection error a PnP start may have (default 5 px)");
+  command->add_flag("--force", args->force, "Replace a non-empty output folder");
+  command->callback([args] { run_pose(*args); });
+}
+
+}  // namespace evmocap::cli

@@ -1,0 +1,100 @@
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <evmocap/core/error.hpp>
+#include <evmocap/io/observations_csv.hpp>
+#include <evmocap/io/text_file.hpp>
+#include <limits>
+#include <string_view>
+
+namespace evmocap::io {
+namespace {
+
+std::vector<std::string_view> split(std::string_view line) {
+  std::vector<std::string_view> fields;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    std::string_view field =
+        line.substr(start, comma == std::string_view::npos ? line.npos : comma - start);
+    while (!field.empty() && (field.front() == ' ' || field.front() == '\t'))
+      field.remove_prefix(1);
+    while (!field.empty() && (field.back() == ' ' || field.back() == '\t' || field.back() == '\r'))
+      field.remove_suffix(1);
+    fields.push_back(field);
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return fields;
+}
+
+bool number(std::string_view text, double& value) {
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  return error == std::errc() && end == text.data() + text.size() && std::isfinite(value);
+}
+
+}  // namespace
+
+std::vector<MarkerObservation> parse_observations_csv(const std::string& text,
+                                                      const std::string& file,
+                                                      const MarkerModel& model) {
+  std::vector<MarkerObservation> observations;
+  std::size_t line_start = 0;
+  std::size_t line_number = 0;
+  bool header = true;
+  double last_t = -std::numeric_limits<double>::infinity();
+  while (line_start < text.size()) {
+    std::size_t line_end = text.find('\n', line_start);
+    if (line_end == std::string::npos) line_end = text.size();
+    ++line_number;
+    const std::string_view line(text.data() + line_start, line_end - line_start);
+    const auto where = static_cast<std::uint64_t>(line_start);
+    const auto fail = [&](const std::string& what) {
+      return FormatError("line " + std::to_string(line_number) + ": " + what, file, where);
+    };
+    line_start = line_end + 1;
+    if (line.find_first_not_of(" \t\r") == std::string_view::npos) continue;
+    const std::vector<std::string_view> fields = split(line);
+    if (header) {
+      static constexpr std::string_view kColumns[] = {"t_s", "body", "marker", "u_px", "v_px"};
+      if (fields.size() < 5) throw fail("the header must start with t_s,body,marker,u_px,v_px");
+      for (std::size_t i = 0; i < 5; ++i)
+        if (fields[i] != kColumns[i])
+          throw fail("the header must start with t_s,body,marker,u_px,v_px");
+      header = false;
+      continue;
+    }
+    if (fields.size() < 5) throw fail("expected at least 5 fields");
+    MarkerObservation o;
+    double t_s = 0.0;
+    double marker = 0.0;
+    if (!number(fields[0], t_s)) throw fail("t_s is not a number");
+    if (t_s < last_t) throw fail("time goes backwards");
+    last_t = t_s;
+    o.t_us = static_cast<std::int64_t>(std::llround(t_s * 1e6));
+    const auto body = std::find_if(model.bodies.begin(), model.bodies.end(),
+                                   [&](const MarkerBody& b) { return b.name == fields[1]; });
+    if (body == model.bodies.end())
+      throw fail("body '" + std::string(fields[1]) + "' is not in the marker model");
+    o.body = static_cast<std::size_t>(body - model.bodies.begin());
+    if (!number(fields[2], marker) || marker != std::floor(marker))
+      throw fail("marker is not an integer id");
+    o.marker = static_cast<int>(marker);
+    if (std::none_of(body->leds.begin(), body->leds.end(),
+                     [&](const MarkerLed& led) { return led.id == o.marker; }))
+      throw fail("body '" + body->name + "' has no marker " + std::to_string(o.marker));
+    if (!number(fields[3], o.u_px) || !number(fields[4], o.v_px))
+      throw fail("u_px and v_px must be numbers");
+    o.quality = 1.0;
+    observations.push_back(o);
+  }
+  if (header) throw FormatError("empty: no header line", file, 0);
+  return observations;
+}
+
+std::vector<MarkerObservation> read_observations_csv(const std::filesystem::path& path,
+                                                     const MarkerModel& model) {
+  return parse_observations_csv(read_text_file(path), path.string(), model);
+}
+
+}  // namespace evmocap::io
