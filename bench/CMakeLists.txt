@@ -8,3 +8,8 @@ add_executable(bench_sim bench_sim.cpp)
 target_link_libraries(bench_sim PRIVATE evmocap::sim benchmark::benchmark)
 target_compile_definitions(bench_sim PRIVATE EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 evmocap_target_flags(bench_sim)
+
+add_executable(bench_markers bench_markers.cpp)
+target_link_libraries(bench_markers PRIVATE evmocap::sim evmocap::markers evmocap::pose benchmark::benchmark)
+target_compile_definitions(bench_markers PRIVATE EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+evmocap_target_flags(bench_markers)

@@ -521,7 +521,7 @@ class Simulator::Impl {
       if (!pixels_.settled(i, lux)) unsettled_.push_back(i);
     }
 
-    add_noise(t0, t1);
+    add_noise(t1);
     if (truth != nullptr) ground_truth(t1, *truth);
     current_ = next;
     t_s_ = t1;
@@ -548,7 +548,8 @@ class Simulator::Impl {
           edges_.push_back(t_render + (edge - blade.q_at_render) / blade.q_rate);
   }
 
-  void add_noise(double t0, double t1) {
+  /// Noise events up to t1 (each process remembers its next event time).
+  void add_noise(double t1) {
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
     std::exponential_distribution<double> gap(1.0);
     const auto push = [&](double t_s, std::size_t i, bool on) {
@@ -571,7 +572,6 @@ class Simulator::Impl {
         push(hot.next_s, hot.pixel, uniform(random_) < 0.5);
         hot.next_s += gap(random_) / hot_hz;
       }
-    (void)t0;
   }
 
   /// Delivers pending events older than `until_s` through the read-out arbiter.
