@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job on a fresh machine: install, build, then simulate the thesis' flip scenario, draw
-# it, and run evmocap on a real recording. Writes ./evmocap-demo/.
+# it, track its LEDs into poses, and run evmocap on a real recording. Writes ./evmocap-demo/.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/scripts/install-deps.sh"
@@ -17,6 +17,10 @@ echo "== evmocap simulate scenarios/thesis-flip.yaml (DVS128, LED-marked quadrot
   --every 100ms --frames 80 --scale 3
 "$evmocap" spectrum "$out/thesis-flip/events.aedat" --out "$out/thesis-flip/spectrum.png" \
   --max-hz 2000 --marks 740,1030,1320,1610
+echo
+echo "== evmocap track: LED markers to poses (ground truth in $out/thesis-flip/gt/)"
+"$evmocap" track "$out/thesis-flip/events.aedat" --camera "$out/thesis-flip/camera.yaml" \
+  --markers "$out/thesis-flip/markers.yaml" --out "$out/thesis-flip-track" --force
 echo
 
 recording="$data/prophesee-gen3-sparklers.evt2.raw"
