@@ -60,7 +60,8 @@ void print_text(const std::string& file, const io::FileInfo& info, const io::Rea
   row("events", with_separators(stats.count()) + "  (ON " + with_separators(stats.on()) + ", OFF " +
                     with_separators(stats.off()) + ")");
   if (stats.count() > 0) {
-    const double span_s = static_cast<double>(stats.t_last_us() - stats.t_first_us()) * 1e-6;
+    const double span_s =
+        (static_cast<double>(stats.t_last_us()) - static_cast<double>(stats.t_first_us())) * 1e-6;
     char span[64];
     std::snprintf(span, sizeof span, "%.6f s", span_s);
     row("time", std::to_string(stats.t_first_us()) + " .. " + std::to_string(stats.t_last_us()) +

@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <cstring>
 #include <evmocap/core/error.hpp>
+#include <evmocap/core/time.hpp>
 #include <evmocap/io/bytes.hpp>
 #include <map>
 #include <pugixml.hpp>
@@ -226,6 +227,11 @@ class Aedat4Reader final : public ReaderBase {
         default:
           continue;
       }
+      if (!is_representable_time(trigger->timestamp())) {
+        bytes_.fail(
+            "AEDAT 4 trigger time " + std::to_string(trigger->timestamp()) + " us is out of range",
+            at);
+      }
       output.triggers->push_back(Trigger{trigger->timestamp(), channel, value});
     }
   }
@@ -256,6 +262,7 @@ class Aedat4Reader final : public ReaderBase {
       const std::uint8_t* e = elements + i * sizeof(Event);
       const auto t = static_cast<std::int64_t>(load_le64(e));
       clean &= static_cast<std::uint32_t>(t >= last) &
+               static_cast<std::uint32_t>(is_representable_time(t)) &
                static_cast<std::uint32_t>(load_le16(e + 8) < limits_.width) &
                static_cast<std::uint32_t>(load_le16(e + 10) < limits_.height) &
                static_cast<std::uint32_t>(e[12] <= 1);
@@ -273,6 +280,10 @@ class Aedat4Reader final : public ReaderBase {
       const std::uint8_t* e = elements + i * sizeof(Event);
       const auto t = static_cast<std::int64_t>(load_le64(e));
       const std::uint32_t x = load_le16(e + 8), y = load_le16(e + 10);  // negative int16 → >= 32768
+      if (!is_representable_time(t)) {
+        bytes_.fail("AEDAT 4 event time " + std::to_string(t) + " us is out of range",
+                    pending_offset_);
+      }
       if (!limits_.contains(x, y)) {
         ++counters_.events_outside_sensor;
         note_problem(pending_offset_);

@@ -6,8 +6,9 @@ namespace evmocap::io::detail {
 
 std::int64_t TimeGuard::clamp_or_throw(std::int64_t t_us, ReadCounters& counters,
                                        const std::string& file, std::uint64_t offset) {
-  if (last_t_us_ - t_us > tolerance_us_) {
-    throw FormatError("time goes backwards by " + std::to_string(last_t_us_ - t_us) + " us (from " +
+  const std::uint64_t step_us = backward_step_us(t_us);
+  if (step_us > static_cast<std::uint64_t>(tolerance_us_)) {
+    throw FormatError("time goes backwards by " + std::to_string(step_us) + " us (from " +
                           std::to_string(last_t_us_) + " to " + std::to_string(t_us) + ")",
                       file, offset);
   }

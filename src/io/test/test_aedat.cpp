@@ -205,5 +205,26 @@ TEST(Aedat4, ReadsZstdAndUncompressedPackets) {
   }
 }
 
+TEST(Aedat4, TimesBeyondTheRepresentableRangeAreFormatErrors) {
+  // Two int64 times whose difference overflows int64: refused with the packet's offset, not
+  // compared by a subtraction that overflows.
+  const std::vector<fb::Event> events{{6557241057451443083, 1, 2, true},
+                                      {-9151314442816846848, 1, 2, true}};
+  try {
+    read_bytes(aedat4_file(fb::CompressionType::None, events), "huge.aedat4");
+    FAIL() << "no error";
+  } catch (const FormatError& error) {
+    EXPECT_NE(std::string(error.what()).find("out of range"), std::string::npos) << error.what();
+    EXPECT_TRUE(error.file().ends_with("huge.aedat4")) << error.file();
+    ASSERT_TRUE(error.byte_offset().has_value());
+    EXPECT_GT(*error.byte_offset(), 0u);
+  }
+  const std::vector<fb::Event> wide{{-(std::int64_t{1} << 59), 1, 2, true},
+                                    {std::int64_t{1} << 59, 3, 4, false}};
+  const auto r = read_bytes(aedat4_file(fb::CompressionType::None, wide), "wide.aedat4");
+  ASSERT_EQ(r.events.size(), 2u);
+  EXPECT_EQ(r.events[1].t_us, std::int64_t{1} << 59);
+}
+
 }  // namespace
 }  // namespace evmocap::io

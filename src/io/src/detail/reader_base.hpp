@@ -30,7 +30,13 @@ class TimeGuard {
   }
   /// @return true when `t_us` would be a backward step larger than the tolerance.
   [[nodiscard]] bool is_large_backward_step(std::int64_t t_us) const {
-    return last_t_us_ != kNoTime && last_t_us_ - t_us > tolerance_us_;
+    return last_t_us_ != kNoTime && t_us < last_t_us_ &&
+           backward_step_us(t_us) > static_cast<std::uint64_t>(tolerance_us_);
+  }
+  /// How far `t_us` lies before the last time, for `t_us < last_t_us()`; unsigned because
+  /// a file may hold any two int64 times, whose difference overflows int64.
+  [[nodiscard]] std::uint64_t backward_step_us(std::int64_t t_us) const {
+    return static_cast<std::uint64_t>(last_t_us_) - static_cast<std::uint64_t>(t_us);
   }
   [[nodiscard]] std::int64_t last_t_us() const { return last_t_us_; }
   /// Records a time a decoder already checked against last_t_us() in its own fast path.

@@ -44,6 +44,16 @@ class Timestamp {
   std::int64_t t_us_{0};
 };
 
+/// @brief The largest magnitude of a sensor time any reader hands out (about 36,000 years): it
+/// keeps the difference of any two times, and any sum of a time and a span of them, in int64.
+inline constexpr std::int64_t kMaxAbsTimeUs = std::int64_t{1} << 60;
+
+/// @return true when `t_us` lies within ±kMaxAbsTimeUs.
+[[nodiscard]] constexpr bool is_representable_time(std::int64_t t_us) {
+  return static_cast<std::uint64_t>(t_us) + static_cast<std::uint64_t>(kMaxAbsTimeUs) <=
+         2 * static_cast<std::uint64_t>(kMaxAbsTimeUs);
+}
+
 /// @return a Duration from seconds, rounded to the nearest microsecond.
 [[nodiscard]] constexpr Duration from_seconds(double seconds) {
   const double us = seconds * 1e6;
