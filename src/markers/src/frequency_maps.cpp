@@ -12,7 +12,8 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
       height_(geometry.height),
       pixel_count_(static_cast<std::size_t>(geometry.width) * geometry.height),
       window_us_(static_cast<std::int64_t>(std::llround(config.window_us))),
-      transitions_(geometry) {
+      transitions_(geometry),
+      targets_(frequencies_hz_.size()) {
   if (pixel_count_ == 0) throw ConfigError("geometry", "the sensor has no pixels");
   if (frequencies_hz_.empty()) throw ConfigError("frequencies_hz", "no target frequency");
   if (!(config_.sigma_hz > 0.0)) throw ConfigError("sigma_hz", "must be > 0");
@@ -27,59 +28,130 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
     period_sigma_us_.push_back(period * config_.sigma_hz / f);
   }
   maps_.assign(pixel_count_ * frequencies_hz_.size(), 0.0f);
+  touched_.resize(frequencies_hz_.size());
+  while (std::ldexp(1.0, static_cast<int>(grid_shift_) + 1) * std::sqrt(2.0) <
+             config_.min_separation_px &&
+         grid_shift_ < 10)
+    ++grid_shift_;
+  const std::size_t cell_px = std::size_t{1} << grid_shift_;
+  grid_width_ = (width_ + cell_px - 1) / cell_px;
+  cell_best_.assign(grid_width_ * ((height_ + cell_px - 1) / cell_px), 0);
+  build_table();
+}
+
+double FrequencyMaps::interval_weight(double interval_us, std::size_t target) const {
+  const auto gaussian = [](double x, double mean, double sigma) {
+    const double z = (x - mean) / sigma;
+    return z * z > 18.0 ? 0.0 : std::exp(-0.5 * z * z);
+  };
+  const double period = periods_us_[target];
+  const double sigma = period_sigma_us_[target];
+  double w = gaussian(interval_us, period, sigma);
+  if (config_.alias_weight > 0.0)
+    w = std::max(w, config_.alias_weight * gaussian(interval_us, 2.0 * period, 2.0 * sigma));
+  return w;
+}
+
+void FrequencyMaps::build_table() {
+  // Intervals are whole microseconds, so every weight is known in advance: past the last
+  // interval any target can use (twice the longest period, plus 6 sigma), nothing counts.
+  double longest_us = 0.0;
+  for (std::size_t k = 0; k < periods_us_.size(); ++k)
+    longest_us = std::max(longest_us, 2.0 * (periods_us_[k] + 6.0 * period_sigma_us_[k]));
+  constexpr double kMaxTableUs = 4e6;  // a 0.5 Hz LED; slower ones are not markers
+  const auto intervals = static_cast<std::size_t>(std::ceil(std::min(longest_us, kMaxTableUs))) + 2;
+  table_begin_.assign(intervals + 1, 0);
+  table_.clear();
+  for (std::size_t interval = 0; interval < intervals; ++interval) {
+    table_begin_[interval] = static_cast<std::uint32_t>(table_.size());
+    if (interval == 0) continue;
+    for (std::size_t k = 0; k < periods_us_.size(); ++k) {
+      const double w = interval_weight(static_cast<double>(interval), k);
+      if (w >= 1e-3) table_.push_back({static_cast<std::uint32_t>(k), static_cast<float>(w)});
+    }
+  }
+  table_begin_[intervals] = static_cast<std::uint32_t>(table_.size());
 }
 
 void FrequencyMaps::close_window() {
   candidates_.clear();
-  std::sort(touched_.begin(), touched_.end());  // groups the cells map by map
+  for (std::size_t target = 0; target < touched_.size(); ++target) {
+    find_maxima(target);
+    for (const std::uint32_t xy : touched_[target])
+      maps_[((xy >> 16) * width_ + (xy & 0xFFFFu)) * targets_ + target] = 0.0f;
+    touched_[target].clear();
+  }
+}
+
+void FrequencyMaps::find_maxima(std::size_t target) {
+  // Any two pixels of one grid cell are closer than the separation, so a cell gives at most
+  // one maximum: its strongest pixel. Only those are ordered, a few hundred at most, where
+  // ordering every touched pixel cost more than all the rest of the pipeline.
+  const auto weight_of = [this, target](std::uint32_t pixel) {
+    return maps_[pixel * targets_ + target];
+  };
+  strongest_.clear();
+  for (const std::uint32_t xy : touched_[target]) {
+    const std::uint32_t x = xy & 0xFFFFu;
+    const std::uint32_t y = xy >> 16;
+    const auto pixel = static_cast<std::uint32_t>(y * width_ + x);
+    const std::size_t cell = (y >> grid_shift_) * grid_width_ + (x >> grid_shift_);
+    std::uint32_t& best = cell_best_[cell];
+    if (best == 0) {
+      strongest_.push_back(static_cast<std::uint32_t>(cell));
+      best = pixel + 1;
+    } else if (weight_of(pixel) > weight_of(best - 1)) {
+      best = pixel + 1;
+    }
+  }
+  for (std::uint32_t& cell : strongest_) {
+    const std::uint32_t pixel = cell_best_[cell] - 1;
+    cell_best_[cell] = 0;
+    cell = pixel;
+  }
+  std::sort(strongest_.begin(), strongest_.end(), [&](std::uint32_t a, std::uint32_t b) {
+    const float wa = weight_of(a);
+    const float wb = weight_of(b);
+    return wa > wb || (wa == wb && a < b);
+  });
+  take_candidates(target, strongest_);
+}
+
+void FrequencyMaps::take_candidates(std::size_t target,
+                                    std::span<const std::uint32_t> strongest_first) {
   const auto radius = static_cast<long>(config_.centroid_radius_px);
   const double min_separation2 = config_.min_separation_px * config_.min_separation_px;
-  std::size_t begin = 0;
-  while (begin < touched_.size()) {
-    const std::size_t target = touched_[begin] / pixel_count_;
-    std::size_t end = begin;
-    while (end < touched_.size() && touched_[end] / pixel_count_ == target) ++end;
-    const float* map = &maps_[target * pixel_count_];
-    order_.assign(touched_.begin() + static_cast<std::ptrdiff_t>(begin),
-                  touched_.begin() + static_cast<std::ptrdiff_t>(end));
-    std::sort(order_.begin(), order_.end(), [&](std::uint32_t a, std::uint32_t b) {
-      return maps_[a] > maps_[b] || (maps_[a] == maps_[b] && a < b);
-    });
-    const std::size_t first_candidate = candidates_.size();
-    for (const std::uint32_t cell : order_) {
-      if (candidates_.size() - first_candidate >=
-          static_cast<std::size_t>(config_.maxima_per_frequency))
-        break;
-      const std::size_t pixel = cell - target * pixel_count_;
-      const auto x = static_cast<long>(pixel % width_);
-      const auto y = static_cast<long>(pixel / width_);
-      bool near_stronger = false;
-      for (std::size_t c = first_candidate; c < candidates_.size(); ++c) {
-        const double dx = candidates_[c].u_px - static_cast<double>(x);
-        const double dy = candidates_[c].v_px - static_cast<double>(y);
-        if (dx * dx + dy * dy < min_separation2) near_stronger = true;
-      }
-      if (near_stronger) continue;
-      double sum = 0.0;
-      double sum_x = 0.0;
-      double sum_y = 0.0;
-      for (long yy = std::max(0L, y - radius); yy <= std::min<long>(y + radius, long(height_) - 1);
-           ++yy)
-        for (long xx = std::max(0L, x - radius); xx <= std::min<long>(x + radius, long(width_) - 1);
-             ++xx) {
-          const double w =
-              map[static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx)];
-          sum += w;
-          sum_x += w * static_cast<double>(xx);
-          sum_y += w * static_cast<double>(yy);
-        }
-      if (sum < config_.min_weight) break;  // the rest are weaker still
-      candidates_.push_back({newest_us_, target, sum_x / sum, sum_y / sum, sum});
+  const std::size_t first_candidate = candidates_.size();
+  const auto wanted = static_cast<std::size_t>(config_.maxima_per_frequency);
+  for (const std::uint32_t pixel : strongest_first) {
+    if (candidates_.size() - first_candidate >= wanted) return;
+    const auto x = static_cast<long>(pixel % width_);
+    const auto y = static_cast<long>(pixel / width_);
+    bool near_stronger = false;
+    for (std::size_t c = first_candidate; c < candidates_.size(); ++c) {
+      const double dx = candidates_[c].u_px - static_cast<double>(x);
+      const double dy = candidates_[c].v_px - static_cast<double>(y);
+      if (dx * dx + dy * dy < min_separation2) near_stronger = true;
     }
-    begin = end;
+    if (near_stronger) continue;
+    double sum = 0.0;
+    double sum_x = 0.0;
+    double sum_y = 0.0;
+    for (long yy = std::max(0L, y - radius); yy <= std::min<long>(y + radius, long(height_) - 1);
+         ++yy)
+      for (long xx = std::max(0L, x - radius); xx <= std::min<long>(x + radius, long(width_) - 1);
+           ++xx) {
+        const double w =
+            maps_[(static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx)) *
+                      targets_ +
+                  target];
+        sum += w;
+        sum_x += w * static_cast<double>(xx);
+        sum_y += w * static_cast<double>(yy);
+      }
+    if (sum < config_.min_weight) return;  // the rest are weaker still
+    candidates_.push_back({newest_us_, target, sum_x / sum, sum_y / sum, sum});
   }
-  for (const std::uint32_t cell : touched_) maps_[cell] = 0.0f;
-  touched_.clear();
 }
 
 }  // namespace evmocap::markers

@@ -77,32 +77,33 @@ class FrequencyMaps {
 
   /// @return the weight of a pixel in one map (in the window being accumulated).
   [[nodiscard]] float weight(std::size_t target, std::uint16_t x, std::uint16_t y) const {
-    return maps_[target * pixel_count_ + static_cast<std::size_t>(y) * width_ + x];
+    return maps_[(static_cast<std::size_t>(y) * width_ + x) * targets_ + target];
   }
 
  private:
-  /// Adds a transition's weights to the maps.
+  /// Adds a transition's weights to the maps: one table look-up by interval, then the few
+  /// frequencies that interval is near.
   void weigh(const Transition& t) {
-    if (t.interval_us <= 0) return;
-    const auto interval = static_cast<double>(t.interval_us);
+    if (t.interval_us <= 0 || t.interval_us >= static_cast<std::int64_t>(table_begin_.size()) - 1)
+      return;
+    const auto interval = static_cast<std::size_t>(t.interval_us);
     const std::size_t pixel = static_cast<std::size_t>(t.y) * width_ + t.x;
-    for (std::size_t k = 0; k < periods_us_.size(); ++k) {
-      double w = gaussian(interval, periods_us_[k], period_sigma_us_[k]);
-      if (config_.alias_weight > 0.0)
-        w = std::max(w, config_.alias_weight *
-                            gaussian(interval, 2.0 * periods_us_[k], 2.0 * period_sigma_us_[k]));
-      if (w < 1e-3) continue;
-      float& cell = maps_[k * pixel_count_ + pixel];
-      if (cell == 0.0f) touched_.push_back(static_cast<std::uint32_t>(k * pixel_count_ + pixel));
-      cell += static_cast<float>(w);
+    float* cells = &maps_[pixel * targets_];
+    for (std::uint32_t j = table_begin_[interval]; j < table_begin_[interval + 1]; ++j) {
+      const TableEntry& entry = table_[j];
+      float& cell = cells[entry.target];
+      if (cell == 0.0f) touched_[entry.target].push_back(std::uint32_t{t.y} << 16 | t.x);
+      cell += entry.weight;
     }
   }
 
-  static double gaussian(double x, double mean, double sigma) {
-    const double z = (x - mean) / sigma;
-    return z * z > 18.0 ? 0.0 : std::exp(-0.5 * z * z);
-  }
-
+  /// The weight of an interval for one target frequency: a Gaussian around its period, or
+  /// (a missed edge) around twice its period, scaled by the alias weight.
+  [[nodiscard]] double interval_weight(double interval_us, std::size_t target) const;
+  void build_table();
+  void find_maxima(std::size_t target);
+  /// Takes candidates from pixels ordered strongest first.
+  void take_candidates(std::size_t target, std::span<const std::uint32_t> strongest_first);
   void close_window();
 
   FrequencyMapConfig config_;
@@ -113,11 +114,22 @@ class FrequencyMaps {
   std::size_t height_;
   std::size_t pixel_count_;
   std::int64_t window_us_;
+  struct TableEntry {
+    std::uint32_t target;
+    float weight;
+  };
   TransitionDetector transitions_;
-  std::vector<float> maps_;
-  std::vector<std::uint32_t> touched_;
+  std::size_t targets_;
+  std::vector<float> maps_;  // pixel-major: the weights of all targets of a pixel side by side
+  std::vector<std::uint32_t> table_begin_;  // per interval in us: its first entry in table_
+  std::vector<TableEntry> table_;
+  std::vector<std::vector<std::uint32_t>> touched_;  // per target: y << 16 | x of each pixel
+                                                     // with a weight
   std::vector<Candidate> candidates_;
-  std::vector<std::uint32_t> order_;
+  std::vector<std::uint32_t> strongest_;  // the strongest pixel of each touched grid cell
+  unsigned grid_shift_{0};                // cell side 2^shift: at most the separation / sqrt(2)
+  std::size_t grid_width_{1};
+  std::vector<std::uint32_t> cell_best_;  // per grid cell: its strongest pixel + 1, 0: none
   bool started_{false};
   std::int64_t window_end_us_{0};
   std::int64_t newest_us_{0};

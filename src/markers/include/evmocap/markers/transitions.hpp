@@ -22,39 +22,51 @@ struct Transition {
   std::int64_t interval_us;  ///< since the previous transition of the same type; 0: none yet
 };
 
-/// @brief Per-pixel transition detector over flat arrays; allocation-free per event.
+/// @brief Per-pixel transition detector over one flat array of 12-byte pixel states;
+/// allocation-free per event.
+///
+/// Transition times are kept as the low 32 bits of the microsecond time: intervals are their
+/// difference modulo 2^32, exact for any interval below 71 minutes (a blink period is far
+/// shorter), and the state of a VGA sensor fits in 3.7 MB.
 class TransitionDetector {
  public:
   explicit TransitionDetector(SensorGeometry geometry)
       : width_(geometry.width),
-        last_polarity_(static_cast<std::size_t>(geometry.width) * geometry.height, kNone),
-        last_rise_us_(last_polarity_.size(), kNever),
-        last_fall_us_(last_polarity_.size(), kNever) {}
+        pixels_(static_cast<std::size_t>(geometry.width) * geometry.height) {}
 
   /// @brief Feeds events (time-ordered); calls on_transition(const Transition&) for each.
   template <class OnTransition>
   void add(EventSpan events, OnTransition&& on_transition) {
     for (const Event& e : events) {
-      const std::size_t i = static_cast<std::size_t>(e.y) * width_ + e.x;
-      const std::uint8_t previous = last_polarity_[i];
-      last_polarity_[i] = e.polarity;
+      PixelState& pixel = pixels_[static_cast<std::size_t>(e.y) * width_ + e.x];
+      const std::uint8_t previous = pixel.polarity;
+      pixel.polarity = e.polarity;
       if (previous == kNone || previous == e.polarity) continue;
       const bool rising = e.polarity == kOn;
-      std::int64_t& last = rising ? last_rise_us_[i] : last_fall_us_[i];
-      const std::int64_t interval = last == kNever ? 0 : e.t_us - last;
-      last = e.t_us;
+      const std::uint8_t seen_bit = rising ? kSeenRise : kSeenFall;
+      std::uint32_t& last = rising ? pixel.last_rise_us : pixel.last_fall_us;
+      const auto now = static_cast<std::uint32_t>(e.t_us);
+      const std::int64_t interval = (pixel.seen & seen_bit) != 0 ? std::int64_t{now - last} : 0;
+      last = now;
+      pixel.seen |= seen_bit;
       on_transition(Transition{e.t_us, e.x, e.y, rising, interval});
     }
   }
 
  private:
   static constexpr std::uint8_t kNone = 0xFF;
-  static constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::min();
+  static constexpr std::uint8_t kSeenRise = 1;
+  static constexpr std::uint8_t kSeenFall = 2;
+  struct PixelState {
+    std::uint32_t last_rise_us{0};  // low 32 bits of the time
+    std::uint32_t last_fall_us{0};
+    std::uint8_t polarity{kNone};  // of the pixel's last event
+    std::uint8_t seen{0};          // kSeenRise | kSeenFall once each has happened
+  };
+  static_assert(sizeof(PixelState) == 12);
 
   std::size_t width_;
-  std::vector<std::uint8_t> last_polarity_;
-  std::vector<std::int64_t> last_rise_us_;
-  std::vector<std::int64_t> last_fall_us_;
+  std::vector<PixelState> pixels_;
 };
 
 /// @brief Counts of transition frequencies (1 / interval) in bins of `bin_hz` up to `max_hz`:
