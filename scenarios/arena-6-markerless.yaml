@@ -1,6 +1,7 @@
 # The paper's setup: a Prophesee Gen3 VGA camera on the ceiling, 2.8 m above an arena of
-# 183 x 183 cm covered in white foam mats; 6 Tello-class drones at 80 cm (as in the paper)
-# flying its Figure 4 patterns (square, circle, lawnmower, cubic spline).
+# 183 x 183 cm covered in white foam mats; 6 Tello-class drones
+# at 0.5 m and up in 25 cm steps (the paper flies them at 80 cm; distinct heights keep
+# their crossing paths apart) flying its Figure 4 patterns (square, circle, lawnmower, cubic spline).
 name: arena-6-markerless
 description: VGA on the ceiling, six drones without markers
 seed: 6
@@ -39,12 +40,11 @@ bodies:
       rotor_hz: 250
       frame_albedo: 0.3
       blade_albedo: 0.35
-    motion:
-      type: square
-      centre_m: [0.0, 0.0, 0.8]
-      side_m: 1.2
+    motion:                   # a 1.2 m square from the corner opposite tello3's start
+      type: polyline
+      points_m: [[0.6, 0.6, 0.50], [-0.6, 0.6, 0.50], [-0.6, -0.6, 0.50], [0.6, -0.6, 0.50]]
+      loop: true
       speed_mps: 0.5
-      yaw_deg: 0
   - name: tello2
     frame:                    # a Tello-class quadrotor
       arm_length_m: 0.05
@@ -58,7 +58,7 @@ bodies:
       blade_albedo: 0.35
     motion:
       type: circle
-      centre_m: [0.0, 0.0, 0.8]
+      centre_m: [0.0, 0.0, 0.75]
       radius_m: 0.45
       period_s: 6.0
   - name: tello3
@@ -74,7 +74,7 @@ bodies:
       blade_albedo: 0.35
     motion:
       type: lawnmower
-      centre_m: [0.0, 0.0, 0.8]
+      centre_m: [0.0, 0.0, 1.00]
       width_m: 1.2
       length_m: 1.2
       lanes: 4
@@ -93,7 +93,7 @@ bodies:
       blade_albedo: 0.35
     motion:
       type: spline
-      waypoints_m: [[-0.7, -0.7, 0.8], [-0.2, 0.5, 0.8], [0.4, -0.3, 0.8], [0.7, 0.6, 0.8], [0.0, 0.7, 0.8]]
+      waypoints_m: [[0.7, -0.7, 1.25], [-0.2, 0.5, 1.25], [0.4, -0.3, 1.25], [0.7, 0.6, 1.25], [0.0, 0.7, 1.25]]
       speed_mps: 0.4
   - name: tello5
     frame:                    # a Tello-class quadrotor
@@ -108,7 +108,7 @@ bodies:
       blade_albedo: 0.35
     motion:
       type: circle
-      centre_m: [0.2, -0.1, 0.8]
+      centre_m: [0.2, -0.1, 1.50]
       radius_m: 0.6
       period_s: -8.0
       phase_deg: 90
@@ -125,6 +125,6 @@ bodies:
       blade_albedo: 0.35
     motion:
       type: figure8
-      centre_m: [-0.1, 0.1, 0.8]
+      centre_m: [-0.1, 0.1, 1.75]
       size_m: 1.0
       period_s: 9.0

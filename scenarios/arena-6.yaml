@@ -1,6 +1,7 @@
 # The paper's setup: a Prophesee Gen3 VGA camera on the ceiling, 2.8 m above an arena of
-# 183 x 183 cm covered in white foam mats; 6 Tello-class drones at 80 cm (as in the paper)
-# flying its Figure 4 patterns (square, circle, lawnmower, cubic spline).
+# 183 x 183 cm covered in white foam mats; 6 Tello-class drones
+# at 0.5 m and up in 25 cm steps (the paper flies them at 80 cm; distinct heights keep
+# their crossing paths apart) flying its Figure 4 patterns (square, circle, lawnmower, cubic spline).
 # Each carries four LEDs on top of its motors, facing up, at its own four frequencies (700 Hz
 # and up in 100 Hz steps).
 name: arena-6
@@ -46,12 +47,11 @@ bodies:
       - {id: 1, position_m: [-0.035, 0.035, 0.016], direction: [0, 0, 1], frequency_hz: 800, intensity_lux: 60000, half_angle_deg: 50}
       - {id: 2, position_m: [-0.035, -0.035, 0.016], direction: [0, 0, 1], frequency_hz: 900, intensity_lux: 60000, half_angle_deg: 50}
       - {id: 3, position_m: [0.035, -0.035, 0.016], direction: [0, 0, 1], frequency_hz: 1000, intensity_lux: 60000, half_angle_deg: 50}
-    motion:
-      type: square
-      centre_m: [0.0, 0.0, 0.8]
-      side_m: 1.2
+    motion:                   # a 1.2 m square from the corner opposite tello3's start
+      type: polyline
+      points_m: [[0.6, 0.6, 0.50], [-0.6, 0.6, 0.50], [-0.6, -0.6, 0.50], [0.6, -0.6, 0.50]]
+      loop: true
       speed_mps: 0.5
-      yaw_deg: 0
   - name: tello2
     frame:                    # a Tello-class quadrotor
       arm_length_m: 0.05
@@ -70,7 +70,7 @@ bodies:
       - {id: 3, position_m: [0.035, -0.035, 0.016], direction: [0, 0, 1], frequency_hz: 1400, intensity_lux: 60000, half_angle_deg: 50}
     motion:
       type: circle
-      centre_m: [0.0, 0.0, 0.8]
+      centre_m: [0.0, 0.0, 0.75]
       radius_m: 0.45
       period_s: 6.0
   - name: tello3
@@ -91,7 +91,7 @@ bodies:
       - {id: 3, position_m: [0.035, -0.035, 0.016], direction: [0, 0, 1], frequency_hz: 1800, intensity_lux: 60000, half_angle_deg: 50}
     motion:
       type: lawnmower
-      centre_m: [0.0, 0.0, 0.8]
+      centre_m: [0.0, 0.0, 1.00]
       width_m: 1.2
       length_m: 1.2
       lanes: 4
@@ -115,7 +115,7 @@ bodies:
       - {id: 3, position_m: [0.035, -0.035, 0.016], direction: [0, 0, 1], frequency_hz: 2200, intensity_lux: 60000, half_angle_deg: 50}
     motion:
       type: spline
-      waypoints_m: [[-0.7, -0.7, 0.8], [-0.2, 0.5, 0.8], [0.4, -0.3, 0.8], [0.7, 0.6, 0.8], [0.0, 0.7, 0.8]]
+      waypoints_m: [[0.7, -0.7, 1.25], [-0.2, 0.5, 1.25], [0.4, -0.3, 1.25], [0.7, 0.6, 1.25], [0.0, 0.7, 1.25]]
       speed_mps: 0.4
   - name: tello5
     frame:                    # a Tello-class quadrotor
@@ -135,7 +135,7 @@ bodies:
       - {id: 3, position_m: [0.035, -0.035, 0.016], direction: [0, 0, 1], frequency_hz: 2600, intensity_lux: 60000, half_angle_deg: 50}
     motion:
       type: circle
-      centre_m: [0.2, -0.1, 0.8]
+      centre_m: [0.2, -0.1, 1.50]
       radius_m: 0.6
       period_s: -8.0
       phase_deg: 90
@@ -157,6 +157,6 @@ bodies:
       - {id: 3, position_m: [0.035, -0.035, 0.016], direction: [0, 0, 1], frequency_hz: 3000, intensity_lux: 60000, half_angle_deg: 50}
     motion:
       type: figure8
-      centre_m: [-0.1, 0.1, 0.8]
+      centre_m: [-0.1, 0.1, 1.75]
       size_m: 1.0
       period_s: 9.0

@@ -1,6 +1,7 @@
 # The paper's setup: a Prophesee Gen3 VGA camera on the ceiling, 2.8 m above an arena of
-# 183 x 183 cm covered in white foam mats; 3 Tello-class drones at 80 cm (as in the paper)
-# flying its Figure 4 patterns (square, circle, lawnmower, cubic spline).
+# 183 x 183 cm covered in white foam mats; 3 Tello-class drones
+# at 0.5 m and up in 25 cm steps (the paper flies them at 80 cm; distinct heights keep
+# their crossing paths apart) flying its Figure 4 patterns (square, circle, lawnmower, cubic spline).
 # An OptiTrack-style infrared strobe fires 120 times a second: every pixel sees a flash,
 # and the read-out saturates (the thesis had to switch its rig's strobes off).
 # Each carries four LEDs on top of its motors, facing up, at its own four frequencies (700 Hz
@@ -53,7 +54,7 @@ bodies:
       - {id: 3, position_m: [0.035, -0.035, 0.016], direction: [0, 0, 1], frequency_hz: 1000, intensity_lux: 60000, half_angle_deg: 50}
     motion:
       type: square
-      centre_m: [0.0, 0.0, 0.8]
+      centre_m: [0.0, 0.0, 0.50]
       side_m: 1.2
       speed_mps: 0.5
       yaw_deg: 0
@@ -75,7 +76,7 @@ bodies:
       - {id: 3, position_m: [0.035, -0.035, 0.016], direction: [0, 0, 1], frequency_hz: 1400, intensity_lux: 60000, half_angle_deg: 50}
     motion:
       type: circle
-      centre_m: [0.0, 0.0, 0.8]
+      centre_m: [0.0, 0.0, 0.75]
       radius_m: 0.45
       period_s: 6.0
   - name: tello3
@@ -96,7 +97,7 @@ bodies:
       - {id: 3, position_m: [0.035, -0.035, 0.016], direction: [0, 0, 1], frequency_hz: 1800, intensity_lux: 60000, half_angle_deg: 50}
     motion:
       type: lawnmower
-      centre_m: [0.0, 0.0, 0.8]
+      centre_m: [0.0, 0.0, 1.00]
       width_m: 1.2
       length_m: 1.2
       lanes: 4

@@ -179,5 +179,33 @@ TEST(ScenarioFile, EveryShippedScenarioLoadsAndRuns) {
   EXPECT_GE(count, 9);
 }
 
+TEST(ScenarioFile, ShippedBodiesNeverOverlap) {
+  // Two drones in one place would be a collision in the world and an unscorable identity in
+  // the tracker's tests: every pair keeps its rotor discs apart for the whole flight.
+  const std::filesystem::path folder = EVMOCAP_SCENARIO_DIR;
+  for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+    if (entry.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(entry.path().string());
+    const Scenario s = load_scenario(entry.path());
+    for (std::size_t a = 0; a < s.bodies.size(); ++a)
+      for (std::size_t b = a + 1; b < s.bodies.size(); ++b) {
+        const auto reach_m = [](const BodyConfig& body) {
+          return body.frame.arm_length_m + body.frame.propeller_radius_m;
+        };
+        const double clearance_m = reach_m(s.bodies[a]) + reach_m(s.bodies[b]);
+        double closest_m = 1e9;
+        double closest_t_s = 0.0;
+        for (double t_s = 0.0; t_s <= s.duration_s; t_s += 0.01) {
+          const double d = (s.bodies[a].motion->pose_at(t_s).translation() -
+                            s.bodies[b].motion->pose_at(t_s).translation())
+                               .norm();
+          if (d < closest_m) closest_m = d, closest_t_s = t_s;
+        }
+        EXPECT_GT(closest_m, clearance_m)
+            << s.bodies[a].name << " and " << s.bodies[b].name << " at " << closest_t_s << " s";
+      }
+  }
+}
+
 }  // namespace
 }  // namespace evmocap::sim
