@@ -6,6 +6,7 @@ add_executable(evmocap
   command_render.cpp
   command_track.cpp
   command_pose.cpp
+  pose_quality.cpp
   progress.cpp
   reader_options.cpp
   reporting.cpp)

@@ -17,6 +17,7 @@
 
 #include "commands.hpp"
 #include "output_folder.hpp"
+#include "pose_quality.hpp"
 #include "reporting.hpp"
 
 namespace evmocap::cli {
@@ -43,13 +44,14 @@ void run_pose(const PoseArguments& args) {
   // Observations from elsewhere are noisier than evmocap's own and the calibration may be
   // approximate: the filter's noise and the PnP acceptance follow the options.
   pose::BodyTrackerConfig config;
-  config.filter.observation_sigma = args.pixel_sigma / camera.config().fx_px;
+  config.observation_sigma_px = args.pixel_sigma;
   config.pnp.max_reprojection_px = args.max_reprojection_px;
   pose::BodyTracker tracker(camera, model, config);
 
   StagingFolder staging(args.out, args.force);
   const std::filesystem::path dir = staging.path();
   std::vector<std::unique_ptr<io::TumWriter>> trajectories = open_body_trajectories(dir, model);
+  PoseQualityCsv quality_csv(dir / "pose_quality.csv", model);
   const std::size_t bodies = model.bodies.size();
   std::vector<std::size_t> times(bodies, 0);
   std::vector<std::size_t> poses(bodies, 0);
@@ -70,6 +72,7 @@ void run_pose(const PoseArguments& args) {
       const auto estimate = tracker.update(b, group);
       if (!estimate) continue;
       trajectories[b]->write({t_s, estimate->camera_from_body});
+      quality_csv.write(t_s, *estimate);
       if (last_pose_s[b] >= 0.0 && t_s - last_pose_s[b] > args.gap_s)
         gaps[b].emplace_back(last_pose_s[b], t_s);
       last_pose_s[b] = t_s;
@@ -78,6 +81,7 @@ void run_pose(const PoseArguments& args) {
     begin = end;
   }
   for (auto& writer : trajectories) writer->close();
+  quality_csv.close();
   nlohmann::ordered_json summary;
   summary["observations"] = observations.size();
   nlohmann::ordered_json pose_json = nlohmann::ordered_json::object();

@@ -19,6 +19,7 @@
 
 #include "commands.hpp"
 #include "output_folder.hpp"
+#include "pose_quality.hpp"
 #include "progress.hpp"
 #include "reader_options.hpp"
 #include "reporting.hpp"
@@ -71,6 +72,7 @@ void run_track(const TrackArguments& args) {
   std::vector<std::unique_ptr<io::TumWriter>> trajectories = open_body_trajectories(dir, model);
   io::TextFileWriter observations_csv(dir / "observations.csv");
   observations_csv.write("t_s,body,marker,u_px,v_px,quality\n");
+  PoseQualityCsv quality_csv(dir / "pose_quality.csv", model);
 
   std::vector<std::size_t> pose_counts(model.bodies.size(), 0);
   std::vector<double> last_pose_s(model.bodies.size(), -1.0);
@@ -93,6 +95,7 @@ void run_track(const TrackArguments& args) {
               .count());
       const double t_s = static_cast<double>(estimate->t_us) * 1e-6;
       trajectories[b]->write({t_s, estimate->camera_from_body});
+      quality_csv.write(t_s, *estimate);
       if (last_pose_s[b] >= 0.0 && t_s - last_pose_s[b] > args.gap_s)
         gaps[b].emplace_back(last_pose_s[b], t_s);
       if (first_pose_s[b] < 0.0) first_pose_s[b] = t_s;
@@ -106,6 +109,16 @@ void run_track(const TrackArguments& args) {
   constexpr std::size_t kChunk = 4096;
   for (; batch; batch = reader->next()) {
     const EventSpan all = batch->events;
+    // A file that does not state its sensor size may hold events the camera cannot have seen.
+    const auto outside = std::find_if(all.begin(), all.end(), [&](const Event& e) {
+      return e.x >= sensor.width || e.y >= sensor.height;
+    });
+    if (outside != all.end())
+      throw FormatError("an event at x=" + std::to_string(outside->x) +
+                            ", y=" + std::to_string(outside->y) + " lies outside the " +
+                            std::to_string(sensor.width) + "x" + std::to_string(sensor.height) +
+                            " sensor of " + args.camera,
+                        args.events, reader->bytes_consumed());
     for (std::size_t begin = 0; begin < all.size(); begin += kChunk) {
       const EventSpan chunk = all.subspan(begin, std::min(kChunk, all.size() - begin));
       chunk_start = std::chrono::steady_clock::now();
@@ -119,6 +132,7 @@ void run_track(const TrackArguments& args) {
   progress.finish();
   for (auto& writer : trajectories) writer->close();
   observations_csv.close();
+  quality_csv.close();
 
   nlohmann::ordered_json summary;
   summary["events"] = events;

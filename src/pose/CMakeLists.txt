@@ -10,5 +10,6 @@ target_include_directories(evmocap_pose SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 if(EVMOCAP_BUILD_TESTS)
   evmocap_add_stage_tests(pose
     SOURCES
-      test/test_pnp.cpp)
+      test/test_pnp.cpp
+      test/test_body_tracker.cpp)
 endif()

@@ -308,6 +308,26 @@ TEST(CliTrack, TracksASimulatedFlightIntoTheContractFiles) {
   EXPECT_EQ(observations.substr(0, observations.find('\n')), "t_s,body,marker,u_px,v_px,quality");
   const std::string tum = file_text(out / "ardrone.tum");
   EXPECT_GT(std::count(tum.begin(), tum.end(), '\n'), 400);
+  // One quality row per pose: LEDs used, reprojection error, uncertainty, hypotheses.
+  const std::string quality = file_text(out / "pose_quality.csv");
+  EXPECT_EQ(quality.substr(0, quality.find('\n')),
+            "t_s,body,leds,reprojection_rms_px,sigma_x_m,sigma_y_m,sigma_z_m,sigma_rx_deg,"
+            "sigma_ry_deg,sigma_rz_deg,hypotheses");
+  EXPECT_EQ(std::count(quality.begin(), quality.end(), '\n') - 1,
+            summary["poses"]["ardrone"].get<int>());
+  std::istringstream rows(quality.substr(quality.find('\n') + 1));
+  std::string row;
+  std::getline(rows, row);
+  std::vector<std::string> fields;
+  for (std::size_t begin = 0, comma = 0; comma != std::string::npos; begin = comma + 1) {
+    comma = row.find(',', begin);
+    fields.push_back(row.substr(begin, comma - begin));
+  }
+  ASSERT_EQ(fields.size(), 11u) << row;
+  EXPECT_EQ(fields[1], "ardrone");
+  EXPECT_GE(std::stoi(fields[2]), 3);
+  EXPECT_LT(std::stod(fields[3]), 2.0);
+  EXPECT_GT(std::stod(fields[6]), 0.0);
   std::filesystem::remove_all(sim);
   std::filesystem::remove_all(out);
 }
@@ -345,7 +365,15 @@ TEST(CliTrack, BadInputGivesOneClearError) {
                "--markers", (sim / "same_id.yaml").string(), "--out", (sim / "out").string()});
   EXPECT_EQ(id.exit_code, 1);
   EXPECT_NE(id.err.find("markers[1].id"), std::string::npos) << id.err;
-  for (const CommandResult* r : {&size, &frequency, &id})
+  // Events beyond the camera's sensor, in a file that states no size.
+  std::ofstream(sim / "outside.txt") << "0.000001 5 5 1\n0.000002 500 3 0\n";
+  const CommandResult outside =
+      evmocap({"track", (sim / "outside.txt").string(), "--camera", (sim / "camera.yaml").string(),
+               "--markers", (sim / "markers.yaml").string(), "--out", (sim / "out").string()});
+  EXPECT_EQ(outside.exit_code, 1);
+  EXPECT_NE(outside.err.find("x=500, y=3 lies outside the 128x128 sensor"), std::string::npos)
+      << outside.err;
+  for (const CommandResult* r : {&size, &frequency, &id, &outside})
     EXPECT_EQ(std::count(r->err.begin(), r->err.end(), '\n'), 1) << r->err;
   EXPECT_FALSE(std::filesystem::exists(sim / "out"));
   std::filesystem::remove_all(sim);

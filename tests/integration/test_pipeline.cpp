@@ -163,3 +163,81 @@ TEST(Pipeline, ThesisFlipMeetsTheAccuracyAndReacquisitionTargets) {
 
 }  // namespace
 }  // namespace evmocap
+
+namespace evmocap {
+namespace {
+
+struct BodyTruths final : sim::GroundTruthSink {
+  std::vector<std::map<std::int64_t, RigidTransform>> camera_from_body;  // per body, by us
+  void on_pose(double t_s, std::size_t body, const RigidTransform&,
+               const RigidTransform& pose) override {
+    if (body >= camera_from_body.size()) camera_from_body.resize(body + 1);
+    camera_from_body[body][std::llround(t_s * 1e6)] = pose;
+  }
+  void on_led(double, std::size_t, int, const Eigen::Vector2d&, bool) override {}
+  void on_box(double, std::size_t, const sim::BoxTruth&) override {}
+  [[nodiscard]] const RigidTransform& nearest(std::size_t body, std::int64_t t_us) const {
+    const auto& poses = camera_from_body.at(body);
+    auto after = poses.lower_bound(t_us);
+    if (after == poses.end()) return std::prev(after)->second;
+    if (after == poses.begin()) return after->second;
+    const auto before = std::prev(after);
+    return t_us - before->first < after->first - t_us ? before->second : after->second;
+  }
+};
+
+// Four drones with distinct frequency sets under a VGA ceiling camera (the paper's rig): every
+// drone keeps its own identity (no pose of one lies nearer another drone's truth) and each is
+// within a centimetre and a few degrees.
+TEST(Pipeline, FourDronesAtVgaKeepTheirIdentities) {
+  sim::Scenario scenario = sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/arena-4.yaml");
+  scenario.duration_s = 1.2;
+  sim::Simulator simulator(scenario);
+  const MarkerModel model = simulator.marker_model();
+  ASSERT_EQ(model.bodies.size(), 4u);
+  BodyTruths truth;
+  markers::MarkerTracker tracker(simulator.geometry(), model, {});
+  pose::BodyTracker bodies(simulator.camera(), model);
+  std::vector<pose::PoseEstimate> poses;
+  simulator.run(
+      [&](EventSpan events) {
+        tracker.add(events, [&](std::span<const MarkerObservation> observations) {
+          for (std::size_t b = 0; b < model.bodies.size(); ++b)
+            if (const auto estimate = bodies.update(b, observations)) poses.push_back(*estimate);
+        });
+      },
+      &truth);
+  std::vector<int> counted(4, 0);
+  std::vector<int> swaps(4, 0);
+  std::vector<double> translation_sum_m(4, 0.0);
+  std::vector<double> rotation_sum_deg(4, 0.0);
+  for (const pose::PoseEstimate& estimate : poses) {
+    const std::size_t b = estimate.body;
+    const Eigen::Vector3d p = estimate.camera_from_body.translation();
+    const double own_m = (p - truth.nearest(b, estimate.t_us).translation()).norm();
+    for (std::size_t other = 0; other < model.bodies.size(); ++other)
+      if (other != b && (p - truth.nearest(other, estimate.t_us).translation()).norm() < own_m)
+        ++swaps[b];
+    if (estimate.t_us < 300000) continue;  // a start may race its mirror for a few 100 ms
+    ++counted[b];
+    translation_sum_m[b] += own_m;
+    rotation_sum_deg[b] += rotation_angle_between(estimate.camera_from_body.rotation(),
+                                                  truth.nearest(b, estimate.t_us).rotation()) *
+                           180.0 / 3.14159265358979323846;
+  }
+  for (std::size_t b = 0; b < 4; ++b) {
+    const double translation_cm = 100.0 * translation_sum_m[b] / std::max(counted[b], 1);
+    const double rotation_deg = rotation_sum_deg[b] / std::max(counted[b], 1);
+    std::printf(
+        "%s: %d poses after 0.3 s, translation mean %.2f cm, rotation mean %.2f deg, "
+        "%d identity swaps\n",
+        model.bodies[b].name.c_str(), counted[b], translation_cm, rotation_deg, swaps[b]);
+    EXPECT_EQ(swaps[b], 0) << model.bodies[b].name;
+    EXPECT_GT(counted[b], 800) << model.bodies[b].name;  // 0.9 s at 1 kHz
+    EXPECT_LT(translation_cm, 1.0) << model.bodies[b].name;
+    EXPECT_LT(rotation_deg, 3.0) << model.bodies[b].name;
+  }
+}
+
+}  // namespace
+}  // namespace evmocap

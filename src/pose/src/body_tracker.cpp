@@ -1,22 +1,157 @@
+#include <algorithm>
 #include <cmath>
+#include <evmocap/core/error.hpp>
 #include <evmocap/pose/body_tracker.hpp>
-#include <limits>
 
 namespace evmocap::pose {
+namespace {
+
+constexpr double kDegree = 3.14159265358979323846 / 180.0;
+constexpr double kResidualCapPx = 5.0;  // an LED's residual counts at most this much
+
+PoseFilterConfig with_pixel_sigma(PoseFilterConfig filter, const BodyTrackerConfig& config,
+                                  const CameraModel& camera) {
+  if (!(config.observation_sigma_px > 0.0))
+    throw ConfigError("observation_sigma_px", "must be > 0");
+  filter.observation_sigma = config.observation_sigma_px / camera.config().fx_px;
+  return filter;
+}
+
+}  // namespace
 
 BodyTracker::BodyTracker(CameraModel camera, MarkerModel model, BodyTrackerConfig config)
     : camera_(std::move(camera)),
       model_(std::move(model)),
       config_(config),
       pnp_(camera_, model_, config.pnp),
-      filters_(model_.bodies.size(), PoseFilter(config.filter)),
+      races_(model_.bodies.size()),
       last_accepted_s_(model_.bodies.size(), -std::numeric_limits<double>::infinity()),
-      k_inverse_(camera_.camera_matrix().inverse()) {}
+      k_inverse_(camera_.camera_matrix().inverse()) {
+  config_.filter = with_pixel_sigma(config_.filter, config_, camera_);
+  if (!(config_.mirror_rms_ratio >= 1.0)) throw ConfigError("mirror_rms_ratio", "must be >= 1");
+  if (!(config_.decisive_log_likelihood > 0.0))
+    throw ConfigError("decisive_log_likelihood", "must be > 0");
+  if (config_.race_burn_in < 0) throw ConfigError("race_burn_in", "must be >= 0");
+  if (config_.max_hypotheses < 1) throw ConfigError("max_hypotheses", "must be >= 1");
+}
+
+double BodyTracker::squared_error_px2(const RigidTransform& pose,
+                                      const std::vector<Observation>& seen) const {
+  double sum = 0.0;
+  for (const Observation& o : seen) {
+    const auto pixel = camera_.project(pose * o.filter.point_body);
+    const double d2 = pixel ? (*pixel - o.pixel).squaredNorm() : kResidualCapPx * kResidualCapPx;
+    sum += std::min(d2, kResidualCapPx * kResidualCapPx);
+  }
+  return sum;
+}
+
+void BodyTracker::add_hypothesis(Race& race, const RigidTransform& pose, double t_s) const {
+  Hypothesis h{PoseFilter(config_.filter), 0.0, 0};
+  h.filter.reset(pose, t_s);
+  if (!race.hypotheses.empty()) {  // joins level with the best
+    const Hypothesis& front = race.hypotheses.front();
+    h.negative_log_likelihood = front.negative_log_likelihood;
+  }
+  race.hypotheses.push_back(std::move(h));
+}
+
+bool BodyTracker::restart(std::size_t body, std::span<const MarkerObservation> observations,
+                          double t_s) {
+  Race& race = races_[body];
+  race.hypotheses.clear();
+  pnp_.reset(body);
+  std::vector<PoseEstimate> solutions = pnp_.solutions(body, observations);
+  if (solutions.empty()) {
+    const auto estimate = pnp_.solve(body, observations);  // three LEDs
+    if (!estimate) return false;
+    solutions.push_back(*estimate);
+  }
+  const double best_rms = solutions.front().reprojection_rms_px;
+  for (const PoseEstimate& s : solutions) {
+    if (race.hypotheses.size() == static_cast<std::size_t>(std::min(config_.max_hypotheses, 2)))
+      break;
+    if (!race.hypotheses.empty() && s.reprojection_rms_px > config_.mirror_rms_ratio * best_rms &&
+        s.reprojection_rms_px > best_rms + config_.mirror_margin_px)
+      continue;
+    add_hypothesis(race, s.camera_from_body, t_s);
+  }
+  race.last_challenge_s = t_s;
+  race.incumbent = race.hypotheses.size() == 1;
+  return true;
+}
+
+void BodyTracker::challenge(std::size_t body, std::span<const MarkerObservation> observations,
+                            double t_s) {
+  Race& race = races_[body];
+  if (static_cast<int>(race.hypotheses.size()) >= config_.max_hypotheses ||
+      t_s - race.last_challenge_s < config_.challenge_interval_s)
+    return;
+  const std::vector<PoseEstimate> solutions = pnp_.solutions(body, observations);
+  if (solutions.empty()) return;
+  race.last_challenge_s = t_s;
+  const double best_rms = solutions.front().reprojection_rms_px;
+  for (const PoseEstimate& s : solutions) {
+    if (s.reprojection_rms_px > config_.mirror_rms_ratio * best_rms &&
+        s.reprojection_rms_px > best_rms + config_.mirror_margin_px)
+      continue;
+    const bool known =
+        std::any_of(race.hypotheses.begin(), race.hypotheses.end(), [&](const Hypothesis& h) {
+          return rotation_angle_between(s.camera_from_body.rotation(), h.filter.pose().rotation()) <
+                 2.0 * config_.merge_angle_deg * kDegree;
+        });
+    if (known) continue;
+    add_hypothesis(race, s.camera_from_body, t_s);
+    return;
+  }
+}
+
+void BodyTracker::settle(Race& race) const {
+  std::vector<Hypothesis>& hypotheses = race.hypotheses;
+  // Hypotheses that have met are one; the reported one stays.
+  for (std::size_t i = 1; i < hypotheses.size();) {
+    bool met = false;
+    for (std::size_t j = 0; j < i && !met; ++j)
+      met = rotation_angle_between(hypotheses[i].filter.pose().rotation(),
+                                   hypotheses[j].filter.pose().rotation()) <
+            config_.merge_angle_deg * kDegree;
+    if (met) {
+      hypotheses.erase(hypotheses.begin() + static_cast<std::ptrdiff_t>(i));
+    } else {
+      ++i;
+    }
+  }
+  if (hypotheses.size() < 2) return;
+  const auto best = std::min_element(hypotheses.begin(), hypotheses.end(),
+                                     [](const Hypothesis& a, const Hypothesis& b) {
+                                       return a.negative_log_likelihood < b.negative_log_likelihood;
+                                     });
+  const double best_nll = best->negative_log_likelihood;
+  const auto log_likelihood_ratio = [&](const Hypothesis& h) {
+    return h.negative_log_likelihood - best_nll;
+  };
+  // Overturning a tracked pose takes more evidence than dropping a challenger does; before the
+  // first decision the better one is reported, with a margin against flickering.
+  if (log_likelihood_ratio(hypotheses.front()) >
+      (race.incumbent ? config_.overturn_log_likelihood : config_.switch_log_likelihood)) {
+    std::iter_swap(hypotheses.begin(), best);  // the best is reported from now on
+  }
+  const std::size_t before = hypotheses.size();
+  // The reported one stays; challengers clearly worse than the best go.
+  hypotheses.erase(std::remove_if(hypotheses.begin() + 1, hypotheses.end(),
+                                  [&](const Hypothesis& h) {
+                                    return h.updates > config_.race_burn_in &&
+                                           log_likelihood_ratio(h) >
+                                               config_.decisive_log_likelihood;
+                                  }),
+                   hypotheses.end());
+  if (hypotheses.size() < before) race.incumbent = true;
+}
 
 std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
                                                 std::span<const MarkerObservation> observations) {
   const MarkerBody& model = model_.bodies.at(body);
-  std::vector<FilterObservation> seen;
+  std::vector<Observation> seen;
   std::int64_t t_us = std::numeric_limits<std::int64_t>::min();
   for (const MarkerObservation& o : observations) {
     if (o.body != body) continue;
@@ -26,39 +161,53 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
       if (!undistorted) break;
       const Eigen::Vector3d n =
           k_inverse_ * Eigen::Vector3d(undistorted->x(), undistorted->y(), 1.0);
-      seen.push_back({led.position_m, n.head<2>() / n.z()});
+      seen.push_back({{led.position_m, n.head<2>() / n.z()}, {o.u_px, o.v_px}});
       t_us = std::max(t_us, o.t_us);
       break;
     }
   }
   if (seen.empty()) return std::nullopt;
   const double t_s = static_cast<double>(t_us) * 1e-6;
-  PoseFilter& filter = filters_[body];
+  Race& race = races_[body];
   const bool stale =
-      !filter.initialised() || t_s - last_accepted_s_[body] > config_.restart_after_s;
+      race.hypotheses.empty() || t_s - last_accepted_s_[body] > config_.restart_after_s;
+  int used = 0;
   if (stale) {
-    pnp_.reset(body);
-    const auto estimate = pnp_.solve(body, observations);
-    if (!estimate) return std::nullopt;
-    filter.reset(estimate->camera_from_body, t_s);
-    last_accepted_s_[body] = t_s;
-    return estimate;
+    if (!restart(body, observations, t_s)) return std::nullopt;
+    used = static_cast<int>(seen.size());
+  } else {
+    std::vector<FilterObservation> filter_observations;
+    filter_observations.reserve(seen.size());
+    for (const Observation& o : seen) filter_observations.push_back(o.filter);
+    const double forget = config_.evidence_forgetting;
+    for (std::size_t h = 0; h < race.hypotheses.size(); ++h) {
+      Hypothesis& hypothesis = race.hypotheses[h];
+      const int accepted = hypothesis.filter.update(t_s, filter_observations);
+      if (h == 0) used = accepted;
+      const double error = hypothesis.filter.last_negative_log_likelihood();
+      if (++hypothesis.updates <= config_.race_burn_in && h > 0) {
+        // A newcomer's filter is still settling: it keeps level with the reported one.
+        hypothesis.negative_log_likelihood = race.hypotheses.front().negative_log_likelihood;
+        continue;
+      }
+      hypothesis.negative_log_likelihood = forget * hypothesis.negative_log_likelihood + error;
+    }
+    settle(race);
+    if (used > 0) last_accepted_s_[body] = t_s;
+    if (used < config_.min_markers) return std::nullopt;
+    challenge(body, observations, t_s);
   }
-  const int used = filter.update(t_s, seen);
-  if (used > 0) last_accepted_s_[body] = t_s;
-  if (used < config_.min_markers) return std::nullopt;
-  double sum = 0.0;
-  int projected = 0;
-  for (const FilterObservation& o : seen) {
-    const Eigen::Vector3d q = filter.pose() * o.point_body;
-    const auto pixel = camera_.project(q);
-    const auto observed = camera_.project(Eigen::Vector3d(o.normalized.x(), o.normalized.y(), 1.0));
-    if (!pixel || !observed) continue;
-    sum += (*pixel - *observed).squaredNorm();
-    ++projected;
-  }
-  return PoseEstimate{t_us, body, filter.pose(), used,
-                      projected > 0 ? std::sqrt(sum / projected) : 0.0};
+  last_accepted_s_[body] = t_s;
+  const Hypothesis& best = race.hypotheses.front();
+  const double rms =
+      std::sqrt(squared_error_px2(best.filter.pose(), seen) / static_cast<double>(seen.size()));
+  PoseEstimate estimate{t_us, body, best.filter.pose(), used, rms};
+  // The filter's perturbation exp([rho, phi]) * T moves the position by rho + phi x t.
+  Eigen::Matrix<double, 6, 6> to_position = Eigen::Matrix<double, 6, 6>::Identity();
+  to_position.topRightCorner<3, 3>() = -skew(best.filter.pose().translation());
+  estimate.covariance = to_position * best.filter.pose_covariance() * to_position.transpose();
+  estimate.hypotheses = static_cast<int>(race.hypotheses.size());
+  return estimate;
 }
 
 }  // namespace evmocap::pose

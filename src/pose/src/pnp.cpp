@@ -99,15 +99,19 @@ PnpSolver::PnpSolver(CameraModel camera, MarkerModel model, PnpConfig config)
   previous_.resize(model_.bodies.size());
 }
 
-std::optional<PoseEstimate> PnpSolver::solve(std::size_t body,
-                                             std::span<const MarkerObservation> observations) {
-  const MarkerBody& model = model_.bodies.at(body);
+struct PnpSolver::Correspondences {
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;       // undistorted, normalized
   std::vector<Eigen::Vector2d> pixels;  // as observed
   std::vector<Eigen::Vector3d> points;
   std::vector<Eigen::Vector2d> normalized;
-  std::int64_t t_us = 0;
+  std::int64_t t_us{0};
+};
+
+PnpSolver::Correspondences PnpSolver::gather(
+    std::size_t body, std::span<const MarkerObservation> observations) const {
+  const MarkerBody& model = model_.bodies.at(body);
+  Correspondences c;
   const Eigen::Matrix3d k_inverse = camera_.camera_matrix().inverse();
   for (const MarkerObservation& o : observations) {
     if (o.body != body) continue;
@@ -118,94 +122,114 @@ std::optional<PoseEstimate> PnpSolver::solve(std::size_t body,
     const auto undistorted = camera_.undistort_pixel({o.u_px, o.v_px});
     if (!undistorted) continue;
     const Eigen::Vector3d n = k_inverse * Eigen::Vector3d(undistorted->x(), undistorted->y(), 1.0);
-    object.emplace_back(led->position_m.x(), led->position_m.y(), led->position_m.z());
-    image.emplace_back(n.x() / n.z(), n.y() / n.z());
-    pixels.emplace_back(o.u_px, o.v_px);
-    points.push_back(led->position_m);
-    normalized.emplace_back(n.x() / n.z(), n.y() / n.z());
-    t_us = std::max(t_us, o.t_us);
+    c.object.emplace_back(led->position_m.x(), led->position_m.y(), led->position_m.z());
+    c.image.emplace_back(n.x() / n.z(), n.y() / n.z());
+    c.pixels.emplace_back(o.u_px, o.v_px);
+    c.points.push_back(led->position_m);
+    c.normalized.emplace_back(n.x() / n.z(), n.y() / n.z());
+    c.t_us = std::max(c.t_us, o.t_us);
   }
-  const std::size_t n = object.size();
-  if (n < 3) return std::nullopt;
+  return c;
+}
+
+double PnpSolver::rms_px(const RigidTransform& pose, const Correspondences& c) const {
+  double sum = 0.0;
+  for (std::size_t i = 0; i < c.points.size(); ++i) {
+    const auto projected = camera_.project(pose * c.points[i]);
+    if (!projected) return std::numeric_limits<double>::infinity();
+    sum += (*projected - c.pixels[i]).squaredNorm();
+  }
+  return std::sqrt(sum / static_cast<double>(c.points.size()));
+}
+
+std::vector<PoseEstimate> PnpSolver::global_solutions(std::size_t body, const Correspondences& c,
+                                                      const std::optional<RigidTransform>& seed) {
+  const std::size_t n = c.points.size();
   const cv::Mat identity = cv::Mat::eye(3, 3, CV_64F);
   const cv::Mat no_distortion;
-  std::optional<RigidTransform>& previous = previous_[body];
-
-  const auto rms_px = [&](const RigidTransform& candidate) {
-    double sum = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const auto projected = camera_.project(candidate * points[i]);
-      if (!projected) return std::numeric_limits<double>::infinity();
-      sum += (*projected - pixels[i]).squaredNorm();
-    }
-    return std::sqrt(sum / static_cast<double>(n));
-  };
-  // Tracking: start from the previous pose. A good fit there needs no global solve.
-  if (previous) {
-    const RigidTransform tracked = refine(*previous, points, normalized, 10);
-    const double rms = rms_px(tracked);
-    if (rms <= config_.max_reprojection_px &&
-        (n >= 4 || rotation_angle_between(tracked.rotation(), previous->rotation()) <=
-                       config_.max_rotation_step_deg * 3.14159265358979323846 / 180.0)) {
-      previous = tracked;
-      return PoseEstimate{t_us, body, tracked, static_cast<int>(n), rms};
-    }
-  }
-  std::vector<RigidTransform> solutions;
+  std::vector<RigidTransform> candidates;
   try {
     if (n >= 4) {
       std::vector<cv::Mat> rvecs;
       std::vector<cv::Mat> tvecs;
-      cv::solvePnPGeneric(object, image, identity, no_distortion, rvecs, tvecs, false,
+      cv::solvePnPGeneric(c.object, c.image, identity, no_distortion, rvecs, tvecs, false,
                           coplanar_[body] ? cv::SOLVEPNP_IPPE : cv::SOLVEPNP_SQPNP);
       for (std::size_t i = 0; i < rvecs.size(); ++i)
-        solutions.push_back(from_opencv(rvecs[i], tvecs[i]));
-    } else if (previous) {
+        candidates.push_back(from_opencv(rvecs[i], tvecs[i]));
+    } else if (seed) {
       cv::Mat rvec;
       cv::Mat tvec;
-      to_opencv(*previous, rvec, tvec);
-      if (cv::solvePnP(object, image, identity, no_distortion, rvec, tvec, true,
+      to_opencv(*seed, rvec, tvec);
+      if (cv::solvePnP(c.object, c.image, identity, no_distortion, rvec, tvec, true,
                        cv::SOLVEPNP_ITERATIVE))
-        solutions.push_back(from_opencv(rvec, tvec));
+        candidates.push_back(from_opencv(rvec, tvec));
     }
   } catch (const cv::Exception&) {
-    return std::nullopt;  // degenerate geometry
+    return {};  // degenerate geometry
   }
   // Refine each, score by reprojection error in pixels (through the lens model).
-  struct Scored {
-    RigidTransform pose;
-    double rms_px;
-  };
-  std::vector<Scored> scored;
-  for (const RigidTransform& solution : solutions) {
-    const RigidTransform refined = refine(solution, points, normalized, 10);
-    const double rms = rms_px(refined);
-    if (std::isfinite(rms) && refined.translation().z() > 0.0) scored.push_back({refined, rms});
+  std::vector<PoseEstimate> scored;
+  for (const RigidTransform& candidate : candidates) {
+    const RigidTransform refined = refine(candidate, c.points, c.normalized, 10);
+    const double rms = rms_px(refined, c);
+    if (std::isfinite(rms) && refined.translation().z() > 0.0 && rms <= config_.max_reprojection_px)
+      scored.push_back({c.t_us, body, refined, static_cast<int>(n), rms});
   }
+  std::sort(scored.begin(), scored.end(), [](const PoseEstimate& a, const PoseEstimate& b) {
+    return a.reprojection_rms_px < b.reprojection_rms_px;
+  });
+  return scored;
+}
+
+std::vector<PoseEstimate> PnpSolver::solutions(std::size_t body,
+                                               std::span<const MarkerObservation> observations) {
+  const Correspondences c = gather(body, observations);
+  if (c.points.size() < 4) return {};
+  return global_solutions(body, c, std::nullopt);
+}
+
+std::optional<PoseEstimate> PnpSolver::solve(std::size_t body,
+                                             std::span<const MarkerObservation> observations) {
+  const Correspondences c = gather(body, observations);
+  const std::size_t n = c.points.size();
+  if (n < 3) return std::nullopt;
+  std::optional<RigidTransform>& previous = previous_[body];
+  constexpr double kDegree = 3.14159265358979323846 / 180.0;
+  // Tracking: start from the previous pose. A good fit there needs no global solve.
+  if (previous) {
+    const RigidTransform tracked = refine(*previous, c.points, c.normalized, 10);
+    const double rms = rms_px(tracked, c);
+    if (rms <= config_.max_reprojection_px &&
+        (n >= 4 || rotation_angle_between(tracked.rotation(), previous->rotation()) <=
+                       config_.max_rotation_step_deg * kDegree)) {
+      previous = tracked;
+      return PoseEstimate{c.t_us, body, tracked, static_cast<int>(n), rms};
+    }
+  }
+  const std::vector<PoseEstimate> scored = global_solutions(body, c, previous);
   if (scored.empty()) return std::nullopt;
   // The best fit; between fits that are both good (IPPE's two-fold ambiguity), the one
   // closest to the previous pose.
-  std::sort(scored.begin(), scored.end(),
-            [](const Scored& a, const Scored& b) { return a.rms_px < b.rms_px; });
-  const Scored* chosen = &scored.front();
+  const PoseEstimate* chosen = &scored.front();
   if (previous && scored.size() > 1) {
-    double best_angle = rotation_angle_between(chosen->pose.rotation(), previous->rotation());
-    for (const Scored& s : scored) {
-      if (s.rms_px > std::max(2.0 * scored.front().rms_px, 0.5)) continue;
-      const double angle = rotation_angle_between(s.pose.rotation(), previous->rotation());
+    double best_angle =
+        rotation_angle_between(chosen->camera_from_body.rotation(), previous->rotation());
+    for (const PoseEstimate& s : scored) {
+      if (s.reprojection_rms_px > std::max(2.0 * scored.front().reprojection_rms_px, 0.5)) continue;
+      const double angle =
+          rotation_angle_between(s.camera_from_body.rotation(), previous->rotation());
       if (angle < best_angle) {
         best_angle = angle;
         chosen = &s;
       }
     }
   }
-  if (chosen->rms_px > config_.max_reprojection_px) return std::nullopt;
   if (n == 3 && previous &&
-      rotation_angle_between(chosen->pose.rotation(), previous->rotation()) >
-          config_.max_rotation_step_deg * 3.14159265358979323846 / 180.0)
+      rotation_angle_between(chosen->camera_from_body.rotation(), previous->rotation()) >
+          config_.max_rotation_step_deg * kDegree)
     return std::nullopt;
-  previous = chosen->pose;
-  return PoseEstimate{t_us, body, chosen->pose, static_cast<int>(n), chosen->rms_px};
+  previous = chosen->camera_from_body;
+  return *chosen;
 }
 
 }  // namespace evmocap::pose

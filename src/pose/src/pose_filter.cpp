@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <evmocap/pose/pose_filter.hpp>
 
@@ -39,6 +40,7 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
   predict(t_s);
   const double r = config_.observation_sigma * config_.observation_sigma;
   int used = 0;
+  last_nll_ = 0.0;
   // Sequential updates, one LED at a time (2x2 innovations), each gated on its own.
   for (const FilterObservation& o : observations) {
     const Eigen::Vector3d q = pose_ * o.point_body;
@@ -54,9 +56,15 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
     h.leftCols<6>() = projection * motion;
     const Eigen::Matrix2d s = h * covariance_ * h.transpose() + r * Eigen::Matrix2d::Identity();
     const Eigen::Matrix2d s_inverse = s.inverse();
-    if (innovation.dot(s_inverse * innovation) > config_.gate_chi2) continue;
+    const double mahalanobis2 = innovation.dot(s_inverse * innovation);
+    last_nll_ += 0.5 * (std::min(mahalanobis2, config_.gate_chi2) + std::log(s.determinant()));
+    if (mahalanobis2 > config_.gate_chi2) continue;
     const Eigen::Matrix<double, 12, 2> gain = covariance_ * h.transpose() * s_inverse;
-    const Eigen::Matrix<double, 12, 1> correction = gain * innovation;
+    Eigen::Matrix<double, 12, 1> correction = gain * innovation;
+    // A linearised update can leap across to the mirror pose of a small, far layout, whose
+    // rotation is weakly observed: one LED may turn the pose only so far.
+    const double turn_rad = correction.segment<3>(3).norm();
+    if (turn_rad > config_.max_correction_rad) correction *= config_.max_correction_rad / turn_rad;
     pose_ = RigidTransform::exp(correction.head<6>()) * pose_;
     velocity_ += correction.tail<6>();
     covariance_ = (Eigen::Matrix<double, 12, 12>::Identity() - gain * h) * covariance_;

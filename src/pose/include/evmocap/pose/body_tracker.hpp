@@ -4,11 +4,24 @@
 /// @brief Poses of every body of a marker model from marker observations: PnP to start (and to
 /// restart after a loss), then the SE(3) constant-velocity filter fed with the LEDs directly,
 /// so that a pose survives with three LEDs, or fewer for a few milliseconds.
+///
+/// A coplanar layout seen from afar fits two poses almost equally well in one image (IPPE's
+/// pose and its mirror about the line of sight). Choosing one from the first image alone picks
+/// the mirror about half the time, and continuity then keeps it. So a start with two fitting
+/// solutions tracks both, each in its own filter, adds up the negative log-likelihood of the
+/// LEDs under each filter's prediction (innovation against its covariance, so that neither a
+/// lagging filter nor a newly started, uncertain one is favoured; with a forgetting factor, so
+/// the evidence is that of the last few tens of updates), and
+/// keeps the better one once the log-likelihood ratio is decisive or the two have met. While
+/// tracking, the LEDs are solved afresh now and then; a fitting solution far from every
+/// tracked pose (after a start from misread LEDs, or a branch taken wrongly) joins the race,
+/// and the tracked pose is reported until a challenger has decisively won.
 
 #include <evmocap/core/camera_model.hpp>
 #include <evmocap/core/marker_model.hpp>
 #include <evmocap/pose/pnp.hpp>
 #include <evmocap/pose/pose_filter.hpp>
+#include <limits>
 #include <optional>
 #include <span>
 #include <vector>
@@ -17,13 +30,27 @@ namespace evmocap::pose {
 
 struct BodyTrackerConfig {
   PnpConfig pnp{};
-  PoseFilterConfig filter{};
-  double restart_after_s{0.02};  ///< without an accepted LED for this long, restart from PnP
-  int min_markers{2};            ///< LEDs the filter needs in an update to report a pose
+  PoseFilterConfig filter{};         ///< its observation_sigma is set from observation_sigma_px
+  double observation_sigma_px{0.5};  ///< noise of an LED's image position
+  double restart_after_s{0.02};      ///< without an accepted LED for this long, restart from PnP
+  int min_markers{2};                ///< LEDs the filter needs in an update to report a pose
+  /// A second PnP solution within this factor of the best one's RMS error (or within
+  /// mirror_margin_px of it) is tracked beside it.
+  double mirror_rms_ratio{3.0};
+  double mirror_margin_px{0.5};
+  double decisive_log_likelihood{12.0};  ///< a challenger this much less likely is dropped
+  double overturn_log_likelihood{48.0};  ///< a challenger this much more likely is reported
+  double switch_log_likelihood{4.0};     ///< before a decision, the margin to switch the reported
+  double merge_angle_deg{2.0};           ///< hypotheses closer than this are one
+  double challenge_interval_s{0.02};     ///< how often a tracked pose is re-solved from scratch
+  int race_burn_in{5};  ///< updates before a new hypothesis' errors count (its filter settles)
+  double evidence_forgetting{0.999};  ///< per update: the race's memory is ~1 / (1 - this)
+  int max_hypotheses{3};
 };
 
 class BodyTracker {
  public:
+  /// @throws ConfigError on a bad setting or a body with fewer than three markers.
   BodyTracker(CameraModel camera, MarkerModel model, BodyTrackerConfig config = {});
 
   /// @brief Updates `body` with the observations of one time (other bodies' are ignored).
@@ -32,11 +59,32 @@ class BodyTracker {
                                      std::span<const MarkerObservation> observations);
 
  private:
+  struct Hypothesis {
+    PoseFilter filter;
+    double negative_log_likelihood{0.0};  // of its updates' LEDs, forgetting older updates
+    int updates{0};                       // since it joined
+  };
+  struct Race {  // per body: the hypotheses, the reported one first
+    std::vector<Hypothesis> hypotheses;
+    bool incumbent{false};  // false after a start: the best fit so far is reported
+    double last_challenge_s{-std::numeric_limits<double>::infinity()};
+  };
+  struct Observation {
+    FilterObservation filter;
+    Eigen::Vector2d pixel;
+  };
+
+  bool restart(std::size_t body, std::span<const MarkerObservation> observations, double t_s);
+  void challenge(std::size_t body, std::span<const MarkerObservation> observations, double t_s);
+  void add_hypothesis(Race& race, const RigidTransform& pose, double t_s) const;
+  double squared_error_px2(const RigidTransform& pose, const std::vector<Observation>& seen) const;
+  void settle(Race& race) const;
+
   CameraModel camera_;
   MarkerModel model_;
   BodyTrackerConfig config_;
   PnpSolver pnp_;
-  std::vector<PoseFilter> filters_;
+  std::vector<Race> races_;
   std::vector<double> last_accepted_s_;
   Eigen::Matrix3d k_inverse_;
 };

@@ -23,6 +23,10 @@ struct PoseEstimate {
   RigidTransform camera_from_body{};
   int markers_used{0};
   double reprojection_rms_px{0.0};
+  /// 6x6 covariance of [the body's position in the camera frame (m), its rotation about the
+  /// camera's axes (rad)]; zero when unknown (a PnP solution alone).
+  Eigen::Matrix<double, 6, 6> covariance{Eigen::Matrix<double, 6, 6>::Zero()};
+  int hypotheses{1};  ///< poses still explaining the LEDs (two while a mirror is undecided)
 };
 
 struct PnpConfig {
@@ -42,11 +46,24 @@ class PnpSolver {
   std::optional<PoseEstimate> solve(std::size_t body,
                                     std::span<const MarkerObservation> observations);
 
+  /// @brief Every pose that fits the observations within the acceptance (a coplanar layout
+  /// seen from afar has two: a pose and its mirror about the line of sight), best fit first,
+  /// without tracking from the previous pose.
+  std::vector<PoseEstimate> solutions(std::size_t body,
+                                      std::span<const MarkerObservation> observations);
+
   /// @brief Forgets a body's previous pose (e.g. after a long gap).
   void reset(std::size_t body) { previous_.at(body).reset(); }
   [[nodiscard]] const MarkerModel& model() const { return model_; }
 
  private:
+  struct Correspondences;
+  [[nodiscard]] Correspondences gather(std::size_t body,
+                                       std::span<const MarkerObservation> observations) const;
+  [[nodiscard]] double rms_px(const RigidTransform& pose, const Correspondences& c) const;
+  std::vector<PoseEstimate> global_solutions(std::size_t body, const Correspondences& c,
+                                             const std::optional<RigidTransform>& seed);
+
   CameraModel camera_;
   MarkerModel model_;
   PnpConfig config_;

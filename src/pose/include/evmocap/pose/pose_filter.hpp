@@ -19,7 +19,8 @@ struct PoseFilterConfig {
   double observation_sigma{0.004};         ///< LED position noise, normalized units (px / f)
   double angular_acceleration_rad_s2{50};  ///< process noise (a flip peaks near 120 rad/s^2)
   double linear_acceleration_m_s2{10};
-  double gate_chi2{16.0};  ///< per-LED gate on the 2-dof Mahalanobis distance
+  double gate_chi2{16.0};           ///< per-LED gate on the 2-dof Mahalanobis distance
+  double max_correction_rad{0.05};  ///< the most one LED's update may turn the pose
 };
 
 /// @brief One LED seen at the filter's time: its body-frame position and its undistorted,
@@ -42,6 +43,10 @@ class PoseFilter {
   int update(double t_s, const std::vector<FilterObservation>& observations);
 
   [[nodiscard]] const RigidTransform& pose() const { return pose_; }
+  /// @return the negative log-likelihood of the last update's observations under the
+  /// filter's prediction (each LED's innovation against its covariance; a gated LED counts at
+  /// the gate): the evidence that compares filters tracking rival hypotheses.
+  [[nodiscard]] double last_negative_log_likelihood() const { return last_nll_; }
   [[nodiscard]] double time_s() const { return t_s_; }
   /// @return the 6x6 covariance of the pose ([translation, rotation] perturbation).
   [[nodiscard]] Eigen::Matrix<double, 6, 6> pose_covariance() const {
@@ -54,6 +59,7 @@ class PoseFilter {
   PoseFilterConfig config_;
   bool initialised_{false};
   double t_s_{0.0};
+  double last_nll_{0.0};
   RigidTransform pose_;
   Eigen::Matrix<double, 6, 1> velocity_{Eigen::Matrix<double, 6, 1>::Zero()};
   Eigen::Matrix<double, 12, 12> covariance_{Eigen::Matrix<double, 12, 12>::Identity()};

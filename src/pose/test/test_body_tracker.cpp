@@ -1,0 +1,162 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <evmocap/core/error.hpp>
+#include <evmocap/pose/body_tracker.hpp>
+#include <random>
+
+namespace evmocap::pose {
+namespace {
+
+constexpr double kDegree = 3.14159265358979323846 / 180.0;
+
+CameraModel vga() {
+  CameraModel::Config c;
+  c.width_px = 640;
+  c.height_px = 480;
+  c.fx_px = 533.3;
+  c.fy_px = 533.3;
+  c.cx_px = 319.5;
+  c.cy_px = 239.5;
+  c.distortion = DistortionModel::kPlumbBob;
+  c.coefficients = {-0.05, 0.01, 0.0, 0.0, 0.0};
+  return CameraModel(c);
+}
+
+/// A Tello-sized drone: four LEDs on a 7 cm square, seen from a ceiling camera 2 m above it,
+/// where a pose and its mirror about the line of sight fit one image almost equally well.
+MarkerModel small_square() {
+  MarkerModel model;
+  model.bodies.push_back({"tello",
+                          {{0, 700.0, {0.035, 0.035, 0.016}},
+                           {1, 800.0, {-0.035, 0.035, 0.016}},
+                           {2, 900.0, {-0.035, -0.035, 0.016}},
+                           {3, 1000.0, {0.035, -0.035, 0.016}}}});
+  return model;
+}
+
+/// The camera looks down; the body flies level at 2 m depth, off the optical axis, tilting
+/// slowly (as a drone accelerating along its path).
+RigidTransform flight(double t_s, double x0_m, double y0_m, double phase) {
+  const double tilt = 8.0 * kDegree * std::sin(2.0 * t_s + phase);
+  const Eigen::Quaterniond level(
+      Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitX()));
+  const Eigen::Quaterniond q =
+      level * Eigen::AngleAxisd(tilt, Eigen::Vector3d(std::cos(phase), std::sin(phase), 0.0));
+  return RigidTransform(q, Eigen::Vector3d(x0_m + 0.2 * t_s, y0_m, 2.0));
+}
+
+struct TrackedRun {
+  double late_mean_rotation_error_deg;
+  std::size_t poses;
+};
+
+TrackedRun track(const BodyTrackerConfig& config, double x0_m, double y0_m, double phase,
+                 std::uint64_t seed) {
+  const CameraModel camera = vga();
+  const MarkerModel model = small_square();
+  BodyTracker tracker(camera, model, config);
+  std::mt19937_64 random(seed);
+  std::normal_distribution<double> noise(0.0, 0.15);
+  double late_error = 0.0;
+  std::size_t late = 0;
+  std::size_t poses = 0;
+  for (int k = 0; k < 600; ++k) {  // 0.6 s at 1 kHz
+    const double t_s = 0.001 * k;
+    const RigidTransform truth = flight(t_s, x0_m, y0_m, phase);
+    std::vector<MarkerObservation> observations;
+    for (const MarkerLed& led : model.bodies[0].leds) {
+      const auto pixel = camera.project(truth * led.position_m);
+      EXPECT_TRUE(pixel);
+      observations.push_back({static_cast<std::int64_t>(std::llround(t_s * 1e6)), 0, led.id,
+                              pixel->x() + noise(random), pixel->y() + noise(random), 1.0});
+    }
+    const auto estimate = tracker.update(0, observations);
+    if (!estimate) continue;
+    ++poses;
+    EXPECT_GE(estimate->hypotheses, 1);
+    if (k >= 300) {
+      late_error +=
+          rotation_angle_between(estimate->camera_from_body.rotation(), truth.rotation()) / kDegree;
+      ++late;
+    }
+  }
+  return {late > 0 ? late_error / static_cast<double>(late) : 180.0, poses};
+}
+
+TEST(BodyTracker, AFarSmallSquareEndsOnItsTruePoseNotItsMirror) {
+  // Ten starts around the field of view, 0.4-0.5 m off the optical axis at 2 m (lines of sight
+  // 11-14 degrees off it, so the mirror lies some 20-30 degrees away), with 0.15 px of noise;
+  // each one's two PnP solutions race, and the true pose must win on every one of them. (Nearer the
+  // axis the mirror is close to the true pose, and a level drone's tilt is only seen through
+  // foreshortening: at 2 m a 7 cm square tilted by 10 degrees changes its image by 0.14 px.)
+  int mirrors_without_race = 0;
+  std::vector<double> errors_deg;
+  BodyTrackerConfig no_race;
+  no_race.max_hypotheses = 1;
+  for (int i = 0; i < 10; ++i) {
+    const double radius_m = 0.4 + 0.05 * (i % 3);
+    const double x0 = radius_m * std::cos(0.63 * i) - 0.06;  // the body moves 12 cm along x
+    const double y0 = radius_m * std::sin(0.63 * i);
+    const double phase = 0.7 * i;
+    const TrackedRun raced = track({}, x0, y0, phase, 100 + static_cast<std::uint64_t>(i));
+    EXPECT_EQ(raced.poses, 600u) << "start " << i;
+    EXPECT_LT(raced.late_mean_rotation_error_deg, 8.0) << "start " << i << " ended on the mirror";
+    errors_deg.push_back(raced.late_mean_rotation_error_deg);
+    if (track(no_race, x0, y0, phase, 100 + static_cast<std::uint64_t>(i))
+            .late_mean_rotation_error_deg > 10.0)
+      ++mirrors_without_race;
+  }
+  std::nth_element(errors_deg.begin(), errors_deg.begin() + 5, errors_deg.end());
+  EXPECT_LT(errors_deg[5], 2.0);
+  // The test has teeth: choosing from the first image alone ends on the mirror for some starts.
+  EXPECT_GE(mirrors_without_race, 1);
+}
+
+TEST(BodyTracker, ReportsQualityAndCovariance) {
+  const CameraModel camera = vga();
+  const MarkerModel model = small_square();
+  BodyTracker tracker(camera, model);
+  std::optional<PoseEstimate> last;
+  for (int k = 0; k < 200; ++k) {
+    const double t_s = 0.001 * k;
+    std::vector<MarkerObservation> observations;
+    const RigidTransform truth = flight(t_s, 0.3, 0.2, 0.4);
+    for (const MarkerLed& led : model.bodies[0].leds) {
+      const auto pixel = camera.project(truth * led.position_m);
+      observations.push_back({k * 1000, 0, led.id, pixel->x(), pixel->y(), 1.0});
+    }
+    last = tracker.update(0, observations);
+    ASSERT_TRUE(last);
+  }
+  EXPECT_EQ(last->markers_used, 4);
+  EXPECT_LT(last->reprojection_rms_px, 0.2);
+  // The covariance is symmetric positive definite and shrinks as LEDs keep arriving.
+  const Eigen::Matrix<double, 6, 6> c = last->covariance;
+  EXPECT_LT((c - c.transpose()).norm(), 1e-12);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eigen(c);
+  EXPECT_GT(eigen.eigenvalues().minCoeff(), 0.0);
+  // Depth is what a small, far layout shows least: its sigma exceeds the lateral ones, and
+  // all are millimetres.
+  const Eigen::Vector3d sigma_m = c.diagonal().head<3>().cwiseSqrt();
+  EXPECT_GT(sigma_m.z(), 2.0 * std::max(sigma_m.x(), sigma_m.y())) << sigma_m.transpose();
+  EXPECT_LT(sigma_m.maxCoeff(), 0.02) << sigma_m.transpose();
+  EXPECT_LT(sigma_m.x(), 0.005) << sigma_m.transpose();
+}
+
+TEST(BodyTracker, RefusesBadSettings) {
+  BodyTrackerConfig bad;
+  bad.observation_sigma_px = 0.0;
+  EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
+  bad = {};
+  bad.max_hypotheses = 0;
+  EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
+  MarkerModel two_leds = small_square();
+  two_leds.bodies[0].leds.resize(2);
+  EXPECT_THROW(BodyTracker(vga(), two_leds), ConfigError);
+}
+
+}  // namespace
+}  // namespace evmocap::pose
