@@ -161,6 +161,24 @@ TEST(Pipeline, ThesisFlipMeetsTheAccuracyAndReacquisitionTargets) {
   for (const double ms : score.reacquisition_ms) EXPECT_LE(ms, 5.0);
 }
 
+// Rigs unlike the thesis' (the bar for unseen streams: <= 1 cm, <= 3 degrees at
+// 346x260 and 640x480): five LEDs not in one plane, kilohertz frequencies far above or below
+// the thesis' set, a lens with distortion, a figure-8 at 1.3 m.
+TEST(Pipeline, DavisRigWithFiveNonCoplanarKilohertzLeds) {
+  const Score score = run_pipeline("davis-rig", 1.5, true);
+  EXPECT_GT(score.poses, 1400);
+  EXPECT_LT(score.translation_sum_m / score.poses, 0.01);
+  EXPECT_LT(score.rotation_sum_deg / score.poses, 3.0);
+}
+
+TEST(Pipeline, VgaRigAtOnePointThreeMetresWithSlowLeds) {
+  // Also the VGA bar: translation <= 1 cm at 1-1.5 m.
+  const Score score = run_pipeline("vga-rig", 1.0, true);
+  EXPECT_GT(score.poses, 900);
+  EXPECT_LT(score.translation_sum_m / score.poses, 0.01);
+  EXPECT_LT(score.rotation_sum_deg / score.poses, 3.0);
+}
+
 }  // namespace
 }  // namespace evmocap
 
