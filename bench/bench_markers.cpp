@@ -1,5 +1,6 @@
-// The LED pipeline, events to poses, on one core: the simulated thesis-flip stream (DVS128,
-// background noise on) fed in 4096-event chunks, as a sensor delivers them.
+// The LED pipeline, events to poses, on one core, fed in 4096-event chunks as a sensor delivers
+// them: the simulated thesis-flip stream (DVS128, background noise on) and arena-4 (VGA, four
+// drones with 16 LED frequencies, propellers and noise).
 
 #include <benchmark/benchmark.h>
 
@@ -22,28 +23,26 @@ struct Stream {
   std::optional<evmocap::CameraModel> camera;
 };
 
-const Stream& thesis_flip() {
-  static const Stream stream = [] {
-    Stream s;
-    evmocap::sim::Scenario scenario =
-        evmocap::sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/thesis-flip.yaml");
-    scenario.duration_s = 3.0;  // hover and two flips
-    evmocap::sim::Simulator simulator(scenario);
-    simulator.run(
-        [&](evmocap::EventSpan batch) {
-          s.events.insert(s.events.end(), batch.begin(), batch.end());
-        },
-        nullptr);
-    s.geometry = simulator.geometry();
-    s.model = simulator.marker_model();
-    s.camera = simulator.camera();
-    return s;
-  }();
-  return stream;
+Stream simulate(const std::string& scenario_name, double duration_s) {
+  Stream s;
+  evmocap::sim::Scenario scenario = evmocap::sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) +
+                                                                "/" + scenario_name + ".yaml");
+  scenario.duration_s = duration_s;
+  evmocap::sim::Simulator simulator(scenario);
+  simulator.run(
+      [&](evmocap::EventSpan batch) {
+        s.events.insert(s.events.end(), batch.begin(), batch.end());
+      },
+      nullptr);
+  s.geometry = simulator.geometry();
+  s.model = simulator.marker_model();
+  s.camera = simulator.camera();
+  return s;
 }
 
-void BM_Markers_EventsToPoses_ThesisFlip(benchmark::State& state) {
-  const Stream& stream = thesis_flip();
+// Events to poses for every body, in 4096-event chunks; latency from a chunk's hand-over to
+// each pose it yields.
+void events_to_poses(benchmark::State& state, const Stream& stream) {
   constexpr std::size_t kChunk = 4096;
   std::vector<double> latencies_us;
   std::size_t poses = 0;
@@ -57,7 +56,8 @@ void BM_Markers_EventsToPoses_ThesisFlip(benchmark::State& state) {
                                      std::min(kChunk, stream.events.size() - begin));
       const auto start = std::chrono::steady_clock::now();
       tracker.add(chunk, [&](std::span<const evmocap::MarkerObservation> observations) {
-        if (bodies.update(0, observations)) {
+        for (std::size_t b = 0; b < stream.model.bodies.size(); ++b) {
+          if (!bodies.update(b, observations)) continue;
           ++poses;
           latencies_us.push_back(
               std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
@@ -78,7 +78,18 @@ void BM_Markers_EventsToPoses_ThesisFlip(benchmark::State& state) {
   }
 }
 
+void BM_Markers_EventsToPoses_ThesisFlip(benchmark::State& state) {
+  static const Stream stream = simulate("thesis-flip", 3.0);  // hover and two flips
+  events_to_poses(state, stream);
+}
+
+void BM_Markers_EventsToPoses_Arena4Vga(benchmark::State& state) {
+  static const Stream stream = simulate("arena-4", 1.0);  // four drones, 16 LEDs, VGA
+  events_to_poses(state, stream);
+}
+
 }  // namespace
 
 BENCHMARK(BM_Markers_EventsToPoses_ThesisFlip)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Markers_EventsToPoses_Arena4Vga)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();

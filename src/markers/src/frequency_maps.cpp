@@ -27,7 +27,8 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
     // A Gaussian of sigma_hz in frequency is one of period * sigma_hz / f in period.
     period_sigma_us_.push_back(period * config_.sigma_hz / f);
   }
-  maps_.assign(pixel_count_ * frequencies_hz_.size(), 0.0f);
+  slot_of_pixel_.assign(pixel_count_, 0);
+  slot_weights_.assign(1024 * targets_, 0.0f);
   touched_.resize(frequencies_hz_.size());
   while (std::ldexp(1.0, static_cast<int>(grid_shift_) + 1) * std::sqrt(2.0) <
              config_.min_separation_px &&
@@ -77,19 +78,18 @@ void FrequencyMaps::close_window() {
   candidates_.clear();
   for (std::size_t target = 0; target < touched_.size(); ++target) {
     find_maxima(target);
-    for (const std::uint32_t xy : touched_[target])
-      maps_[((xy >> 16) * width_ + (xy & 0xFFFFu)) * targets_ + target] = 0.0f;
     touched_[target].clear();
   }
+  std::fill_n(slot_weights_.begin(), slot_pixels_.size() * targets_, 0.0f);
+  for (const std::uint32_t pixel : slot_pixels_) slot_of_pixel_[pixel] = 0;
+  slot_pixels_.clear();
 }
 
 void FrequencyMaps::find_maxima(std::size_t target) {
   // Any two pixels of one grid cell are closer than the separation, so a cell gives at most
   // one maximum: its strongest pixel. Only those are ordered, a few hundred at most, where
   // ordering every touched pixel cost more than all the rest of the pipeline.
-  const auto weight_of = [this, target](std::uint32_t pixel) {
-    return maps_[pixel * targets_ + target];
-  };
+  const auto weight_of = [this, target](std::uint32_t pixel) { return weight_at(pixel, target); };
   strongest_.clear();
   for (const std::uint32_t xy : touched_[target]) {
     const std::uint32_t x = xy & 0xFFFFu;
@@ -142,9 +142,7 @@ void FrequencyMaps::take_candidates(std::size_t target,
       for (long xx = std::max(0L, x - radius); xx <= std::min<long>(x + radius, long(width_) - 1);
            ++xx) {
         const double w =
-            maps_[(static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx)) *
-                      targets_ +
-                  target];
+            weight_at(static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx), target);
         sum += w;
         sum_x += w * static_cast<double>(xx);
         sum_y += w * static_cast<double>(yy);

@@ -109,9 +109,12 @@ void MarkerTracker::update(std::span<const Candidate> candidates) {
       *oldest = fresh;
     }
   }
-  for (Led& led : leds_)
+  for (Led& led : leds_) {
     std::sort(led.particles.begin(), led.particles.end(),
               [](const Particle& a, const Particle& b) { return a.weight > b.weight; });
+    // Product of weights, as a sum of logs; +1 per LED so that more LEDs always score more.
+    for (Particle& p : led.particles) p.score = std::log(std::max(p.weight, 1.0)) + 1.0;
+  }
 }
 
 void MarkerTracker::combine(std::size_t body, std::int64_t t_us) {
@@ -122,7 +125,7 @@ void MarkerTracker::combine(std::size_t body, std::int64_t t_us) {
   for (std::size_t d = search_leds_.size(); d-- > 0;) {
     double best = 0.0;
     for (const Particle& p : leds_[search_leds_[d]].particles)
-      if (p.fresh) best = std::max(best, std::log(std::max(p.weight, 1.0)) + 1.0);
+      if (p.fresh) best = std::max(best, p.score);
     bound_[d] = bound_[d + 1] + best;
   }
   std::vector<int> choice(search_leds_.size(), -1);
@@ -165,8 +168,7 @@ void MarkerTracker::search(std::size_t depth, double score, std::vector<int>& ch
     }
     if (!distinct) continue;
     choice[depth] = static_cast<int>(i);
-    // Product of weights, as a sum of logs; +1 per LED so that more LEDs always score more.
-    search(depth + 1, score + std::log(std::max(p.weight, 1.0)) + 1.0, choice);
+    search(depth + 1, score + p.score, choice);
   }
   choice[depth] = -1;
   search(depth + 1, score, choice);

@@ -20,19 +20,24 @@ void PoseFilter::predict(double t_s) {
   const double dt = t_s - t_s_;
   if (dt <= 0.0) return;
   pose_ = RigidTransform::exp(velocity_ * dt) * pose_;
-  Eigen::Matrix<double, 12, 12> f = Eigen::Matrix<double, 12, 12>::Identity();
-  f.topRightCorner<6, 6>() = Eigen::Matrix<double, 6, 6>::Identity() * dt;
+  // P <- F P F^T + Q with F = [I, dt I; 0, I], block by block (no 12x12 products).
+  using Block = Eigen::Matrix<double, 6, 6>;
+  const Block a = covariance_.topLeftCorner<6, 6>();
+  const Block b = covariance_.topRightCorner<6, 6>();
+  const Block c = covariance_.bottomRightCorner<6, 6>();
+  covariance_.topLeftCorner<6, 6>() = a + dt * (b + b.transpose()) + (dt * dt) * c;
+  covariance_.topRightCorner<6, 6>() = b + dt * c;
+  covariance_.bottomLeftCorner<6, 6>() = covariance_.topRightCorner<6, 6>().transpose();
   // White acceleration noise, integrated over dt.
-  Eigen::Matrix<double, 12, 12> q = Eigen::Matrix<double, 12, 12>::Zero();
   const double a2 = config_.linear_acceleration_m_s2 * config_.linear_acceleration_m_s2;
   const double alpha2 = config_.angular_acceleration_rad_s2 * config_.angular_acceleration_rad_s2;
   for (int i = 0; i < 6; ++i) {
     const double s2 = i < 3 ? a2 : alpha2;
-    q(i, i) = s2 * dt * dt * dt / 3.0;
-    q(i, i + 6) = q(i + 6, i) = s2 * dt * dt / 2.0;
-    q(i + 6, i + 6) = s2 * dt;
+    covariance_(i, i) += s2 * dt * dt * dt / 3.0;
+    covariance_(i, i + 6) += s2 * dt * dt / 2.0;
+    covariance_(i + 6, i) += s2 * dt * dt / 2.0;
+    covariance_(i + 6, i + 6) += s2 * dt;
   }
-  covariance_ = f * covariance_ * f.transpose() + q;
   t_s_ = t_s;
 }
 
@@ -52,14 +57,17 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
     Eigen::Matrix<double, 3, 6> motion;
     motion.leftCols<3>() = Eigen::Matrix3d::Identity();
     motion.rightCols<3>() = -skew(q);
-    Eigen::Matrix<double, 2, 12> h = Eigen::Matrix<double, 2, 12>::Zero();
-    h.leftCols<6>() = projection * motion;
-    const Eigen::Matrix2d s = h * covariance_ * h.transpose() + r * Eigen::Matrix2d::Identity();
+    // The observation sees the pose only: h = [h_pose, 0], so every product is 2x6 or 6x12.
+    const Eigen::Matrix<double, 2, 6> h_pose = projection * motion;
+    // lazyProduct: for these sizes Eigen would otherwise call its large-matrix kernel.
+    const Eigen::Matrix<double, 2, 12> h_covariance = h_pose.lazyProduct(covariance_.topRows<6>());
+    const Eigen::Matrix2d s =
+        h_covariance.leftCols<6>() * h_pose.transpose() + r * Eigen::Matrix2d::Identity();
     const Eigen::Matrix2d s_inverse = s.inverse();
     const double mahalanobis2 = innovation.dot(s_inverse * innovation);
     last_nll_ += 0.5 * (std::min(mahalanobis2, config_.gate_chi2) + std::log(s.determinant()));
     if (mahalanobis2 > config_.gate_chi2) continue;
-    const Eigen::Matrix<double, 12, 2> gain = covariance_ * h.transpose() * s_inverse;
+    const Eigen::Matrix<double, 12, 2> gain = h_covariance.transpose() * s_inverse;
     Eigen::Matrix<double, 12, 1> correction = gain * innovation;
     // A linearised update can leap across to the mirror pose of a small, far layout, whose
     // rotation is weakly observed: one LED may turn the pose only so far.
@@ -67,8 +75,8 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
     if (turn_rad > config_.max_correction_rad) correction *= config_.max_correction_rad / turn_rad;
     pose_ = RigidTransform::exp(correction.head<6>()) * pose_;
     velocity_ += correction.tail<6>();
-    covariance_ = (Eigen::Matrix<double, 12, 12>::Identity() - gain * h) * covariance_;
-    covariance_ = 0.5 * (covariance_ + covariance_.transpose());
+    covariance_.noalias() -= gain.lazyProduct(h_covariance);
+    covariance_ = 0.5 * (covariance_ + covariance_.transpose()).eval();
     ++used;
   }
   return used;

@@ -59,25 +59,32 @@ class FrequencyMaps {
   /// window's newest event and its candidates (maybe none).
   template <class OnWindow>
   void add(EventSpan events, OnWindow&& on_window) {
-    for (const Event& e : events) {
-      if (!started_) {
-        window_end_us_ = e.t_us + window_us_;
-        newest_us_ = e.t_us;
-        started_ = true;
-      }
-      while (e.t_us >= window_end_us_) {
+    if (events.empty()) return;
+    if (!started_) {
+      window_end_us_ = events.front().t_us + window_us_;
+      newest_us_ = events.front().t_us;
+      started_ = true;
+    }
+    while (!events.empty()) {
+      if (events.front().t_us >= window_end_us_) {
         close_window();
         on_window(newest_us_, std::span<const Candidate>(candidates_));
         window_end_us_ += window_us_;
+        continue;
       }
-      newest_us_ = e.t_us;
-      transitions_.add({&e, 1}, [this](const Transition& t) { weigh(t); });
+      // The run of events before the window's end goes through one tight loop.
+      const auto run_end = std::partition_point(
+          events.begin(), events.end(), [this](const Event& e) { return e.t_us < window_end_us_; });
+      const auto run = static_cast<std::size_t>(run_end - events.begin());
+      transitions_.add(events.first(run), [this](const Transition& t) { weigh(t); });
+      newest_us_ = events[run - 1].t_us;
+      events = events.subspan(run);
     }
   }
 
   /// @return the weight of a pixel in one map (in the window being accumulated).
   [[nodiscard]] float weight(std::size_t target, std::uint16_t x, std::uint16_t y) const {
-    return maps_[(static_cast<std::size_t>(y) * width_ + x) * targets_ + target];
+    return weight_at(static_cast<std::size_t>(y) * width_ + x, target);
   }
 
  private:
@@ -88,7 +95,14 @@ class FrequencyMaps {
       return;
     const auto interval = static_cast<std::size_t>(t.interval_us);
     const std::size_t pixel = static_cast<std::size_t>(t.y) * width_ + t.x;
-    float* cells = &maps_[pixel * targets_];
+    std::uint32_t& slot = slot_of_pixel_[pixel];
+    if (slot == 0) {  // the pixel's first weight in this window: it gets a row of cells
+      slot_pixels_.push_back(static_cast<std::uint32_t>(pixel));
+      slot = static_cast<std::uint32_t>(slot_pixels_.size());
+      if (slot_weights_.size() < slot_pixels_.size() * targets_)
+        slot_weights_.resize(2 * slot_pixels_.size() * targets_, 0.0f);
+    }
+    float* cells = &slot_weights_[(slot - 1) * targets_];
     for (std::uint32_t j = table_begin_[interval]; j < table_begin_[interval + 1]; ++j) {
       const TableEntry& entry = table_[j];
       float& cell = cells[entry.target];
@@ -100,6 +114,10 @@ class FrequencyMaps {
   /// The weight of an interval for one target frequency: a Gaussian around its period, or
   /// (a missed edge) around twice its period, scaled by the alias weight.
   [[nodiscard]] double interval_weight(double interval_us, std::size_t target) const;
+  [[nodiscard]] float weight_at(std::size_t pixel, std::size_t target) const {
+    const std::uint32_t slot = slot_of_pixel_[pixel];
+    return slot == 0 ? 0.0f : slot_weights_[(slot - 1) * targets_ + target];
+  }
   void build_table();
   void find_maxima(std::size_t target);
   /// Takes candidates from pixels ordered strongest first.
@@ -120,8 +138,13 @@ class FrequencyMaps {
   };
   TransitionDetector transitions_;
   std::size_t targets_;
-  std::vector<float> maps_;  // pixel-major: the weights of all targets of a pixel side by side
-  std::vector<std::uint32_t> table_begin_;  // per interval in us: its first entry in table_
+  // The maps hold only the pixels weighted in the window: a pixel's row of cells (one per
+  // target, side by side) is allocated on its first weight, so the memory touched per event
+  // is that of the active pixels, not of the sensor times the targets.
+  std::vector<std::uint32_t> slot_of_pixel_;  // per pixel: its row + 1, 0: none this window
+  std::vector<std::uint32_t> slot_pixels_;    // per row: its pixel
+  std::vector<float> slot_weights_;           // rows of targets_ cells
+  std::vector<std::uint32_t> table_begin_;    // per interval in us: its first entry in table_
   std::vector<TableEntry> table_;
   std::vector<std::vector<std::uint32_t>> touched_;  // per target: y << 16 | x of each pixel
                                                      // with a weight

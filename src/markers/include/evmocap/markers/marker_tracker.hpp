@@ -60,6 +60,7 @@ class MarkerTracker {
     std::int64_t t_updated_us;
     double measured_u_px, measured_v_px;  // the last candidate merged into it
     bool fresh;                           // updated in the current window
+    double score{0.0};                    // log(max(weight, 1)) + 1, for the search
   };
   struct Led {
     std::size_t body;

@@ -22,51 +22,55 @@ struct Transition {
   std::int64_t interval_us;  ///< since the previous transition of the same type; 0: none yet
 };
 
-/// @brief Per-pixel transition detector over one flat array of 12-byte pixel states;
-/// allocation-free per event.
+/// @brief Per-pixel transition detector over flat arrays; allocation-free per event.
 ///
-/// Transition times are kept as the low 32 bits of the microsecond time: intervals are their
-/// difference modulo 2^32, exact for any interval below 71 minutes (a blink period is far
-/// shorter), and the state of a VGA sensor fits in 3.7 MB.
+/// Every event reads one byte of its pixel (its last polarity and which transitions it has
+/// seen): a VGA sensor's bytes fit in a core's L2 cache. Only a transition also touches the
+/// pixel's transition times, kept as the low 32 bits of the microsecond time: intervals are
+/// their difference modulo 2^32, exact below 71 minutes (a blink period is far shorter).
 class TransitionDetector {
  public:
   explicit TransitionDetector(SensorGeometry geometry)
       : width_(geometry.width),
-        pixels_(static_cast<std::size_t>(geometry.width) * geometry.height) {}
+        state_(static_cast<std::size_t>(geometry.width) * geometry.height, 0),
+        times_(state_.size()) {}
 
   /// @brief Feeds events (time-ordered); calls on_transition(const Transition&) for each.
   template <class OnTransition>
   void add(EventSpan events, OnTransition&& on_transition) {
     for (const Event& e : events) {
-      PixelState& pixel = pixels_[static_cast<std::size_t>(e.y) * width_ + e.x];
-      const std::uint8_t previous = pixel.polarity;
-      pixel.polarity = e.polarity;
-      if (previous == kNone || previous == e.polarity) continue;
-      const bool rising = e.polarity == kOn;
+      const std::size_t i = static_cast<std::size_t>(e.y) * width_ + e.x;
+      const std::uint8_t state = state_[i];
+      const std::uint8_t polarity = e.polarity == kOn ? kLastOn : kLastOff;
+      if ((state & kLastMask) == polarity) continue;  // no change: the common case
+      state_[i] = static_cast<std::uint8_t>((state & ~kLastMask) | polarity);
+      if ((state & kLastMask) == 0) continue;  // the pixel's first event
+      const bool rising = polarity == kLastOn;
       const std::uint8_t seen_bit = rising ? kSeenRise : kSeenFall;
-      std::uint32_t& last = rising ? pixel.last_rise_us : pixel.last_fall_us;
+      TransitionTimes& times = times_[i];
+      std::uint32_t& last = rising ? times.last_rise_us : times.last_fall_us;
       const auto now = static_cast<std::uint32_t>(e.t_us);
-      const std::int64_t interval = (pixel.seen & seen_bit) != 0 ? std::int64_t{now - last} : 0;
+      const std::int64_t interval = (state & seen_bit) != 0 ? std::int64_t{now - last} : 0;
       last = now;
-      pixel.seen |= seen_bit;
+      state_[i] |= seen_bit;
       on_transition(Transition{e.t_us, e.x, e.y, rising, interval});
     }
   }
 
  private:
-  static constexpr std::uint8_t kNone = 0xFF;
-  static constexpr std::uint8_t kSeenRise = 1;
-  static constexpr std::uint8_t kSeenFall = 2;
-  struct PixelState {
+  static constexpr std::uint8_t kLastOff = 1;  // bits 0-1: the last event's polarity, 0: none
+  static constexpr std::uint8_t kLastOn = 2;
+  static constexpr std::uint8_t kLastMask = 3;
+  static constexpr std::uint8_t kSeenRise = 4;
+  static constexpr std::uint8_t kSeenFall = 8;
+  struct TransitionTimes {
     std::uint32_t last_rise_us{0};  // low 32 bits of the time
     std::uint32_t last_fall_us{0};
-    std::uint8_t polarity{kNone};  // of the pixel's last event
-    std::uint8_t seen{0};          // kSeenRise | kSeenFall once each has happened
   };
-  static_assert(sizeof(PixelState) == 12);
 
   std::size_t width_;
-  std::vector<PixelState> pixels_;
+  std::vector<std::uint8_t> state_;
+  std::vector<TransitionTimes> times_;
 };
 
 /// @brief Counts of transition frequencies (1 / interval) in bins of `bin_hz` up to `max_hz`:
