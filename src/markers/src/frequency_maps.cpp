@@ -29,14 +29,14 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
   }
   slot_of_pixel_.assign(pixel_count_, 0);
   slot_weights_.assign(1024 * targets_, 0.0f);
-  touched_.resize(frequencies_hz_.size());
+  touched_cells_.resize(targets_);
   while (std::ldexp(1.0, static_cast<int>(grid_shift_) + 1) * std::sqrt(2.0) <
              config_.min_separation_px &&
          grid_shift_ < 10)
     ++grid_shift_;
   const std::size_t cell_px = std::size_t{1} << grid_shift_;
   grid_width_ = (width_ + cell_px - 1) / cell_px;
-  cell_best_.assign(grid_width_ * ((height_ + cell_px - 1) / cell_px), 0);
+  grid_best_.assign(grid_width_ * ((height_ + cell_px - 1) / cell_px) * targets_, {0.0f, 0});
   build_table();
 }
 
@@ -76,39 +76,23 @@ void FrequencyMaps::build_table() {
 
 void FrequencyMaps::close_window() {
   candidates_.clear();
-  for (std::size_t target = 0; target < touched_.size(); ++target) {
-    find_maxima(target);
-    touched_[target].clear();
-  }
+  for (std::size_t target = 0; target < targets_; ++target) find_maxima(target);
   std::fill_n(slot_weights_.begin(), slot_pixels_.size() * targets_, 0.0f);
   for (const std::uint32_t pixel : slot_pixels_) slot_of_pixel_[pixel] = 0;
   slot_pixels_.clear();
 }
 
 void FrequencyMaps::find_maxima(std::size_t target) {
-  // Any two pixels of one grid cell are closer than the separation, so a cell gives at most
-  // one maximum: its strongest pixel. Only those are ordered, a few hundred at most, where
-  // ordering every touched pixel cost more than all the rest of the pipeline.
+  // Only the grid cells' strongest pixels are ordered, a few hundred at most, where ordering
+  // every touched pixel cost more than all the rest of the pipeline.
   const auto weight_of = [this, target](std::uint32_t pixel) { return weight_at(pixel, target); };
   strongest_.clear();
-  for (const std::uint32_t xy : touched_[target]) {
-    const std::uint32_t x = xy & 0xFFFFu;
-    const std::uint32_t y = xy >> 16;
-    const auto pixel = static_cast<std::uint32_t>(y * width_ + x);
-    const std::size_t cell = (y >> grid_shift_) * grid_width_ + (x >> grid_shift_);
-    std::uint32_t& best = cell_best_[cell];
-    if (best == 0) {
-      strongest_.push_back(static_cast<std::uint32_t>(cell));
-      best = pixel + 1;
-    } else if (weight_of(pixel) > weight_of(best - 1)) {
-      best = pixel + 1;
-    }
+  for (const std::uint32_t cell : touched_cells_[target]) {
+    GridBest& best = grid_best_[cell * targets_ + target];
+    strongest_.push_back(best.pixel);
+    best = {0.0f, 0};
   }
-  for (std::uint32_t& cell : strongest_) {
-    const std::uint32_t pixel = cell_best_[cell] - 1;
-    cell_best_[cell] = 0;
-    cell = pixel;
-  }
+  touched_cells_[target].clear();
   std::sort(strongest_.begin(), strongest_.end(), [&](std::uint32_t a, std::uint32_t b) {
     const float wa = weight_of(a);
     const float wb = weight_of(b);

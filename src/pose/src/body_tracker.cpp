@@ -182,7 +182,8 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
     const double forget = config_.evidence_forgetting;
     for (std::size_t h = 0; h < race.hypotheses.size(); ++h) {
       Hypothesis& hypothesis = race.hypotheses[h];
-      const int accepted = hypothesis.filter.update(t_s, filter_observations);
+      const int accepted =
+          hypothesis.filter.update(t_s, filter_observations, race.hypotheses.size() > 1);
       if (h == 0) used = accepted;
       const double error = hypothesis.filter.last_negative_log_likelihood();
       if (++hypothesis.updates <= config_.race_burn_in && h > 0) {

@@ -41,7 +41,8 @@ void PoseFilter::predict(double t_s) {
   t_s_ = t_s;
 }
 
-int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observations) {
+int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observations,
+                       bool weigh_evidence) {
   predict(t_s);
   const double r = config_.observation_sigma * config_.observation_sigma;
   int used = 0;
@@ -65,7 +66,8 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
         h_covariance.leftCols<6>() * h_pose.transpose() + r * Eigen::Matrix2d::Identity();
     const Eigen::Matrix2d s_inverse = s.inverse();
     const double mahalanobis2 = innovation.dot(s_inverse * innovation);
-    last_nll_ += 0.5 * (std::min(mahalanobis2, config_.gate_chi2) + std::log(s.determinant()));
+    if (weigh_evidence)
+      last_nll_ += 0.5 * (std::min(mahalanobis2, config_.gate_chi2) + std::log(s.determinant()));
     if (mahalanobis2 > config_.gate_chi2) continue;
     const Eigen::Matrix<double, 12, 2> gain = h_covariance.transpose() * s_inverse;
     Eigen::Matrix<double, 12, 1> correction = gain * innovation;

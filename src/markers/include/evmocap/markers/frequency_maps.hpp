@@ -103,11 +103,18 @@ class FrequencyMaps {
         slot_weights_.resize(2 * slot_pixels_.size() * targets_, 0.0f);
     }
     float* cells = &slot_weights_[(slot - 1) * targets_];
+    // Any two pixels of one grid cell are closer than the separation, so a grid cell gives at
+    // most one maximum: its strongest pixel, kept up to date here as weights only grow.
+    const std::size_t grid_cell =
+        (std::size_t{t.y} >> grid_shift_) * grid_width_ + (std::size_t{t.x} >> grid_shift_);
+    GridBest* bests = &grid_best_[grid_cell * targets_];
     for (std::uint32_t j = table_begin_[interval]; j < table_begin_[interval + 1]; ++j) {
       const TableEntry& entry = table_[j];
-      float& cell = cells[entry.target];
-      if (cell == 0.0f) touched_[entry.target].push_back(std::uint32_t{t.y} << 16 | t.x);
-      cell += entry.weight;
+      const float weight = cells[entry.target] += entry.weight;
+      GridBest& best = bests[entry.target];
+      if (best.weight == 0.0f)
+        touched_cells_[entry.target].push_back(static_cast<std::uint32_t>(grid_cell));
+      if (weight > best.weight) best = {weight, static_cast<std::uint32_t>(pixel)};
     }
   }
 
@@ -146,13 +153,16 @@ class FrequencyMaps {
   std::vector<float> slot_weights_;           // rows of targets_ cells
   std::vector<std::uint32_t> table_begin_;    // per interval in us: its first entry in table_
   std::vector<TableEntry> table_;
-  std::vector<std::vector<std::uint32_t>> touched_;  // per target: y << 16 | x of each pixel
-                                                     // with a weight
+  struct GridBest {
+    float weight;
+    std::uint32_t pixel;
+  };
+  std::vector<std::vector<std::uint32_t>> touched_cells_;  // per target: grid cells weighted
   std::vector<Candidate> candidates_;
   std::vector<std::uint32_t> strongest_;  // the strongest pixel of each touched grid cell
   unsigned grid_shift_{0};                // cell side 2^shift: at most the separation / sqrt(2)
   std::size_t grid_width_{1};
-  std::vector<std::uint32_t> cell_best_;  // per grid cell: its strongest pixel + 1, 0: none
+  std::vector<GridBest> grid_best_;  // per grid cell and target: its strongest pixel
   bool started_{false};
   std::int64_t window_end_us_{0};
   std::int64_t newest_us_{0};

@@ -38,9 +38,11 @@ class PoseFilter {
   void reset(const RigidTransform& camera_from_body, double t_s);
   [[nodiscard]] bool initialised() const { return initialised_; }
 
-  /// @brief Predicts to t_s, then updates with the observations.
+  /// @brief Predicts to t_s, then updates with the observations; with `weigh_evidence`, also
+  /// computes last_negative_log_likelihood().
   /// @return how many observations passed the gate.
-  int update(double t_s, const std::vector<FilterObservation>& observations);
+  int update(double t_s, const std::vector<FilterObservation>& observations,
+             bool weigh_evidence = false);
 
   [[nodiscard]] const RigidTransform& pose() const { return pose_; }
   /// @return the negative log-likelihood of the last update's observations under the
