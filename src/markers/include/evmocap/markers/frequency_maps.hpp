@@ -13,6 +13,7 @@
 /// pixels of one LED's blob.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <evmocap/core/event.hpp>
@@ -76,7 +77,11 @@ class FrequencyMaps {
       const auto run_end = std::partition_point(
           events.begin(), events.end(), [this](const Event& e) { return e.t_us < window_end_us_; });
       const auto run = static_cast<std::size_t>(run_end - events.begin());
-      transitions_.add(events.first(run), [this](const Transition& t) { weigh(t); });
+      for (EventSpan rest = events.first(run); !rest.empty();) {
+        const auto [consumed, count] = transitions_.detect(rest, found_);
+        for (std::size_t k = 0; k < count; ++k) weigh(found_[k]);
+        rest = rest.subspan(consumed);
+      }
       newest_us_ = events[run - 1].t_us;
       events = events.subspan(run);
     }
@@ -144,6 +149,7 @@ class FrequencyMaps {
     float weight;
   };
   TransitionDetector transitions_;
+  std::array<Transition, 512> found_{};  // transitions of a run of events, before weighing
   std::size_t targets_;
   // The maps hold only the pixels weighted in the window: a pixel's row of cells (one per
   // target, side by side) is allocated on its first weight, so the memory touched per event

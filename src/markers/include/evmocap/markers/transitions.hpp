@@ -6,9 +6,12 @@
 /// switched off), and the interval between two transitions of the same type, i.e. one period
 /// of a blinking LED.
 
+#include <array>
 #include <cstdint>
 #include <evmocap/core/event.hpp>
 #include <limits>
+#include <span>
+#include <utility>
 #include <vector>
 
 namespace evmocap::markers {
@@ -38,23 +41,39 @@ class TransitionDetector {
   /// @brief Feeds events (time-ordered); calls on_transition(const Transition&) for each.
   template <class OnTransition>
   void add(EventSpan events, OnTransition&& on_transition) {
-    for (const Event& e : events) {
-      const std::size_t i = static_cast<std::size_t>(e.y) * width_ + e.x;
-      const std::uint8_t state = state_[i];
+    std::array<Transition, 256> found;
+    while (!events.empty()) {
+      const auto [consumed, count] = detect(events, found);
+      for (std::size_t k = 0; k < count; ++k) on_transition(found[k]);
+      events = events.subspan(consumed);
+    }
+  }
+
+  /// @brief Feeds events (time-ordered) until `out` is full, writing a transition for each
+  /// polarity change: a loop with no call in it, for the hot path.
+  /// @return {events consumed, transitions written}.
+  std::pair<std::size_t, std::size_t> detect(EventSpan events, std::span<Transition> out) {
+    std::size_t count = 0;
+    std::size_t i = 0;
+    while (i < events.size() && count < out.size()) {
+      const Event& e = events[i++];
+      const std::size_t pixel = static_cast<std::size_t>(e.y) * width_ + e.x;
+      const std::uint8_t state = state_[pixel];
       const std::uint8_t polarity = e.polarity == kOn ? kLastOn : kLastOff;
       if ((state & kLastMask) == polarity) continue;  // no change: the common case
-      state_[i] = static_cast<std::uint8_t>((state & ~kLastMask) | polarity);
+      state_[pixel] = static_cast<std::uint8_t>((state & ~kLastMask) | polarity);
       if ((state & kLastMask) == 0) continue;  // the pixel's first event
       const bool rising = polarity == kLastOn;
       const std::uint8_t seen_bit = rising ? kSeenRise : kSeenFall;
-      TransitionTimes& times = times_[i];
+      TransitionTimes& times = times_[pixel];
       std::uint32_t& last = rising ? times.last_rise_us : times.last_fall_us;
       const auto now = static_cast<std::uint32_t>(e.t_us);
       const std::int64_t interval = (state & seen_bit) != 0 ? std::int64_t{now - last} : 0;
       last = now;
-      state_[i] |= seen_bit;
-      on_transition(Transition{e.t_us, e.x, e.y, rising, interval});
+      state_[pixel] |= seen_bit;
+      out[count++] = Transition{e.t_us, e.x, e.y, rising, interval};
     }
+    return {i, count};
   }
 
  private:
