@@ -82,11 +82,15 @@ void run_track(const TrackArguments& args) {
   std::uint64_t events = 0;
   double processing_s = 0.0;
   std::chrono::steady_clock::time_point chunk_start;
+  double writing_s = 0.0;  // output formatting inside the callback: not processing
   const auto on_observations = [&](std::span<const MarkerObservation> observations) {
+    const auto write_start = std::chrono::steady_clock::now();
     for (const MarkerObservation& o : observations)
       observations_csv.printf("%.6f,%s,%d,%.4f,%.4f,%.3f\n", static_cast<double>(o.t_us) * 1e-6,
                               model.bodies[o.body].name.c_str(), o.marker, o.u_px, o.v_px,
                               o.quality);
+    writing_s +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
     for (std::size_t b = 0; b < model.bodies.size(); ++b) {
       const auto estimate = solver.update(b, observations);
       if (!estimate) continue;
@@ -94,8 +98,12 @@ void run_track(const TrackArguments& args) {
           std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - chunk_start)
               .count());
       const double t_s = static_cast<double>(estimate->t_us) * 1e-6;
+      const auto pose_write_start = std::chrono::steady_clock::now();
       trajectories[b]->write({t_s, estimate->camera_from_body});
       quality_csv.write(t_s, *estimate);
+      writing_s +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - pose_write_start)
+              .count();
       if (last_pose_s[b] >= 0.0 && t_s - last_pose_s[b] > args.gap_s)
         gaps[b].emplace_back(last_pose_s[b], t_s);
       if (first_pose_s[b] < 0.0) first_pose_s[b] = t_s;
@@ -130,6 +138,7 @@ void run_track(const TrackArguments& args) {
     progress.update(reader->bytes_consumed(), reader->bytes_total());
   }
   progress.finish();
+  processing_s = std::max(processing_s - writing_s, 1e-9);
   for (auto& writer : trajectories) writer->close();
   observations_csv.close();
   quality_csv.close();

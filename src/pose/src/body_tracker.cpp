@@ -68,16 +68,25 @@ bool BodyTracker::restart(std::size_t body, std::span<const MarkerObservation> o
     solutions.push_back(*estimate);
   }
   const double best_rms = solutions.front().reprojection_rms_px;
+  std::erase_if(solutions, [&](const PoseEstimate& s) {
+    return s.reprojection_rms_px > config_.mirror_rms_ratio * best_rms &&
+           s.reprojection_rms_px > best_rms + config_.mirror_margin_px;
+  });
+  // After a short loss the pose it had continues: the fitting solution nearest to it is
+  // reported, and its rival has to overturn it.
+  const bool continues = race.last_pose && t_s - race.last_pose_s <= config_.continuity_s;
+  if (continues)
+    std::stable_sort(solutions.begin(), solutions.end(), [&](const auto& a, const auto& b) {
+      return rotation_angle_between(a.camera_from_body.rotation(), race.last_pose->rotation()) <
+             rotation_angle_between(b.camera_from_body.rotation(), race.last_pose->rotation());
+    });
   for (const PoseEstimate& s : solutions) {
     if (race.hypotheses.size() == static_cast<std::size_t>(std::min(config_.max_hypotheses, 2)))
       break;
-    if (!race.hypotheses.empty() && s.reprojection_rms_px > config_.mirror_rms_ratio * best_rms &&
-        s.reprojection_rms_px > best_rms + config_.mirror_margin_px)
-      continue;
     add_hypothesis(race, s.camera_from_body, t_s);
   }
   race.last_challenge_s = t_s;
-  race.incumbent = race.hypotheses.size() == 1;
+  race.incumbent = continues || race.hypotheses.size() == 1;
   return true;
 }
 
@@ -200,6 +209,8 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
   }
   last_accepted_s_[body] = t_s;
   const Hypothesis& best = race.hypotheses.front();
+  race.last_pose = best.filter.pose();
+  race.last_pose_s = t_s;
   const double rms =
       std::sqrt(squared_error_px2(best.filter.pose(), seen) / static_cast<double>(seen.size()));
   PoseEstimate estimate{t_us, body, best.filter.pose(), used, rms};

@@ -46,6 +46,7 @@ struct BodyTrackerConfig {
   int race_burn_in{5};  ///< updates before a new hypothesis' errors count (its filter settles)
   double evidence_forgetting{0.999};  ///< per update: the race's memory is ~1 / (1 - this)
   int max_hypotheses{3};
+  double continuity_s{0.5};  ///< a restart this soon after a loss prefers the pose it had
 };
 
 class BodyTracker {
@@ -68,6 +69,8 @@ class BodyTracker {
     std::vector<Hypothesis> hypotheses;
     bool incumbent{false};  // false after a start: the best fit so far is reported
     double last_challenge_s{-std::numeric_limits<double>::infinity()};
+    std::optional<RigidTransform> last_pose;  // the last one reported, and when
+    double last_pose_s{0.0};
   };
   struct Observation {
     FilterObservation filter;
