@@ -9,6 +9,7 @@
 #include <evmocap/io/text_file.hpp>
 #include <evmocap/io/tum.hpp>
 #include <evmocap/pose/body_tracker.hpp>
+#include <evmocap/pose/intrinsics.hpp>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -31,14 +32,21 @@ struct PoseArguments {
   double gap_s{0.05};
   double pixel_sigma{1.0};
   double max_reprojection_px{5.0};
+  bool refine_intrinsics{false};
   bool force{false};
 };
 
 void run_pose(const PoseArguments& args) {
-  const CameraModel camera = io::read_camera_yaml(args.camera);
+  const CameraModel given_camera = io::read_camera_yaml(args.camera);
   const MarkerModel model = io::read_marker_yaml(args.markers);
   const std::vector<MarkerObservation> observations =
       io::read_observations_csv(args.observations, model);
+  // The LED layout is a calibration target seen in many poses: on request, an approximate
+  // focal length and principal point are refined from the observations.
+  pose::IntrinsicsRefinement intrinsics{given_camera, false, 0, 0.0, 0.0, "not asked to refine"};
+  if (args.refine_intrinsics)
+    intrinsics = pose::refine_intrinsics(given_camera, model, observations);
+  const CameraModel& camera = intrinsics.camera;
   if (!(args.pixel_sigma > 0.0)) throw ConfigError("--pixel-sigma", "must be > 0");
   if (!(args.max_reprojection_px > 0.0)) throw ConfigError("--max-reprojection-px", "must be > 0");
   // Observations from elsewhere are noisier than evmocap's own and the calibration may be
@@ -50,6 +58,7 @@ void run_pose(const PoseArguments& args) {
 
   StagingFolder staging(args.out, args.force);
   const std::filesystem::path dir = staging.path();
+  if (intrinsics.adopted) io::write_camera_info_yaml(camera, dir / "camera_refined.yaml");
   std::vector<std::unique_ptr<io::TumWriter>> trajectories = open_body_trajectories(dir, model);
   PoseQualityCsv quality_csv(dir / "pose_quality.csv", model);
   const std::size_t bodies = model.bodies.size();
@@ -98,8 +107,26 @@ void run_pose(const PoseArguments& args) {
   summary["poses"] = pose_json;
   summary["coverage"] = coverage;
   summary["gaps"] = gap_json;
+  summary["intrinsics"] = {{"refined", intrinsics.adopted},
+                           {"views", intrinsics.views},
+                           {"rms_before_px", intrinsics.rms_before_px},
+                           {"rms_after_px", intrinsics.rms_after_px},
+                           {"fx_px", camera.config().fx_px},
+                           {"fy_px", camera.config().fy_px},
+                           {"cx_px", camera.config().cx_px},
+                           {"cy_px", camera.config().cy_px},
+                           {"note", intrinsics.reason}};
   io::write_text_file(dir / "summary.json", summary.dump(2) + "\n");
   staging.commit();
+  const CameraModel::Config& g = given_camera.config();
+  const CameraModel::Config& c = camera.config();
+  if (intrinsics.adopted)
+    std::cout << "refined the camera from " << intrinsics.views << " views: f " << g.fx_px << " -> "
+              << c.fx_px << " px, principal point (" << g.cx_px << ", " << g.cy_px << ") -> ("
+              << c.cx_px << ", " << c.cy_px << "), reprojection RMS " << intrinsics.rms_before_px
+              << " -> " << intrinsics.rms_after_px << " px\n";
+  else if (args.refine_intrinsics)
+    std::cout << "kept the given camera (" << intrinsics.reason << ")\n";
   std::cout << "posed " << with_separators(observations.size()) << " observations: ";
   for (std::size_t b = 0; b < bodies; ++b)
     std::cout << (b ? ", " : "") << model.bodies[b].name << " " << with_separators(poses[b])
@@ -128,6 +155,9 @@ void register_pose(CLI::App& app) {
                       "Noise of the observed positions, pixels (default 1)");
   command->add_option("--max-reprojection-px", args->max_reprojection_px,
                       "Worst RMS reprojection error a PnP start may have (default 5 px)");
+  command->add_flag("--refine-intrinsics", args->refine_intrinsics,
+                    "Refine the camera's focal length and principal point from the "
+                    "observations (kept only if it fits them clearly better)");
   command->add_flag("--force", args->force, "Replace a non-empty output folder");
   command->callback([args] { run_pose(*args); });
 }

@@ -3,6 +3,7 @@ evmocap_add_stage(pose
     src/pnp.cpp
     src/pose_filter.cpp
     src/body_tracker.cpp
+    src/intrinsics.cpp
   PUBLIC_DEPS evmocap::core
   PRIVATE_DEPS opencv_core opencv_calib3d)
 target_include_directories(evmocap_pose SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

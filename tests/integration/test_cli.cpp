@@ -424,6 +424,9 @@ TEST(CliPose, GroundTruthLedPixelsGiveTheGroundTruthPose) {
   EXPECT_LT(worst_m, 0.002);  // exact pixels (4 decimals): a pose within 2 mm
   const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
   EXPECT_DOUBLE_EQ(summary["coverage"]["ardrone"].get<double>(), 1.0);
+  // The camera is used as given unless --refine-intrinsics asks otherwise.
+  EXPECT_FALSE(summary["intrinsics"]["refined"].get<bool>());
+  EXPECT_FALSE(std::filesystem::exists(out / "camera_refined.yaml"));
   // An unknown body is a clear error naming the line.
   std::string csv = file_text(sim / "gt/leds.csv");
   csv.replace(csv.find(",ardrone,"), 9, ",nobody,");

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <evmocap/core/error.hpp>
 #include <evmocap/pose/body_tracker.hpp>
+#include <evmocap/pose/intrinsics.hpp>
 #include <random>
 
 namespace evmocap::pose {
@@ -156,6 +157,70 @@ TEST(BodyTracker, RefusesBadSettings) {
   MarkerModel two_leds = small_square();
   two_leds.bodies[0].leds.resize(2);
   EXPECT_THROW(BodyTracker(vga(), two_leds), ConfigError);
+}
+
+}  // namespace
+}  // namespace evmocap::pose
+
+namespace evmocap::pose {
+namespace {
+
+/// Observations of a 30 cm square of LEDs tumbling in front of a DVS128-like camera.
+std::vector<MarkerObservation> tumbling_square(const CameraModel& truth, const MarkerModel& model,
+                                               double noise_px) {
+  std::mt19937_64 random(7);
+  std::normal_distribution<double> noise(0.0, noise_px);
+  std::vector<MarkerObservation> observations;
+  for (int k = 0; k < 400; ++k) {
+    const double t = 0.005 * k;
+    const Eigen::Quaterniond q =
+        Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitX()) *
+        Eigen::AngleAxisd(0.7 * std::sin(3.0 * t), Eigen::Vector3d::UnitX()) *
+        Eigen::AngleAxisd(0.6 * std::cos(2.3 * t), Eigen::Vector3d::UnitY());
+    const RigidTransform pose(q, Eigen::Vector3d(0.1 * std::sin(t), 0.05, 0.9 + 0.2 * std::cos(t)));
+    for (const MarkerLed& led : model.bodies[0].leds) {
+      const auto pixel = truth.project(pose * led.position_m);
+      if (!pixel) continue;
+      observations.push_back({static_cast<std::int64_t>(k) * 5000, 0, led.id,
+                              pixel->x() + noise(random), pixel->y() + noise(random), 1.0});
+    }
+  }
+  return observations;
+}
+
+TEST(Intrinsics, AnApproximateFocalLengthIsRefinedFromTheLeds) {
+  CameraModel::Config truth_config;
+  truth_config.width_px = 128;
+  truth_config.height_px = 128;
+  truth_config.fx_px = truth_config.fy_px = 115.0;
+  truth_config.cx_px = 66.0;
+  truth_config.cy_px = 61.0;
+  const CameraModel truth(truth_config);
+  CameraModel::Config approx = truth_config;
+  approx.fx_px = approx.fy_px = 100.0;
+  approx.cx_px = approx.cy_px = 63.5;
+  MarkerModel model;
+  model.bodies.push_back({"rig",
+                          {{0, 700.0, {0.15, 0.15, 0.0}},
+                           {1, 900.0, {-0.15, 0.15, 0.0}},
+                           {2, 1100.0, {-0.15, -0.15, 0.0}},
+                           {3, 1300.0, {0.15, -0.15, 0.0}}}});
+  const auto observations = tumbling_square(truth, model, 0.1);
+  IntrinsicsRefinementConfig config;
+  config.max_views = 30;  // enough here, and quick under the sanitizers
+  const IntrinsicsRefinement refined =
+      refine_intrinsics(CameraModel(approx), model, observations, config);
+  ASSERT_TRUE(refined.adopted) << refined.reason;
+  EXPECT_NEAR(refined.camera.config().fx_px, 115.0, 2.0);
+  EXPECT_NEAR(refined.camera.config().cx_px, 66.0, 2.0);
+  EXPECT_NEAR(refined.camera.config().cy_px, 61.0, 2.0);
+  EXPECT_LT(refined.rms_after_px, 0.5 * refined.rms_before_px);
+  // Too few views: the given camera stays, with the reason.
+  const std::vector<MarkerObservation> few(observations.begin(), observations.begin() + 40);
+  const IntrinsicsRefinement kept = refine_intrinsics(CameraModel(approx), model, few, config);
+  EXPECT_FALSE(kept.adopted);
+  EXPECT_NE(kept.reason.find("every LED"), std::string::npos) << kept.reason;
+  EXPECT_EQ(kept.camera.config().fx_px, 100.0);
 }
 
 }  // namespace
