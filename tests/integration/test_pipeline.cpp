@@ -19,12 +19,13 @@ namespace {
 struct PoseTruth final : sim::GroundTruthSink {
   std::map<std::int64_t, RigidTransform> camera_from_body;  // by microsecond
   std::map<std::int64_t, int> visible_leds;                 // by microsecond
-  void on_pose(double t_s, std::size_t, const RigidTransform&,
+  // The first body's truth (the body run_pipeline tracks).
+  void on_pose(double t_s, std::size_t body, const RigidTransform&,
                const RigidTransform& pose) override {
-    camera_from_body[std::llround(t_s * 1e6)] = pose;
+    if (body == 0) camera_from_body[std::llround(t_s * 1e6)] = pose;
   }
-  void on_led(double t_s, std::size_t, int, const Eigen::Vector2d&, bool visible) override {
-    visible_leds[std::llround(t_s * 1e6)] += visible ? 1 : 0;
+  void on_led(double t_s, std::size_t body, int, const Eigen::Vector2d&, bool visible) override {
+    if (body == 0) visible_leds[std::llround(t_s * 1e6)] += visible ? 1 : 0;
   }
   void on_box(double, std::size_t, const sim::BoxTruth&) override {}
   [[nodiscard]] RigidTransform at(std::int64_t t_us) const {
@@ -159,6 +160,28 @@ TEST(Pipeline, ThesisFlipMeetsTheAccuracyAndReacquisitionTargets) {
   EXPECT_LT(rpy.z(), 1.0);
   ASSERT_EQ(score.reacquisition_ms.size(), 2u);
   for (const double ms : score.reacquisition_ms) EXPECT_LE(ms, 5.0);
+}
+
+// Robustness: the flip in a hostile room (mains flicker at 100 Hz on every lit pixel, 300 hot
+// pixels, ten times the background noise) still meets the flip's targets.
+TEST(Pipeline, ThesisFlipUnderFlickerHotPixelsAndNoise) {
+  const Score score = run_pipeline("thesis-hostile", 3.0, true);
+  EXPECT_GT(score.poses, 2000);
+  EXPECT_LT(score.translation_sum_m / score.poses, 0.03);
+  const Eigen::Vector3d rpy = score.rpy_error_sum_deg / score.poses;
+  EXPECT_LT(rpy.x(), 3.0);
+  EXPECT_LT(rpy.y(), 3.0);
+  EXPECT_LT(rpy.z(), 1.0);
+  ASSERT_EQ(score.reacquisition_ms.size(), 2u);
+  for (const double ms : score.reacquisition_ms) EXPECT_LE(ms, 5.0);
+}
+
+// Robustness: the camera mount shakes (arena-shaky); the first drone keeps within the VGA bars.
+TEST(Pipeline, ShakenCameraStillTracks) {
+  const Score score = run_pipeline("arena-shaky", 0.6, true);
+  EXPECT_GT(score.poses, 550);
+  EXPECT_LT(score.translation_sum_m / score.poses, 0.01);
+  EXPECT_LT(score.rotation_sum_deg / score.poses, 3.0);
 }
 
 // Rigs unlike the thesis' (the bar for unseen streams: <= 1 cm, <= 3 degrees at
