@@ -80,9 +80,11 @@ bool BodyTracker::restart(std::size_t body, std::span<const MarkerObservation> o
       return rotation_angle_between(a.camera_from_body.rotation(), race.last_pose->rotation()) <
              rotation_angle_between(b.camera_from_body.rotation(), race.last_pose->rotation());
     });
+  // Two for a pose and its mirror; a three-LED layout's solutions may all race.
+  const int limit = model_.bodies[body].leds.size() == 3 ? config_.max_hypotheses
+                                                         : std::min(config_.max_hypotheses, 2);
   for (const PoseEstimate& s : solutions) {
-    if (race.hypotheses.size() == static_cast<std::size_t>(std::min(config_.max_hypotheses, 2)))
-      break;
+    if (race.hypotheses.size() == static_cast<std::size_t>(limit)) break;
     add_hypothesis(race, s.camera_from_body, t_s);
   }
   race.last_challenge_s = t_s;

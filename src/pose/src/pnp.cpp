@@ -156,6 +156,15 @@ std::vector<PoseEstimate> PnpSolver::global_solutions(std::size_t body, const Co
                           coplanar_[body] ? cv::SOLVEPNP_IPPE : cv::SOLVEPNP_SQPNP);
       for (std::size_t i = 0; i < rvecs.size(); ++i)
         candidates.push_back(from_opencv(rvecs[i], tvecs[i]));
+    } else if (!seed && model_.bodies[body].leds.size() == 3) {
+      // A three-LED layout: SQPnP (OpenCV takes three points only there), its minima for the
+      // caller to choose among.
+      std::vector<cv::Mat> rvecs;
+      std::vector<cv::Mat> tvecs;
+      cv::solvePnPGeneric(c.object, c.image, identity, no_distortion, rvecs, tvecs, false,
+                          cv::SOLVEPNP_SQPNP);
+      for (std::size_t i = 0; i < rvecs.size(); ++i)
+        candidates.push_back(from_opencv(rvecs[i], tvecs[i]));
     } else if (seed) {
       cv::Mat rvec;
       cv::Mat tvec;
@@ -184,7 +193,7 @@ std::vector<PoseEstimate> PnpSolver::global_solutions(std::size_t body, const Co
 std::vector<PoseEstimate> PnpSolver::solutions(std::size_t body,
                                                std::span<const MarkerObservation> observations) {
   const Correspondences c = gather(body, observations);
-  if (c.points.size() < 4) return {};
+  if (c.points.size() < std::min<std::size_t>(4, model_.bodies.at(body).leds.size())) return {};
   return global_solutions(body, c, std::nullopt);
 }
 

@@ -147,6 +147,54 @@ TEST(BodyTracker, ReportsQualityAndCovariance) {
   EXPECT_LT(sigma_m.x(), 0.005) << sigma_m.transpose();
 }
 
+TEST(BodyTracker, AThreeLedLayoutStartsAndKeepsAPose) {
+  // Three LEDs on a 30 cm triangle at about 1 m, turning: SQPnP starts it (four LEDs were
+  // needed before), and the tracker reports a pose at every update.
+  CameraModel::Config c;
+  c.width_px = 346;
+  c.height_px = 260;
+  c.fx_px = c.fy_px = 260.0;
+  c.cx_px = 172.5;
+  c.cy_px = 129.5;
+  const CameraModel camera(c);
+  MarkerModel model;
+  model.bodies.push_back({"tri",
+                          {{0, 700.0, {0.15, 0.0, 0.0}},
+                           {1, 900.0, {-0.1, 0.12, 0.0}},
+                           {2, 1100.0, {-0.08, -0.13, 0.03}}}});
+  BodyTracker tracker(camera, model);
+  std::mt19937_64 random(3);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  int poses = 0;
+  double late_translation_m = 0.0;
+  int late = 0;
+  for (int k = 0; k < 500; ++k) {
+    const double t = 0.001 * k;
+    const Eigen::Quaterniond q =
+        Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitX()) *
+        Eigen::AngleAxisd(0.4 * std::sin(4.0 * t), Eigen::Vector3d::UnitY()) *
+        Eigen::AngleAxisd(0.3 * t, Eigen::Vector3d::UnitZ());
+    const RigidTransform truth(q, Eigen::Vector3d(0.1 * std::sin(2.0 * t), 0.05, 1.0));
+    std::vector<MarkerObservation> observations;
+    for (const MarkerLed& led : model.bodies[0].leds) {
+      const auto pixel = camera.project(truth * led.position_m);
+      ASSERT_TRUE(pixel);
+      observations.push_back(
+          {k * 1000, 0, led.id, pixel->x() + noise(random), pixel->y() + noise(random), 1.0});
+    }
+    const auto estimate = tracker.update(0, observations);
+    if (!estimate) continue;
+    ++poses;
+    if (k >= 250) {
+      late_translation_m += (estimate->camera_from_body.translation() - truth.translation()).norm();
+      ++late;
+    }
+  }
+  EXPECT_EQ(poses, 500);
+  ASSERT_GT(late, 0);
+  EXPECT_LT(late_translation_m / late, 0.01) << late_translation_m / late;
+}
+
 TEST(BodyTracker, RefusesBadSettings) {
   BodyTrackerConfig bad;
   bad.observation_sigma_px = 0.0;

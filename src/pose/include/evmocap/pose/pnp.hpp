@@ -47,8 +47,8 @@ class PnpSolver {
                                     std::span<const MarkerObservation> observations);
 
   /// @brief Every pose that fits the observations within the acceptance (a coplanar layout
-  /// seen from afar has two: a pose and its mirror about the line of sight), best fit first,
-  /// without tracking from the previous pose.
+  /// seen from afar has two: a pose and its mirror about the line of sight; a three-LED layout
+  /// SQPnP's), best fit first, without tracking from the previous pose.
   std::vector<PoseEstimate> solutions(std::size_t body,
                                       std::span<const MarkerObservation> observations);
 
