@@ -88,8 +88,14 @@ void BM_Markers_EventsToPoses_Arena4Vga(benchmark::State& state) {
   events_to_poses(state, stream);
 }
 
+void BM_Markers_EventsToPoses_Arena6Coded(benchmark::State& state) {
+  static const Stream stream = simulate("arena-6-coded", 1.0);  // 24 LEDs by blink code, VGA
+  events_to_poses(state, stream);
+}
+
 }  // namespace
 
 BENCHMARK(BM_Markers_EventsToPoses_ThesisFlip)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Markers_EventsToPoses_Arena4Vga)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Markers_EventsToPoses_Arena6Coded)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();

@@ -1,5 +1,6 @@
 evmocap_add_stage(markers
   SOURCES
+    src/blink_codes.cpp
     src/frequency_maps.cpp
     src/marker_tracker.cpp
   PUBLIC_DEPS evmocap::core)
@@ -9,6 +10,7 @@ if(EVMOCAP_BUILD_TESTS)
     SOURCES
       test/test_transitions.cpp
       test/test_frequency_maps.cpp
+      test/test_blink_codes.cpp
     DEPS evmocap::sim)
   target_compile_definitions(evmocap_markers_tests PRIVATE
     EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")

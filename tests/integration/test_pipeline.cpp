@@ -227,15 +227,17 @@ struct BodyTruths final : sim::GroundTruthSink {
   }
 };
 
-// Four drones with distinct frequency sets under a VGA ceiling camera (the paper's rig): every
-// drone keeps its own identity (no pose of one lies nearer another drone's truth) and each is
-// within a centimetre and a few degrees.
-TEST(Pipeline, FourDronesAtVgaKeepTheirIdentities) {
-  sim::Scenario scenario = sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/arena-4.yaml");
-  scenario.duration_s = 1.2;
+// Several drones under a VGA ceiling camera (the paper's rig): every drone keeps its own identity
+// (no pose of one lies nearer another drone's truth) and each is within a centimetre and a few
+// degrees once its start has settled.
+void expect_drones_keep_their_identities(const std::string& scenario_file, double duration_s,
+                                         std::size_t drones) {
+  sim::Scenario scenario =
+      sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/" + scenario_file);
+  scenario.duration_s = duration_s;
   sim::Simulator simulator(scenario);
   const MarkerModel model = simulator.marker_model();
-  ASSERT_EQ(model.bodies.size(), 4u);
+  ASSERT_EQ(model.bodies.size(), drones);
   BodyTruths truth;
   markers::MarkerTracker tracker(simulator.geometry(), model, {});
   pose::BodyTracker bodies(simulator.camera(), model);
@@ -248,10 +250,11 @@ TEST(Pipeline, FourDronesAtVgaKeepTheirIdentities) {
         });
       },
       &truth);
-  std::vector<int> counted(4, 0);
-  std::vector<int> swaps(4, 0);
-  std::vector<double> translation_sum_m(4, 0.0);
-  std::vector<double> rotation_sum_deg(4, 0.0);
+  constexpr std::int64_t kSettled_us = 300000;  // a start may race its mirror for a few 100 ms
+  std::vector<int> counted(drones, 0);
+  std::vector<int> swaps(drones, 0);
+  std::vector<double> translation_sum_m(drones, 0.0);
+  std::vector<double> rotation_sum_deg(drones, 0.0);
   for (const pose::PoseEstimate& estimate : poses) {
     const std::size_t b = estimate.body;
     const Eigen::Vector3d p = estimate.camera_from_body.translation();
@@ -259,14 +262,16 @@ TEST(Pipeline, FourDronesAtVgaKeepTheirIdentities) {
     for (std::size_t other = 0; other < model.bodies.size(); ++other)
       if (other != b && (p - truth.nearest(other, estimate.t_us).translation()).norm() < own_m)
         ++swaps[b];
-    if (estimate.t_us < 300000) continue;  // a start may race its mirror for a few 100 ms
+    if (estimate.t_us < kSettled_us) continue;
     ++counted[b];
     translation_sum_m[b] += own_m;
     rotation_sum_deg[b] += rotation_angle_between(estimate.camera_from_body.rotation(),
                                                   truth.nearest(b, estimate.t_us).rotation()) *
                            180.0 / 3.14159265358979323846;
   }
-  for (std::size_t b = 0; b < 4; ++b) {
+  // At 1 kHz, less a tenth for LEDs that leave the view or hide behind a rotor.
+  const int min_poses = static_cast<int>(0.9 * (duration_s - kSettled_us * 1e-6) * 1000.0);
+  for (std::size_t b = 0; b < drones; ++b) {
     const double translation_cm = 100.0 * translation_sum_m[b] / std::max(counted[b], 1);
     const double rotation_deg = rotation_sum_deg[b] / std::max(counted[b], 1);
     std::printf(
@@ -274,10 +279,20 @@ TEST(Pipeline, FourDronesAtVgaKeepTheirIdentities) {
         "%d identity swaps\n",
         model.bodies[b].name.c_str(), counted[b], translation_cm, rotation_deg, swaps[b]);
     EXPECT_EQ(swaps[b], 0) << model.bodies[b].name;
-    EXPECT_GT(counted[b], 800) << model.bodies[b].name;  // 0.9 s at 1 kHz
+    EXPECT_GT(counted[b], min_poses) << model.bodies[b].name;
     EXPECT_LT(translation_cm, 1.0) << model.bodies[b].name;
     EXPECT_LT(rotation_deg, 3.0) << model.bodies[b].name;
   }
+}
+
+// Four drones, each with its own four LED frequencies.
+TEST(Pipeline, FourDronesAtVgaKeepTheirIdentities) {
+  expect_drones_keep_their_identities("arena-4.yaml", 1.2, 4);
+}
+
+// Six drones whose 24 LEDs share one carrier and differ only by their blink codes.
+TEST(Pipeline, SixDronesNamedByBlinkCodesKeepTheirIdentities) {
+  expect_drones_keep_their_identities("arena-6-coded.yaml", 1.0, 6);
 }
 
 }  // namespace

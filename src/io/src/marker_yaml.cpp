@@ -33,6 +33,16 @@ MarkerModel parse_marker_yaml(const std::string& text, const std::string& file) 
       led.frequency_hz = led_fields.number("frequency_hz", 0.0, kInf);
       if (!(led.frequency_hz > 0.0)) throw led_fields.error("frequency_hz", "must be > 0");
       led.position_m = led_fields.vector3("position_m");
+      if (led_fields.has("code")) {
+        const std::string code = led_fields.text("code");
+        for (const char bit : code) {
+          if (bit != '0' && bit != '1')
+            throw led_fields.error("code",
+                                   "a blink code is a string of 0 and 1, got '" + code + "'");
+          led.code.push_back(bit == '1');
+        }
+        if (led.code.empty()) throw led_fields.error("code", "must not be empty");
+      }
       body.leds.push_back(led);
     }
     if (body.leds.empty()) throw body_fields.error(list_key, "a body needs at least one marker");
@@ -52,10 +62,17 @@ std::string to_marker_yaml(const MarkerModel& model) {
   out << "# evmocap marker model: LED positions in the body frame\nbodies:\n";
   for (const MarkerBody& body : model.bodies) {
     out << "  - name: \"" << body.name << "\"\n    markers:\n";
-    for (const MarkerLed& led : body.leds)
+    for (const MarkerLed& led : body.leds) {
       out << "      - {id: " << led.id << ", frequency_hz: " << led.frequency_hz
           << ", position_m: [" << led.position_m.x() << ", " << led.position_m.y() << ", "
-          << led.position_m.z() << "]}\n";
+          << led.position_m.z() << "]";
+      if (!led.code.empty()) {
+        out << ", code: \"";
+        for (const bool bit : led.code) out << (bit ? '1' : '0');
+        out << '"';
+      }
+      out << "}\n";
+    }
   }
   return out.str();
 }

@@ -78,6 +78,34 @@ TEST(MarkerYaml, RoundTrip) {
   ASSERT_NE(back.find("b"), nullptr);
 }
 
+TEST(MarkerYaml, BlinkCodesAreReadAndWritten) {
+  const MarkerModel coded = parse_marker_yaml(
+      "bodies:\n  - name: a\n    markers:\n      - {id: 0, frequency_hz: 4000, code: \"0010111\", "
+      "position_m: [0, 0, 0]}\n      - {id: 1, frequency_hz: 4000, code: 0110, position_m: [1, 0, "
+      "0]}\n      - {id: 2, frequency_hz: 900, position_m: [0, 1, 0]}\n",
+      "m.yaml");
+  const std::vector<bool> first{false, false, true, false, true, true, true};
+  EXPECT_EQ(coded.bodies[0].leds[0].code, first);
+  // Unquoted, leading zeros are kept: the code is text, not a number.
+  EXPECT_EQ(coded.bodies[0].leds[1].code, (std::vector<bool>{false, true, true, false}));
+  EXPECT_TRUE(coded.bodies[0].leds[2].code.empty());
+  const MarkerModel back = parse_marker_yaml(to_marker_yaml(coded), "m.yaml");
+  EXPECT_EQ(back.bodies[0].leds[0].code, first);
+  EXPECT_TRUE(back.bodies[0].leds[2].code.empty());
+  for (const std::string bad : {"\"10x1\"", "\"\""}) {
+    try {
+      (void)parse_marker_yaml(
+          "bodies:\n  - name: a\n    markers:\n      - {id: 0, frequency_hz: "
+          "4000, code: " +
+              bad + ", position_m: [0, 0, 0]}\n",
+          "m.yaml");
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.key(), "bodies[0].markers[0].code") << bad;
+    }
+  }
+}
+
 TEST(MarkerYaml, ErrorsNameTheKey) {
   const auto key_of = [](const std::string& text) {
     try {

@@ -5,7 +5,7 @@
 namespace evmocap::markers {
 
 FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> frequencies_hz,
-                             FrequencyMapConfig config)
+                             FrequencyMapConfig config, BlinkCodes codes)
     : config_(config),
       frequencies_hz_(std::move(frequencies_hz)),
       width_(geometry.width),
@@ -13,9 +13,10 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
       pixel_count_(static_cast<std::size_t>(geometry.width) * geometry.height),
       window_us_(static_cast<std::int64_t>(std::llround(config.window_us))),
       transitions_(geometry),
-      targets_(frequencies_hz_.size()) {
+      frequency_targets_(frequencies_hz_.size()),
+      targets_(frequencies_hz_.size() + codes.codes.size()) {
   if (pixel_count_ == 0) throw ConfigError("geometry", "the sensor has no pixels");
-  if (frequencies_hz_.empty()) throw ConfigError("frequencies_hz", "no target frequency");
+  if (targets_ == 0) throw ConfigError("frequencies_hz", "no target frequency or blink code");
   if (!(config_.sigma_hz > 0.0)) throw ConfigError("sigma_hz", "must be > 0");
   if (window_us_ <= 0) throw ConfigError("window_us", "must be >= 1");
   if (config_.maxima_per_frequency < 1) throw ConfigError("maxima_per_frequency", "must be >= 1");
@@ -26,6 +27,18 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
     periods_us_.push_back(period);
     // A Gaussian of sigma_hz in frequency is one of period * sigma_hz / f in period.
     period_sigma_us_.push_back(period * config_.sigma_hz / f);
+  }
+  if (!codes.codes.empty()) {
+    codes_.emplace(geometry, codes.carrier_hz, std::move(codes.codes), config_.code_tolerance);
+    // A code's intervals are whole carrier periods; a frequency they would feed cannot be told
+    // from the codes.
+    for (std::size_t k = 0; k < frequency_targets_; ++k)
+      for (int n = 1; n <= codes_->longest_gap(); ++n)
+        if (interval_weight(1e6 * n / codes_->carrier_hz(), k) > 0.05)
+          throw ConfigError("frequency_hz", "an LED at " + std::to_string(frequencies_hz_[k]) +
+                                                " Hz is too near a blink code's interval of " +
+                                                std::to_string(n) + " carrier periods (" +
+                                                std::to_string(codes_->carrier_hz() / n) + " Hz)");
   }
   slot_of_pixel_.assign(pixel_count_, 0);
   slot_weights_.assign(1024 * targets_, 0.0f);

@@ -10,13 +10,30 @@ namespace {
 std::vector<double> frequencies_of(const MarkerModel& model) {
   std::vector<double> frequencies;
   for (const MarkerBody& body : model.bodies)
-    for (const MarkerLed& led : body.leds) frequencies.push_back(led.frequency_hz);
+    for (const MarkerLed& led : body.leds)
+      if (led.code.empty()) frequencies.push_back(led.frequency_hz);
   return frequencies;
+}
+
+BlinkCodes codes_of(const MarkerModel& model) {
+  BlinkCodes codes;
+  for (const MarkerBody& body : model.bodies)
+    for (const MarkerLed& led : body.leds) {
+      if (led.code.empty()) continue;
+      if (codes.codes.empty()) codes.carrier_hz = led.frequency_hz;
+      if (led.frequency_hz != codes.carrier_hz)
+        throw ConfigError("frequency_hz", "LEDs with blink codes share one carrier: " +
+                                              std::to_string(codes.carrier_hz) + " Hz and " +
+                                              std::to_string(led.frequency_hz) + " Hz are given");
+      codes.codes.push_back(led.code);
+    }
+  return codes;
 }
 
 const MarkerModel& checked(const MarkerModel& model) {
   std::vector<double> frequencies = frequencies_of(model);
-  if (frequencies.empty()) throw ConfigError("bodies", "the marker model has no LED");
+  if (frequencies.empty() && codes_of(model).codes.empty())
+    throw ConfigError("bodies", "the marker model has no LED");
   std::sort(frequencies.begin(), frequencies.end());
   for (std::size_t i = 1; i < frequencies.size(); ++i)
     if (frequencies[i] == frequencies[i - 1])
@@ -30,17 +47,20 @@ const MarkerModel& checked(const MarkerModel& model) {
 MarkerTracker::MarkerTracker(SensorGeometry geometry, MarkerModel model, Config config)
     : model_(checked(model)),
       config_(config),
-      maps_(geometry, frequencies_of(model_), config.maps) {
+      maps_(geometry, frequencies_of(model_), config.maps, codes_of(model_)) {
   if (config_.tracker.particles_per_led < 1) throw ConfigError("particles_per_led", "must be >= 1");
   if (!(config_.tracker.candidate_sigma_px > 0.0))
     throw ConfigError("candidate_sigma_px", "must be > 0");
   if (config_.tracker.min_leds < 1) throw ConfigError("min_leds", "must be >= 1");
   body_leds_.resize(model_.bodies.size());
-  for (std::size_t b = 0; b < model_.bodies.size(); ++b)
-    for (const MarkerLed& led : model_.bodies[b].leds) {
-      body_leds_[b].push_back(leds_.size());
-      leds_.push_back({b, led.id, {}});
-    }
+  // In target order: the LEDs with frequencies, then those with codes.
+  for (const bool coded : {false, true})
+    for (std::size_t b = 0; b < model_.bodies.size(); ++b)
+      for (const MarkerLed& led : model_.bodies[b].leds) {
+        if (led.code.empty() == coded) continue;
+        body_leds_[b].push_back(leds_.size());
+        leds_.push_back({b, led.id, {}});
+      }
 }
 
 void MarkerTracker::add(

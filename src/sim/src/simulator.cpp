@@ -809,7 +809,7 @@ MarkerModel Simulator::marker_model() const {
     if (body.leds.empty()) continue;
     MarkerBody marker_body{body.name, {}};
     for (const LedConfig& led : body.leds)
-      marker_body.leds.push_back({led.id, led.frequency_hz, led.position_m});
+      marker_body.leds.push_back({led.id, led.frequency_hz, led.position_m, led.code});
     model.bodies.push_back(std::move(marker_body));
   }
   return model;

@@ -13,8 +13,12 @@ namespace evmocap {
 /// @brief One active marker: an LED blinking at a known frequency at a body-frame position.
 struct MarkerLed {
   int id{0};                                            ///< unique within its body
-  double frequency_hz{0.0};                             ///< blink frequency, > 0
+  double frequency_hz{0.0};                             ///< blink frequency (a code's carrier), > 0
   Eigen::Vector3d position_m{Eigen::Vector3d::Zero()};  ///< in the body frame
+  /// A blink code: one bit per carrier period, repeated (on in the periods whose bit is set).
+  /// Empty: a square wave at frequency_hz. LEDs with codes share one carrier and are told apart
+  /// by their codes.
+  std::vector<bool> code{};
 };
 
 /// @brief A tracked rigid body and its markers.

@@ -17,7 +17,9 @@
 #include <cmath>
 #include <cstdint>
 #include <evmocap/core/event.hpp>
+#include <evmocap/markers/blink_codes.hpp>
 #include <evmocap/markers/transitions.hpp>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -33,6 +35,13 @@ struct FrequencyMapConfig {
   double min_separation_px{15.0};  ///< between maxima of one map (thesis: 15 px)
   double min_weight{1.5};          ///< support a maximum needs to be a candidate
   int centroid_radius_px{2};       ///< blob around a maximum used for the sub-pixel position
+  double code_tolerance{BlinkCodeDecoder::kToleranceDefault};  ///< carrier periods
+};
+
+/// @brief LEDs identified by blink codes on one shared carrier (see BlinkCodeDecoder).
+struct BlinkCodes {
+  double carrier_hz{0.0};
+  std::vector<std::vector<bool>> codes;
 };
 
 /// @brief An LED candidate: a local maximum of one frequency's weight map.
@@ -44,13 +53,17 @@ struct Candidate {
   double weight;  ///< summed weight of the blob
 };
 
-/// @brief One weight map per target frequency over flat per-pixel arrays; allocation-free per
-/// event once warmed up.
+/// @brief One weight map per target (each LED frequency, then each blink code) over flat
+/// per-pixel arrays; allocation-free per event once warmed up.
 class FrequencyMaps {
  public:
-  /// @param frequencies_hz the LED frequencies looked for, each > 0.
+  /// @param frequencies_hz the LED frequencies looked for, each > 0 (targets 0 to n-1).
+  /// @param codes blink codes looked for besides (targets n and up): a transition that completes
+  /// a code's cycle weighs 1 in its map.
+  /// @throws ConfigError on bad settings, no target, or a frequency that a code's intervals
+  /// would feed.
   FrequencyMaps(SensorGeometry geometry, std::vector<double> frequencies_hz,
-                FrequencyMapConfig config = {});
+                FrequencyMapConfig config = {}, BlinkCodes codes = {});
 
   [[nodiscard]] const FrequencyMapConfig& config() const { return config_; }
   [[nodiscard]] const std::vector<double>& frequencies_hz() const { return frequencies_hz_; }
@@ -96,31 +109,47 @@ class FrequencyMaps {
   /// Adds a transition's weights to the maps: one table look-up by interval, then the few
   /// frequencies that interval is near.
   void weigh(const Transition& t) {
+    const std::size_t pixel = static_cast<std::size_t>(t.y) * width_ + t.x;
+    // Any two pixels of one grid cell are closer than the separation, so a grid cell gives at
+    // most one maximum: its strongest pixel, kept up to date here as weights only grow.
+    const std::size_t grid_cell =
+        (std::size_t{t.y} >> grid_shift_) * grid_width_ + (std::size_t{t.x} >> grid_shift_);
+    if (codes_) {
+      const int code = codes_->decode(t);
+      if (code >= 0)
+        credit(cells_of(pixel), pixel, grid_cell,
+               frequency_targets_ + static_cast<std::size_t>(code), 1.0f);
+    }
     if (t.interval_us <= 0 || t.interval_us >= static_cast<std::int64_t>(table_begin_.size()) - 1)
       return;
     const auto interval = static_cast<std::size_t>(t.interval_us);
-    const std::size_t pixel = static_cast<std::size_t>(t.y) * width_ + t.x;
+    const std::uint32_t begin = table_begin_[interval];
+    const std::uint32_t end = table_begin_[interval + 1];
+    if (begin == end) return;
+    float* cells = cells_of(pixel);
+    for (std::uint32_t j = begin; j < end; ++j)
+      credit(cells, pixel, grid_cell, table_[j].target, table_[j].weight);
+  }
+
+  /// The pixel's row of cells, given one on its first weight in the window.
+  float* cells_of(std::size_t pixel) {
     std::uint32_t& slot = slot_of_pixel_[pixel];
-    if (slot == 0) {  // the pixel's first weight in this window: it gets a row of cells
+    if (slot == 0) {
       slot_pixels_.push_back(static_cast<std::uint32_t>(pixel));
       slot = static_cast<std::uint32_t>(slot_pixels_.size());
       if (slot_weights_.size() < slot_pixels_.size() * targets_)
         slot_weights_.resize(2 * slot_pixels_.size() * targets_, 0.0f);
     }
-    float* cells = &slot_weights_[(slot - 1) * targets_];
-    // Any two pixels of one grid cell are closer than the separation, so a grid cell gives at
-    // most one maximum: its strongest pixel, kept up to date here as weights only grow.
-    const std::size_t grid_cell =
-        (std::size_t{t.y} >> grid_shift_) * grid_width_ + (std::size_t{t.x} >> grid_shift_);
-    GridBest* bests = &grid_best_[grid_cell * targets_];
-    for (std::uint32_t j = table_begin_[interval]; j < table_begin_[interval + 1]; ++j) {
-      const TableEntry& entry = table_[j];
-      const float weight = cells[entry.target] += entry.weight;
-      GridBest& best = bests[entry.target];
-      if (best.weight == 0.0f)
-        touched_cells_[entry.target].push_back(static_cast<std::uint32_t>(grid_cell));
-      if (weight > best.weight) best = {weight, static_cast<std::uint32_t>(pixel)};
-    }
+    return &slot_weights_[(slot - 1) * targets_];
+  }
+
+  void credit(float* cells, std::size_t pixel, std::size_t grid_cell, std::size_t target,
+              float weight_added) {
+    const float weight = cells[target] += weight_added;
+    GridBest& best = grid_best_[grid_cell * targets_ + target];
+    if (best.weight == 0.0f)
+      touched_cells_[target].push_back(static_cast<std::uint32_t>(grid_cell));
+    if (weight > best.weight) best = {weight, static_cast<std::uint32_t>(pixel)};
   }
 
   /// The weight of an interval for one target frequency: a Gaussian around its period, or
@@ -150,7 +179,9 @@ class FrequencyMaps {
   };
   TransitionDetector transitions_;
   std::array<Transition, 512> found_{};  // transitions of a run of events, before weighing
+  std::size_t frequency_targets_;
   std::size_t targets_;
+  std::optional<BlinkCodeDecoder> codes_;
   // The maps hold only the pixels weighted in the window: a pixel's row of cells (one per
   // target, side by side) is allocated on its first weight, so the memory touched per event
   // is that of the active pixels, not of the sensor times the targets.
