@@ -6,6 +6,9 @@ add_executable(evmocap
   command_render.cpp
   command_track.cpp
   command_pose.cpp
+  command_eval.cpp
+  command_demo.cpp
+  eval_report.cpp
   pose_quality.cpp
   progress.cpp
   reader_options.cpp
@@ -13,3 +16,5 @@ add_executable(evmocap
 target_link_libraries(evmocap PRIVATE evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::pose evmocap::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
 evmocap_target_flags(evmocap)
 install(TARGETS evmocap)
+
+target_compile_definitions(evmocap PRIVATE EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")

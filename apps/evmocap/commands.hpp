@@ -13,5 +13,7 @@ void register_simulate(CLI::App& app);
 void register_render(CLI::App& app);
 void register_track(CLI::App& app);
 void register_pose(CLI::App& app);
+void register_eval(CLI::App& app);
+void register_demo(CLI::App& app);
 
 }  // namespace evmocap::cli

@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
   evmocap::cli::register_render(app);
   evmocap::cli::register_track(app);
   evmocap::cli::register_pose(app);
+  evmocap::cli::register_eval(app);
+  evmocap::cli::register_demo(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -397,6 +397,116 @@ std::vector<std::vector<double>> tum_rows(const std::filesystem::path& path) {
   return rows;
 }
 
+void write_file(const std::filesystem::path& path, const std::string& text) {
+  std::filesystem::create_directories(path.parent_path());
+  std::ofstream(path, std::ios::binary) << text;
+}
+
+// A TUM file of a moving body, `shift_s` later and `offset_m` away from the base motion.
+std::string moving_tum(double t0_s, double t1_s, double rate_hz, double shift_s, double offset_m) {
+  std::ostringstream out;
+  out.precision(10);
+  for (double t = t0_s; t <= t1_s; t += 1.0 / rate_hz) {
+    const double u = t - shift_s;
+    const double yaw = 0.4 * std::sin(0.7 * u);
+    out << t << ' ' << 0.5 * std::sin(1.1 * u) + offset_m << ' ' << 0.3 * std::cos(1.7 * u) << ' '
+        << 1.0 + 0.2 * std::sin(2.3 * u) << " 0 0 " << std::sin(yaw / 2) << ' ' << std::cos(yaw / 2)
+        << '\n';
+  }
+  return out.str();
+}
+
+TEST(CliEval, WritesTheSummaryPlotsAndReport) {
+  const auto dir = fresh_folder("eval-in");
+  const auto out = fresh_folder("eval-out");
+  write_file(dir / "ref.tum", moving_tum(0.0, 6.0, 120.0, 0.0, 0.0));
+  // The estimate is 2 cm off in x and its clock runs 0.25 s late.
+  write_file(dir / "est.tum", moving_tum(0.5, 5.5, 500.0, 0.25, 0.02));
+  const CommandResult run =
+      evmocap({"eval", "--est", (dir / "est.tum").string(), "--ref", (dir / "ref.tum").string(),
+               "--out", out.string(), "--align", "none", "--sync", "auto"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("translation"), std::string::npos) << run.out;
+  const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
+  for (const char* key : {"poses", "translation_m", "rotation_deg", "roll_deg", "pitch_deg",
+                          "yaw_deg", "coverage", "gaps", "time_offset_s"})
+    EXPECT_TRUE(summary.contains(key)) << key;
+  for (const char* stat : {"mean", "std", "median", "rmse", "max"})
+    EXPECT_TRUE(summary["translation_m"].contains(stat)) << stat;
+  EXPECT_NEAR(summary["time_offset_s"].get<double>(), 0.25, 1e-3);
+  EXPECT_NEAR(summary["translation_m"]["mean"].get<double>(), 0.02, 5e-4);
+  EXPECT_LT(summary["yaw_deg"]["max"].get<double>(), 0.1);
+  for (const char* name : {"positions", "errors_translation", "errors_rotation", "downtime"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / (std::string(name) + ".png"))) << name;
+    EXPECT_NE(file_text(out / (std::string(name) + ".svg")).find("<svg"), std::string::npos);
+  }
+  const std::string html = file_text(out / "report.html");
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_EQ(html.find("src=\""), std::string::npos);  // self-contained: nothing linked
+  // Pairs with their own offsets, pooled: the thesis' convention (zero start, then offset).
+  const auto pooled = fresh_folder("eval-pooled");
+  const CommandResult pairs =
+      evmocap({"eval", "--pair", (dir / "est.tum").string(), (dir / "ref.tum").string(), "--pair",
+               (dir / "est.tum").string(), (dir / "ref.tum").string(), "--time-offset", "-0.25",
+               "--time-offset", "-0.25", "--zero-start", "--align", "l1", "--rpy-offsets", "--out",
+               pooled.string()});
+  ASSERT_EQ(pairs.exit_code, 0) << pairs.err;
+  const auto pooled_summary = nlohmann::json::parse(file_text(pooled / "summary.json"));
+  EXPECT_EQ(pooled_summary["pairs"].size(), 2u);
+  EXPECT_EQ(pooled_summary["poses"].get<int>(), 2 * summary["poses"].get<int>());
+  // Zero start moves the estimate 0.5 s earlier: 0.25 s late becomes 0.25 s early.
+  EXPECT_LT(pooled_summary["translation_m"]["max"].get<double>(), 1e-3);
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(out);
+  std::filesystem::remove_all(pooled);
+}
+
+TEST(CliEval, BadInputGivesOneClearError) {
+  const auto dir = fresh_folder("eval-bad");
+  write_file(dir / "ref.tum", moving_tum(0.0, 2.0, 100.0, 0.0, 0.0));
+  write_file(dir / "late.tum", moving_tum(10.0, 12.0, 100.0, 0.0, 0.0));
+  write_file(dir / "unsorted.tum", "1 0 0 0 0 0 0 1\n0.5 0 0 0 0 0 0 1\n");
+  write_file(dir / "duplicate.tum", "1 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n");
+  write_file(dir / "nan.tum", "1 0 nan 0 0 0 0 1\n");
+  write_file(dir / "quaternion.tum", "1 0 0 0 0 0 0 2\n");
+  const auto expect_error = [&](const std::vector<std::string>& args, const std::string& part) {
+    const auto out = fresh_folder("eval-bad-out");
+    std::vector<std::string> all{"eval"};
+    all.insert(all.end(), args.begin(), args.end());
+    all.insert(all.end(), {"--out", out.string()});
+    const CommandResult run = evmocap(all);
+    EXPECT_NE(run.exit_code, 0) << part;
+    EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+    EXPECT_NE(run.err.find(part), std::string::npos) << run.err;
+    EXPECT_FALSE(std::filesystem::exists(out / "summary.json"));
+    std::filesystem::remove_all(out);
+  };
+  const std::string ref = (dir / "ref.tum").string();
+  expect_error({"--est", (dir / "late.tum").string(), "--ref", ref}, "do not overlap");
+  expect_error({"--est", (dir / "unsorted.tum").string(), "--ref", ref}, "not later");
+  expect_error({"--est", (dir / "duplicate.tum").string(), "--ref", ref}, "not later");
+  expect_error({"--est", (dir / "nan.tum").string(), "--ref", ref}, "nan.tum");
+  expect_error({"--est", (dir / "quaternion.tum").string(), "--ref", ref}, "unit length");
+  expect_error({"--est", ref, "--ref", ref, "--align", "sim4"}, "sim4");
+  expect_error({"--pair", ref, ref, "--time-offset", "1", "--time-offset", "2"},
+               "one --time-offset per pair");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliDemo, RunsTheMainJobAndBeatsTheThesis) {
+  const auto out = fresh_folder("demo");
+  const CommandResult run = evmocap({"demo", "--duration", "2.5", "--out", out.string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("8.9 +- 12.6 cm"), std::string::npos) << run.out;
+  const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
+  EXPECT_LT(summary["translation_m"]["mean"].get<double>(), 0.03);
+  EXPECT_LT(summary["yaw_deg"]["mean"].get<double>(), 1.0);
+  EXPECT_GE(summary["gaps"].size(), 1u);  // the first flip, at about 1.2 s
+  EXPECT_TRUE(std::filesystem::exists(out / "report.html"));
+  EXPECT_TRUE(std::filesystem::exists(out / "clip" / "frame_000.png"));
+  std::filesystem::remove_all(out);
+}
+
 }  // namespace
 
 TEST(CliPose, GroundTruthLedPixelsGiveTheGroundTruthPose) {

@@ -1,0 +1,182 @@
+// evmocap demo: the main job on the built-in simulator. Simulates thesis-flip (a quadrotor with
+// four LEDs flipping over a DVS128), tracks it, evaluates the poses against the ground truth and
+// prints its accuracy and downtime beside the thesis' figures; writes ./evmocap-demo/.
+
+#include <chrono>
+#include <cstdio>
+#include <evmocap/core/error.hpp>
+#include <evmocap/eval/event_image.hpp>
+#include <evmocap/eval/trajectory_eval.hpp>
+#include <evmocap/io/camera_yaml.hpp>
+#include <evmocap/io/marker_yaml.hpp>
+#include <evmocap/io/tum.hpp>
+#include <evmocap/markers/marker_tracker.hpp>
+#include <evmocap/pose/body_tracker.hpp>
+#include <evmocap/sim/scenario_yaml.hpp>
+#include <evmocap/sim/simulator.hpp>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "eval_report.hpp"
+#include "output_folder.hpp"
+#include "progress.hpp"
+#include "reporting.hpp"
+
+#ifndef EVMOCAP_SCENARIO_DIR
+#define EVMOCAP_SCENARIO_DIR "scenarios"
+#endif
+
+namespace evmocap::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct DemoArguments {
+  std::string scenario;
+  std::string out{"evmocap-demo"};
+  double duration_s{0.0};
+};
+
+// The scenario shipped with the sources: next to the working folder first (a checkout), then
+// where the build found it.
+fs::path default_scenario() {
+  for (const fs::path& candidate : {fs::path("scenarios/thesis-flip.yaml"),
+                                    fs::path(EVMOCAP_SCENARIO_DIR) / "thesis-flip.yaml"})
+    if (fs::exists(candidate)) return candidate;
+  throw ConfigError("--scenario", "cannot find scenarios/thesis-flip.yaml; give --scenario FILE");
+}
+
+// The first body's camera-frame truth, at the simulator's ground-truth rate.
+struct CameraTruth final : sim::GroundTruthSink {
+  std::vector<StampedPose> poses;
+  void on_pose(double t_s, std::size_t body, const RigidTransform&,
+               const RigidTransform& camera_from_body) override {
+    if (body == 0) poses.push_back({t_s, camera_from_body});
+  }
+  void on_led(double, std::size_t, int, const Eigen::Vector2d&, bool) override {}
+  void on_box(double, std::size_t, const sim::BoxTruth&) override {}
+};
+
+std::string thesis_table(const eval::EvalResult& r, double mean_downtime_s, std::size_t losses) {
+  char buffer[1024];
+  std::snprintf(buffer, sizeof buffer,
+                "                      evmocap (mean +- std)   thesis (mean +- std)\n"
+                "translation error     %6.2f +- %5.2f cm      8.9 +- 12.6 cm\n"
+                "roll error            %6.2f +- %5.2f deg     19 +- 27 deg\n"
+                "pitch error           %6.2f +- %5.2f deg     17 +- 18 deg\n"
+                "yaw error             %6.2f +- %5.2f deg      6 +- 15 deg\n"
+                "tracking lost (flip)  %6.3f s (%zu losses)    0.35 s\n",
+                100.0 * r.translation_m.mean, 100.0 * r.translation_m.std, r.roll_deg.mean,
+                r.roll_deg.std, r.pitch_deg.mean, r.pitch_deg.std, r.yaw_deg.mean, r.yaw_deg.std,
+                mean_downtime_s, losses);
+  return buffer;
+}
+
+void run_demo(const DemoArguments& args) {
+  const auto start = std::chrono::steady_clock::now();
+  const fs::path scenario_path =
+      args.scenario.empty() ? default_scenario() : fs::path(args.scenario);
+  sim::Scenario scenario = sim::load_scenario(scenario_path);
+  if (args.duration_s > 0.0) scenario.duration_s = args.duration_s;
+  sim::Simulator simulator(scenario);
+  const MarkerModel model = simulator.marker_model();
+  if (model.bodies.empty())
+    throw ConfigError("bodies", "the demo needs a scenario with LED-marked bodies",
+                      scenario_path.string());
+  std::cout << "evmocap demo: " << scenario.name << ", " << scenario.duration_s << " s of "
+            << simulator.geometry().width << "x" << simulator.geometry().height
+            << " events, simulated, tracked and evaluated against the ground truth\n";
+
+  StagingFolder staging(args.out, true);
+  const fs::path dir = staging.path();
+  fs::create_directories(dir / "clip");
+  markers::MarkerTracker tracker(simulator.geometry(), model, {});
+  pose::BodyTracker bodies(simulator.camera(), model);
+  std::vector<StampedPose> estimate;
+  CameraTruth truth;
+  // A short clip around the first flip: 20 ms frames from 0.9 s to 1.7 s.
+  constexpr std::int64_t kClipBegin_us = 900000;
+  constexpr std::int64_t kClipEnd_us = 1700000;
+  constexpr std::int64_t kFrame_us = 20000;
+  eval::EventFrame frame(simulator.geometry());
+  std::int64_t frame_begin_us = kClipBegin_us;
+  int frames = 0;
+  std::uint64_t events = 0;
+  const auto flush_frame = [&] {
+    char name[40];
+    std::snprintf(name, sizeof name, "frame_%03d.png", frames++);
+    eval::write_png(
+        eval::with_caption(frame.draw(4),
+                           "t = " + std::to_string(frame_begin_us / 1000) + " ms, 20 ms of events"),
+        dir / "clip" / name);
+    frame.clear();
+  };
+  ProgressBar progress("simulating and tracking");
+  simulator.run(
+      [&](EventSpan batch) {
+        events += batch.size();
+        for (const Event& e : batch) {
+          if (e.t_us < kClipBegin_us || frame_begin_us >= kClipEnd_us) continue;
+          while (e.t_us >= frame_begin_us + kFrame_us && frame_begin_us < kClipEnd_us) {
+            flush_frame();
+            frame_begin_us += kFrame_us;
+          }
+          if (frame_begin_us < kClipEnd_us) frame.add({&e, 1});
+        }
+        tracker.add(batch, [&](std::span<const MarkerObservation> observations) {
+          if (const auto pose = bodies.update(0, observations))
+            estimate.push_back({static_cast<double>(pose->t_us) * 1e-6, pose->camera_from_body});
+        });
+      },
+      &truth,
+      [&](double fraction) {
+        progress.update(static_cast<std::uint64_t>(fraction * 1000.0), 1000);
+      });
+  progress.finish();
+  if (estimate.size() < 3) throw ConfigError("demo", "the tracker found no pose");
+  const Trajectory estimated(std::move(estimate));
+  const Trajectory reference(std::move(truth.poses));
+  io::write_tum(estimated, dir / (file_safe(model.bodies[0].name) + ".tum"));
+  io::write_tum(reference, dir / (file_safe(model.bodies[0].name) + "_truth.tum"));
+
+  // Both trajectories are in the camera frame: no alignment, the strictest comparison.
+  eval::EvalConfig config;
+  config.alignment = eval::Alignment::kNone;
+  const eval::EvalResult result = eval::evaluate({{estimated, reference, 0.0}}, config);
+  double lost_s = 0.0;
+  for (const eval::Gap& g : result.gaps) lost_s += g.end_s - g.start_s;
+  const double mean_downtime_s =
+      result.gaps.empty() ? 0.0 : lost_s / static_cast<double>(result.gaps.size());
+  const std::string table = thesis_table(result, mean_downtime_s, result.gaps.size());
+  write_eval_outputs(dir, result, config,
+                     {model.bodies[0].name + " (evmocap track) vs simulator ground truth"},
+                     "<p>evmocap demo: " + scenario.name + ", " + with_separators(events) +
+                         " events. Beside the thesis:</p><pre>" + table + "</pre>");
+  staging.commit();
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::cout << "\n"
+            << table << "\n"
+            << with_separators(events) << " events, " << estimated.size() << " poses, coverage "
+            << static_cast<int>(std::lround(100.0 * result.coverage)) << " %; "
+            << "report, plots and a " << frames << "-frame clip in " << args.out << "/ ("
+            << static_cast<int>(std::lround(wall_s)) << " s)\n";
+}
+
+}  // namespace
+
+void register_demo(CLI::App& app) {
+  auto args = std::make_shared<DemoArguments>();
+  CLI::App* command = app.add_subcommand(
+      "demo", "The main job on the built-in simulator: simulate thesis-flip, track, evaluate");
+  command->add_option("--scenario", args->scenario, "Scenario YAML (default thesis-flip)");
+  command->add_option("--out", args->out, "Output folder, replaced (default evmocap-demo)");
+  command->add_option("--duration", args->duration_s, "Simulate this many seconds instead");
+  command->callback([args] { run_demo(*args); });
+}
+
+}  // namespace evmocap::cli
