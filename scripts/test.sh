@@ -7,3 +7,8 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 "$root/scripts/build.sh" release
 cd "$root"
 ctest --preset release
+# The main job, whole, as the README's first command runs it (its table is in the README).
+demo_out="$(mktemp -d)"
+trap 'rm -rf "$demo_out"' EXIT
+"$root/build/release/apps/evmocap/evmocap" demo --scenario "$root/scenarios/thesis-flip.yaml" \
+  --out "$demo_out/evmocap-demo"
