@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The AddressSanitizer + UBSan build (clang): every test except "large", then a short run of each
-# libFuzzer target from generated seeds. Usage: scripts/sanitize.sh [seconds per fuzz target]
+# The AddressSanitizer + UBSan build (clang): every test except "large" and the shaken-camera
+# accuracy run (four minutes under ASan; its code runs in the other pipeline tests), then a
+# short run of each libFuzzer target from generated seeds. Usage: scripts/sanitize.sh [seconds per fuzz target]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seconds="${1:-15}"
