@@ -10,7 +10,9 @@ packages=(
   liblz4-dev libzstd-dev libbz2-dev libflatbuffers-dev flatbuffers-compiler
   libsqlite3-dev libpugixml-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libopencv-dev                       # pictures (imgcodecs, imgproc) and, later, pose (calib3d)
+  libopencv-dev                       # drawing (imgproc) and pose (calib3d)
+  libpng-dev                          # PNG pictures
+  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev   # MP4 videos
 )
 
 missing=()

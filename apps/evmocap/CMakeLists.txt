@@ -9,6 +9,7 @@ add_executable(evmocap
   command_eval.cpp
   command_demo.cpp
   eval_report.cpp
+  overlays.cpp
   pose_quality.cpp
   progress.cpp
   reader_options.cpp

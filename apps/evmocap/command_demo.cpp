@@ -7,6 +7,7 @@
 #include <evmocap/core/error.hpp>
 #include <evmocap/eval/event_image.hpp>
 #include <evmocap/eval/trajectory_eval.hpp>
+#include <evmocap/eval/video.hpp>
 #include <evmocap/io/camera_yaml.hpp>
 #include <evmocap/io/marker_yaml.hpp>
 #include <evmocap/io/tum.hpp>
@@ -23,6 +24,7 @@
 #include "commands.hpp"
 #include "eval_report.hpp"
 #include "output_folder.hpp"
+#include "overlays.hpp"
 #include "progress.hpp"
 #include "reporting.hpp"
 
@@ -102,17 +104,13 @@ void run_demo(const DemoArguments& args) {
   constexpr std::int64_t kClipBegin_us = 900000;
   constexpr std::int64_t kClipEnd_us = 1700000;
   constexpr std::int64_t kFrame_us = 20000;
+  constexpr int kScale = 4;
   eval::EventFrame frame(simulator.geometry());
   std::int64_t frame_begin_us = kClipBegin_us;
-  int frames = 0;
+  std::vector<std::pair<std::int64_t, eval::RgbImage>> clip;  // drawn over once poses are known
   std::uint64_t events = 0;
   const auto flush_frame = [&] {
-    char name[40];
-    std::snprintf(name, sizeof name, "frame_%03d.png", frames++);
-    eval::write_png(
-        eval::with_caption(frame.draw(4),
-                           "t = " + std::to_string(frame_begin_us / 1000) + " ms, 20 ms of events"),
-        dir / "clip" / name);
+    clip.emplace_back(frame_begin_us, frame.draw(kScale));
     frame.clear();
   };
   ProgressBar progress("simulating and tracking");
@@ -142,6 +140,30 @@ void run_demo(const DemoArguments& args) {
   const Trajectory reference(std::move(truth.poses));
   io::write_tum(estimated, dir / (file_safe(model.bodies[0].name) + ".tum"));
   io::write_tum(reference, dir / (file_safe(model.bodies[0].name) + "_truth.tum"));
+
+  // The clip, with the LEDs where the poses put them (crosses) and where they truly are
+  // (squares), as PNG frames and an MP4.
+  Overlays overlays;
+  overlays.camera = simulator.camera();
+  overlays.model = model;
+  overlays.poses.push_back({estimated, 0});
+  overlays.truths.push_back({reference, 0});
+  std::unique_ptr<eval::Mp4Writer> video;
+  const int frames = static_cast<int>(clip.size());
+  for (int k = 0; k < frames; ++k) {
+    auto& [begin_us, picture] = clip[static_cast<std::size_t>(k)];
+    draw_overlays(picture, overlays, begin_us, begin_us + kFrame_us, kScale);
+    const eval::RgbImage captioned = eval::with_caption(
+        picture, "t = " + std::to_string(begin_us / 1000) + " ms, 20 ms of events");
+    char name[40];
+    std::snprintf(name, sizeof name, "frame_%03d.png", k);
+    eval::write_png(captioned, dir / "clip" / name);
+    if (!video)
+      video = std::make_unique<eval::Mp4Writer>(dir / "clip" / "clip.mp4", captioned.width,
+                                                captioned.height, 10.0);
+    video->write(captioned);
+  }
+  if (video) video->close();
 
   // Both trajectories are in the camera frame: no alignment, the strictest comparison.
   eval::EvalConfig config;

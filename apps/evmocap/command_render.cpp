@@ -1,19 +1,28 @@
-// evmocap render EVENTS --out DIR --window 5ms: event frames as a PNG sequence.
+// evmocap render EVENTS --out DIR --window 5ms: event frames as a PNG sequence and an MP4, with
+// marker observations, estimated poses and ground truth drawn over them on request.
 // evmocap spectrum EVENTS --out FILE.png: the per-pixel transition frequency histogram.
 
 #include <charconv>
 #include <cmath>
 #include <evmocap/core/error.hpp>
 #include <evmocap/eval/event_image.hpp>
+#include <evmocap/eval/video.hpp>
+#include <evmocap/io/camera_yaml.hpp>
 #include <evmocap/io/event_reader.hpp>
+#include <evmocap/io/marker_yaml.hpp>
+#include <evmocap/io/observations_csv.hpp>
 #include <evmocap/io/text_file.hpp>
+#include <evmocap/io/tum.hpp>
 #include <evmocap/markers/transitions.hpp>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "commands.hpp"
+#include "overlays.hpp"
 #include "progress.hpp"
 #include "reader_options.hpp"
 #include "reporting.hpp"
@@ -46,8 +55,40 @@ struct RenderArguments {
   std::string every{};
   int frames{10};
   int scale{0};
+  std::string observations;
+  std::vector<std::string> poses;
+  std::vector<std::string> truths;
+  std::string camera;
+  std::string markers;
+  double fps{25.0};
+  bool no_mp4{false};
   ReaderArguments reader;
 };
+
+Overlays load_overlays(const RenderArguments& args) {
+  Overlays o;
+  const bool wanted = !args.observations.empty() || !args.poses.empty() || !args.truths.empty();
+  if (!wanted) return o;
+  if (args.markers.empty())
+    throw ConfigError("--markers", "overlays need the marker model (--markers MARKERS.yaml)");
+  o.model = io::read_marker_yaml(args.markers);
+  if (!args.observations.empty()) {
+    o.observations = io::read_observations_csv(args.observations, o.model);
+    std::stable_sort(
+        o.observations.begin(), o.observations.end(),
+        [](const MarkerObservation& a, const MarkerObservation& b) { return a.t_us < b.t_us; });
+  }
+  if (!args.poses.empty() || !args.truths.empty()) {
+    if (args.camera.empty())
+      throw ConfigError("--camera", "projecting poses needs the camera (--camera CAM.yaml)");
+    o.camera = io::read_camera_yaml(args.camera);
+  }
+  for (const std::string& file : args.poses)
+    o.poses.push_back({io::read_tum(file), body_of_file(file, o.model, "--poses")});
+  for (const std::string& file : args.truths)
+    o.truths.push_back({io::read_tum(file), body_of_file(file, o.model, "--gt")});
+  return o;
+}
 
 void run_render(const RenderArguments& args) {
   const std::int64_t window_us = parse_duration_us(args.window, "--window");
@@ -64,20 +105,32 @@ void run_render(const RenderArguments& args) {
     throw ConfigError("--geometry", "the file states no sensor size; give --geometry", args.input);
   const int scale =
       args.scale > 0 ? args.scale : std::max(1, 512 / std::max<int>(geometry->width, 1));
+  if (!(args.fps > 0.0)) throw ConfigError("--fps", "must be > 0");
+  const Overlays overlays = load_overlays(args);
   std::filesystem::create_directories(args.out);
   eval::EventFrame frame(*geometry);
   std::int64_t t0_us = 0;
   bool have_t0 = false;
   int written = 0;
   std::int64_t frame_begin = 0;
+  std::unique_ptr<eval::Mp4Writer> video;
+  const std::filesystem::path video_path = std::filesystem::path(args.out) / "render.mp4";
   const auto flush = [&] {
     char name[32];
     std::snprintf(name, sizeof name, "frame_%05d.png", written);
-    eval::write_png(
-        eval::with_caption(frame.draw(scale),
-                           "t = " + std::to_string((frame_begin - t0_us) / 1000) + " ms, " +
-                               args.window + ", " + with_separators(frame.events()) + " events"),
-        std::filesystem::path(args.out) / name);
+    eval::RgbImage picture = frame.draw(scale);
+    if (overlays.any())
+      draw_overlays(picture, overlays, frame_begin, frame_begin + window_us, scale);
+    picture = eval::with_caption(picture, "t = " + std::to_string((frame_begin - t0_us) / 1000) +
+                                              " ms, " + args.window + ", " +
+                                              with_separators(frame.events()) + " events");
+    eval::write_png(picture, std::filesystem::path(args.out) / name);
+    if (!args.no_mp4) {
+      if (!video)
+        video =
+            std::make_unique<eval::Mp4Writer>(video_path, picture.width, picture.height, args.fps);
+      video->write(picture);
+    }
     frame.clear();
     ++written;
   };
@@ -97,7 +150,9 @@ void run_render(const RenderArguments& args) {
     }
   }
   if (written < args.frames && frame.events() > 0) flush();
-  std::cout << "wrote " << written << " frames to " << args.out << "\n";
+  if (video) video->close();
+  std::cout << "wrote " << written << " frames to " << args.out
+            << (video ? " and render.mp4 (" + video->codec() + ")" : std::string()) << "\n";
 }
 
 struct SpectrumArguments {
@@ -160,15 +215,26 @@ void run_spectrum(const SpectrumArguments& args) {
 
 void register_render(CLI::App& app) {
   auto args = std::make_shared<RenderArguments>();
-  CLI::App* command = app.add_subcommand("render", "Draw event frames as PNG images");
+  CLI::App* command = app.add_subcommand(
+      "render", "Draw event frames as PNG images and an MP4, optionally with overlays");
   command->add_option("input", args->input, "Event file")->required();
-  command->add_option("--out", args->out, "Folder for frame_NNNNN.png")->required();
+  command->add_option("--out", args->out, "Folder for frame_NNNNN.png and render.mp4")->required();
   command->add_option("--window", args->window, "Events per frame, e.g. 5ms (default 10ms)");
   command->add_option("--start", args->start, "Time of the first frame after the first event");
   command->add_option("--every", args->every, "Time between frame starts (default: --window)");
   command->add_option("--frames", args->frames, "Number of frames (default 10)");
   command->add_option("--scale", args->scale,
                       "Screen pixels per sensor pixel (default: ~512 wide)");
+  command->add_option("--observations", args->observations,
+                      "Draw marker observations (CSV t_s,body,marker,u_px,v_px) as rings");
+  command->add_option("--poses", args->poses,
+                      "Draw a body's LEDs at these poses (TUM, <body>.tum; repeatable) as crosses");
+  command->add_option("--gt", args->truths,
+                      "Draw a body's LEDs at its true poses (TUM; repeatable) as squares");
+  command->add_option("--camera", args->camera, "Camera calibration, to project --poses and --gt");
+  command->add_option("--markers", args->markers, "Marker model, for the overlays");
+  command->add_option("--fps", args->fps, "Frames per second of render.mp4 (default 25)");
+  command->add_flag("--no-mp4", args->no_mp4, "Write the PNG frames only");
   add_reader_options(*command, args->reader);
   command->callback([args] { run_render(*args); });
 

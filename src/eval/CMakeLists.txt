@@ -3,13 +3,16 @@ evmocap_add_stage(eval
     src/event_image.cpp
     src/trajectory_eval.cpp
     src/plot.cpp
+    src/video.cpp
   PUBLIC_DEPS evmocap::core
-  PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs)
-target_include_directories(evmocap_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  PRIVATE_DEPS opencv_core opencv_imgproc PNG::PNG ${CMAKE_DL_LIBS})
+target_include_directories(evmocap_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${FFMPEG_INCLUDE_DIRS})
 
 if(EVMOCAP_BUILD_TESTS)
   evmocap_add_stage_tests(eval
     SOURCES
       test/test_event_image.cpp
-      test/test_trajectory_eval.cpp)
+      test/test_trajectory_eval.cpp
+      test/test_video.cpp
+    DEPS PkgConfig::FFMPEG)
 endif()

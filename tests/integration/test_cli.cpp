@@ -507,6 +507,53 @@ TEST(CliDemo, RunsTheMainJobAndBeatsTheThesis) {
   std::filesystem::remove_all(out);
 }
 
+TEST(CliRender, DrawsFramesWithOverlaysAndAnMp4) {
+  const auto sim = fresh_folder("render-sim");
+  const auto tracked = fresh_folder("render-track");
+  const auto out = fresh_folder("render-out");
+  ASSERT_EQ(
+      evmocap({"simulate", scenario("thesis-hover"), "--out", sim.string(), "--duration", "0.3"})
+          .exit_code,
+      0);
+  ASSERT_EQ(
+      evmocap({"track", (sim / "events.aedat").string(), "--camera", (sim / "camera.yaml").string(),
+               "--markers", (sim / "markers.yaml").string(), "--out", tracked.string()})
+          .exit_code,
+      0);
+  const std::vector<std::string> overlays{
+      "--observations", (tracked / "observations.csv").string(),
+      "--poses",        (tracked / "ardrone.tum").string(),
+      "--gt",           (sim / "gt" / "ardrone_camera.tum").string(),
+      "--camera",       (sim / "camera.yaml").string(),
+      "--markers",      (sim / "markers.yaml").string()};
+  std::vector<std::string> args{"render",   (sim / "events.aedat").string(),
+                                "--out",    out.string(),
+                                "--window", "5ms",
+                                "--start",  "100ms",
+                                "--frames", "8"};
+  args.insert(args.end(), overlays.begin(), overlays.end());
+  const CommandResult run = evmocap(args);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_TRUE(run.err.empty()) << run.err;  // FFmpeg's log stays quiet
+  EXPECT_TRUE(std::filesystem::exists(out / "frame_00007.png"));
+  EXPECT_GT(std::filesystem::file_size(out / "render.mp4"), 1000u);
+  // The same frames without overlays differ: the overlays were drawn.
+  const auto plain = fresh_folder("render-plain");
+  ASSERT_EQ(evmocap({"render", (sim / "events.aedat").string(), "--out", plain.string(), "--window",
+                     "5ms", "--start", "100ms", "--frames", "8", "--no-mp4"})
+                .exit_code,
+            0);
+  EXPECT_NE(file_text(out / "frame_00003.png"), file_text(plain / "frame_00003.png"));
+  EXPECT_FALSE(std::filesystem::exists(plain / "render.mp4"));
+  // Poses need a camera to be projected: one clear error.
+  const CommandResult bad = evmocap(
+      {"render", (sim / "events.aedat").string(), "--out", (out / "bad").string(), "--poses",
+       (tracked / "ardrone.tum").string(), "--markers", (sim / "markers.yaml").string()});
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("--camera"), std::string::npos) << bad.err;
+  for (const auto& dir : {sim, tracked, out, plain}) std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 
 TEST(CliPose, GroundTruthLedPixelsGiveTheGroundTruthPose) {

@@ -1,3 +1,4 @@
+#include <png.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -5,7 +6,6 @@
 #include <cstdio>
 #include <evmocap/core/error.hpp>
 #include <evmocap/eval/event_image.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace evmocap::eval {
@@ -165,15 +165,84 @@ RgbImage with_caption(const RgbImage& image, const std::string& caption) {
   return from_mat(canvas);
 }
 
+namespace {
+cv::Scalar bgr_of(std::array<std::uint8_t, 3> c) {
+  return {static_cast<double>(c[2]), static_cast<double>(c[1]), static_cast<double>(c[0])};
+}
+}  // namespace
+
+void draw_overlay(RgbImage& image, double x_px, double y_px, OverlayShape shape,
+                  std::array<std::uint8_t, 3> colour, int size_px) {
+  cv::Mat mat = to_mat(image);
+  const cv::Point2d centre(x_px, y_px);
+  const double half = size_px / 2.0;
+  switch (shape) {
+    case OverlayShape::kRing:
+      cv::circle(mat, centre, std::max(1, size_px / 2), bgr_of(colour), 1, cv::LINE_AA);
+      break;
+    case OverlayShape::kCross:
+      cv::line(mat, centre - cv::Point2d(half, half), centre + cv::Point2d(half, half),
+               bgr_of(colour), 1, cv::LINE_AA);
+      cv::line(mat, centre - cv::Point2d(half, -half), centre + cv::Point2d(half, -half),
+               bgr_of(colour), 1, cv::LINE_AA);
+      break;
+    case OverlayShape::kSquare:
+      cv::rectangle(mat, centre - cv::Point2d(half, half), centre + cv::Point2d(half, half),
+                    bgr_of(colour), 1, cv::LINE_AA);
+      break;
+  }
+  image = from_mat(mat);
+}
+
+void draw_overlay_line(RgbImage& image, double x0_px, double y0_px, double x1_px, double y1_px,
+                       std::array<std::uint8_t, 3> colour) {
+  cv::Mat mat = to_mat(image);
+  cv::line(mat, cv::Point2d(x0_px, y0_px), cv::Point2d(x1_px, y1_px), bgr_of(colour), 1,
+           cv::LINE_AA);
+  image = from_mat(mat);
+}
+
+void draw_legend(RgbImage& image, int row, const std::string& text,
+                 std::array<std::uint8_t, 3> colour) {
+  cv::Mat mat = to_mat(image);
+  cv::putText(mat, text, {6, image.height - 8 - 16 * row}, cv::FONT_HERSHEY_SIMPLEX, 0.42,
+              bgr_of(colour), 1, cv::LINE_AA);
+  image = from_mat(mat);
+}
+
+namespace {
+
+// libpng reports errors by longjmp: this function holds no C++ object across it.
+bool write_png_file(const RgbImage& image, const char* path) {
+  std::FILE* file = std::fopen(path, "wb");
+  if (file == nullptr) return false;
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png == nullptr ? nullptr : png_create_info_struct(png);
+  if (png == nullptr || info == nullptr || setjmp(png_jmpbuf(png)) != 0) {
+    png_destroy_write_struct(&png, &info);
+    std::fclose(file);
+    return false;
+  }
+  png_init_io(png, file);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(image.width),
+               static_cast<png_uint_32>(image.height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_compression_level(png, 6);
+  png_write_info(png, info);
+  for (int y = 0; y < image.height; ++y) png_write_row(png, &image.pixels[image.offset(0, y)]);
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return std::fclose(file) == 0;
+}
+
+}  // namespace
+
 void write_png(const RgbImage& image, const std::filesystem::path& path) {
+  if (image.width <= 0 || image.height <= 0)
+    throw IoError("cannot write an empty PNG", path.string());
   std::filesystem::path temporary = path;
   temporary += ".partial-" + std::to_string(::getpid()) + ".png";
-  bool ok = false;
-  try {
-    ok = cv::imwrite(temporary.string(), to_mat(image));
-  } catch (const cv::Exception& e) {
-    throw IoError(std::string("cannot write PNG: ") + e.what(), path.string());
-  }
+  const bool ok = write_png_file(image, temporary.string().c_str());
   std::error_code error;
   if (ok) std::filesystem::rename(temporary, path, error);
   if (!ok || error) {

@@ -4,6 +4,7 @@
 /// @brief Pictures of events: an event frame (ON and OFF counts per pixel over a window, drawn
 /// in two colours) and simple charts, written as PNG.
 
+#include <array>
 #include <cstdint>
 #include <evmocap/core/event.hpp>
 #include <filesystem>
@@ -67,6 +68,19 @@ class EventFrame {
 [[nodiscard]] RgbImage side_by_side(const std::vector<RgbImage>& images, int gap_px = 8);
 /// @brief Writes a caption above an image.
 [[nodiscard]] RgbImage with_caption(const RgbImage& image, const std::string& caption);
+
+/// @brief Shapes drawn over a picture: what was observed, estimated and true.
+enum class OverlayShape { kRing, kCross, kSquare };
+
+/// @brief Draws a shape of `size_px` centred on (x_px, y_px) in picture pixels, colour RGB.
+void draw_overlay(RgbImage& image, double x_px, double y_px, OverlayShape shape,
+                  std::array<std::uint8_t, 3> colour, int size_px = 6);
+/// @brief Draws a thin line between two picture points.
+void draw_overlay_line(RgbImage& image, double x0_px, double y0_px, double x1_px, double y1_px,
+                       std::array<std::uint8_t, 3> colour);
+/// @brief Writes a legend line at the picture's bottom left, `row` lines up from the bottom.
+void draw_legend(RgbImage& image, int row, const std::string& text,
+                 std::array<std::uint8_t, 3> colour);
 
 /// @brief Writes a PNG. @throws IoError.
 void write_png(const RgbImage& image, const std::filesystem::path& path);
