@@ -13,3 +13,7 @@ add_executable(bench_markers bench_markers.cpp)
 target_link_libraries(bench_markers PRIVATE evmocap::sim evmocap::markers evmocap::pose benchmark::benchmark)
 target_compile_definitions(bench_markers PRIVATE EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 evmocap_target_flags(bench_markers)
+
+add_executable(bench_eval bench_eval.cpp)
+target_link_libraries(bench_eval PRIVATE evmocap::eval benchmark::benchmark)
+evmocap_target_flags(bench_eval)
