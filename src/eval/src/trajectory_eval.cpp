@@ -217,15 +217,16 @@ double estimate_time_offset(const Trajectory& estimate, const Trajectory& refere
   const auto k_min = static_cast<long>(std::ceil((-max_offset_s - base_s) * 1e3));
   const auto k_max = static_cast<long>(std::floor((max_offset_s - base_s) * 1e3));
   if (k_min > k_max) throw ConfigError("--sync", "no offset within the searched range");
-  std::vector<double> scores;
   const auto e_size = static_cast<long>(e.speed.size());
   const auto r_size = static_cast<long>(r.speed.size());
   const long min_overlap = std::max(100L, std::min(e_size, r_size) / 4);
-  for (long k = k_min; k <= k_max; ++k) {
+  // Normalised cross-correlation of the two profiles with est index i meeting ref i - k, over
+  // every `stride`-th sample.
+  const auto score_at = [&](long k, long stride) {
     double n = 0, se = 0, sr = 0, see = 0, srr = 0, ser = 0;
     const long i_begin = std::max(0L, k);
     const long i_end = std::min(e_size, r_size + k);
-    for (long i = i_begin; i < i_end; ++i) {
+    for (long i = i_begin; i < i_end; i += stride) {
       const auto iu = static_cast<std::size_t>(i);
       const auto ju = static_cast<std::size_t>(i - k);
       if (!e.valid[iu] || !r.valid[ju]) continue;
@@ -238,14 +239,28 @@ double estimate_time_offset(const Trajectory& estimate, const Trajectory& refere
       srr += b * b;
       ser += a * b;
     }
-    double score = -1.0;
-    if (n >= static_cast<double>(min_overlap)) {
-      const double cov = ser - se * sr / n;
-      const double var = (see - se * se / n) * (srr - sr * sr / n);
-      if (var > 1e-18) score = cov / std::sqrt(var);
+    if (n * static_cast<double>(stride) < static_cast<double>(min_overlap)) return -1.0;
+    const double cov = ser - se * sr / n;
+    const double var = (see - se * se / n) * (srr - sr * sr / n);
+    return var > 1e-18 ? cov / std::sqrt(var) : -1.0;
+  };
+  // Coarse to fine: every 10 ms over the whole range on every 10th sample, then every 1 ms on
+  // every sample around the best coarse offset. Long logs stay quick (minutes of poses against
+  // seconds of offsets).
+  constexpr long kCoarse = 10;
+  long best_coarse = k_min;
+  double best_coarse_score = -2.0;
+  for (long k = k_min; k <= k_max; k += kCoarse) {
+    const double score = score_at(k, kCoarse);
+    if (score > best_coarse_score) {
+      best_coarse_score = score;
+      best_coarse = k;
     }
-    scores.push_back(score);
   }
+  const long fine_begin = std::max(k_min, best_coarse - 2 * kCoarse);
+  const long fine_end = std::min(k_max, best_coarse + 2 * kCoarse);
+  std::vector<double> scores;
+  for (long k = fine_begin; k <= fine_end; ++k) scores.push_back(score_at(k, 1));
   const auto best = std::max_element(scores.begin(), scores.end());
   if (*best <= 0.0)
     throw ConfigError("--sync", "the speed profiles do not correlate: do both trajectories move?");
@@ -257,7 +272,7 @@ double estimate_time_offset(const Trajectory& estimate, const Trajectory& refere
     const double curvature = left - 2.0 * *best + right;
     if (curvature < 0.0) fraction = 0.5 * (left - right) / curvature;
   }
-  return base_s + (static_cast<double>(k_min) + static_cast<double>(index) + fraction) * 1e-3;
+  return base_s + (static_cast<double>(fine_begin) + static_cast<double>(index) + fraction) * 1e-3;
 }
 
 EvalResult evaluate(const std::vector<TrajectoryPair>& pairs, const EvalConfig& config) {
