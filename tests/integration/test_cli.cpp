@@ -495,15 +495,26 @@ TEST(CliEval, BadInputGivesOneClearError) {
 
 TEST(CliDemo, RunsTheMainJobAndBeatsTheThesis) {
   const auto out = fresh_folder("demo");
-  const CommandResult run = evmocap({"demo", "--duration", "2.5", "--out", out.string()});
+  const CommandResult run = evmocap({"demo", "--out", out.string()});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("8.9 +- 12.6 cm"), std::string::npos) << run.out;
   const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
   EXPECT_LT(summary["translation_m"]["mean"].get<double>(), 0.03);
   EXPECT_LT(summary["yaw_deg"]["mean"].get<double>(), 1.0);
-  EXPECT_GE(summary["gaps"].size(), 1u);  // the first flip, at about 1.2 s
+  EXPECT_EQ(summary["gaps"].size(), 6u);  // the six flips
   EXPECT_TRUE(std::filesystem::exists(out / "report.html"));
   EXPECT_TRUE(std::filesystem::exists(out / "clip" / "frame_000.png"));
+  EXPECT_TRUE(std::filesystem::exists(out / "clip" / "clip.mp4"));
+  // The demo's own files through eval: --sync auto finds the (zero) offset although the flight
+  // repeats itself (hover, flip, hover) and the poses stop at every flip.
+  const auto synced = fresh_folder("demo-sync");
+  const CommandResult sync =
+      evmocap({"eval", "--est", (out / "ardrone.tum").string(), "--ref",
+               (out / "ardrone_truth.tum").string(), "--sync", "auto", "--out", synced.string()});
+  ASSERT_EQ(sync.exit_code, 0) << sync.err;
+  const auto synced_summary = nlohmann::json::parse(file_text(synced / "summary.json"));
+  EXPECT_LT(std::abs(synced_summary["time_offset_s"].get<double>()), 0.01) << sync.out;
+  std::filesystem::remove_all(synced);
   std::filesystem::remove_all(out);
 }
 

@@ -220,6 +220,9 @@ double estimate_time_offset(const Trajectory& estimate, const Trajectory& refere
   const auto e_size = static_cast<long>(e.speed.size());
   const auto r_size = static_cast<long>(r.speed.size());
   const long min_overlap = std::max(100L, std::min(e_size, r_size) / 4);
+  const double shorter_valid =
+      static_cast<double>(std::min(std::count(e.valid.begin(), e.valid.end(), true),
+                                   std::count(r.valid.begin(), r.valid.end(), true)));
   // Normalised cross-correlation of the two profiles with est index i meeting ref i - k, over
   // every `stride`-th sample.
   const auto score_at = [&](long k, long stride) {
@@ -242,7 +245,12 @@ double estimate_time_offset(const Trajectory& estimate, const Trajectory& refere
     if (n * static_cast<double>(stride) < static_cast<double>(min_overlap)) return -1.0;
     const double cov = ser - se * sr / n;
     const double var = (see - se * se / n) * (srr - sr * sr / n);
-    return var > 1e-18 ? cov / std::sqrt(var) : -1.0;
+    if (!(var > 1e-18)) return -1.0;
+    // Weighted by how much of the shorter profile overlaps: a repetitive motion (hover and
+    // flip, hover and flip) correlates almost as well a few periods off, over less of the
+    // flight; the offset that explains the whole flight wins.
+    const double overlap = std::min(1.0, n * static_cast<double>(stride) / shorter_valid);
+    return cov / std::sqrt(var) * overlap;
   };
   // Coarse to fine: every 10 ms over the whole range on every 10th sample, then every 1 ms on
   // every sample around the best coarse offset. Long logs stay quick (minutes of poses against

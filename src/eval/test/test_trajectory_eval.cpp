@@ -129,6 +129,23 @@ TEST(Eval, SyncAutoRecoversATimeOffsetToAMillisecond) {
   EXPECT_LT(r.translation_m.mean, 2e-3);
 }
 
+TEST(Eval, SyncAutoPicksTheWholeFlightNotAPeriodLater) {
+  // A repetitive flight (the same manoeuvre every 1.2 s) with the estimate lost for 0.3 s in
+  // each: one period off correlates almost as well, over less of the flight.
+  const auto periodic = [](double t) {
+    const double phase = 2.0 * kPi * t / 1.2;
+    return RigidTransform(Eigen::Quaterniond::Identity(),
+                          Eigen::Vector3d(0.3 * std::sin(phase) + 0.02 * std::sin(7.0 * t), 0.0,
+                                          1.0 + 0.1 * std::sin(2.0 * phase)));
+  };
+  const double offset_s = 0.1;
+  const Trajectory reference = sampled(0.0, 10.0, 120.0, periodic);
+  std::vector<StampedPose> samples;
+  for (double t = 0.5; t <= 9.5; t += 0.001)
+    if (std::fmod(t, 1.2) < 0.9) samples.push_back({t, periodic(t - offset_s)});
+  EXPECT_NEAR(estimate_time_offset(Trajectory(samples), reference, 3.0), offset_s, 1e-3);
+}
+
 TEST(Eval, ZeroStartThenTheOffsetIsAddedToTheReference) {
   // The thesis' convention: both start at zero, then the reference is shifted by the offset.
   const Trajectory reference = sampled(100.0, 110.0, 100.0, motion);
