@@ -23,6 +23,8 @@ struct EvalArguments {
   std::string ref;
   std::vector<std::vector<std::string>> pairs;
   std::vector<double> time_offsets_s;
+  std::vector<double> evo_offsets_s;  // evo's --t_offset: added to the estimate's times
+  bool correct_scale{false};
   std::string out;
   std::string align{"se3"};
   std::string sync{"none"};
@@ -65,16 +67,28 @@ void run_eval(const EvalArguments& args) {
     files.emplace_back(pair[0], pair[1]);
   }
   if (files.empty()) throw ConfigError("--est", "give --est EST --ref REF, or --pair EST REF");
-  if (!args.time_offsets_s.empty() && args.time_offsets_s.size() != files.size())
-    throw ConfigError("--time-offset",
-                      "give one --time-offset per pair (" + std::to_string(files.size()) +
-                          " pairs, " + std::to_string(args.time_offsets_s.size()) + " offsets)");
+  std::vector<double> offsets_s = args.time_offsets_s;
+  if (!args.evo_offsets_s.empty()) {
+    if (!offsets_s.empty())
+      throw ConfigError("--t_offset", "give --time-offset or evo's --t_offset, not both");
+    // Later estimate times are earlier reference times.
+    for (const double t : args.evo_offsets_s) offsets_s.push_back(-t);
+  }
+  if (!offsets_s.empty() && offsets_s.size() != files.size())
+    throw ConfigError("--time-offset", "give one --time-offset per pair (" +
+                                           std::to_string(files.size()) + " pairs, " +
+                                           std::to_string(offsets_s.size()) + " offsets)");
   if (args.sync != "none" && args.sync != "auto")
     throw ConfigError("--sync", "expected none or auto, got '" + args.sync + "'");
-  if (args.sync == "auto" && !args.time_offsets_s.empty())
+  if (args.sync == "auto" && !offsets_s.empty())
     throw ConfigError("--sync", "--sync auto finds the offset: do not also give --time-offset");
   eval::EvalConfig config;
   config.alignment = eval::alignment_from_name(args.align);
+  if (args.correct_scale) {
+    if (config.alignment != eval::Alignment::kSe3 && config.alignment != eval::Alignment::kSim3)
+      throw ConfigError("--correct_scale", "goes with --align se3 (it makes it sim3)");
+    config.alignment = eval::Alignment::kSim3;
+  }
   config.zero_start = args.zero_start;
   config.sync_auto = args.sync == "auto";
   config.sync_max_offset_s = args.max_offset_s;
@@ -90,7 +104,7 @@ void run_eval(const EvalArguments& args) {
   std::vector<eval::TrajectoryPair> pairs;
   for (std::size_t k = 0; k < files.size(); ++k) {
     eval::TrajectoryPair pair{io::read_tum(files[k].first), io::read_tum(files[k].second),
-                              args.time_offsets_s.empty() ? 0.0 : args.time_offsets_s[k]};
+                              offsets_s.empty() ? 0.0 : offsets_s[k]};
     if (pair.estimate.empty()) throw FormatError("no pose in the file", files[k].first, 0);
     if (pair.reference.empty()) throw FormatError("no pose in the file", files[k].second, 0);
     pairs.push_back(std::move(pair));
@@ -136,6 +150,10 @@ void register_eval(CLI::App& app) {
                     "Shift both trajectories to start at time zero first");
   command->add_option("--time-offset", args->time_offsets_s,
                       "Seconds added to the reference's times, once per pair");
+  command->add_option("--t_offset", args->evo_offsets_s,
+                      "evo's convention: seconds added to the estimate's times, once per pair");
+  command->add_flag("--correct_scale,-s", args->correct_scale,
+                    "evo's convention: also fit a scale (se3 becomes sim3)");
   command->add_option("--sync", args->sync,
                       "auto: find the time offset from the speed profiles (default none)");
   command->add_option("--max-offset", args->max_offset_s,

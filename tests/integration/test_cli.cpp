@@ -443,6 +443,16 @@ TEST(CliEval, WritesTheSummaryPlotsAndReport) {
   const std::string html = file_text(out / "report.html");
   EXPECT_NE(html.find("<svg"), std::string::npos);
   EXPECT_EQ(html.find("src=\""), std::string::npos);  // self-contained: nothing linked
+  // evo's names: --t_offset moves the estimate's times (the other way round), -s fits a scale.
+  const auto evo = fresh_folder("eval-evo");
+  const CommandResult evo_run =
+      evmocap({"eval", "--est", (dir / "est.tum").string(), "--ref", (dir / "ref.tum").string(),
+               "--out", evo.string(), "--align", "none", "--t_offset", "-0.25"});
+  ASSERT_EQ(evo_run.exit_code, 0) << evo_run.err;
+  const auto evo_summary = nlohmann::json::parse(file_text(evo / "summary.json"));
+  EXPECT_NEAR(evo_summary["time_offset_s"].get<double>(), 0.25, 1e-12);
+  EXPECT_NEAR(evo_summary["translation_m"]["mean"].get<double>(), 0.02, 5e-4);
+  std::filesystem::remove_all(evo);
   // Pairs with their own offsets, pooled: the thesis' convention (zero start, then offset).
   const auto pooled = fresh_folder("eval-pooled");
   const CommandResult pairs =
