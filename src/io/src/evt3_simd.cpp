@@ -1,11 +1,13 @@
 // The AVX-512 EVT 3.0 block decoder: 32 words per step.
 //
-// The 32 words of a block sit in one register. For every lane the row, TIME_HIGH and TIME_LOW
-// in force are found from the last index of each word type at or before the lane (a per-lane
-// leading-zero count of the type's bit mask) and gathered with vpermw; TIME_LOW resets where a
-// TIME_HIGH changes value, as OpenEB decodes. Events are then emitted in word order: groups of
-// 8 lanes without vector words by compressing (t, x|y|p) pairs out of registers, groups with
-// vector words by a loop over their lanes.
+// The 32 words of a block sit in two registers of 16 u32 lanes (AVX-512 runs on two ports only,
+// so every uop counts: u32 lanes need no narrowing or widening between steps). For every lane the
+// row, TIME_HIGH and TIME_LOW in force are found from the last index of each word type at or
+// before the lane (a per-lane leading-zero count of the type's bit mask) and gathered with
+// vpermt2d; TIME_LOW resets where a TIME_HIGH changes value, as OpenEB decodes. Events are then
+// emitted in word order, per half: the ADDR_X lanes between vector words by compressing times and
+// (word, row) fields and interleaving them into events four at a time, each vector word by
+// compressing a run of columns under its bit mask.
 //
 // A block that holds anything else (reserved words, a counter loop, time stepping back, a pixel
 // off the sensor, no time yet) is declined before anything is changed, and the scalar loop in
@@ -44,38 +46,123 @@ bool evt3_simd_available() {
 
 namespace {
 
-/// For each lane i, 1 + the index of the last set bit of `mask` at or before i, or 0 (u16 lanes).
-EVMOCAP_SIMD_TARGET inline __m512i last_index(std::uint32_t mask) {
+/// The 32 lanes of a block as two registers of 16 u32 lanes: lanes 0-15, then 16-31.
+struct Halves {
+  __m512i lo, hi;
+};
+
+EVMOCAP_SIMD_TARGET inline Halves widen(__m512i words16) {
+  return {_mm512_cvtepu16_epi32(_mm512_castsi512_si256(words16)),
+          _mm512_cvtepu16_epi32(_mm512_extracti64x4_epi64(words16, 1))};
+}
+
+/// For each lane i, the index of the last set bit of `mask` at or before i, or -1.
+EVMOCAP_SIMD_TARGET inline Halves last_index(std::uint32_t mask) {
   const __m512i below_lo = _mm512_set_epi32(0xFFFF, 0x7FFF, 0x3FFF, 0x1FFF, 0xFFF, 0x7FF, 0x3FF,
                                             0x1FF, 0xFF, 0x7F, 0x3F, 0x1F, 0xF, 0x7, 0x3, 0x1);
   const __m512i below_hi = _mm512_set_epi32(-1, 0x7FFFFFFF, 0x3FFFFFFF, 0x1FFFFFFF, 0xFFFFFFF,
                                             0x7FFFFFF, 0x3FFFFFF, 0x1FFFFFF, 0xFFFFFF, 0x7FFFFF,
                                             0x3FFFFF, 0x1FFFFF, 0xFFFFF, 0x7FFFF, 0x3FFFF, 0x1FFFF);
   const __m512i m = _mm512_set1_epi32(static_cast<int>(mask));
-  const __m512i n32 = _mm512_set1_epi32(32);
-  const __m512i lo = _mm512_sub_epi32(n32, _mm512_lzcnt_epi32(_mm512_and_si512(m, below_lo)));
-  const __m512i hi = _mm512_sub_epi32(n32, _mm512_lzcnt_epi32(_mm512_and_si512(m, below_hi)));
-  return _mm512_inserti64x4(_mm512_castsi256_si512(_mm512_cvtepi32_epi16(lo)),
-                            _mm512_cvtepi32_epi16(hi), 1);
+  const __m512i n31 = _mm512_set1_epi32(31);
+  return {_mm512_sub_epi32(n31, _mm512_lzcnt_epi32(_mm512_and_si512(m, below_lo))),
+          _mm512_sub_epi32(n31, _mm512_lzcnt_epi32(_mm512_and_si512(m, below_hi)))};
 }
 
-/// Lane i gets x[i - 1]; lane 0 gets `first`.
-EVMOCAP_SIMD_TARGET inline __m512i shift_one_lane(__m512i x, std::uint16_t first) {
-  const __m512i previous =
-      _mm512_set_epi16(30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17, 16, 15, 14, 13, 12,
-                       11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0, 0);
-  return _mm512_mask_permutexvar_epi16(_mm512_set1_epi16(static_cast<short>(first)), ~1u, previous,
-                                       x);
+/// The value of `source` at the last lane of `mask` at or before each lane; `carried` before
+/// the first.
+EVMOCAP_SIMD_TARGET inline Halves in_force(std::uint32_t mask, const Halves& source,
+                                           std::uint32_t carried) {
+  const Halves index = last_index(mask);
+  const std::uint32_t before_first = (mask & (0u - mask)) - 1u;  // lanes below the lowest bit
+  const __m512i c = _mm512_set1_epi32(static_cast<int>(carried));
+  return {_mm512_mask_mov_epi32(_mm512_permutex2var_epi32(source.lo, index.lo, source.hi),
+                                static_cast<__mmask16>(before_first), c),
+          _mm512_mask_mov_epi32(_mm512_permutex2var_epi32(source.lo, index.hi, source.hi),
+                                static_cast<__mmask16>(before_first >> 16), c)};
+}
+
+/// Lane i gets lane i - 1 of the block; lane 0 gets `first`.
+EVMOCAP_SIMD_TARGET inline Halves shift_one_lane(const Halves& x, __m512i first) {
+  return {_mm512_alignr_epi32(x.lo, first, 15), _mm512_alignr_epi32(x.hi, x.lo, 15)};
 }
 
 EVMOCAP_SIMD_TARGET inline __mmask32 type_mask(__m512i type, int value) {
   return _mm512_cmpeq_epi16_mask(type, _mm512_set1_epi16(static_cast<short>(value)));
 }
 
-EVMOCAP_SIMD_TARGET inline void store_pair(Event* out, std::int64_t t, std::uint64_t tail) {
+/// TIME_LOW in force given the last TIME_LOW word's value and index, and the index of the last
+/// TIME_HIGH that changed value (-1: none): the word if it is the later, 0 if the TIME_HIGH is,
+/// else the carried value.
+EVMOCAP_SIMD_TARGET inline __m512i time_low_after_reset(__m512i word, __m512i i_reset,
+                                                        __m512i i_low, std::uint32_t carried) {
+  const __m512i r = _mm512_mask_mov_epi32(_mm512_set1_epi32(static_cast<int>(carried)),
+                                          _mm512_cmpgt_epi32_mask(i_reset, _mm512_set1_epi32(-1)),
+                                          _mm512_setzero_si512());
+  return _mm512_mask_mov_epi32(r, _mm512_cmpgt_epi32_mask(i_low, i_reset), word);
+}
+
+/// Events e to e + 3 of compressed times and (word | row << 16) fields: per event the time's low
+/// and high u32, then the field twice, masked into x | y << 16 and the polarity.
+EVMOCAP_SIMD_TARGET inline __m512i four_events(__m512i times, __m512i fields, __m512i t_high,
+                                               int e) {
+  const __m512i index =
+      _mm512_set_epi32(16 + e + 3, 16 + e + 3, 0, e + 3, 16 + e + 2, 16 + e + 2, 0, e + 2,
+                       16 + e + 1, 16 + e + 1, 0, e + 1, 16 + e, 16 + e, 0, e);
+  const __m512i keep = _mm512_set_epi32(
+      0x800, static_cast<int>(0xFFFF07FFu), -1, -1, 0x800, static_cast<int>(0xFFFF07FFu), -1, -1,
+      0x800, static_cast<int>(0xFFFF07FFu), -1, -1, 0x800, static_cast<int>(0xFFFF07FFu), -1, -1);
+  const __m512i shift = _mm512_set_epi32(11, 0, 0, 0, 11, 0, 0, 0, 11, 0, 0, 0, 11, 0, 0, 0);
+  const __m512i mixed =
+      _mm512_mask_mov_epi32(_mm512_permutex2var_epi32(times, index, fields), 0x2222, t_high);
+  return _mm512_srlv_epi32(_mm512_and_si512(mixed, keep), shift);
+}
+
+/// Stores events e to e + 3 of a vector word: `event` (time and polarity) with the x | y << 16
+/// fields e to e + 3 put in.
+EVMOCAP_SIMD_TARGET inline void store_four_columns(unsigned char* bytes, __m512i event,
+                                                   __m512i fields, int e) {
+  const __m512i index =
+      _mm512_set_epi32(0, e + 3, 0, 0, 0, e + 2, 0, 0, 0, e + 1, 0, 0, 0, e, 0, 0);
+  _mm512_storeu_si512(bytes + 16 * e, _mm512_mask_permutexvar_epi32(event, 0x4444, index, fields));
+}
+
+/// Writes the events of a vector word at `out`: one time, row and polarity, a run of columns
+/// from `first_x_row` (x | y << 16) where `bits` is set. Writes 12 events' room at most (8 when
+/// there are 8 or fewer). @return the new end.
+EVMOCAP_SIMD_TARGET inline Event* store_vector_word(Event* out, std::int64_t t,
+                                                    std::uint32_t first_x_row,
+                                                    std::uint32_t polarity, std::uint32_t bits) {
+  const __m512i columns =
+      _mm512_add_epi32(_mm512_set1_epi32(static_cast<int>(first_x_row)),
+                       _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0));
+  const __m512i fields = _mm512_maskz_compress_epi32(static_cast<__mmask16>(bits), columns);
+  const __m512i event =
+      _mm512_mask_set1_epi32(_mm512_set1_epi64(t), 0x8888, static_cast<int>(polarity));
   auto* bytes = reinterpret_cast<unsigned char*>(out);
-  std::memcpy(bytes, &t, 8);
-  std::memcpy(bytes + 8, &tail, 8);
+  store_four_columns(bytes, event, fields, 0);
+  store_four_columns(bytes, event, fields, 4);
+  const int count = std::popcount(bits);
+  if (count > 8) store_four_columns(bytes, event, fields, 8);
+  return out + count;
+}
+
+/// Writes the events of the lanes in `lanes` (ADDR_X words of one half) at `out`, in lane order.
+/// Writes 16 events' room at most (8 when there are 8 or fewer). @return the new end.
+EVMOCAP_SIMD_TARGET inline Event* emit_addr_x(Event* out, std::uint32_t lanes, __m512i t_low,
+                                              __m512i t_high, __m512i word_row) {
+  const auto k = static_cast<__mmask16>(lanes);
+  const __m512i times = _mm512_maskz_compress_epi32(k, t_low);
+  const __m512i fields = _mm512_maskz_compress_epi32(k, word_row);
+  auto* bytes = reinterpret_cast<unsigned char*>(out);
+  _mm512_storeu_si512(bytes, four_events(times, fields, t_high, 0));
+  _mm512_storeu_si512(bytes + 64, four_events(times, fields, t_high, 4));
+  const int count = std::popcount(lanes);
+  if (count > 8) {
+    _mm512_storeu_si512(bytes + 128, four_events(times, fields, t_high, 8));
+    _mm512_storeu_si512(bytes + 192, four_events(times, fields, t_high, 12));
+  }
+  return out + count;
 }
 
 }  // namespace
@@ -86,165 +173,139 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
   const __m512i v = _mm512_loadu_si512(words);
   const __m512i type = _mm512_srli_epi16(v, 12);
   const __mmask32 ky = type_mask(type, 0x0), kx = type_mask(type, 0x2);
-  const __mmask32 kb = type_mask(type, 0x3), k12 = type_mask(type, 0x4), k8 = type_mask(type, 0x5);
+  const __mmask32 kvect = _mm512_cmple_epu16_mask(_mm512_sub_epi16(type, _mm512_set1_epi16(3)),
+                                                  _mm512_set1_epi16(2));  // 0x3, 0x4, 0x5
   const __mmask32 kl = type_mask(type, 0x6), kh = type_mask(type, 0x8), kt = type_mask(type, 0xA);
   // CONTINUED_4, padding, IMU, OTHERS, CONTINUED_12: no state, nothing to emit.
   const __mmask32 kskip = type_mask(type, 0x7) | type_mask(type, 0x9) |
                           _mm512_cmpge_epu16_mask(type, _mm512_set1_epi16(0xD));
-  if ((ky | kx | kb | k12 | k8 | kl | kh | kt | kskip) != 0xFFFFFFFFu) return false;  // reserved
+  if ((ky | kx | kvect | kl | kh | kt | kskip) != 0xFFFFFFFFu) return false;  // reserved
 
-  const __m512i zero = _mm512_setzero_si512();
-  const __m512i one = _mm512_set1_epi16(1);
-  const __m512i low12 = _mm512_and_si512(v, _mm512_set1_epi16(0xFFF));
-  const __m512i low11 = _mm512_and_si512(v, _mm512_set1_epi16(0x7FF));
-  const __m512i iy = last_index(ky), il = last_index(kl);
-  const __m512i y = _mm512_mask_permutexvar_epi16(_mm512_set1_epi16(static_cast<short>(y_)),
-                                                  _mm512_test_epi16_mask(iy, iy),
-                                                  _mm512_sub_epi16(iy, one), low11);
-  const __m512i carried_th = _mm512_set1_epi16(static_cast<short>(time_high_));
-  __m512i th = carried_th;
-  __m512i tl = _mm512_set1_epi16(static_cast<short>(time_low_));
-  const __m512i tl_from_word = _mm512_permutexvar_epi16(_mm512_sub_epi16(il, one), low12);
-  if (_mm512_mask_cmpneq_epi16_mask(kh, low12, carried_th) == 0) {
+  const __m512i low12_16 = _mm512_and_si512(v, _mm512_set1_epi16(0xFFF));
+  const Halves w = widen(v);
+  const __m512i mask12 = _mm512_set1_epi32(0xFFF);
+  const Halves low12 = {_mm512_and_si512(w.lo, mask12), _mm512_and_si512(w.hi, mask12)};
+  const Halves y = in_force(ky,
+                            {_mm512_and_si512(w.lo, _mm512_set1_epi32(0x7FF)),
+                             _mm512_and_si512(w.hi, _mm512_set1_epi32(0x7FF))},
+                            y_);
+  const __m512i carried_th = _mm512_set1_epi32(static_cast<int>(time_high_));
+  Halves th = {carried_th, carried_th};
+  Halves tl;
+  if (_mm512_mask_cmpneq_epi16_mask(kh, low12_16,
+                                    _mm512_set1_epi16(static_cast<short>(time_high_))) == 0) {
     // Every TIME_HIGH in the block repeats the value in force (cameras send them that way):
     // the time high part is constant and TIME_LOW is never reset.
-    tl = _mm512_mask_mov_epi16(tl, _mm512_cmpgt_epu16_mask(il, zero), tl_from_word);
+    tl = in_force(kl, low12, time_low_);
   } else {
-    const __m512i ih = last_index(kh);
-    th = _mm512_mask_permutexvar_epi16(carried_th, _mm512_test_epi16_mask(ih, ih),
-                                       _mm512_sub_epi16(ih, one), low12);
+    th = in_force(kh, low12, time_high_);
     // A TIME_HIGH dropping by 2048 or more is a loop of the counter: the scalar loop counts it.
-    const __m512i th_before = shift_one_lane(th, static_cast<std::uint16_t>(time_high_));
-    if (_mm512_mask_cmpge_epu16_mask(kh, th_before,
-                                     _mm512_add_epi16(low12, _mm512_set1_epi16(2048))) != 0) {
+    const Halves th_before = shift_one_lane(th, carried_th);
+    const __m512i loop = _mm512_set1_epi32(2048);
+    const auto kh_lo = static_cast<__mmask16>(kh), kh_hi = static_cast<__mmask16>(kh >> 16);
+    if ((_mm512_mask_cmpge_epu32_mask(kh_lo, th_before.lo, _mm512_add_epi32(low12.lo, loop)) |
+         _mm512_mask_cmpge_epu32_mask(kh_hi, th_before.hi, _mm512_add_epi32(low12.hi, loop))) !=
+        0) {
       return false;
     }
     // TIME_LOW in force: the last TIME_LOW if it follows the last changed TIME_HIGH, 0 if a
     // changed TIME_HIGH follows it, else the carried value.
-    const __m512i ir = last_index(kh & _mm512_cmpneq_epi16_mask(low12, th_before));
-    tl = _mm512_mask_mov_epi16(tl, _mm512_cmpgt_epu16_mask(ir, zero), zero);
-    tl = _mm512_mask_mov_epi16(tl, _mm512_cmpgt_epu16_mask(il, ir), tl_from_word);
+    const std::uint32_t changed =
+        std::uint32_t{_mm512_mask_cmpneq_epu32_mask(kh_lo, low12.lo, th_before.lo)} |
+        std::uint32_t{_mm512_mask_cmpneq_epu32_mask(kh_hi, low12.hi, th_before.hi)} << 16;
+    const Halves ir = last_index(changed), il = last_index(kl);
+    const Halves from_word = in_force(kl, low12, time_low_);
+    tl = {time_low_after_reset(from_word.lo, ir.lo, il.lo, time_low_),
+          time_low_after_reset(from_word.hi, ir.hi, il.hi, time_low_)};
   }
   // Time relative to the loop base, 24 bits per lane; it must not go down.
-  const __m512i t24_lo =
-      _mm512_or_si512(_mm512_slli_epi32(_mm512_cvtepu16_epi32(_mm512_castsi512_si256(th)), 12),
-                      _mm512_cvtepu16_epi32(_mm512_castsi512_si256(tl)));
-  const __m512i t24_hi = _mm512_or_si512(
-      _mm512_slli_epi32(_mm512_cvtepu16_epi32(_mm512_extracti64x4_epi64(th, 1)), 12),
-      _mm512_cvtepu16_epi32(_mm512_extracti64x4_epi64(tl, 1)));
+  const Halves t24 = {_mm512_or_si512(_mm512_slli_epi32(th.lo, 12), tl.lo),
+                      _mm512_or_si512(_mm512_slli_epi32(th.hi, 12), tl.hi)};
   const std::int64_t base = time_base_us_ + loops_;
   const auto last24 = static_cast<std::uint32_t>(t_us_ - base);
-  const __m512i before_lo =
-      _mm512_alignr_epi32(t24_lo, _mm512_set1_epi32(static_cast<int>(last24)), 15);
-  const __m512i before_hi = _mm512_alignr_epi32(t24_hi, t24_lo, 15);
-  if ((_mm512_cmplt_epu32_mask(t24_lo, before_lo) | _mm512_cmplt_epu32_mask(t24_hi, before_hi)) !=
+  const Halves before = shift_one_lane(t24, _mm512_set1_epi32(static_cast<int>(last24)));
+  if ((_mm512_cmplt_epu32_mask(t24.lo, before.lo) | _mm512_cmplt_epu32_mask(t24.hi, before.hi)) !=
       0) {
     return false;  // a step back: the scalar loop clamps and counts, or rejects it
   }
-  const std::uint32_t kvect = kb | k12 | k8;
-  if (_mm512_mask_cmpge_epu16_mask(kx | k12 | k8, y,
-                                   _mm512_set1_epi16(static_cast<short>(height_))) != 0 ||
-      _mm512_mask_cmpge_epu16_mask(kx, low11, _mm512_set1_epi16(static_cast<short>(width_))) != 0) {
+  const std::uint32_t kpixels = kx | kvect;
+  const __m512i height = _mm512_set1_epi32(static_cast<int>(height_));
+  if ((_mm512_mask_cmpge_epu32_mask(static_cast<__mmask16>(kpixels), y.lo, height) |
+       _mm512_mask_cmpge_epu32_mask(static_cast<__mmask16>(kpixels >> 16), y.hi, height)) != 0 ||
+      _mm512_mask_cmpge_epu16_mask(kx, _mm512_and_si512(v, _mm512_set1_epi16(0x7FF)),
+                                   _mm512_set1_epi16(static_cast<short>(width_))) != 0) {
     return false;  // pixels off the sensor: the scalar loop counts them
   }
-  alignas(64) std::uint32_t t24[32];
-  alignas(64) std::uint16_t ys[32];
-  _mm512_store_si512(t24, t24_lo);
-  _mm512_store_si512(t24 + 16, t24_hi);
-  _mm512_store_si512(ys, y);
+  // Times as u32 low and high halves; a block whose times carry into the high half is left to
+  // the scalar loop (once every 71 minutes of sensor time).
+  const auto base_low = static_cast<std::uint32_t>(base);
+  if (base_low > 0xFFFFFFFFu - 0xFFFFFFu) return false;
+  const __m512i base_low_v = _mm512_set1_epi32(static_cast<int>(base_low));
+  const __m512i t_high =
+      _mm512_set1_epi32(static_cast<int>(static_cast<std::uint64_t>(base) >> 32));
+  const Halves t_low = {_mm512_add_epi32(t24.lo, base_low_v), _mm512_add_epi32(t24.hi, base_low_v)};
+  const Halves word_row = {_mm512_or_si512(low12.lo, _mm512_slli_epi32(y.lo, 16)),
+                           _mm512_or_si512(low12.hi, _mm512_slli_epi32(y.hi, 16))};
+  alignas(64) std::uint32_t t24s[32];
+  alignas(64) std::uint32_t ys[32];
+  _mm512_store_si512(t24s, t24.lo);
+  _mm512_store_si512(t24s + 16, t24.hi);
+  _mm512_store_si512(ys, y.lo);
+  _mm512_store_si512(ys + 16, y.hi);
 
-  // Emit, in word order, groups of 8 lanes.
-  const __m512i p16 = _mm512_and_si512(_mm512_srli_epi16(v, 11), one);
-  const __m512i pair_lo =
-      _mm512_set_epi16(47, 15, 46, 14, 45, 13, 44, 12, 43, 11, 42, 10, 41, 9, 40, 8, 39, 7, 38, 6,
-                       37, 5, 36, 4, 35, 3, 34, 2, 33, 1, 32, 0);
-  const __m512i pair_hi =
-      _mm512_set_epi16(63, 31, 62, 30, 61, 29, 60, 28, 59, 27, 58, 26, 57, 25, 56, 24, 55, 23, 54,
-                       22, 53, 21, 52, 20, 51, 19, 50, 18, 49, 17, 48, 16);
-  const __m512i xy[2] = {_mm512_permutex2var_epi16(low11, pair_lo, y),
-                         _mm512_permutex2var_epi16(low11, pair_hi, y)};
-  const __m512i p32[2] = {_mm512_cvtepu16_epi32(_mm512_castsi512_si256(p16)),
-                          _mm512_cvtepu16_epi32(_mm512_extracti64x4_epi64(p16, 1))};
-  const __m512i t32[2] = {t24_lo, t24_hi};
-  const __m512i base64 = _mm512_set1_epi64(base);
-  const __m512i events_0123 = _mm512_set_epi64(11, 3, 10, 2, 9, 1, 8, 0);
-  const __m512i events_4567 = _mm512_set_epi64(15, 7, 14, 6, 13, 5, 12, 4);
+  // Emit in word order, by halves of 16 lanes.
   // Nothing is committed until the block is done: events written past ctx.output.out by a
   // block that is then declined are scratch, overwritten by the scalar loop.
   Event* out = ctx.output.out;
   std::uint32_t bx = base_x_;
   std::uint32_t bp = base_polarity_;
-  for (std::uint32_t g = 0; g < 4; ++g) {
-    const std::uint32_t half = g >> 1;
-    if (((kvect >> (8 * g)) & 0xFFu) == 0) {
-      const bool upper = (g & 1u) != 0;
-      const __m256i t8 =
-          upper ? _mm512_extracti64x4_epi64(t32[half], 1) : _mm512_castsi512_si256(t32[half]);
-      const __m256i xy8 =
-          upper ? _mm512_extracti64x4_epi64(xy[half], 1) : _mm512_castsi512_si256(xy[half]);
-      const __m256i p8 =
-          upper ? _mm512_extracti64x4_epi64(p32[half], 1) : _mm512_castsi512_si256(p32[half]);
-      const __m512i t64 = _mm512_add_epi64(_mm512_cvtepu32_epi64(t8), base64);
-      const __m512i tail = _mm512_or_si512(_mm512_cvtepu32_epi64(xy8),
-                                           _mm512_slli_epi64(_mm512_cvtepu32_epi64(p8), 32));
-      const std::uint32_t bits = (kx >> (8 * g)) & 0xFFu;
-      const std::uint32_t first = bits & 0xFu, second = bits >> 4;
-      // Each event is two 64-bit lanes: its mask bit, doubled.
-      _mm512_storeu_si512(
-          out, _mm512_maskz_compress_epi64(static_cast<__mmask8>(_pdep_u32(first, 0x55u) * 3u),
-                                           _mm512_permutex2var_epi64(t64, events_0123, tail)));
-      out += std::popcount(first);
-      _mm512_storeu_si512(
-          out, _mm512_maskz_compress_epi64(static_cast<__mmask8>(_pdep_u32(second, 0x55u) * 3u),
-                                           _mm512_permutex2var_epi64(t64, events_4567, tail)));
-      out += std::popcount(second);
-      continue;
-    }
-    std::uint32_t lanes = ((kx | kvect) >> (8 * g)) & 0xFFu;
-    while (lanes != 0) {
-      const std::uint32_t i = 8 * g + static_cast<std::uint32_t>(std::countr_zero(lanes));
-      lanes &= lanes - 1;
-      const std::uint32_t w = load_le16(words + 2 * i);
-      const std::int64_t t = base + t24[i];
-      const std::uint32_t kind = w >> 12;
-      if (kind == 0x2) {
-        store_pair(out++, t,
-                   std::uint64_t{w & 0x7FFu} | std::uint64_t{ys[i]} << 16 |
-                       std::uint64_t{(w >> 11) & 1u} << 32);
-      } else if (kind == 0x3) {
-        bx = w & 0x7FFu;
-        bp = (w >> 11) & 1u;
-      } else {
-        const std::uint32_t span = kind == 0x4 ? 12 : 8;
-        std::uint32_t bits = w & ((1u << span) - 1u);
-        if (bx + span > width_ && (bx >= width_ || (bits >> (width_ - bx)) != 0)) {
-          return false;  // pixels past the last column: the scalar loop counts them
-        }
-        const std::uint64_t tail = std::uint64_t{ys[i]} << 16 | std::uint64_t{bp} << 32;
-        while (bits != 0) {
-          store_pair(out++, t, tail | (bx + static_cast<std::uint32_t>(std::countr_zero(bits))));
-          bits &= bits - 1;
-        }
-        bx += span;
+  for (std::uint32_t h = 0; h < 2; ++h) {
+    const __m512i half_t_low = h == 0 ? t_low.lo : t_low.hi;
+    const __m512i half_word_row = h == 0 ? word_row.lo : word_row.hi;
+    const std::uint32_t half_x = (kx >> (16 * h)) & 0xFFFFu;
+    const std::uint32_t half_vect = (kvect >> (16 * h)) & 0xFFFFu;
+    // ADDR_X runs between vector words at once, the vector words one by one.
+    std::uint32_t next_lane = 0;  // lanes below it are done
+    for (std::uint32_t vector_lanes = half_vect; vector_lanes != 0;
+         vector_lanes &= vector_lanes - 1) {
+      const auto lane = static_cast<std::uint32_t>(std::countr_zero(vector_lanes));
+      const std::uint32_t run = half_x & ((1u << lane) - 1u) & ~((1u << next_lane) - 1u);
+      if (run != 0) out = emit_addr_x(out, run, half_t_low, t_high, half_word_row);
+      next_lane = lane + 1;
+      const std::uint32_t i = 16 * h + lane;
+      const std::uint32_t word = load_le16(words + 2 * i);
+      if (word >> 12 == 0x3) {
+        bx = word & 0x7FFu;
+        bp = (word >> 11) & 1u;
+        continue;
       }
+      const std::uint32_t span = word >> 12 == 0x4 ? 12 : 8;
+      const std::uint32_t bits = word & ((1u << span) - 1u);
+      if (bx + span > width_ && (bx >= width_ || (bits >> (width_ - bx)) != 0)) {
+        return false;  // pixels past the last column: the scalar loop counts them
+      }
+      out = store_vector_word(out, base + t24s[i], bx | ys[i] << 16, bp, bits);
+      bx += span;
     }
+    const std::uint32_t rest = half_x & ~((1u << next_lane) - 1u);
+    if (rest != 0) out = emit_addr_x(out, rest, half_t_low, t_high, half_word_row);
   }
   // Triggers, in word order.
   for (std::uint32_t lanes = kt; lanes != 0; lanes &= lanes - 1) {
     const auto i = static_cast<std::uint32_t>(std::countr_zero(lanes));
-    const std::uint32_t w = load_le16(words + 2 * i);
-    ctx.output.triggers->push_back(Trigger{base + t24[i],
-                                           static_cast<std::uint8_t>((w >> 8) & 0xFu),
-                                           static_cast<std::uint8_t>(w & 1u)});
+    const std::uint32_t word = load_le16(words + 2 * i);
+    ctx.output.triggers->push_back(Trigger{base + t24s[i],
+                                           static_cast<std::uint8_t>((word >> 8) & 0xFu),
+                                           static_cast<std::uint8_t>(word & 1u)});
   }
   // Commit the state in force after the last lane.
   ctx.counters.time_high_words += static_cast<unsigned>(std::popcount(kh));
-  y_ = ys[31];
+  y_ = static_cast<std::uint16_t>(ys[31]);
   y_valid_ = y_ < height_;
-  time_low_ = t24[31] & 0xFFFu;
-  time_high_ = t24[31] >> 12;
+  time_low_ = t24s[31] & 0xFFFu;
+  time_high_ = t24s[31] >> 12;
   high_part_us_ = base + (std::int64_t{time_high_} << 12);
-  t_us_ = base + t24[31];
+  t_us_ = base + t24s[31];
   base_x_ = bx;
   base_polarity_ = static_cast<std::uint8_t>(bp);
   ctx.guard.set_last_t_us(std::max(ctx.guard.last_t_us(), t_us_));

@@ -147,7 +147,9 @@ TEST(Evt3, TrailingPartialWordIsReported) {
 /// A random EVT 3.0 word stream with every word type, weighted like real streams but with the
 /// rare cases (reserved words, triggers, counter loops, steps back, pixels off the sensor)
 /// frequent enough to land in many 32-word blocks.
-Bytes random_evt3_words(std::uint64_t seed, std::size_t count) {
+/// Random EVT 3.0 words of every kind. `clean`: no reserved words, pixels off the sensor or
+/// steps back in time, so that nearly every block goes through the SIMD decoder.
+Bytes random_evt3_words(std::uint64_t seed, std::size_t count, bool clean = false) {
   std::mt19937_64 rng(seed);
   std::uniform_int_distribution<int> pick(0, 999);
   std::uniform_int_distribution<std::uint32_t> any12(0, 0xFFF);
@@ -157,23 +159,23 @@ Bytes random_evt3_words(std::uint64_t seed, std::size_t count) {
   for (std::size_t i = 0; i < count; ++i) {
     const int r = pick(rng);
     if (r < 300) {
-      b.u16(addr_x(any12(rng) % 700, any12(rng) & 1));  // sometimes beyond 640
+      b.u16(addr_x(any12(rng) % (clean ? 640 : 700), any12(rng) & 1));  // sometimes beyond 640
     } else if (r < 520) {
-      b.u16(addr_y(any12(rng) % 500));  // sometimes beyond 480
+      b.u16(addr_y(any12(rng) % (clean ? 480 : 500)));  // sometimes beyond 480
     } else if (r < 700) {
       low = std::min<std::uint32_t>(0xFFF, low + any12(rng) % 40);
-      if (r < 705 && low > 20) low -= 20;  // a small step back
+      if (!clean && r < 705 && low > 20) low -= 20;  // a small step back
       b.u16(time_low(low));
     } else if (r < 760) {
       if (r < 756) {
         high += r < 740 ? 0 : 1;  // mostly repeated TIME_HIGH words, as cameras send them
-      } else {
+      } else if (!clean) {
         high = (high + 2100) & 0xFFF;  // a jump that reads as a loop of the counter
       }
       low = 0;
       b.u16(time_high(high & 0xFFF));
     } else if (r < 800) {
-      b.u16(vect_base_x(any12(rng) % 660, any12(rng) & 1));
+      b.u16(vect_base_x(any12(rng) % (clean ? 616 : 660), any12(rng) & 1));
     } else if (r < 880) {
       b.u16(vect_12(any12(rng)));
     } else if (r < 920) {
@@ -182,7 +184,7 @@ Bytes random_evt3_words(std::uint64_t seed, std::size_t count) {
       b.u16(static_cast<std::uint16_t>(0xA000 | (any12(rng) & 0xF01)));  // trigger
     } else if (r < 990) {
       b.u16(static_cast<std::uint16_t>(0xE000 | any12(rng)));  // OTHERS / continued
-    } else {
+    } else if (!clean) {
       b.u16(static_cast<std::uint16_t>(0xB000 | any12(rng)));  // reserved
     }
   }
@@ -209,8 +211,8 @@ Outcome decode_evt3(const Bytes& body, bool simd, std::size_t batch) {
 }
 
 TEST(Evt3, SimdAndScalarDecodersAgreeOnEveryWordMix) {
-  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
-    const Bytes body = random_evt3_words(seed, 20000 + seed * 37);
+  for (std::uint64_t seed = 1; seed <= 80; ++seed) {
+    const Bytes body = random_evt3_words(seed, 20000 + seed * 37, seed > 40);
     const std::size_t batch = seed % 3 == 0 ? 500 : 65536;  // small batches end blocks early
     const Outcome scalar = decode_evt3(body, false, batch);
     const Outcome simd = decode_evt3(body, true, batch);

@@ -46,9 +46,9 @@ class Evt3Decoder {
   static constexpr std::size_t kWordBytes = 2;
   static constexpr std::size_t kMaxEventsPerWord = 12;
   /// Words per SIMD block, and the output room a block needs (12 events a word, plus the
-  /// slack of a 4-event compress store).
+  /// slack of a 16-event store of compressed lanes).
   static constexpr std::size_t kBlockWords = 32;
-  static constexpr std::size_t kBlockRoom = kBlockWords * kMaxEventsPerWord + 4;
+  static constexpr std::size_t kBlockRoom = kBlockWords * kMaxEventsPerWord + 16;
 
   /// Decodes whole words of `bytes`; stops early when the output has room for fewer than
   /// kMaxEventsPerWord events. @return bytes consumed. Blocks of 32 words go through the
