@@ -7,6 +7,9 @@
 #include <aedat4_triggers_generated.h>
 
 #include <bit>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 #include <cstddef>
 #include <cstring>
 #include <evmocap/core/error.hpp>
@@ -30,6 +33,87 @@ constexpr std::string_view kMagic = "#!AER-DAT4.0\r\n";
 constexpr std::uint32_t kMaxHeaderBytes = 16u << 20;
 constexpr std::size_t kMaxPacketBytes = 64u << 20;  // the largest window a ByteReader keeps
 constexpr std::size_t kMaxDecompressedBytes = 1024u << 20;
+
+#if defined(__x86_64__)
+#define EVMOCAP_AVX512_TARGET __attribute__((target("avx512f,avx512bw")))
+
+/// copy_if_clean on four elements per step: times checked against the previous element's by a
+/// lane shift, x, y and on by masked compares on 16- and 8-bit lanes.
+EVMOCAP_AVX512_TARGET bool copy_if_clean_avx512(const std::uint8_t* elements, std::size_t n,
+                                                Event* out, std::int64_t& last,
+                                                SensorGeometry limits) {
+  const __m512i width = _mm512_set1_epi16(static_cast<short>(limits.width));
+  const __m512i height = _mm512_set1_epi16(static_cast<short>(limits.height));
+  const __m512i one = _mm512_set1_epi8(1);
+  // Per event (8 u16 lanes): x is lane 4, y lane 5; on is byte 12 of 16.
+  constexpr __mmask32 kX = 0x10101010u, kY = 0x20202020u;
+  constexpr __mmask64 kOnByte = 0x1000100010001000ull;
+  // Each event's time lane gets the previous event's time: lanes 0, 2, 4, 6 take lane 6 of the
+  // previous step and lanes 0, 2, 4 of this one.
+  const __m512i previous_index = _mm512_set_epi64(0, 12, 0, 10, 0, 8, 0, 6);
+  __m512i before = _mm512_set1_epi64(last);
+  std::uint64_t bad = 0;
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const __m512i v = _mm512_loadu_si512(elements + 16 * i);
+    _mm512_storeu_si512(out + i, v);
+    const __m512i previous = _mm512_permutex2var_epi64(before, previous_index, v);
+    bad |= _mm512_mask_cmplt_epi64_mask(0x55, v, previous);
+    bad |= _mm512_mask_cmpge_epu16_mask(kX, v, width) | _mm512_mask_cmpge_epu16_mask(kY, v, height);
+    bad |= _mm512_mask_cmpgt_epu8_mask(kOnByte, v, one);
+    before = v;
+  }
+  std::int64_t t_last =
+      i > 0 ? static_cast<std::int64_t>(load_le64(elements + 16 * (i - 4) + 48)) : last;
+  for (; i < n; ++i) {
+    const std::uint8_t* e = elements + i * sizeof(Event);
+    const auto t = static_cast<std::int64_t>(load_le64(e));
+    bad |= static_cast<std::uint64_t>(t < t_last) |
+           static_cast<std::uint64_t>(load_le16(e + 8) >= limits.width) |
+           static_cast<std::uint64_t>(load_le16(e + 10) >= limits.height) |
+           static_cast<std::uint64_t>(e[12] > 1);
+    std::memcpy(out + i, e, sizeof(Event));
+    t_last = t;
+  }
+  // Times never go down, so the first and the last bound them all.
+  if (bad != 0 || !is_representable_time(t_last) ||
+      (n > 0 && !is_representable_time(static_cast<std::int64_t>(load_le64(elements))))) {
+    return false;
+  }
+  last = t_last;
+  return true;
+}
+#endif
+
+/// Copies `n` elements (the layout of evmocap::Event) to `out` when all of them are in time
+/// order from `last`, on the sensor and with on in {0, 1}, and moves `last` to the newest time.
+/// @return false, with `out` holding scratch and `last` unchanged, when any is not.
+bool copy_if_clean(const std::uint8_t* elements, std::size_t n, Event* out, std::int64_t& last,
+                   SensorGeometry limits) {
+#if defined(__x86_64__)
+  static const bool avx512 = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
+  }();
+  if (avx512) return copy_if_clean_avx512(elements, n, out, last, limits);
+#endif
+  std::int64_t t_last = last;
+  std::uint32_t clean = 1;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t* e = elements + i * sizeof(Event);
+    const auto t = static_cast<std::int64_t>(load_le64(e));
+    clean &= static_cast<std::uint32_t>(t >= t_last) &
+             static_cast<std::uint32_t>(is_representable_time(t)) &
+             static_cast<std::uint32_t>(load_le16(e + 8) < limits.width) &
+             static_cast<std::uint32_t>(load_le16(e + 10) < limits.height) &
+             static_cast<std::uint32_t>(e[12] <= 1);
+    t_last = t;
+  }
+  if (clean == 0) return false;
+  std::memcpy(out, elements, n * sizeof(Event));
+  last = t_last;
+  return true;
+}
 
 struct StreamDescription {
   std::string type;  // EVTS, FRME, IMUS, TRIG, ...
@@ -257,19 +341,7 @@ class Aedat4Reader final : public ReaderBase {
     const std::size_t n = std::min<std::size_t>(output.room(), pending_count_ - pending_index_);
     const std::uint8_t* elements = pending_ + pending_index_ * sizeof(Event);
     std::int64_t last = guard_.last_t_us();
-    std::uint32_t clean = 1;
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint8_t* e = elements + i * sizeof(Event);
-      const auto t = static_cast<std::int64_t>(load_le64(e));
-      clean &= static_cast<std::uint32_t>(t >= last) &
-               static_cast<std::uint32_t>(is_representable_time(t)) &
-               static_cast<std::uint32_t>(load_le16(e + 8) < limits_.width) &
-               static_cast<std::uint32_t>(load_le16(e + 10) < limits_.height) &
-               static_cast<std::uint32_t>(e[12] <= 1);
-      last = t;
-    }
-    if (clean != 0) {
-      std::memcpy(output.out, elements, n * sizeof(Event));
+    if (copy_if_clean(elements, n, output.out, last, limits_)) {
       output.out += n;
       if (n > 0) guard_.set_last_t_us(last);
       pending_index_ += n;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <evmocap/core/error.hpp>
 #include <evmocap/io/event_reader.hpp>
 
@@ -202,6 +203,52 @@ TEST(Aedat4, ReadsZstdAndUncompressedPackets) {
     EXPECT_EQ(r.events[0], (Event{100, 1, 2, kOn}));
     EXPECT_EQ(r.events[1], (Event{101, 639, 479, kOff}));
     EXPECT_EQ(r.counters.events_outside_sensor, 1u);
+  }
+}
+
+TEST(Aedat4, EveryDefectIsFoundAtEveryPositionOfAPacket) {
+  // Packets are checked four elements at a time; a defect in any lane, and in the tail, must
+  // send the packet down the event-by-event path.
+  constexpr int kEvents = 41;
+  const auto clean = [] {
+    std::vector<fb::Event> events;
+    for (int i = 0; i < kEvents; ++i)
+      events.emplace_back(1000 + 10 * i, static_cast<std::int16_t>(i),
+                          static_cast<std::int16_t>(2 * i), i % 2 == 0);
+    return events;
+  };
+  for (const auto compression : {fb::CompressionType::None, fb::CompressionType::Zstd}) {
+    const auto r = read_bytes(aedat4_file(compression, clean()), "clean.aedat4");
+    ASSERT_EQ(r.events.size(), static_cast<std::size_t>(kEvents));
+    EXPECT_EQ(r.events[40], (Event{1400, 40, 80, kOn}));
+  }
+  for (int at = 1; at < kEvents; ++at) {
+    std::vector<fb::Event> back = clean();
+    back[static_cast<std::size_t>(at)] =
+        fb::Event(1000 + 10 * at - 15, static_cast<std::int16_t>(at),
+                  static_cast<std::int16_t>(2 * at), at % 2 == 0);
+    const auto r = read_bytes(aedat4_file(fb::CompressionType::None, back), "back.aedat4");
+    ASSERT_EQ(r.events.size(), static_cast<std::size_t>(kEvents)) << at;
+    EXPECT_EQ(r.events[static_cast<std::size_t>(at)].t_us, 1000 + 10 * (at - 1)) << at;
+    EXPECT_EQ(r.counters.time_clamped, 1u) << at;
+  }
+  for (int at = 0; at < kEvents; ++at) {
+    for (const bool column : {true, false}) {
+      std::vector<fb::Event> off = clean();
+      off[static_cast<std::size_t>(at)] =
+          fb::Event(1000 + 10 * at, static_cast<std::int16_t>(column ? 640 : at),
+                    static_cast<std::int16_t>(column ? 2 * at : 480), true);
+      const auto r = read_bytes(aedat4_file(fb::CompressionType::None, off), "off.aedat4");
+      ASSERT_EQ(r.events.size(), static_cast<std::size_t>(kEvents - 1)) << at;
+      EXPECT_EQ(r.counters.events_outside_sensor, 1u) << at;
+    }
+    std::vector<fb::Event> odd_on = clean();
+    const unsigned char two = 2;  // neither true nor false: read as ON
+    std::memcpy(reinterpret_cast<unsigned char*>(&odd_on[static_cast<std::size_t>(at)]) + 12, &two,
+                1);
+    const auto r = read_bytes(aedat4_file(fb::CompressionType::None, odd_on), "on.aedat4");
+    ASSERT_EQ(r.events.size(), static_cast<std::size_t>(kEvents)) << at;
+    EXPECT_EQ(r.events[static_cast<std::size_t>(at)].polarity, kOn) << at;
   }
 }
 
