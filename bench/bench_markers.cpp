@@ -40,10 +40,18 @@ Stream simulate(const std::string& scenario_name, double duration_s) {
   return s;
 }
 
+constexpr std::size_t kChunk = 4096;
+
+std::vector<double> frequencies_of(const evmocap::MarkerModel& model) {
+  std::vector<double> frequencies;
+  for (const evmocap::MarkerBody& body : model.bodies)
+    for (const evmocap::MarkerLed& led : body.leds) frequencies.push_back(led.frequency_hz);
+  return frequencies;
+}
+
 // Events to poses for every body, in 4096-event chunks; latency from a chunk's hand-over to
 // each pose it yields.
 void events_to_poses(benchmark::State& state, const Stream& stream) {
-  constexpr std::size_t kChunk = 4096;
   std::vector<double> latencies_us;
   std::size_t poses = 0;
   for (auto _ : state) {
@@ -78,19 +86,82 @@ void events_to_poses(benchmark::State& state, const Stream& stream) {
   }
 }
 
-void BM_Markers_EventsToPoses_ThesisFlip(benchmark::State& state) {
+const Stream& thesis_flip() {
   static const Stream stream = simulate("thesis-flip", 3.0);  // hover and two flips
-  events_to_poses(state, stream);
+  return stream;
 }
-
-void BM_Markers_EventsToPoses_Arena4Vga(benchmark::State& state) {
+const Stream& arena4() {
   static const Stream stream = simulate("arena-4", 1.0);  // four drones, 16 LEDs, VGA
-  events_to_poses(state, stream);
+  return stream;
+}
+const Stream& arena6_coded() {
+  static const Stream stream = simulate("arena-6-coded", 1.0);  // 24 LEDs by blink code, VGA
+  return stream;
 }
 
+void BM_Markers_EventsToPoses_ThesisFlip(benchmark::State& state) {
+  events_to_poses(state, thesis_flip());
+}
+void BM_Markers_EventsToPoses_Arena4Vga(benchmark::State& state) {
+  events_to_poses(state, arena4());
+}
 void BM_Markers_EventsToPoses_Arena6Coded(benchmark::State& state) {
-  static const Stream stream = simulate("arena-6-coded", 1.0);  // 24 LEDs by blink code, VGA
-  events_to_poses(state, stream);
+  events_to_poses(state, arena6_coded());
+}
+
+// The stages alone, to see where the time goes: the frequency maps (events to candidates), then
+// the marker tracker (events to observations, maps included).
+void events_to_candidates(benchmark::State& state, const Stream& stream) {
+  std::size_t candidates = 0;
+  for (auto _ : state) {
+    evmocap::markers::FrequencyMaps maps(stream.geometry, frequencies_of(stream.model));
+    candidates = 0;
+    for (std::size_t begin = 0; begin < stream.events.size(); begin += kChunk) {
+      maps.add(evmocap::EventSpan(stream.events.data() + begin,
+                                  std::min(kChunk, stream.events.size() - begin)),
+               [&](std::int64_t, std::span<const evmocap::markers::Candidate> found) {
+                 candidates += found.size();
+               });
+    }
+    benchmark::DoNotOptimize(candidates);
+  }
+  state.counters["events_per_s"] = benchmark::Counter(
+      static_cast<double>(stream.events.size()) * static_cast<double>(state.iterations()),
+      benchmark::Counter::kIsRate);
+  state.counters["candidates"] = static_cast<double>(candidates);
+}
+
+void events_to_observations(benchmark::State& state, const Stream& stream) {
+  std::size_t observations = 0;
+  for (auto _ : state) {
+    evmocap::markers::MarkerTracker tracker(stream.geometry, stream.model, {});
+    observations = 0;
+    for (std::size_t begin = 0; begin < stream.events.size(); begin += kChunk) {
+      tracker.add(evmocap::EventSpan(stream.events.data() + begin,
+                                     std::min(kChunk, stream.events.size() - begin)),
+                  [&](std::span<const evmocap::MarkerObservation> found) {
+                    observations += found.size();
+                  });
+    }
+    benchmark::DoNotOptimize(observations);
+  }
+  state.counters["events_per_s"] = benchmark::Counter(
+      static_cast<double>(stream.events.size()) * static_cast<double>(state.iterations()),
+      benchmark::Counter::kIsRate);
+  state.counters["observations"] = static_cast<double>(observations);
+}
+
+void BM_Maps_EventsToCandidates_ThesisFlip(benchmark::State& state) {
+  events_to_candidates(state, thesis_flip());
+}
+void BM_Maps_EventsToCandidates_Arena4Vga(benchmark::State& state) {
+  events_to_candidates(state, arena4());
+}
+void BM_Tracker_EventsToObservations_ThesisFlip(benchmark::State& state) {
+  events_to_observations(state, thesis_flip());
+}
+void BM_Tracker_EventsToObservations_Arena4Vga(benchmark::State& state) {
+  events_to_observations(state, arena4());
 }
 
 }  // namespace
@@ -98,4 +169,10 @@ void BM_Markers_EventsToPoses_Arena6Coded(benchmark::State& state) {
 BENCHMARK(BM_Markers_EventsToPoses_ThesisFlip)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Markers_EventsToPoses_Arena4Vga)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Markers_EventsToPoses_Arena6Coded)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Maps_EventsToCandidates_ThesisFlip)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Maps_EventsToCandidates_Arena4Vga)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Tracker_EventsToObservations_ThesisFlip)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_Tracker_EventsToObservations_Arena4Vga)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();
