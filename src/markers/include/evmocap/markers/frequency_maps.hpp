@@ -92,7 +92,7 @@ class FrequencyMaps {
       const auto run = static_cast<std::size_t>(run_end - events.begin());
       for (EventSpan rest = events.first(run); !rest.empty();) {
         const auto [consumed, count] = transitions_.detect(rest, found_);
-        for (std::size_t k = 0; k < count; ++k) weigh(found_[k]);
+        weigh(count);
         rest = rest.subspan(consumed);
       }
       newest_us_ = events[run - 1].t_us;
@@ -106,29 +106,45 @@ class FrequencyMaps {
   }
 
  private:
-  /// Adds a transition's weights to the maps: one table look-up by interval, then the few
-  /// frequencies that interval is near.
-  void weigh(const Transition& t) {
-    const std::size_t pixel = static_cast<std::size_t>(t.y) * width_ + t.x;
-    // Any two pixels of one grid cell are closer than the separation, so a grid cell gives at
-    // most one maximum: its strongest pixel, kept up to date here as weights only grow.
-    const std::size_t grid_cell =
-        (std::size_t{t.y} >> grid_shift_) * grid_width_ + (std::size_t{t.x} >> grid_shift_);
-    if (codes_) {
-      const int code = codes_->decode(t);
-      if (code >= 0)
-        credit(cells_of(pixel), pixel, grid_cell,
-               frequency_targets_ + static_cast<std::size_t>(code), 1.0f);
+  /// Adds the weights of found_[0, count) to the maps: a table look-up by interval gives the
+  /// few frequencies each interval is near. Most intervals are near none (noise, edges): those
+  /// are dropped without a branch first, as a branch on them would be mispredicted half the time.
+  void weigh(std::size_t count) {
+    if (codes_)
+      for (std::size_t k = 0; k < count; ++k) weigh_code(found_[k]);
+    const std::size_t intervals = table_begin_.size() - 1;
+    std::size_t near = 0;
+    for (std::size_t k = 0; k < count; ++k) {
+      // A negative interval reads as a huge one; both and 0 take the empty entry of interval 0.
+      const auto interval = static_cast<std::uint64_t>(found_[k].interval_us);
+      const std::size_t index = interval < intervals ? interval : 0;
+      const std::uint32_t begin = table_begin_[index];
+      const std::uint32_t end = table_begin_[index + 1];
+      near_[near] = {static_cast<std::uint32_t>(k), begin, end};
+      near += begin != end ? 1 : 0;
     }
-    if (t.interval_us <= 0 || t.interval_us >= static_cast<std::int64_t>(table_begin_.size()) - 1)
-      return;
-    const auto interval = static_cast<std::size_t>(t.interval_us);
-    const std::uint32_t begin = table_begin_[interval];
-    const std::uint32_t end = table_begin_[interval + 1];
-    if (begin == end) return;
-    float* cells = cells_of(pixel);
-    for (std::uint32_t j = begin; j < end; ++j)
-      credit(cells, pixel, grid_cell, table_[j].target, table_[j].weight);
+    for (std::size_t n = 0; n < near; ++n) {
+      const Transition& t = found_[near_[n].transition];
+      const std::size_t pixel = static_cast<std::size_t>(t.y) * width_ + t.x;
+      const std::size_t grid_cell = grid_cell_of(t);
+      float* cells = cells_of(pixel);
+      for (std::uint32_t j = near_[n].begin; j < near_[n].end; ++j)
+        credit(cells, pixel, grid_cell, table_[j].target, table_[j].weight);
+    }
+  }
+
+  /// Any two pixels of one grid cell are closer than the separation, so a grid cell gives at
+  /// most one maximum: its strongest pixel, kept up to date as weights only grow.
+  [[nodiscard]] std::size_t grid_cell_of(const Transition& t) const {
+    return (std::size_t{t.y} >> grid_shift_) * grid_width_ + (std::size_t{t.x} >> grid_shift_);
+  }
+
+  void weigh_code(const Transition& t) {
+    const int code = codes_->decode(t);
+    if (code < 0) return;
+    const std::size_t pixel = static_cast<std::size_t>(t.y) * width_ + t.x;
+    credit(cells_of(pixel), pixel, grid_cell_of(t),
+           frequency_targets_ + static_cast<std::size_t>(code), 1.0f);
   }
 
   /// The pixel's row of cells, given one on its first weight in the window.
@@ -179,6 +195,12 @@ class FrequencyMaps {
   };
   TransitionDetector transitions_;
   std::array<Transition, 512> found_{};  // transitions of a run of events, before weighing
+  struct NearTransition {
+    std::uint32_t transition;  // index into found_
+    std::uint32_t begin;       // its interval's entries in table_
+    std::uint32_t end;
+  };
+  std::array<NearTransition, 512> near_{};  // those of found_ near a target frequency
   std::size_t frequency_targets_;
   std::size_t targets_;
   std::optional<BlinkCodeDecoder> codes_;

@@ -50,28 +50,37 @@ class TransitionDetector {
   }
 
   /// @brief Feeds events (time-ordered) until `out` is full, writing a transition for each
-  /// polarity change: a loop with no call in it, for the hot path.
+  /// polarity change: a loop with no call and no data-dependent branch in it, for the hot path
+  /// (whether an event is a transition, and of which kind, is as good as random: a branch on it
+  /// costs a misprediction on every other event). Every event writes a transition at `out`'s
+  /// end; only a transition moves the end on.
   /// @return {events consumed, transitions written}.
   std::pair<std::size_t, std::size_t> detect(EventSpan events, std::span<Transition> out) {
     std::size_t count = 0;
     std::size_t i = 0;
-    while (i < events.size() && count < out.size()) {
-      const Event& e = events[i++];
+    for (; i < events.size() && count < out.size(); ++i) {
+      const Event& e = events[i];
       const std::size_t pixel = static_cast<std::size_t>(e.y) * width_ + e.x;
-      const std::uint8_t state = state_[pixel];
-      const std::uint8_t polarity = e.polarity == kOn ? kLastOn : kLastOff;
-      if ((state & kLastMask) == polarity) continue;  // no change: the common case
-      state_[pixel] = static_cast<std::uint8_t>((state & ~kLastMask) | polarity);
-      if ((state & kLastMask) == 0) continue;  // the pixel's first event
-      const bool rising = polarity == kLastOn;
-      const std::uint8_t seen_bit = rising ? kSeenRise : kSeenFall;
-      TransitionTimes& times = times_[pixel];
-      std::uint32_t& last = rising ? times.last_rise_us : times.last_fall_us;
+      const std::uint32_t state = state_[pixel];
+      const std::uint32_t rising = e.polarity == kOn ? 1u : 0u;
+      const std::uint32_t polarity = kLastOff + rising;  // kLastOff or kLastOn
+      const std::uint32_t last_polarity = state & kLastMask;
+      // A change of polarity after a first event.
+      const std::uint32_t transition =
+          static_cast<std::uint32_t>(last_polarity != polarity) & (last_polarity != 0 ? 1u : 0u);
+      const std::uint32_t kind = 1u - rising;  // index into last_us: 0 rise, 1 fall
+      const std::uint32_t seen_bit = kSeenRise << kind;
       const auto now = static_cast<std::uint32_t>(e.t_us);
-      const std::int64_t interval = (state & seen_bit) != 0 ? std::int64_t{now - last} : 0;
-      last = now;
-      state_[pixel] |= seen_bit;
-      out[count++] = Transition{e.t_us, e.x, e.y, rising, interval};
+      std::uint32_t& last = times_[pixel].last_us[kind];
+      const std::uint32_t previous = last;
+      const std::uint32_t seen_mask = 0u - static_cast<std::uint32_t>((state & seen_bit) != 0);
+      const std::uint32_t transition_mask = 0u - transition;
+      last = (now & transition_mask) | (previous & ~transition_mask);
+      state_[pixel] = static_cast<std::uint8_t>((state & ~std::uint32_t{kLastMask}) | polarity |
+                                                (seen_bit & transition_mask));
+      out[count] =
+          Transition{e.t_us, e.x, e.y, rising != 0, std::int64_t{(now - previous) & seen_mask}};
+      count += transition;
     }
     return {i, count};
   }
@@ -83,8 +92,7 @@ class TransitionDetector {
   static constexpr std::uint8_t kSeenRise = 4;
   static constexpr std::uint8_t kSeenFall = 8;
   struct TransitionTimes {
-    std::uint32_t last_rise_us{0};  // low 32 bits of the time
-    std::uint32_t last_fall_us{0};
+    std::uint32_t last_us[2]{0, 0};  // low 32 bits of the last rise's and fall's times
   };
 
   std::size_t width_;
