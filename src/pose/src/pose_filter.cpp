@@ -78,9 +78,10 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
     pose_ = RigidTransform::exp(correction.head<6>()) * pose_;
     velocity_ += correction.tail<6>();
     covariance_.noalias() -= gain.lazyProduct(h_covariance);
-    covariance_ = 0.5 * (covariance_ + covariance_.transpose()).eval();
     ++used;
   }
+  // Rounding leaves the covariance a little asymmetric: once per update suffices.
+  if (used > 0) covariance_ = 0.5 * (covariance_ + covariance_.transpose()).eval();
   return used;
 }
 
