@@ -69,7 +69,7 @@ class TransitionDetector {
       const std::uint32_t transition =
           static_cast<std::uint32_t>(last_polarity != polarity) & (last_polarity != 0 ? 1u : 0u);
       const std::uint32_t kind = 1u - rising;  // index into last_us: 0 rise, 1 fall
-      const std::uint32_t seen_bit = kSeenRise << kind;
+      const std::uint32_t seen_bit = std::uint32_t{kSeenRise} << kind;
       const auto now = static_cast<std::uint32_t>(e.t_us);
       std::uint32_t& last = times_[pixel].last_us[kind];
       const std::uint32_t previous = last;
