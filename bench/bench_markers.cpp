@@ -137,11 +137,10 @@ void events_to_observations(benchmark::State& state, const Stream& stream) {
     evmocap::markers::MarkerTracker tracker(stream.geometry, stream.model, {});
     observations = 0;
     for (std::size_t begin = 0; begin < stream.events.size(); begin += kChunk) {
-      tracker.add(evmocap::EventSpan(stream.events.data() + begin,
-                                     std::min(kChunk, stream.events.size() - begin)),
-                  [&](std::span<const evmocap::MarkerObservation> found) {
-                    observations += found.size();
-                  });
+      tracker.add(
+          evmocap::EventSpan(stream.events.data() + begin,
+                             std::min(kChunk, stream.events.size() - begin)),
+          [&](std::span<const evmocap::MarkerObservation> found) { observations += found.size(); });
     }
     benchmark::DoNotOptimize(observations);
   }
@@ -171,8 +170,6 @@ BENCHMARK(BM_Markers_EventsToPoses_Arena4Vga)->Unit(benchmark::kMillisecond)->Us
 BENCHMARK(BM_Markers_EventsToPoses_Arena6Coded)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Maps_EventsToCandidates_ThesisFlip)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Maps_EventsToCandidates_Arena4Vga)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Tracker_EventsToObservations_ThesisFlip)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_Tracker_EventsToObservations_ThesisFlip)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Tracker_EventsToObservations_Arena4Vga)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();
