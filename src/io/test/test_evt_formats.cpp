@@ -233,6 +233,30 @@ TEST(Evt3, SimdAndScalarDecodersAgreeOnEveryWordMix) {
   }
 }
 
+TEST(Evt3, ANegativeTimeBaseHoldsWhenTheFirstTimeComesLate) {
+  // More than a SIMD block of words before the first TIME_HIGH: the block with no time in it
+  // once recorded time 0 as the last, and every event of a negative time base was clamped to 0.
+  Bytes b;
+  for (int i = 0; i < 40; ++i) b.u16(addr_y(5));  // rows, but no time yet
+  b.u16(time_high(0)).u16(addr_y(7));
+  for (int i = 0; i < 40; ++i) b.u16(addr_x(static_cast<std::uint32_t>(i), 1));
+  b.u16(time_low(3)).u16(addr_x(1, 0));
+  const std::string header =
+      "% evt 3.0\n% format EVT3;height=480;width=640\n% time_base_us -54\n% end\n";
+  for (const bool simd : {false, true}) {
+    for (const std::size_t batch : {std::size_t{64}, std::size_t{65536}}) {
+      ReaderOptions options;
+      options.simd = simd;
+      options.batch_events = batch;
+      const auto r = read_raw(header, b, options);
+      ASSERT_EQ(r.events.size(), 41u) << simd << " " << batch;
+      EXPECT_EQ(r.events.front(), (Event{-54, 0, 7, kOn})) << simd << " " << batch;
+      EXPECT_EQ(r.events.back(), (Event{-51, 1, 7, kOff})) << simd << " " << batch;
+      EXPECT_EQ(r.counters.time_clamped, 0u) << simd << " " << batch;
+    }
+  }
+}
+
 TEST(Evt3, SimdAndScalarAgreeOnTheRealRecordings) {
   for (const char* name : {"ros1-eventpacket-evt3.bag", "ros2-evt3-trigger.db3"}) {
     ReaderOptions scalar_options;

@@ -181,8 +181,10 @@ class Evt3Decoder {
     y_ = y;
     y_valid_ = y_ < height_;
     time_low_ = time_low;
-    t_us_ = last_t;
-    ctx.guard.set_last_t_us(std::max(ctx.guard.last_t_us(), last_t));
+    if (have_time_) {  // before the first TIME_HIGH there is no time to record
+      t_us_ = last_t;
+      ctx.guard.set_last_t_us(std::max(ctx.guard.last_t_us(), last_t));
+    }
     ctx.output.out = out;
     return i * kWordBytes;
   }
