@@ -165,11 +165,27 @@ EVMOCAP_SIMD_TARGET inline Event* emit_addr_x(Event* out, std::uint32_t lanes, _
   return out + count;
 }
 
-}  // namespace
+/// What a block reads from and leaves to the next: the state in force after its last word.
+struct BlockState {
+  std::uint32_t y, time_low, time_high, x, polarity;
+  std::uint32_t t24;  ///< time of the last word, relative to the loop base (24 bits)
+  Event* out;
+  unsigned time_high_words;
+};
 
-EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* words,
-                                                        DecodeContext& ctx) {
-  if (!have_time_ || t_us_ != high_part_us_ + time_low_) return false;  // no time yet, or clamped
+/// What stays fixed over a run of blocks.
+struct BlockLimits {
+  std::uint32_t width, height;
+  std::int64_t base;  ///< time base plus counter loops, µs
+  __m512i base_low;   ///< its low u32 in every lane
+  __m512i t_high;     ///< its high u32 in every lane
+};
+
+/// Decodes one block of 32 words into `s`. @return false, with `s` unchanged, when the block
+/// holds anything left to the scalar loop.
+[[gnu::always_inline]] EVMOCAP_SIMD_TARGET inline bool decode_block(
+    const std::uint8_t* words, BlockState& s, const BlockLimits& limits,
+    std::vector<Trigger>& triggers) {
   const __m512i v = _mm512_loadu_si512(words);
   const __m512i type = _mm512_srli_epi16(v, 12);
   const __mmask32 ky = type_mask(type, 0x0), kx = type_mask(type, 0x2);
@@ -188,17 +204,17 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
   const Halves y = in_force(ky,
                             {_mm512_and_si512(w.lo, _mm512_set1_epi32(0x7FF)),
                              _mm512_and_si512(w.hi, _mm512_set1_epi32(0x7FF))},
-                            y_);
-  const __m512i carried_th = _mm512_set1_epi32(static_cast<int>(time_high_));
+                            s.y);
+  const __m512i carried_th = _mm512_set1_epi32(static_cast<int>(s.time_high));
   Halves th = {carried_th, carried_th};
   Halves tl;
   if (_mm512_mask_cmpneq_epi16_mask(kh, low12_16,
-                                    _mm512_set1_epi16(static_cast<short>(time_high_))) == 0) {
+                                    _mm512_set1_epi16(static_cast<short>(s.time_high))) == 0) {
     // Every TIME_HIGH in the block repeats the value in force (cameras send them that way):
     // the time high part is constant and TIME_LOW is never reset.
-    tl = in_force(kl, low12, time_low_);
+    tl = in_force(kl, low12, s.time_low);
   } else {
-    th = in_force(kh, low12, time_high_);
+    th = in_force(kh, low12, s.time_high);
     // A TIME_HIGH dropping by 2048 or more is a loop of the counter: the scalar loop counts it.
     const Halves th_before = shift_one_lane(th, carried_th);
     const __m512i loop = _mm512_set1_epi32(2048);
@@ -214,103 +230,153 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
         std::uint32_t{_mm512_mask_cmpneq_epu32_mask(kh_lo, low12.lo, th_before.lo)} |
         std::uint32_t{_mm512_mask_cmpneq_epu32_mask(kh_hi, low12.hi, th_before.hi)} << 16;
     const Halves ir = last_index(changed), il = last_index(kl);
-    const Halves from_word = in_force(kl, low12, time_low_);
-    tl = {time_low_after_reset(from_word.lo, ir.lo, il.lo, time_low_),
-          time_low_after_reset(from_word.hi, ir.hi, il.hi, time_low_)};
+    const Halves from_word = in_force(kl, low12, s.time_low);
+    tl = {time_low_after_reset(from_word.lo, ir.lo, il.lo, s.time_low),
+          time_low_after_reset(from_word.hi, ir.hi, il.hi, s.time_low)};
   }
   // Time relative to the loop base, 24 bits per lane; it must not go down.
   const Halves t24 = {_mm512_or_si512(_mm512_slli_epi32(th.lo, 12), tl.lo),
                       _mm512_or_si512(_mm512_slli_epi32(th.hi, 12), tl.hi)};
-  const std::int64_t base = time_base_us_ + loops_;
-  const auto last24 = static_cast<std::uint32_t>(t_us_ - base);
-  const Halves before = shift_one_lane(t24, _mm512_set1_epi32(static_cast<int>(last24)));
+  const Halves before = shift_one_lane(t24, _mm512_set1_epi32(static_cast<int>(s.t24)));
   if ((_mm512_cmplt_epu32_mask(t24.lo, before.lo) | _mm512_cmplt_epu32_mask(t24.hi, before.hi)) !=
       0) {
     return false;  // a step back: the scalar loop clamps and counts, or rejects it
   }
   const std::uint32_t kpixels = kx | kvect;
-  const __m512i height = _mm512_set1_epi32(static_cast<int>(height_));
+  const __m512i height = _mm512_set1_epi32(static_cast<int>(limits.height));
   if ((_mm512_mask_cmpge_epu32_mask(static_cast<__mmask16>(kpixels), y.lo, height) |
        _mm512_mask_cmpge_epu32_mask(static_cast<__mmask16>(kpixels >> 16), y.hi, height)) != 0 ||
       _mm512_mask_cmpge_epu16_mask(kx, _mm512_and_si512(v, _mm512_set1_epi16(0x7FF)),
-                                   _mm512_set1_epi16(static_cast<short>(width_))) != 0) {
+                                   _mm512_set1_epi16(static_cast<short>(limits.width))) != 0) {
     return false;  // pixels off the sensor: the scalar loop counts them
   }
+  const Halves t_low = {_mm512_add_epi32(t24.lo, limits.base_low),
+                        _mm512_add_epi32(t24.hi, limits.base_low)};
+  const Halves word_row = {_mm512_or_si512(low12.lo, _mm512_slli_epi32(y.lo, 16)),
+                           _mm512_or_si512(low12.hi, _mm512_slli_epi32(y.hi, 16))};
+
+  // Emit in word order, by halves of 16 lanes.
+  // Nothing is committed until the block is done: events written past s.out by a block that
+  // is then declined are scratch, overwritten by the scalar loop.
+  Event* out = s.out;
+  std::uint32_t bx = s.x;
+  std::uint32_t bp = s.polarity;
+  const std::uint32_t kvect_all = kvect;
+  if (kvect_all == 0) {
+    // No vector words (sparse streams): each half's ADDR_X lanes at once.
+    out = emit_addr_x(out, kx & 0xFFFFu, t_low.lo, limits.t_high, word_row.lo);
+    out = emit_addr_x(out, kx >> 16, t_low.hi, limits.t_high, word_row.hi);
+  } else {
+    alignas(64) std::uint32_t t24s[32];
+    alignas(64) std::uint32_t ys[32];
+    _mm512_store_si512(t24s, t24.lo);
+    _mm512_store_si512(t24s + 16, t24.hi);
+    _mm512_store_si512(ys, y.lo);
+    _mm512_store_si512(ys + 16, y.hi);
+    for (std::uint32_t h = 0; h < 2; ++h) {
+      const __m512i half_t_low = h == 0 ? t_low.lo : t_low.hi;
+      const __m512i half_word_row = h == 0 ? word_row.lo : word_row.hi;
+      const std::uint32_t half_x = (kx >> (16 * h)) & 0xFFFFu;
+      const std::uint32_t half_vect = (kvect_all >> (16 * h)) & 0xFFFFu;
+      // ADDR_X runs between vector words at once, the vector words one by one.
+      std::uint32_t next_lane = 0;  // lanes below it are done
+      for (std::uint32_t vector_lanes = half_vect; vector_lanes != 0;
+           vector_lanes &= vector_lanes - 1) {
+        const auto lane = static_cast<std::uint32_t>(std::countr_zero(vector_lanes));
+        const std::uint32_t run = half_x & ((1u << lane) - 1u) & ~((1u << next_lane) - 1u);
+        if (run != 0) out = emit_addr_x(out, run, half_t_low, limits.t_high, half_word_row);
+        next_lane = lane + 1;
+        const std::uint32_t i = 16 * h + lane;
+        const std::uint32_t word = load_le16(words + 2 * i);
+        if (word >> 12 == 0x3) {
+          bx = word & 0x7FFu;
+          bp = (word >> 11) & 1u;
+          continue;
+        }
+        const std::uint32_t span = word >> 12 == 0x4 ? 12 : 8;
+        const std::uint32_t bits = word & ((1u << span) - 1u);
+        if (bx + span > limits.width &&
+            (bx >= limits.width || (bits >> (limits.width - bx)) != 0)) {
+          return false;  // pixels past the last column: the scalar loop counts them
+        }
+        out = store_vector_word(out, limits.base + t24s[i], bx | ys[i] << 16, bp, bits);
+        bx += span;
+      }
+      const std::uint32_t rest = half_x & ~((1u << next_lane) - 1u);
+      if (rest != 0) out = emit_addr_x(out, rest, half_t_low, limits.t_high, half_word_row);
+    }
+  }
+  // Triggers, in word order.
+  if (kt != 0) [[unlikely]] {
+    alignas(64) std::uint32_t t24s[32];
+    _mm512_store_si512(t24s, t24.lo);
+    _mm512_store_si512(t24s + 16, t24.hi);
+    for (std::uint32_t lanes = kt; lanes != 0; lanes &= lanes - 1) {
+      const auto i = static_cast<std::uint32_t>(std::countr_zero(lanes));
+      const std::uint32_t word = load_le16(words + 2 * i);
+      triggers.push_back(Trigger{limits.base + t24s[i],
+                                 static_cast<std::uint8_t>((word >> 8) & 0xFu),
+                                 static_cast<std::uint8_t>(word & 1u)});
+    }
+  }
+  // The state in force after the last lane, for the next block (lane 15 of each high half).
+  const __m512i last = _mm512_set1_epi32(15);
+  s.y = static_cast<std::uint32_t>(
+      _mm_cvtsi128_si32(_mm512_castsi512_si128(_mm512_permutexvar_epi32(last, y.hi))));
+  s.t24 = static_cast<std::uint32_t>(
+      _mm_cvtsi128_si32(_mm512_castsi512_si128(_mm512_permutexvar_epi32(last, t24.hi))));
+  s.time_low = s.t24 & 0xFFFu;
+  s.time_high = s.t24 >> 12;
+  s.x = bx;
+  s.polarity = bp;
+  s.out = out;
+  s.time_high_words += static_cast<unsigned>(std::popcount(kh));
+  return true;
+}
+
+}  // namespace
+
+EVMOCAP_SIMD_TARGET std::size_t Evt3Decoder::decode_blocks_simd(const std::uint8_t* words,
+                                                                std::size_t blocks,
+                                                                DecodeContext& ctx) {
+  if (!have_time_ || t_us_ != high_part_us_ + time_low_) return 0;  // no time yet, or clamped
+  const std::int64_t base = time_base_us_ + loops_;
   // Times as u32 low and high halves; a block whose times carry into the high half is left to
   // the scalar loop (once every 71 minutes of sensor time).
   const auto base_low = static_cast<std::uint32_t>(base);
-  if (base_low > 0xFFFFFFFFu - 0xFFFFFFu) return false;
-  const __m512i base_low_v = _mm512_set1_epi32(static_cast<int>(base_low));
-  const __m512i t_high =
-      _mm512_set1_epi32(static_cast<int>(static_cast<std::uint64_t>(base) >> 32));
-  const Halves t_low = {_mm512_add_epi32(t24.lo, base_low_v), _mm512_add_epi32(t24.hi, base_low_v)};
-  const Halves word_row = {_mm512_or_si512(low12.lo, _mm512_slli_epi32(y.lo, 16)),
-                           _mm512_or_si512(low12.hi, _mm512_slli_epi32(y.hi, 16))};
-  alignas(64) std::uint32_t t24s[32];
-  alignas(64) std::uint32_t ys[32];
-  _mm512_store_si512(t24s, t24.lo);
-  _mm512_store_si512(t24s + 16, t24.hi);
-  _mm512_store_si512(ys, y.lo);
-  _mm512_store_si512(ys + 16, y.hi);
-
-  // Emit in word order, by halves of 16 lanes.
-  // Nothing is committed until the block is done: events written past ctx.output.out by a
-  // block that is then declined are scratch, overwritten by the scalar loop.
-  Event* out = ctx.output.out;
-  std::uint32_t bx = base_x_;
-  std::uint32_t bp = base_polarity_;
-  for (std::uint32_t h = 0; h < 2; ++h) {
-    const __m512i half_t_low = h == 0 ? t_low.lo : t_low.hi;
-    const __m512i half_word_row = h == 0 ? word_row.lo : word_row.hi;
-    const std::uint32_t half_x = (kx >> (16 * h)) & 0xFFFFu;
-    const std::uint32_t half_vect = (kvect >> (16 * h)) & 0xFFFFu;
-    // ADDR_X runs between vector words at once, the vector words one by one.
-    std::uint32_t next_lane = 0;  // lanes below it are done
-    for (std::uint32_t vector_lanes = half_vect; vector_lanes != 0;
-         vector_lanes &= vector_lanes - 1) {
-      const auto lane = static_cast<std::uint32_t>(std::countr_zero(vector_lanes));
-      const std::uint32_t run = half_x & ((1u << lane) - 1u) & ~((1u << next_lane) - 1u);
-      if (run != 0) out = emit_addr_x(out, run, half_t_low, t_high, half_word_row);
-      next_lane = lane + 1;
-      const std::uint32_t i = 16 * h + lane;
-      const std::uint32_t word = load_le16(words + 2 * i);
-      if (word >> 12 == 0x3) {
-        bx = word & 0x7FFu;
-        bp = (word >> 11) & 1u;
-        continue;
-      }
-      const std::uint32_t span = word >> 12 == 0x4 ? 12 : 8;
-      const std::uint32_t bits = word & ((1u << span) - 1u);
-      if (bx + span > width_ && (bx >= width_ || (bits >> (width_ - bx)) != 0)) {
-        return false;  // pixels past the last column: the scalar loop counts them
-      }
-      out = store_vector_word(out, base + t24s[i], bx | ys[i] << 16, bp, bits);
-      bx += span;
-    }
-    const std::uint32_t rest = half_x & ~((1u << next_lane) - 1u);
-    if (rest != 0) out = emit_addr_x(out, rest, half_t_low, t_high, half_word_row);
+  if (base_low > 0xFFFFFFFFu - 0xFFFFFFu) return 0;
+  const BlockLimits limits{
+      width_, height_, base, _mm512_set1_epi32(static_cast<int>(base_low)),
+      _mm512_set1_epi32(static_cast<int>(static_cast<std::uint64_t>(base) >> 32))};
+  BlockState s{y_,
+               time_low_,
+               time_high_,
+               base_x_,
+               base_polarity_,
+               static_cast<std::uint32_t>(t_us_ - base),
+               ctx.output.out,
+               0};
+  Event* const out_end = ctx.output.out_end;
+  std::vector<Trigger>& triggers = *ctx.output.triggers;
+  std::size_t done = 0;
+  while (done < blocks && out_end - s.out >= static_cast<std::ptrdiff_t>(kBlockRoom) &&
+         decode_block(words + done * kBlockWords * kWordBytes, s, limits, triggers)) {
+    ++done;
   }
-  // Triggers, in word order.
-  for (std::uint32_t lanes = kt; lanes != 0; lanes &= lanes - 1) {
-    const auto i = static_cast<std::uint32_t>(std::countr_zero(lanes));
-    const std::uint32_t word = load_le16(words + 2 * i);
-    ctx.output.triggers->push_back(Trigger{base + t24s[i],
-                                           static_cast<std::uint8_t>((word >> 8) & 0xFu),
-                                           static_cast<std::uint8_t>(word & 1u)});
-  }
-  // Commit the state in force after the last lane.
-  ctx.counters.time_high_words += static_cast<unsigned>(std::popcount(kh));
-  y_ = static_cast<std::uint16_t>(ys[31]);
+  if (done == 0) return 0;
+  // Commit the state in force after the last block.
+  ctx.counters.time_high_words += s.time_high_words;
+  y_ = s.y;
   y_valid_ = y_ < height_;
-  time_low_ = t24s[31] & 0xFFFu;
-  time_high_ = t24s[31] >> 12;
+  time_low_ = s.time_low;
+  time_high_ = s.time_high;
   high_part_us_ = base + (std::int64_t{time_high_} << 12);
-  t_us_ = base + t24s[31];
-  base_x_ = bx;
-  base_polarity_ = static_cast<std::uint8_t>(bp);
+  t_us_ = base + s.t24;
+  base_x_ = s.x;
+  base_polarity_ = static_cast<std::uint8_t>(s.polarity);
   ctx.guard.set_last_t_us(std::max(ctx.guard.last_t_us(), t_us_));
-  ctx.output.out = out;
-  return true;
+  ctx.output.out = s.out;
+  return done;
 }
 
 #else  // not x86-64: the scalar loop only
@@ -318,8 +384,8 @@ EVMOCAP_SIMD_TARGET bool Evt3Decoder::decode_block_simd(const std::uint8_t* word
 bool evt3_simd_available() {
   return false;
 }
-bool Evt3Decoder::decode_block_simd(const std::uint8_t*, DecodeContext&) {
-  return false;
+std::size_t Evt3Decoder::decode_blocks_simd(const std::uint8_t*, std::size_t, DecodeContext&) {
+  return 0;
 }
 
 #endif

@@ -59,12 +59,13 @@ class Evt3Decoder {
     const std::size_t block_bytes = kBlockWords * kWordBytes;
     std::size_t done = 0;
     while (size - done >= block_bytes && ctx.output.room() >= kBlockRoom) {
-      if (!decode_block_simd(bytes + done, ctx)) {
-        const std::uint64_t base = ctx.base_offset;
-        ctx.base_offset = base + done;
-        decode_scalar(bytes + done, block_bytes, ctx);  // room suffices for the whole block
-        ctx.base_offset = base;
-      }
+      done += block_bytes * decode_blocks_simd(bytes + done, (size - done) / block_bytes, ctx);
+      if (size - done < block_bytes || ctx.output.room() < kBlockRoom) break;
+      // The SIMD decoder declined the block at `done`.
+      const std::uint64_t base = ctx.base_offset;
+      ctx.base_offset = base + done;
+      decode_scalar(bytes + done, block_bytes, ctx);  // room suffices for the whole block
+      ctx.base_offset = base;
       done += block_bytes;
     }
     const std::uint64_t base = ctx.base_offset;
@@ -315,9 +316,10 @@ class Evt3Decoder {
                             ctx.base_offset + word * kWordBytes);
   }
 
-  /// One block of kBlockWords words through AVX-512 (evt3_simd.cpp); false, with nothing
-  /// changed, when the block holds anything it leaves to the scalar loop.
-  bool decode_block_simd(const std::uint8_t* words, DecodeContext& ctx);
+  /// Up to `blocks` blocks of kBlockWords words through AVX-512 (evt3_simd.cpp), while the
+  /// output has kBlockRoom free. @return the blocks decoded: it stops, with nothing of that
+  /// block changed, at the first block holding anything it leaves to the scalar loop.
+  std::size_t decode_blocks_simd(const std::uint8_t* words, std::size_t blocks, DecodeContext& ctx);
 
   std::uint32_t width_;
   std::uint32_t height_;
