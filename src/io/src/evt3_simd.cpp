@@ -192,10 +192,10 @@ struct BlockLimits {
   const __mmask32 kvect = _mm512_cmple_epu16_mask(_mm512_sub_epi16(type, _mm512_set1_epi16(3)),
                                                   _mm512_set1_epi16(2));  // 0x3, 0x4, 0x5
   const __mmask32 kl = type_mask(type, 0x6), kh = type_mask(type, 0x8), kt = type_mask(type, 0xA);
-  // CONTINUED_4, padding, IMU, OTHERS, CONTINUED_12: no state, nothing to emit.
-  const __mmask32 kskip = type_mask(type, 0x7) | type_mask(type, 0x9) |
-                          _mm512_cmpge_epu16_mask(type, _mm512_set1_epi16(0xD));
-  if ((ky | kx | kvect | kl | kh | kt | kskip) != 0xFFFFFFFFu) return false;  // reserved
+  // Reserved types 0x1, 0xB and 0xC; the rest not named above (CONTINUED_4, padding, IMU,
+  // OTHERS, CONTINUED_12) carry no state and emit nothing.
+  const __m512i type_bit = _mm512_sllv_epi16(_mm512_set1_epi16(1), type);
+  if (_mm512_test_epi16_mask(type_bit, _mm512_set1_epi16(0x1802)) != 0) return false;
 
   const __m512i low12_16 = _mm512_and_si512(v, _mm512_set1_epi16(0xFFF));
   const Halves w = widen(v);

@@ -183,9 +183,12 @@ Bytes random_evt3_words(std::uint64_t seed, std::size_t count, bool clean = fals
     } else if (r < 940) {
       b.u16(static_cast<std::uint16_t>(0xA000 | (any12(rng) & 0xF01)));  // trigger
     } else if (r < 990) {
-      b.u16(static_cast<std::uint16_t>(0xE000 | any12(rng)));  // OTHERS / continued
+      // CONTINUED_4, padding, IMU, OTHERS, CONTINUED_12: no state
+      constexpr std::uint16_t kStateless[] = {0x7000, 0x9000, 0xD000, 0xE000, 0xF000};
+      b.u16(static_cast<std::uint16_t>(kStateless[any12(rng) % 5] | any12(rng)));
     } else if (!clean) {
-      b.u16(static_cast<std::uint16_t>(0xB000 | any12(rng)));  // reserved
+      constexpr std::uint16_t kReserved[] = {0x1000, 0xB000, 0xC000};
+      b.u16(static_cast<std::uint16_t>(kReserved[any12(rng) % 3] | any12(rng)));
     }
   }
   return b;
