@@ -1,5 +1,6 @@
 evmocap_add_stage(pose
   SOURCES
+    src/ippe.cpp
     src/pnp.cpp
     src/pose_filter.cpp
     src/body_tracker.cpp
@@ -11,6 +12,9 @@ target_include_directories(evmocap_pose SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 if(EVMOCAP_BUILD_TESTS)
   evmocap_add_stage_tests(pose
     SOURCES
+      test/test_ippe.cpp
       test/test_pnp.cpp
-      test/test_body_tracker.cpp)
+      test/test_body_tracker.cpp
+    DEPS opencv_core opencv_calib3d)
+  target_include_directories(evmocap_pose_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()

@@ -1,5 +1,6 @@
 #include <cmath>
 #include <evmocap/core/error.hpp>
+#include <evmocap/pose/ippe.hpp>
 #include <evmocap/pose/pnp.hpp>
 #include <limits>
 #include <opencv2/calib3d.hpp>
@@ -149,11 +150,14 @@ std::vector<PoseEstimate> PnpSolver::global_solutions(std::size_t body, const Co
   const cv::Mat no_distortion;
   std::vector<RigidTransform> candidates;
   try {
-    if (n >= 4) {
+    if (n >= 4 && coplanar_[body]) {
+      if (const auto both = ippe(c.points, c.normalized))
+        candidates.assign(both->begin(), both->end());
+    } else if (n >= 4) {
       std::vector<cv::Mat> rvecs;
       std::vector<cv::Mat> tvecs;
       cv::solvePnPGeneric(c.object, c.image, identity, no_distortion, rvecs, tvecs, false,
-                          coplanar_[body] ? cv::SOLVEPNP_IPPE : cv::SOLVEPNP_SQPNP);
+                          cv::SOLVEPNP_SQPNP);
       for (std::size_t i = 0; i < rvecs.size(); ++i)
         candidates.push_back(from_opencv(rvecs[i], tvecs[i]));
     } else if (!seed && model_.bodies[body].leds.size() == 3) {
