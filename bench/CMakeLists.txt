@@ -1,6 +1,6 @@
 # Google Benchmark suites: bench_<stage>, BM_<Unit>_<Case>. Not part of ctest; see docs/performance.md.
 add_executable(bench_io bench_io.cpp)
-target_link_libraries(bench_io PRIVATE evmocap::io benchmark::benchmark)
+target_link_libraries(bench_io PRIVATE evmocap::io benchmark::benchmark PkgConfig::LZ4)
 target_compile_definitions(bench_io PRIVATE EVMOCAP_REAL_DATA_DIR="${EVMOCAP_REAL_DATA_DIR}")
 evmocap_target_flags(bench_io)
 

@@ -3,14 +3,18 @@
 // evmocap's writers, so that every format carries the same events.
 
 #include <benchmark/benchmark.h>
+#include <lz4frame.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstring>
 #include <evmocap/io/event_reader.hpp>
 #include <evmocap/io/event_writer.hpp>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <span>
+#include <stdexcept>
 #include <string>
 
 namespace {
@@ -187,6 +191,56 @@ void BM_McapLibcaerCmp_Decode_Real(benchmark::State& s) {
   decode(s, "ros2-eventpacket-libcaer.mcap", FileFormat::kRosbag2Mcap);
 }
 
+/// The LZ4 frames of a file's AEDAT 4 event packets (those that decompress to an `EVTS`
+/// FlatBuffer), found by walking the packets after the IOHeader.
+std::vector<std::span<const std::uint8_t>> aedat4_event_frames(
+    const std::vector<std::uint8_t>& file, LZ4F_dctx* context) {
+  auto u32 = [&](std::size_t at) {
+    return std::uint32_t{file[at]} | std::uint32_t{file[at + 1]} << 8 |
+           std::uint32_t{file[at + 2]} << 16 | std::uint32_t{file[at + 3]} << 24;
+  };
+  std::vector<std::span<const std::uint8_t>> frames;
+  std::vector<std::uint8_t> out(1u << 24);
+  for (std::size_t at = 14 + 4 + u32(14); at + 8 <= file.size();) {
+    const std::size_t size = u32(at + 4);
+    if (size == 0 || at + 8 + size > file.size()) break;
+    const std::span<const std::uint8_t> frame(file.data() + at + 8, size);
+    LZ4F_resetDecompressionContext(context);
+    std::size_t out_size = out.size(), in_size = size;
+    const std::size_t hint =
+        LZ4F_decompress(context, out.data(), &out_size, frame.data(), &in_size, nullptr);
+    if (!LZ4F_isError(hint) && out_size >= 12 && std::memcmp(out.data() + 8, "EVTS", 4) == 0)
+      frames.push_back(frame);
+    at += 8 + size;
+  }
+  return frames;
+}
+
+/// The ceiling of an AEDAT 4 reader: liblz4 decompressing the DAVIS346 file's event packets
+/// into one reused buffer, nothing else. Items are the file's events, as for the reader.
+void BM_Aedat4Lz4_Lz4Only_Davis346Real(benchmark::State& state) {
+  const std::vector<std::uint8_t>& bytes = input("davis346-multistream.aedat4");
+  const EventRecording recording = read_all_events(real("davis346-multistream.aedat4"));
+  LZ4F_dctx* context = nullptr;
+  if (LZ4F_isError(LZ4F_createDecompressionContext(&context, LZ4F_VERSION)))
+    throw std::runtime_error("no LZ4 context");
+  const auto frames = aedat4_event_frames(bytes, context);
+  if (frames.size() != recording.counters.packets)
+    throw std::runtime_error("event packets found differ from the reader's");
+  std::vector<std::uint8_t> out(1u << 24);
+  for (auto _ : state) {
+    for (const auto& frame : frames) {
+      LZ4F_resetDecompressionContext(context);
+      std::size_t out_size = out.size(), in_size = frame.size();
+      LZ4F_decompress(context, out.data(), &out_size, frame.data(), &in_size, nullptr);
+      benchmark::DoNotOptimize(out.data());
+    }
+  }
+  LZ4F_freeDecompressionContext(context);
+  state.SetItemsProcessed(static_cast<std::int64_t>(recording.events.size()) *
+                          static_cast<std::int64_t>(state.iterations()));
+}
+
 BENCHMARK(BM_Evt3_Decode_Sparklers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt3_Decode_Scattered)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt3_Decode_MovingEdges)->Unit(benchmark::kMillisecond);
@@ -196,6 +250,7 @@ BENCHMARK(BM_Evt2_Decode_SparklersReal)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt2_Decode_Scattered)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Aedat4Lz4_Decode_Sparklers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Aedat4Lz4_Decode_Davis346Real)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Aedat4Lz4_Lz4Only_Davis346Real)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Text_Decode_Sparklers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dat_Decode_Sparklers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Rosbag1Evt3_Decode_Real)->Unit(benchmark::kMillisecond);
