@@ -5,6 +5,8 @@
 namespace evmocap {
 namespace {
 
+constexpr double kSeriesBelowRad = 1e-2;  // exp() of smaller turns by Taylor series
+
 Eigen::Matrix3d orthonormalize(const Eigen::Matrix3d& m) {
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d r = svd.matrixU() * svd.matrixV().transpose();
@@ -101,7 +103,19 @@ RigidTransform RigidTransform::inverse() const {
 RigidTransform RigidTransform::exp(const Eigen::Matrix<double, 6, 1>& twist) {
   const Eigen::Vector3d rho = twist.head<3>();
   const Eigen::Vector3d phi = twist.tail<3>();
-  return {so3_exp(phi), left_jacobian(phi) * rho};
+  const double theta2 = phi.squaredNorm();
+  if (theta2 >= kSeriesBelowRad * kSeriesBelowRad) return {so3_exp(phi), left_jacobian(phi) * rho};
+  // A filter's corrections are tiny turns: Taylor series to theta^6 (the next terms are below
+  // 1e-17 there), and no sine or cosine. V rho = rho + a phi x rho + b phi x (phi x rho).
+  const double t2 = theta2, t4 = t2 * t2, t6 = t4 * t2;
+  const double cos_half = 1.0 - t2 / 8.0 + t4 / 384.0 - t6 / 46080.0;
+  const double sin_half_over_theta = 0.5 - t2 / 48.0 + t4 / 3840.0 - t6 / 645120.0;
+  const double a = 0.5 - t2 / 24.0 + t4 / 720.0 - t6 / 40320.0;
+  const double b = 1.0 / 6.0 - t2 / 120.0 + t4 / 5040.0 - t6 / 362880.0;
+  const Eigen::Vector3d turned = phi.cross(rho);
+  const Eigen::Vector3d v = sin_half_over_theta * phi;
+  return {Eigen::Quaterniond(cos_half, v.x(), v.y(), v.z()),
+          rho + a * turned + b * phi.cross(turned)};
 }
 
 Eigen::Matrix<double, 6, 1> RigidTransform::log() const {

@@ -84,4 +84,31 @@ TEST(RigidTransform, OrthonormalizesRotationMatrices) {
 }
 
 }  // namespace
+TEST(RigidTransform, ExpOfSmallTurnsBySeriesMatchesTheClosedForm) {
+  // Below 0.01 rad exp() takes Taylor series: they agree with the closed form, and the two meet
+  // without a step at the threshold.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector3d axis = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+    const Eigen::Vector3d rho(u(rng), u(rng), u(rng));
+    const double theta = i < 100 ? 0.0099 * std::abs(u(rng)) + 1e-6 : 0.01 * (1.0 + 1e-9);
+    Eigen::Matrix<double, 6, 1> twist;
+    twist << rho, theta * axis;
+    const RigidTransform series = RigidTransform::exp(twist);
+    // The closed form: V = I + (1 - cos) / theta^2 W + (theta - sin) / theta^3 W^2.
+    const Eigen::Matrix3d w = skew(theta * axis);
+    const Eigen::Matrix3d v = Eigen::Matrix3d::Identity() +
+                              (1.0 - std::cos(theta)) / (theta * theta) * w +
+                              (theta - std::sin(theta)) / (theta * theta * theta) * w * w;
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(theta, axis));
+    EXPECT_LT(rotation_angle_between(series.rotation(), q), 1e-13) << theta;
+    EXPECT_LT((series.translation() - v * rho).norm(), 1e-11) << theta;
+    if (i >= 100) {  // just above the threshold against just below it
+      twist.tail<3>() = 0.01 * (1.0 - 1e-9) * axis;
+      EXPECT_TRUE(RigidTransform::exp(twist).is_approx(series, 1e-10, 1e-10));
+    }
+  }
+}
+
 }  // namespace evmocap
