@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The AddressSanitizer + UBSan build (clang): every test except "large" and two accuracy runs,
-# the shaken camera and the VGA rig (four and one and a half minutes under ASan; their code runs
-# in the other pipeline tests), then a short run of each libFuzzer target from generated seeds. Usage: scripts/sanitize.sh [seconds per fuzz target]
+# The AddressSanitizer + UBSan build (clang): every test except "large", two accuracy runs (the
+# shaken camera and the VGA rig: four and one and a half minutes under ASan) and the whole demo
+# (two minutes; its simulation, tracking, evaluation and rendering run in their own tests), then
+# a short run of each libFuzzer target from generated seeds.
+# Usage: scripts/sanitize.sh [seconds per fuzz target]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seconds="${1:-15}"
