@@ -85,6 +85,15 @@ void FrequencyMaps::build_table() {
     }
   }
   table_begin_[intervals] = static_cast<std::uint32_t>(table_.size());
+  // Two frequencies that weigh one interval are rivals: either's LED feeds the other's map.
+  rivals_.assign(targets_, {});
+  for (std::size_t interval = 0; interval < intervals; ++interval)
+    for (std::uint32_t a = table_begin_[interval]; a < table_begin_[interval + 1]; ++a)
+      for (std::uint32_t b = table_begin_[interval]; b < table_begin_[interval + 1]; ++b) {
+        std::vector<std::uint32_t>& rivals = rivals_[table_[a].target];
+        if (a != b && std::find(rivals.begin(), rivals.end(), table_[b].target) == rivals.end())
+          rivals.push_back(table_[b].target);
+      }
 }
 
 void FrequencyMaps::close_window() {
@@ -114,38 +123,59 @@ void FrequencyMaps::find_maxima(std::size_t target) {
   take_candidates(target, strongest_);
 }
 
+FrequencyMaps::BlobSum FrequencyMaps::blob_sum(std::size_t target, long x, long y) const {
+  const auto radius = static_cast<long>(config_.centroid_radius_px);
+  BlobSum blob{0.0, 0.0, 0.0};
+  for (long yy = std::max(0L, y - radius); yy <= std::min<long>(y + radius, long(height_) - 1);
+       ++yy)
+    for (long xx = std::max(0L, x - radius); xx <= std::min<long>(x + radius, long(width_) - 1);
+         ++xx) {
+      const double w =
+          weight_at(static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx), target);
+      blob.sum += w;
+      blob.sum_x += w * static_cast<double>(xx);
+      blob.sum_y += w * static_cast<double>(yy);
+    }
+  return blob;
+}
+
+bool FrequencyMaps::is_rivals_led(std::size_t target, long x, long y, double weight) const {
+  return std::any_of(rivals_[target].begin(), rivals_[target].end(),
+                     [&](std::uint32_t rival) { return blob_sum(rival, x, y).sum > weight; });
+}
+
 void FrequencyMaps::take_candidates(std::size_t target,
                                     std::span<const std::uint32_t> strongest_first) {
-  const auto radius = static_cast<long>(config_.centroid_radius_px);
   const double min_separation2 = config_.min_separation_px * config_.min_separation_px;
   const std::size_t first_candidate = candidates_.size();
   const auto wanted = static_cast<std::size_t>(config_.maxima_per_frequency);
+  rival_blobs_.clear();
+  const auto near_any = [&](long x, long y) {
+    const auto near = [&](double u, double v) {
+      const double dx = u - static_cast<double>(x);
+      const double dy = v - static_cast<double>(y);
+      return dx * dx + dy * dy < min_separation2;
+    };
+    for (std::size_t c = first_candidate; c < candidates_.size(); ++c)
+      if (near(candidates_[c].u_px, candidates_[c].v_px)) return true;
+    for (const auto& [u, v] : rival_blobs_)
+      if (near(u, v)) return true;
+    return false;
+  };
   for (const std::uint32_t pixel : strongest_first) {
     if (candidates_.size() - first_candidate >= wanted) return;
     const auto x = static_cast<long>(pixel % width_);
     const auto y = static_cast<long>(pixel / width_);
-    bool near_stronger = false;
-    for (std::size_t c = first_candidate; c < candidates_.size(); ++c) {
-      const double dx = candidates_[c].u_px - static_cast<double>(x);
-      const double dy = candidates_[c].v_px - static_cast<double>(y);
-      if (dx * dx + dy * dy < min_separation2) near_stronger = true;
+    if (near_any(x, y)) continue;
+    const BlobSum blob = blob_sum(target, x, y);
+    if (blob.sum < config_.min_weight) return;  // the rest are weaker still
+    const double u = blob.sum_x / blob.sum;
+    const double v = blob.sum_y / blob.sum;
+    if (config_.exclusive_rivals && is_rivals_led(target, x, y, blob.sum)) {
+      rival_blobs_.emplace_back(u, v);
+      continue;
     }
-    if (near_stronger) continue;
-    double sum = 0.0;
-    double sum_x = 0.0;
-    double sum_y = 0.0;
-    for (long yy = std::max(0L, y - radius); yy <= std::min<long>(y + radius, long(height_) - 1);
-         ++yy)
-      for (long xx = std::max(0L, x - radius); xx <= std::min<long>(x + radius, long(width_) - 1);
-           ++xx) {
-        const double w =
-            weight_at(static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx), target);
-        sum += w;
-        sum_x += w * static_cast<double>(xx);
-        sum_y += w * static_cast<double>(yy);
-      }
-    if (sum < config_.min_weight) return;  // the rest are weaker still
-    candidates_.push_back({newest_us_, target, sum_x / sum, sum_y / sum, sum});
+    candidates_.push_back({newest_us_, target, u, v, blob.sum});
   }
 }
 

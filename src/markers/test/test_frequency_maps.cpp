@@ -5,6 +5,7 @@
 #include <evmocap/sim/scenario_yaml.hpp>
 #include <evmocap/sim/simulator.hpp>
 #include <map>
+#include <random>
 
 namespace evmocap::markers {
 namespace {
@@ -79,6 +80,65 @@ TEST(FrequencyMaps, AMissedEdgeStillCountsAtTheRightFrequency) {
   for (const Candidate& c : found) (c.target == 0 ? weight_740 : weight_1610) += c.weight;
   // 1242 us is 2.0 sigma from 740 Hz's period but exactly two of 1610 Hz's.
   EXPECT_GT(weight_1610, 3.0 * weight_740);
+}
+
+/// A blob of 3x3 pixels blinking at `frequency_hz`, each edge up to `jitter_us` early or late.
+void jittery_blob(std::vector<Event>& events, std::uint16_t x, std::uint16_t y, double frequency_hz,
+                  double jitter_us, std::int64_t until_us, std::mt19937& random) {
+  std::uniform_real_distribution<double> jitter(-jitter_us, jitter_us);
+  const double period_us = 1e6 / frequency_hz;
+  for (int n = 0; n * period_us < static_cast<double>(until_us); ++n)
+    for (std::uint16_t dy = 0; dy < 3; ++dy)
+      for (std::uint16_t dx = 0; dx < 3; ++dx) {
+        const double rise = n * period_us + jitter(random);
+        const double fall = rise + period_us / 2 + jitter(random);
+        if (rise >= 0)
+          events.push_back(
+              {static_cast<std::int64_t>(rise), std::uint16_t(x + dx), std::uint16_t(y + dy), kOn});
+        events.push_back(
+            {static_cast<std::int64_t>(fall), std::uint16_t(x + dx), std::uint16_t(y + dy), kOff});
+      }
+}
+
+std::vector<Candidate> candidates_of(std::vector<Event> events, std::vector<double> frequencies_hz,
+                                     FrequencyMapConfig config) {
+  std::sort(events.begin(), events.end(),
+            [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  FrequencyMaps maps(SensorGeometry{64, 48}, std::move(frequencies_hz), config);
+  std::vector<Candidate> found;
+  maps.add(events, [&](std::int64_t, std::span<const Candidate> c) {
+    found.insert(found.end(), c.begin(), c.end());
+  });
+  return found;
+}
+
+TEST(FrequencyMaps, AnLedOutOfViewDoesNotTakeItsNeighboursBlob) {
+  // A 2200 Hz LED with 8 us of timing jitter weighs enough in the map of 2300 Hz (3.5 sigma
+  // away) to be its candidate, when the 2300 Hz LED is out of view.
+  std::mt19937 random(7);
+  std::vector<Event> events;
+  jittery_blob(events, 10, 10, 2200.0, 8.0, 20000, random);
+  FrequencyMapConfig config;
+  config.window_us = 2000;
+  const auto count = [](const std::vector<Candidate>& found, std::size_t target) {
+    return std::count_if(found.begin(), found.end(),
+                         [&](const Candidate& c) { return c.target == target; });
+  };
+  config.exclusive_rivals = false;
+  const std::vector<Candidate> shared = candidates_of(events, {2200.0, 2300.0}, config);
+  ASSERT_GE(count(shared, 1), 5);  // without exclusion: the 2300 Hz map takes the blob
+  config.exclusive_rivals = true;
+  const std::vector<Candidate> exclusive = candidates_of(events, {2200.0, 2300.0}, config);
+  EXPECT_EQ(count(exclusive, 1), 0);
+  EXPECT_EQ(count(exclusive, 0), count(shared, 0));
+  for (const Candidate& c : exclusive) EXPECT_NEAR(c.u_px, 11.0, 0.2);
+
+  // With both in view, each LED is its own map's candidate.
+  jittery_blob(events, 40, 30, 2300.0, 8.0, 20000, random);
+  const std::vector<Candidate> both = candidates_of(events, {2200.0, 2300.0}, config);
+  for (const Candidate& c : both) EXPECT_NEAR(c.u_px, c.target == 0 ? 11.0 : 41.0, 0.2);
+  EXPECT_GE(count(both, 0), 9);
+  EXPECT_GE(count(both, 1), 9);
 }
 
 TEST(FrequencyMaps, BadSettingsAreRefused) {

@@ -21,6 +21,7 @@
 #include <evmocap/markers/transitions.hpp>
 #include <optional>
 #include <span>
+#include <utility>
 #include <vector>
 
 namespace evmocap::markers {
@@ -35,6 +36,11 @@ struct FrequencyMapConfig {
   double min_separation_px{15.0};  ///< between maxima of one map (thesis: 15 px)
   double min_weight{1.5};          ///< support a maximum needs to be a candidate
   int centroid_radius_px{2};       ///< blob around a maximum used for the sub-pixel position
+  /// A blob that a rival frequency's map weighs more is the rival's LED, no candidate of this
+  /// map (an LED out of view would otherwise take its neighbour's). Rivals are frequencies
+  /// whose LEDs' intervals both maps weigh: a neighbour within a few sigma, or the half
+  /// frequency through the missed-edge alias.
+  bool exclusive_rivals{true};
   double code_tolerance{BlinkCodeDecoder::kToleranceDefault};  ///< carrier periods
 };
 
@@ -177,8 +183,17 @@ class FrequencyMaps {
   }
   void build_table();
   void find_maxima(std::size_t target);
+  /// Whether the blob around (x, y), of `weight` in the target's map, is a rival's LED.
+  [[nodiscard]] bool is_rivals_led(std::size_t target, long x, long y, double weight) const;
   /// Takes candidates from pixels ordered strongest first.
   void take_candidates(std::size_t target, std::span<const std::uint32_t> strongest_first);
+  /// The summed weight of one target's map over the blob of pixels around (x, y).
+  struct BlobSum {
+    double sum;
+    double sum_x;
+    double sum_y;
+  };
+  [[nodiscard]] BlobSum blob_sum(std::size_t target, long x, long y) const;
   void close_window();
 
   FrequencyMapConfig config_;
@@ -212,6 +227,7 @@ class FrequencyMaps {
   std::vector<float> slot_weights_;           // rows of targets_ cells
   std::vector<std::uint32_t> table_begin_;    // per interval in us: its first entry in table_
   std::vector<TableEntry> table_;
+  std::vector<std::vector<std::uint32_t>> rivals_;  // per target: targets that share intervals
   struct GridBest {
     float weight;
     std::uint32_t pixel;
@@ -219,7 +235,8 @@ class FrequencyMaps {
   std::vector<std::vector<std::uint32_t>> touched_cells_;  // per target: grid cells weighted
   std::vector<Candidate> candidates_;
   std::vector<std::uint32_t> strongest_;  // the strongest pixel of each touched grid cell
-  unsigned grid_shift_{0};                // cell side 2^shift: at most the separation / sqrt(2)
+  std::vector<std::pair<double, double>> rival_blobs_;  // maxima found to be a rival's LED
+  unsigned grid_shift_{0};  // cell side 2^shift: at most the separation / sqrt(2)
   std::size_t grid_width_{1};
   std::vector<GridBest> grid_best_;  // per grid cell and target: its strongest pixel
   bool started_{false};
