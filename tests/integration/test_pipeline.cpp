@@ -231,7 +231,7 @@ struct BodyTruths final : sim::GroundTruthSink {
 // (no pose of one lies nearer another drone's truth) and each is within a centimetre and a few
 // degrees once its start has settled.
 void expect_drones_keep_their_identities(const std::string& scenario_file, double duration_s,
-                                         std::size_t drones) {
+                                         std::size_t drones, double min_pose_fraction = 0.9) {
   sim::Scenario scenario =
       sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/" + scenario_file);
   scenario.duration_s = duration_s;
@@ -269,8 +269,9 @@ void expect_drones_keep_their_identities(const std::string& scenario_file, doubl
                                                   truth.nearest(b, estimate.t_us).rotation()) *
                            180.0 / 3.14159265358979323846;
   }
-  // At 1 kHz, less a tenth for LEDs that leave the view or hide behind a rotor.
-  const int min_poses = static_cast<int>(0.9 * (duration_s - kSettled_us * 1e-6) * 1000.0);
+  // At 1 kHz, less a part for LEDs that leave the view or hide behind a rotor.
+  const int min_poses =
+      static_cast<int>(min_pose_fraction * (duration_s - kSettled_us * 1e-6) * 1000.0);
   for (std::size_t b = 0; b < drones; ++b) {
     const double translation_cm = 100.0 * translation_sum_m[b] / std::max(counted[b], 1);
     const double rotation_deg = rotation_sum_deg[b] / std::max(counted[b], 1);
@@ -288,6 +289,12 @@ void expect_drones_keep_their_identities(const std::string& scenario_file, doubl
 // Four drones, each with its own four LED frequencies.
 TEST(Pipeline, FourDronesAtVgaKeepTheirIdentities) {
   expect_drones_keep_their_identities("arena-4.yaml", 1.2, 4);
+}
+
+// Six drones with 24 LED frequencies 100 Hz apart: an LED that leaves the view (two of
+// tello5's at 1.5 s) must not take a neighbouring frequency's blob.
+TEST(Pipeline, TwentyFourFrequenciesKeepEachDronesLedsApart) {
+  expect_drones_keep_their_identities("arena-6.yaml", 2.0, 6, 0.7);
 }
 
 // Six drones whose 24 LEDs share one carrier and differ only by their blink codes.
