@@ -123,25 +123,38 @@ void FrequencyMaps::find_maxima(std::size_t target) {
   take_candidates(target, strongest_);
 }
 
-FrequencyMaps::BlobSum FrequencyMaps::blob_sum(std::size_t target, long x, long y) const {
+void FrequencyMaps::gather_blob(long x, long y) {
   const auto radius = static_cast<long>(config_.centroid_radius_px);
-  BlobSum blob{0.0, 0.0, 0.0};
+  blob_.clear();
   for (long yy = std::max(0L, y - radius); yy <= std::min<long>(y + radius, long(height_) - 1);
        ++yy)
     for (long xx = std::max(0L, x - radius); xx <= std::min<long>(x + radius, long(width_) - 1);
          ++xx) {
-      const double w =
-          weight_at(static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx), target);
-      blob.sum += w;
-      blob.sum_x += w * static_cast<double>(xx);
-      blob.sum_y += w * static_cast<double>(yy);
+      const std::uint32_t slot =
+          slot_of_pixel_[static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx)];
+      if (slot != 0)
+        blob_.push_back({(slot - 1) * static_cast<std::uint32_t>(targets_), static_cast<float>(xx),
+                         static_cast<float>(yy)});
     }
+}
+
+FrequencyMaps::BlobSum FrequencyMaps::blob_sum(std::size_t target) const {
+  BlobSum blob{0.0, 0.0, 0.0};
+  for (const BlobPixel& p : blob_) {
+    const double w = slot_weights_[p.row + target];
+    blob.sum += w;
+    blob.sum_x += w * p.x_px;
+    blob.sum_y += w * p.y_px;
+  }
   return blob;
 }
 
-bool FrequencyMaps::is_rivals_led(std::size_t target, long x, long y, double weight) const {
-  return std::any_of(rivals_[target].begin(), rivals_[target].end(),
-                     [&](std::uint32_t rival) { return blob_sum(rival, x, y).sum > weight; });
+bool FrequencyMaps::is_rivals_led(std::size_t target, double weight) const {
+  return std::any_of(rivals_[target].begin(), rivals_[target].end(), [&](std::uint32_t rival) {
+    double sum = 0.0;
+    for (const BlobPixel& p : blob_) sum += slot_weights_[p.row + rival];
+    return sum > weight;
+  });
 }
 
 void FrequencyMaps::take_candidates(std::size_t target,
@@ -167,11 +180,12 @@ void FrequencyMaps::take_candidates(std::size_t target,
     const auto x = static_cast<long>(pixel % width_);
     const auto y = static_cast<long>(pixel / width_);
     if (near_any(x, y)) continue;
-    const BlobSum blob = blob_sum(target, x, y);
+    gather_blob(x, y);
+    const BlobSum blob = blob_sum(target);
     if (blob.sum < config_.min_weight) return;  // the rest are weaker still
     const double u = blob.sum_x / blob.sum;
     const double v = blob.sum_y / blob.sum;
-    if (config_.exclusive_rivals && is_rivals_led(target, x, y, blob.sum)) {
+    if (config_.exclusive_rivals && is_rivals_led(target, blob.sum)) {
       rival_blobs_.emplace_back(u, v);
       continue;
     }

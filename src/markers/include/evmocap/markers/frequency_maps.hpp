@@ -112,44 +112,55 @@ class FrequencyMaps {
   }
 
  private:
-  /// Adds the weights of found_[0, count) to the maps: a table look-up by interval gives the
-  /// few frequencies each interval is near. Most intervals are near none (noise, edges): those
-  /// are dropped without a branch first, as a branch on them would be mispredicted half the time.
+  /// Table entries of an interval: a look-up gives the few frequencies it is near.
+  struct Entries {
+    std::uint32_t begin;
+    std::uint32_t end;
+  };
+  [[nodiscard]] Entries entries_of(std::uint64_t interval_us) const {
+    // A negative interval reads as a huge one; both and 0 take the empty entry of interval 0.
+    const std::size_t index = interval_us < table_begin_.size() - 1 ? interval_us : 0;
+    return {table_begin_[index], table_begin_[index + 1]};
+  }
+
+  /// Adds the weights of found_[0, count) to the maps, first those of blink codes. Most
+  /// intervals are near no target frequency (noise, edges): those are dropped without a branch
+  /// first, as a branch on them would be mispredicted half the time.
   void weigh(std::size_t count) {
     if (codes_)
       for (std::size_t k = 0; k < count; ++k) weigh_code(found_[k]);
-    const std::size_t intervals = table_begin_.size() - 1;
     std::size_t near = 0;
     for (std::size_t k = 0; k < count; ++k) {
-      // A negative interval reads as a huge one; both and 0 take the empty entry of interval 0.
-      const auto interval = static_cast<std::uint64_t>(found_[k].interval_us);
-      const std::size_t index = interval < intervals ? interval : 0;
-      const std::uint32_t begin = table_begin_[index];
-      const std::uint32_t end = table_begin_[index + 1];
-      near_[near] = {static_cast<std::uint32_t>(k), begin, end};
-      near += begin != end ? 1 : 0;
+      const Entries entries = entries_of(static_cast<std::uint64_t>(found_[k].interval_us));
+      near_[near] = {found_[k].x, found_[k].y, entries.begin, entries.end};
+      near += entries.begin != entries.end ? 1 : 0;
     }
-    for (std::size_t n = 0; n < near; ++n) {
-      const Transition& t = found_[near_[n].transition];
+    weigh_near(near);
+  }
+
+  /// Adds the weights of near_[0, count) to the maps.
+  void weigh_near(std::size_t count) {
+    for (std::size_t n = 0; n < count; ++n) {
+      const NearTransition& t = near_[n];
       const std::size_t pixel = static_cast<std::size_t>(t.y) * width_ + t.x;
-      const std::size_t grid_cell = grid_cell_of(t);
+      const std::size_t grid_cell = grid_cell_of(t.x, t.y);
       float* cells = cells_of(pixel);
-      for (std::uint32_t j = near_[n].begin; j < near_[n].end; ++j)
+      for (std::uint32_t j = t.begin; j < t.end; ++j)
         credit(cells, pixel, grid_cell, table_[j].target, table_[j].weight);
     }
   }
 
   /// Any two pixels of one grid cell are closer than the separation, so a grid cell gives at
   /// most one maximum: its strongest pixel, kept up to date as weights only grow.
-  [[nodiscard]] std::size_t grid_cell_of(const Transition& t) const {
-    return (std::size_t{t.y} >> grid_shift_) * grid_width_ + (std::size_t{t.x} >> grid_shift_);
+  [[nodiscard]] std::size_t grid_cell_of(std::uint16_t x, std::uint16_t y) const {
+    return (std::size_t{y} >> grid_shift_) * grid_width_ + (std::size_t{x} >> grid_shift_);
   }
 
   void weigh_code(const Transition& t) {
     const int code = codes_->decode(t);
     if (code < 0) return;
     const std::size_t pixel = static_cast<std::size_t>(t.y) * width_ + t.x;
-    credit(cells_of(pixel), pixel, grid_cell_of(t),
+    credit(cells_of(pixel), pixel, grid_cell_of(t.x, t.y),
            frequency_targets_ + static_cast<std::size_t>(code), 1.0f);
   }
 
@@ -183,17 +194,19 @@ class FrequencyMaps {
   }
   void build_table();
   void find_maxima(std::size_t target);
-  /// Whether the blob around (x, y), of `weight` in the target's map, is a rival's LED.
-  [[nodiscard]] bool is_rivals_led(std::size_t target, long x, long y, double weight) const;
+  /// Whether the gathered blob, of `weight` in the target's map, is a rival's LED.
+  [[nodiscard]] bool is_rivals_led(std::size_t target, double weight) const;
   /// Takes candidates from pixels ordered strongest first.
   void take_candidates(std::size_t target, std::span<const std::uint32_t> strongest_first);
-  /// The summed weight of one target's map over the blob of pixels around (x, y).
+  /// Gathers into blob_ the weighted pixels of the blob around (x, y).
+  void gather_blob(long x, long y);
+  /// The summed weight of one target's map over the gathered blob.
   struct BlobSum {
     double sum;
     double sum_x;
     double sum_y;
   };
-  [[nodiscard]] BlobSum blob_sum(std::size_t target, long x, long y) const;
+  [[nodiscard]] BlobSum blob_sum(std::size_t target) const;
   void close_window();
 
   FrequencyMapConfig config_;
@@ -211,11 +224,12 @@ class FrequencyMaps {
   TransitionDetector transitions_;
   std::array<Transition, 512> found_{};  // transitions of a run of events, before weighing
   struct NearTransition {
-    std::uint32_t transition;  // index into found_
-    std::uint32_t begin;       // its interval's entries in table_
+    std::uint16_t x;
+    std::uint16_t y;
+    std::uint32_t begin;  // its interval's entries in table_
     std::uint32_t end;
   };
-  std::array<NearTransition, 512> near_{};  // those of found_ near a target frequency
+  std::array<NearTransition, 512> near_{};  // transitions near a target frequency
   std::size_t frequency_targets_;
   std::size_t targets_;
   std::optional<BlinkCodeDecoder> codes_;
@@ -236,7 +250,13 @@ class FrequencyMaps {
   std::vector<Candidate> candidates_;
   std::vector<std::uint32_t> strongest_;  // the strongest pixel of each touched grid cell
   std::vector<std::pair<double, double>> rival_blobs_;  // maxima found to be a rival's LED
-  unsigned grid_shift_{0};  // cell side 2^shift: at most the separation / sqrt(2)
+  struct BlobPixel {
+    std::uint32_t row;  // its row of cells in slot_weights_
+    float x_px;
+    float y_px;
+  };
+  std::vector<BlobPixel> blob_;  // the weighted pixels around a maximum
+  unsigned grid_shift_{0};       // cell side 2^shift: at most the separation / sqrt(2)
   std::size_t grid_width_{1};
   std::vector<GridBest> grid_best_;  // per grid cell and target: its strongest pixel
   bool started_{false};

@@ -60,29 +60,41 @@ class TransitionDetector {
     std::size_t i = 0;
     for (; i < events.size() && count < out.size(); ++i) {
       const Event& e = events[i];
-      const std::size_t pixel = static_cast<std::size_t>(e.y) * width_ + e.x;
-      const std::uint32_t state = state_[pixel];
-      const std::uint32_t rising = e.polarity == kOn ? 1u : 0u;
-      const std::uint32_t polarity = kLastOff + rising;  // kLastOff or kLastOn
-      const std::uint32_t last_polarity = state & kLastMask;
-      // A change of polarity after a first event.
-      const std::uint32_t transition =
-          static_cast<std::uint32_t>(last_polarity != polarity) & (last_polarity != 0 ? 1u : 0u);
-      const std::uint32_t kind = 1u - rising;  // index into last_us: 0 rise, 1 fall
-      const std::uint32_t seen_bit = std::uint32_t{kSeenRise} << kind;
-      const auto now = static_cast<std::uint32_t>(e.t_us);
-      std::uint32_t& last = times_[pixel].last_us[kind];
-      const std::uint32_t previous = last;
-      const std::uint32_t seen_mask = 0u - static_cast<std::uint32_t>((state & seen_bit) != 0);
-      const std::uint32_t transition_mask = 0u - transition;
-      last = (now & transition_mask) | (previous & ~transition_mask);
-      state_[pixel] = static_cast<std::uint8_t>((state & ~std::uint32_t{kLastMask}) | polarity |
-                                                (seen_bit & transition_mask));
-      out[count] =
-          Transition{e.t_us, e.x, e.y, rising != 0, std::int64_t{(now - previous) & seen_mask}};
-      count += transition;
+      const Step step = this->step(e);
+      out[count] = Transition{e.t_us, e.x, e.y, e.polarity == kOn, std::int64_t{step.interval_us}};
+      count += step.transition;
     }
     return {i, count};
+  }
+
+  /// @brief What one event is: a transition or not, and if it is, the interval since the last
+  /// transition of its kind (0: the first of its kind).
+  struct Step {
+    std::uint32_t transition;
+    std::uint32_t interval_us;
+  };
+
+  /// @brief Feeds one event (the next in time order): its pixel's state, without a branch.
+  [[gnu::always_inline]] Step step(const Event& e) {
+    const std::size_t pixel = static_cast<std::size_t>(e.y) * width_ + e.x;
+    const std::uint32_t state = state_[pixel];
+    const std::uint32_t rising = e.polarity == kOn ? 1u : 0u;
+    const std::uint32_t polarity = kLastOff + rising;  // kLastOff or kLastOn
+    const std::uint32_t last_polarity = state & kLastMask;
+    // A change of polarity after a first event.
+    const std::uint32_t transition =
+        static_cast<std::uint32_t>(last_polarity != polarity) & (last_polarity != 0 ? 1u : 0u);
+    const std::uint32_t kind = 1u - rising;  // index into last_us: 0 rise, 1 fall
+    const std::uint32_t seen_bit = std::uint32_t{kSeenRise} << kind;
+    const auto now = static_cast<std::uint32_t>(e.t_us);
+    std::uint32_t& last = times_[pixel].last_us[kind];
+    const std::uint32_t previous = last;
+    const std::uint32_t seen_mask = 0u - static_cast<std::uint32_t>((state & seen_bit) != 0);
+    const std::uint32_t transition_mask = 0u - transition;
+    last = (now & transition_mask) | (previous & ~transition_mask);
+    state_[pixel] = static_cast<std::uint8_t>((state & ~std::uint32_t{kLastMask}) | polarity |
+                                              (seen_bit & transition_mask));
+    return {transition, (now - previous) & seen_mask};
   }
 
  private:
