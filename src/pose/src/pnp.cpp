@@ -145,6 +145,39 @@ double PnpSolver::rms_px(const RigidTransform& pose, const Correspondences& c) c
 
 std::vector<PoseEstimate> PnpSolver::global_solutions(std::size_t body, const Correspondences& c,
                                                       const std::optional<RigidTransform>& seed) {
+  std::vector<PoseEstimate> scored = all_solutions(body, c, seed);
+  const std::size_t n = c.points.size();
+  const bool poor = scored.empty() ? std::isfinite(config_.outlier_rms_px)
+                                   : scored.front().reprojection_rms_px > config_.outlier_rms_px;
+  if (n < 5 || !poor) return scored;
+  // One misread LED (another LED's blob, a reflection, a propeller) spoils every fit of all of
+  // them: the fits without each one in turn, the best if it is clearly better.
+  std::vector<PoseEstimate> best_without_one;
+  for (std::size_t skipped = 0; skipped < n; ++skipped) {
+    Correspondences rest;
+    rest.t_us = c.t_us;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i == skipped) continue;
+      rest.object.push_back(c.object[i]);
+      rest.image.push_back(c.image[i]);
+      rest.pixels.push_back(c.pixels[i]);
+      rest.points.push_back(c.points[i]);
+      rest.normalized.push_back(c.normalized[i]);
+    }
+    std::vector<PoseEstimate> solutions = all_solutions(body, rest, seed);
+    if (!solutions.empty() &&
+        (best_without_one.empty() ||
+         solutions.front().reprojection_rms_px < best_without_one.front().reprojection_rms_px))
+      best_without_one = std::move(solutions);
+  }
+  if (!best_without_one.empty() && (scored.empty() || best_without_one.front().reprojection_rms_px <
+                                                          0.5 * scored.front().reprojection_rms_px))
+    return best_without_one;
+  return scored;
+}
+
+std::vector<PoseEstimate> PnpSolver::all_solutions(std::size_t body, const Correspondences& c,
+                                                   const std::optional<RigidTransform>& seed) {
   const std::size_t n = c.points.size();
   const cv::Mat identity = cv::Mat::eye(3, 3, CV_64F);
   const cv::Mat no_distortion;

@@ -2,6 +2,7 @@
 
 #include <evmocap/core/error.hpp>
 #include <evmocap/pose/pnp.hpp>
+#include <limits>
 #include <random>
 
 namespace evmocap::pose {
@@ -70,6 +71,40 @@ TEST(Pnp, RecoversAKnownPoseThroughTheLens) {
     EXPECT_LT(estimate->reprojection_rms_px, 1e-6);
     EXPECT_EQ(estimate->t_us, 1000);
   }
+}
+
+TEST(Pnp, OneMisreadLedOfFiveIsLeftOut) {
+  const CameraModel camera = dvs128();
+  MarkerModel model;
+  model.bodies.push_back({"rig",
+                          {{0, 2100.0, {0.12, 0.0, -0.02}},
+                           {1, 2600.0, {0.0, 0.09, -0.05}},
+                           {2, 3100.0, {-0.10, 0.0, -0.02}},
+                           {3, 3700.0, {0.0, -0.11, -0.03}},
+                           {4, 4300.0, {0.03, 0.02, -0.09}}}});
+  std::mt19937_64 random(3);
+  for (const auto& truth : {pose(180, 0, 10, {0.0, 0.0, 1.0}), pose(170, 8, -30, {0.1, -0.1, 1.2})})
+    for (int misread = 0; misread < 5; ++misread) {
+      // Another LED's blob, 9 px away, taken for this one.
+      std::vector<MarkerObservation> observations = observe(camera, model, truth, 0.0, random);
+      observations[static_cast<std::size_t>(misread)].u_px += 6.0;
+      observations[static_cast<std::size_t>(misread)].v_px -= 7.0;
+      PnpSolver solver(camera, model);
+      const auto estimate = solver.solve(0, observations);
+      ASSERT_TRUE(estimate);
+      EXPECT_LT((estimate->camera_from_body.translation() - truth.translation()).norm(), 1e-6);
+      EXPECT_LT(rotation_angle_between(estimate->camera_from_body.rotation(), truth.rotation()),
+                1e-6);
+      EXPECT_EQ(estimate->markers_used, 4);
+      // Without leaving one out, the fit of all five is refused or off.
+      PnpConfig all_five;
+      all_five.outlier_rms_px = std::numeric_limits<double>::infinity();
+      PnpSolver plain(camera, model, all_five);
+      const auto spoilt = plain.solve(0, observations);
+      if (spoilt) {
+        EXPECT_GT((spoilt->camera_from_body.translation() - truth.translation()).norm(), 1e-3);
+      }
+    }
 }
 
 TEST(Pnp, ThreeMarkersFollowFromThePreviousPose) {

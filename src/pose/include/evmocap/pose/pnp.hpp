@@ -31,6 +31,9 @@ struct PoseEstimate {
 
 struct PnpConfig {
   double max_reprojection_px{2.0};  ///< worse fits are refused
+  /// A fit of five or more LEDs worse than this (or refused) is solved again without each LED
+  /// in turn; infinity: never.
+  double outlier_rms_px{1.0};
   /// Above this angle to the previous pose, a three-LED solution is refused.
   double max_rotation_step_deg{45.0};
 };
@@ -61,8 +64,12 @@ class PnpSolver {
   [[nodiscard]] Correspondences gather(std::size_t body,
                                        std::span<const MarkerObservation> observations) const;
   [[nodiscard]] double rms_px(const RigidTransform& pose, const Correspondences& c) const;
+  /// The fits of all_solutions, or of all LEDs but one where that fits clearly better.
   std::vector<PoseEstimate> global_solutions(std::size_t body, const Correspondences& c,
                                              const std::optional<RigidTransform>& seed);
+  /// Every fit of all the correspondences, refined and best first.
+  std::vector<PoseEstimate> all_solutions(std::size_t body, const Correspondences& c,
+                                          const std::optional<RigidTransform>& seed);
 
   CameraModel camera_;
   MarkerModel model_;
