@@ -32,6 +32,8 @@ BodyTracker::BodyTracker(CameraModel camera, MarkerModel model, BodyTrackerConfi
   if (!(config_.decisive_log_likelihood > 0.0))
     throw ConfigError("decisive_log_likelihood", "must be > 0");
   if (config_.race_burn_in < 0) throw ConfigError("race_burn_in", "must be >= 0");
+  if (!(config_.max_evidence_per_update > 0.0))
+    throw ConfigError("max_evidence_per_update", "must be > 0");
   if (config_.max_hypotheses < 1) throw ConfigError("max_hypotheses", "must be >= 1");
 }
 
@@ -191,17 +193,26 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
     filter_observations.reserve(seen.size());
     for (const Observation& o : seen) filter_observations.push_back(o.filter);
     const double forget = config_.evidence_forgetting;
+    std::vector<double>& errors = race.update_errors;
+    errors.assign(race.hypotheses.size(), 0.0);
+    for (std::size_t h = 0; h < race.hypotheses.size(); ++h) {
+      const int accepted =
+          race.hypotheses[h].filter.update(t_s, filter_observations, race.hypotheses.size() > 1);
+      if (h == 0) used = accepted;
+      errors[h] = race.hypotheses[h].filter.last_negative_log_likelihood();
+    }
+    // One window's evidence counts at most so much against the best of that window: a burst of
+    // misread or delayed LEDs (a strobe) must not overturn what many windows agreed on.
+    const double best_error = *std::min_element(errors.begin(), errors.end());
     for (std::size_t h = 0; h < race.hypotheses.size(); ++h) {
       Hypothesis& hypothesis = race.hypotheses[h];
-      const int accepted =
-          hypothesis.filter.update(t_s, filter_observations, race.hypotheses.size() > 1);
-      if (h == 0) used = accepted;
-      const double error = hypothesis.filter.last_negative_log_likelihood();
       if (++hypothesis.updates <= config_.race_burn_in && h > 0) {
         // A newcomer's filter is still settling: it keeps level with the reported one.
         hypothesis.negative_log_likelihood = race.hypotheses.front().negative_log_likelihood;
         continue;
       }
+      const double error =
+          best_error + std::min(errors[h] - best_error, config_.max_evidence_per_update);
       hypothesis.negative_log_likelihood = forget * hypothesis.negative_log_likelihood + error;
     }
     settle(race);

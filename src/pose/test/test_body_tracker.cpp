@@ -3,9 +3,11 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <evmocap/core/error.hpp>
 #include <evmocap/pose/body_tracker.hpp>
 #include <evmocap/pose/intrinsics.hpp>
+#include <limits>
 #include <random>
 
 namespace evmocap::pose {
@@ -54,13 +56,16 @@ struct TrackedRun {
   std::size_t poses;
 };
 
+/// burst_px: from 0.35 s, every 0.1 s, 6 updates whose LEDs are each displaced this far in a
+/// random direction (a strobe's delayed read-out).
 TrackedRun track(const BodyTrackerConfig& config, double x0_m, double y0_m, double phase,
-                 std::uint64_t seed) {
+                 std::uint64_t seed, double burst_px = 0.0) {
   const CameraModel camera = vga();
   const MarkerModel model = small_square();
   BodyTracker tracker(camera, model, config);
   std::mt19937_64 random(seed);
   std::normal_distribution<double> noise(0.0, 0.15);
+  std::uniform_real_distribution<double> direction(0.0, 2.0 * 3.14159265358979323846);
   double late_error = 0.0;
   std::size_t late = 0;
   std::size_t poses = 0;
@@ -68,11 +73,15 @@ TrackedRun track(const BodyTrackerConfig& config, double x0_m, double y0_m, doub
     const double t_s = 0.001 * k;
     const RigidTransform truth = flight(t_s, x0_m, y0_m, phase);
     std::vector<MarkerObservation> observations;
+    const bool burst = k >= 350 && (k - 350) % 100 < 6;
     for (const MarkerLed& led : model.bodies[0].leds) {
       const auto pixel = camera.project(truth * led.position_m);
       EXPECT_TRUE(pixel);
+      const double angle = direction(random);
+      const double shift_px = burst ? burst_px : 0.0;
       observations.push_back({static_cast<std::int64_t>(std::llround(t_s * 1e6)), 0, led.id,
-                              pixel->x() + noise(random), pixel->y() + noise(random), 1.0});
+                              pixel->x() + noise(random) + shift_px * std::cos(angle),
+                              pixel->y() + noise(random) + shift_px * std::sin(angle), 1.0});
     }
     const auto estimate = tracker.update(0, observations);
     if (!estimate) continue;
@@ -114,6 +123,28 @@ TEST(BodyTracker, AFarSmallSquareEndsOnItsTruePoseNotItsMirror) {
   EXPECT_LT(errors_deg[5], 2.0);
   // The test has teeth: choosing from the first image alone ends on the mirror for some starts.
   EXPECT_GE(mirrors_without_race, 1);
+}
+
+TEST(BodyTracker, BurstsOfDisplacedLedsDoNotOverturnTheRace) {
+  // The starts of the test above, with a burst of LEDs displaced by 3 px every 0.1 s.
+  int overturned_without_cap = 0;
+  BodyTrackerConfig uncapped;
+  uncapped.max_evidence_per_update = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 10; ++i) {
+    const double radius_m = 0.4 + 0.05 * (i % 3);
+    const double x0 = radius_m * std::cos(0.63 * i) - 0.06;
+    const double y0 = radius_m * std::sin(0.63 * i);
+    const double phase = 0.7 * i;
+    const auto seed = 100 + static_cast<std::uint64_t>(i);
+    const TrackedRun capped = track({}, x0, y0, phase, seed, 3.0);
+    EXPECT_LT(capped.late_mean_rotation_error_deg, 8.0) << "start " << i;
+    const double without_deg =
+        track(uncapped, x0, y0, phase, seed, 3.0).late_mean_rotation_error_deg;
+    std::printf("start %d: late mean rotation error %.2f deg, %.2f deg without the cap\n", i,
+                capped.late_mean_rotation_error_deg, without_deg);
+    if (without_deg > 8.0) ++overturned_without_cap;
+  }
+  EXPECT_GE(overturned_without_cap, 1);
 }
 
 TEST(BodyTracker, ReportsQualityAndCovariance) {

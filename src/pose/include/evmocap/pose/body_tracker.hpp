@@ -45,6 +45,10 @@ struct BodyTrackerConfig {
   double challenge_interval_s{0.02};     ///< how often a tracked pose is re-solved from scratch
   int race_burn_in{5};  ///< updates before a new hypothesis' errors count (its filter settles)
   double evidence_forgetting{0.999};  ///< per update: the race's memory is ~1 / (1 - this)
+  /// The most one update may count against a hypothesis, in nats beyond that update's best:
+  /// a burst of delayed or misread LEDs (a strobe) must not overturn what many agreed on.
+  /// A clean mirror race gathers about 0.1 per update, so this binds only on such bursts.
+  double max_evidence_per_update{0.5};
   int max_hypotheses{3};
   double continuity_s{0.5};  ///< a restart this soon after a loss prefers the pose it had
 };
@@ -67,7 +71,8 @@ class BodyTracker {
   };
   struct Race {  // per body: the hypotheses, the reported one first
     std::vector<Hypothesis> hypotheses;
-    bool incumbent{false};  // false after a start: the best fit so far is reported
+    std::vector<double> update_errors;  // per hypothesis, of the latest update
+    bool incumbent{false};              // false after a start: the best fit so far is reported
     double last_challenge_s{-std::numeric_limits<double>::infinity()};
     std::optional<RigidTransform> last_pose;  // the last one reported, and when
     double last_pose_s{0.0};
