@@ -47,7 +47,7 @@ struct BodyTrackerConfig {
   double evidence_forgetting{0.999};  ///< per update: the race's memory is ~1 / (1 - this)
   /// The most one update may count against a hypothesis, in nats beyond that update's best:
   /// a burst of delayed or misread LEDs (a strobe) must not overturn what many agreed on.
-  /// A clean mirror race gathers about 0.1 per update, so this binds only on such bursts.
+  /// The clean scenarios' figures are the same with and without it.
   double max_evidence_per_update{0.5};
   int max_hypotheses{3};
   double continuity_s{0.5};  ///< a restart this soon after a loss prefers the pose it had
