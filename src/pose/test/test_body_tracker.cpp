@@ -126,25 +126,30 @@ TEST(BodyTracker, AFarSmallSquareEndsOnItsTruePoseNotItsMirror) {
 }
 
 TEST(BodyTracker, BurstsOfDisplacedLedsDoNotOverturnTheRace) {
-  // The starts of the test above, with a burst of LEDs displaced by 3 px every 0.1 s.
+  // The starts of the test above, with a burst of LEDs displaced by 3, 4 or 5 px every 0.1 s.
   int overturned_without_cap = 0;
   BodyTrackerConfig uncapped;
   uncapped.max_evidence_per_update = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < 10; ++i) {
-    const double radius_m = 0.4 + 0.05 * (i % 3);
-    const double x0 = radius_m * std::cos(0.63 * i) - 0.06;
-    const double y0 = radius_m * std::sin(0.63 * i);
-    const double phase = 0.7 * i;
-    const auto seed = 100 + static_cast<std::uint64_t>(i);
-    const TrackedRun capped = track({}, x0, y0, phase, seed, 3.0);
-    EXPECT_LT(capped.late_mean_rotation_error_deg, 8.0) << "start " << i;
-    const double without_deg =
-        track(uncapped, x0, y0, phase, seed, 3.0).late_mean_rotation_error_deg;
-    std::printf("start %d: late mean rotation error %.2f deg, %.2f deg without the cap\n", i,
-                capped.late_mean_rotation_error_deg, without_deg);
-    if (without_deg > 8.0) ++overturned_without_cap;
-  }
-  EXPECT_GE(overturned_without_cap, 1);
+  for (const double burst_px : {3.0, 4.0, 5.0})
+    for (int i = 0; i < 10; ++i) {
+      const double radius_m = 0.4 + 0.05 * (i % 3);
+      const double x0 = radius_m * std::cos(0.63 * i) - 0.06;
+      const double y0 = radius_m * std::sin(0.63 * i);
+      const double phase = 0.7 * i;
+      const auto seed = 100 + static_cast<std::uint64_t>(i);
+      const double capped_deg =
+          track({}, x0, y0, phase, seed, burst_px).late_mean_rotation_error_deg;
+      const double uncapped_deg =
+          track(uncapped, x0, y0, phase, seed, burst_px).late_mean_rotation_error_deg;
+      EXPECT_LT(capped_deg, 8.0) << "start " << i << ", bursts of " << burst_px << " px";
+      std::printf(
+          "bursts of %.0f px, start %d: late mean rotation error %.2f deg (%.2f without "
+          "the cap)\n",
+          burst_px, i, capped_deg, uncapped_deg);
+      if (uncapped_deg > 8.0) ++overturned_without_cap;
+    }
+  // The test has teeth: without the cap, bursts overturn the race on some starts.
+  EXPECT_GE(overturned_without_cap, 2);
 }
 
 TEST(BodyTracker, ReportsQualityAndCovariance) {
