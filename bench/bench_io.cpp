@@ -181,6 +181,9 @@ void BM_Aedat4Lz4_Decode_Davis346Real(benchmark::State& s) {
 void BM_Text_Decode_Sparklers(benchmark::State& s) {
   decode(s, "sparklers.txt", FileFormat::kText);
 }
+void BM_Text_Decode_SparklersPlainLines(benchmark::State& s) {
+  decode(s, "sparklers.txt", FileFormat::kText, false);
+}
 void BM_Dat_Decode_Sparklers(benchmark::State& s) {
   decode(s, "sparklers.dat", FileFormat::kDat);
 }
@@ -252,6 +255,7 @@ BENCHMARK(BM_Aedat4Lz4_Decode_Sparklers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Aedat4Lz4_Decode_Davis346Real)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Aedat4Lz4_Lz4Only_Davis346Real)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Text_Decode_Sparklers)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Text_Decode_SparklersPlainLines)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dat_Decode_Sparklers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Rosbag1Evt3_Decode_Real)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_McapLibcaerCmp_Decode_Real)->Unit(benchmark::kMillisecond);

@@ -1,4 +1,5 @@
-# libFuzzer targets (clang only): one per reader, the ROS message layer, and calibration files.
+# libFuzzer targets (clang only): one per reader, differential ones for the vectorised paths, the
+# ROS message layer, and calibration files.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "EVMOCAP_BUILD_FUZZERS needs clang (libFuzzer); use the 'asan' preset")
 endif()
@@ -20,13 +21,20 @@ endforeach()
 add_executable(fuzz_ros_messages fuzz_ros_messages.cpp)
 target_link_libraries(fuzz_ros_messages PRIVATE evmocap::io)
 target_include_directories(fuzz_ros_messages PRIVATE ${PROJECT_SOURCE_DIR}/src/io/src)
-add_executable(fuzz_evt3_simd fuzz_evt3_simd.cpp)
-target_link_libraries(fuzz_evt3_simd PRIVATE evmocap::io)
+foreach(entry evt3:kEvt3 text:kText)
+  string(REPLACE ":" ";" parts ${entry})
+  list(GET parts 0 name)
+  list(GET parts 1 format)
+  add_executable(fuzz_${name}_simd fuzz_simd.cpp)
+  target_compile_definitions(fuzz_${name}_simd PRIVATE EVMOCAP_FUZZ_FORMAT=${format})
+  target_link_libraries(fuzz_${name}_simd PRIVATE evmocap::io)
+endforeach()
 add_executable(fuzz_camera_yaml fuzz_camera_yaml.cpp)
 target_link_libraries(fuzz_camera_yaml PRIVATE evmocap::io)
 add_executable(fuzz_scenario fuzz_scenario.cpp)
 target_link_libraries(fuzz_scenario PRIVATE evmocap::sim)
-list(APPEND EVMOCAP_FUZZ_TARGETS fuzz_ros_messages fuzz_camera_yaml fuzz_evt3_simd fuzz_scenario)
+list(APPEND EVMOCAP_FUZZ_TARGETS fuzz_ros_messages fuzz_camera_yaml fuzz_evt3_simd
+  fuzz_text_simd fuzz_scenario)
 
 foreach(target ${EVMOCAP_FUZZ_TARGETS})
   evmocap_target_flags(${target})

@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
     return dir / target;
   };
   write_with(FileFormat::kText, seed_dir("fuzz_text") / "seed.txt", events, shape.geometry);
+  write_with(FileFormat::kText, seed_dir("fuzz_text_simd") / "seed.txt", events, shape.geometry);
   write_with(FileFormat::kEvt3, seed_dir("fuzz_evt3") / "seed.raw", events, shape.geometry);
   write_with(FileFormat::kEvt3, seed_dir("fuzz_evt3_simd") / "seed.raw", events, shape.geometry);
   write_with(FileFormat::kEvt2, seed_dir("fuzz_evt2") / "seed.raw", events, shape.geometry);

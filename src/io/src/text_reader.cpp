@@ -10,6 +10,11 @@
 #include <evmocap/core/error.hpp>
 #include <string>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#define EVMOCAP_TEXT_FAST_PATH 1
+#endif
+
 #include "detail/reader_base.hpp"
 #include "detail/readers.hpp"
 #include "detail/text_util.hpp"
@@ -18,6 +23,9 @@ namespace evmocap::io::detail {
 namespace {
 
 constexpr std::size_t kMaxLine = 4096;
+// The fast path classifies 32 bytes of a line at once and may read 8 bytes past any digit run
+// in them, so it needs this many readable bytes from the line's start.
+constexpr std::size_t kFastPathReadable = 48;
 
 enum class TimeUnit { kUnknown, kSeconds, kMicroseconds };
 
@@ -29,6 +37,23 @@ bool is_separator(char c) {
 }
 bool is_digit(char c) {
   return c >= '0' && c <= '9';
+}
+
+/// Whether `bits` has exactly `n` (>= 1) bits set (popcount is a library call without -mpopcnt).
+inline bool has_bit_count(std::uint32_t bits, int n) {
+  for (int i = 1; i < n; ++i) bits &= bits - 1;
+  return bits != 0 && (bits & (bits - 1)) == 0;
+}
+
+/// The value of the `n` (1..8) decimal digits at `q`; reads 8 bytes from `q`.
+inline std::uint64_t parse_digits_upto8(const char* q, unsigned n) {
+  std::uint64_t v = 0;
+  std::memcpy(&v, q, 8);
+  v -= 0x3030303030303030ull;  // bytes past the run become garbage, shifted out next
+  v <<= 8 * (8 - n);           // the first digit is the lowest byte: pad with leading zeros
+  v = (v * 10 + (v >> 8)) & 0x00FF00FF00FF00FFull;    // digit pairs
+  v = (v * 100 + (v >> 16)) & 0x0000FFFF0000FFFFull;  // groups of four
+  return (v * 10000 + (v >> 32)) & 0xFFFFFFFFull;     // all eight
 }
 
 /// One parsed time token.
@@ -74,6 +99,16 @@ class TextReader final : public ReaderBase {
       const char* p = begin;
       const char* const lines_end = last_newline == end ? end : last_newline + 1;
       while (p < lines_end && output.room() > 0) {
+#if EVMOCAP_TEXT_FAST_PATH
+        if (fast_path_ready() && end - p >= static_cast<std::ptrdiff_t>(kFastPathReadable)) {
+          const char* const next_line =
+              parse_line_fast(p, output, bytes_.offset() + static_cast<std::uint64_t>(p - begin));
+          if (next_line != nullptr) {
+            p = next_line;
+            continue;
+          }
+        }
+#endif
         const char* eol =
             static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(lines_end - p)));
         if (eol == nullptr) eol = lines_end;
@@ -93,6 +128,96 @@ class TextReader final : public ReaderBase {
     }
     return nullptr;
   }
+
+  /// The fast path takes only lines after the first event line, once the time unit is known.
+  [[nodiscard]] bool fast_path_ready() const {
+    return options_.simd && unit_ != TimeUnit::kUnknown;
+  }
+
+#if EVMOCAP_TEXT_FAST_PATH
+  /// Parses the common line "digits[.digits] x y p" (p 0 or 1, separators of spaces, tabs or
+  /// commas, optional CR) from one 32-byte classification, without a branch per character.
+  /// @return the start of the next line, or nullptr to leave the line to parse_line (anything
+  /// else, and every error, goes there).
+  const char* parse_line_fast(const char* p, DecodeOutput& output, std::uint64_t offset) {
+    const __m128i lo = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+    const __m128i hi = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16));
+    const auto mask_of = [&](auto&& test) {
+      return static_cast<std::uint32_t>(_mm_movemask_epi8(test(lo))) |
+             static_cast<std::uint32_t>(_mm_movemask_epi8(test(hi))) << 16;
+    };
+    const auto equal_to = [](char c) {
+      return [c](__m128i b) { return _mm_cmpeq_epi8(b, _mm_set1_epi8(c)); };
+    };
+    const std::uint32_t newline = mask_of(equal_to('\n'));
+    if (newline == 0) return nullptr;  // longer than 31 bytes
+    const unsigned length = static_cast<unsigned>(__builtin_ctz(newline));
+    const std::uint32_t in_line = (1u << length) - 1;
+    // Bytes above 127 compare as negative and are not digits.
+    const std::uint32_t digit = in_line & mask_of([](__m128i b) {
+                                  return _mm_and_si128(_mm_cmpgt_epi8(b, _mm_set1_epi8('0' - 1)),
+                                                       _mm_cmplt_epi8(b, _mm_set1_epi8('9' + 1)));
+                                });
+    const std::uint32_t comma = in_line & mask_of(equal_to(','));
+    const std::uint32_t blank =
+        in_line & (mask_of(equal_to(' ')) | mask_of(equal_to('\t')) | comma);
+    const std::uint32_t point = in_line & mask_of(equal_to('.'));
+    const std::uint32_t cr = in_line & mask_of(equal_to('\r'));
+    if ((digit | blank | point | cr) != in_line || (digit & 1u) == 0) return nullptr;
+    if (cr != 0 && cr != 1u << (length - 1)) return nullptr;
+    std::uint32_t starts = digit & ~(digit << 1);
+    std::uint32_t ends = digit & ~(digit >> 1);
+    const bool seconds = unit_ == TimeUnit::kSeconds;
+    if (!has_bit_count(starts, seconds ? 5 : 4)) return nullptr;
+
+    const auto next_run = [&](unsigned& first, unsigned& count) {
+      first = static_cast<unsigned>(__builtin_ctz(starts));
+      count = static_cast<unsigned>(__builtin_ctz(ends)) + 1 - first;
+      starts &= starts - 1;
+      ends &= ends - 1;
+    };
+    unsigned first = 0, count = 0;
+    std::int64_t t_us = 0;
+    next_run(first, count);
+    if (seconds) {
+      // One point, right between the integer and the fraction; at most 6 fraction digits
+      // (rounding a 7th is parse_line's).
+      if (count > 8 || point != 1u << count) return nullptr;
+      const std::uint64_t integer = parse_digits_upto8(p, count);
+      next_run(first, count);
+      if (first != static_cast<unsigned>(__builtin_ctz(point)) + 1u || count > 6) return nullptr;
+      static constexpr std::uint32_t kScale[7] = {1000000, 100000, 10000, 1000, 100, 10, 1};
+      t_us = static_cast<std::int64_t>(integer * 1000000u +
+                                       parse_digits_upto8(p + first, count) * kScale[count]);
+    } else {
+      if (point != 0 || count > 16) return nullptr;
+      t_us = static_cast<std::int64_t>(count <= 8 ? parse_digits_upto8(p, count)
+                                                  : parse_digits_upto8(p, count - 8) * 100000000u +
+                                                        parse_digits_upto8(p + count - 8, 8));
+    }
+    next_run(first, count);
+    if (count > 5) return nullptr;
+    const std::uint64_t x = parse_digits_upto8(p + first, count);
+    next_run(first, count);
+    if (count > 5) return nullptr;
+    const std::uint64_t y = parse_digits_upto8(p + first, count);
+    next_run(first, count);
+    if (count != 1 || p[first] > '1' || x > 65535 || y > 65535) return nullptr;
+    // parse_line allows only blanks (no commas) after the polarity.
+    if ((comma >> first) != 0) return nullptr;
+    const std::uint8_t polarity = p[first] == '1' ? kOn : kOff;
+
+    ++line_;
+    if (!limits_.contains(static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(y))) {
+      ++counters_.events_outside_sensor;
+      note_problem(offset);
+    } else {
+      *output.out++ = Event{guard_.admit(t_us, counters_, bytes_.name(), offset),
+                            static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y), polarity};
+    }
+    return p + length + 1;
+  }
+#endif
 
   [[noreturn]] void fail_line(const std::string& what, std::uint64_t offset) const {
     bytes_.fail("line " + std::to_string(line_) + ": " + what, offset);

@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <evmocap/core/error.hpp>
 #include <evmocap/io/event_reader.hpp>
+#include <random>
 
 #include "test_support.hpp"
 
@@ -98,6 +100,109 @@ TEST(TextReader, SmallBackwardStepsAreClampedAndCounted) {
   ASSERT_EQ(r.events.size(), 3u);
   EXPECT_EQ(r.events[1].t_us, 1000);
   EXPECT_EQ(r.counters.time_clamped, 1u);
+}
+
+/// Random lines of every shape the reader accepts: separators of spaces, tabs and commas,
+/// 1 to 9 fraction digits, leading zeros, signed polarities, CRLF, comments, trailing blanks.
+std::string varied_text(std::mt19937& rng, bool seconds, int lines) {
+  const auto pick = [&](int n) { return static_cast<int>(rng() % static_cast<unsigned>(n)); };
+  const auto separator = [&] {
+    static const char* const kSeparators[] = {" ", " ", " ", "\t", ",", "  ", " ,", "\t\t"};
+    return std::string(kSeparators[pick(8)]);
+  };
+  const auto coordinate = [&] {
+    std::string text = std::to_string(pick(10) == 0 ? pick(65536) : pick(1280));
+    if (pick(10) == 0) text = std::string(static_cast<std::size_t>(1 + pick(3)), '0') + text;
+    return text;
+  };
+  std::string text;
+  std::uint64_t t_us = static_cast<std::uint64_t>(pick(3) == 0 ? pick(1000000) : 1468940293000000);
+  for (int i = 0; i < lines; ++i) {
+    if (pick(40) == 0) text += pick(2) == 0 ? "# comment\n" : "\n";
+    t_us += static_cast<std::uint64_t>(pick(4) == 0 ? 0 : pick(2000));
+    std::string time;
+    if (seconds) {
+      const int fraction_digits = 1 + pick(9);
+      // Fewer than 6 digits: move the time up to what they can say, so it never goes back.
+      std::uint64_t step = 1;
+      for (int d = fraction_digits; d < 6; ++d) step *= 10;
+      t_us = (t_us + step - 1) / step * step;
+      std::string fraction = std::to_string(t_us % 1000000);
+      fraction = std::string(6 - fraction.size(), '0') + fraction;
+      fraction.resize(static_cast<std::size_t>(fraction_digits), '0');
+      if (fraction_digits > 6) {
+        for (int d = 6; d < fraction_digits; ++d) fraction[static_cast<std::size_t>(d)] = '5';
+      }
+      time = std::to_string(t_us / 1000000) + "." + fraction;
+    } else {
+      time = std::to_string(t_us);
+    }
+    static const char* const kPolarities[] = {"0", "1", "0", "1", "-1", "+1"};
+    text += (pick(30) == 0 ? " " : "") + time + separator() + coordinate() + separator() +
+            coordinate() + separator() + kPolarities[pick(6)];
+    if (pick(20) == 0) text += pick(2) == 0 ? " " : "\t ";
+    text += pick(15) == 0 ? "\r\n" : "\n";
+  }
+  return text;
+}
+
+void expect_same_reading(const std::string& text, const std::string& what) {
+  ReaderOptions plain;
+  plain.simd = false;
+  std::string fast_error = "no error", plain_error = "no error";
+  EventRecording fast, reference;
+  try {
+    fast = read_text(text);
+  } catch (const FormatError& e) {
+    fast_error = e.what();
+  }
+  try {
+    reference = read_text(text, plain);
+  } catch (const FormatError& e) {
+    plain_error = e.what();
+  }
+  // Each reading has its own temporary folder: compare what follows the file name.
+  const auto message = [](const std::string& error) {
+    return error.substr(std::min(error.size(), error.find("events.txt")));
+  };
+  ASSERT_EQ(message(fast_error), message(plain_error)) << what;
+  ASSERT_EQ(fast.events.size(), reference.events.size()) << what;
+  for (std::size_t i = 0; i < fast.events.size(); ++i) {
+    ASSERT_EQ(fast.events[i], reference.events[i]) << what << ", event " << i;
+  }
+  EXPECT_EQ(fast.counters.events_outside_sensor, reference.counters.events_outside_sensor) << what;
+  EXPECT_EQ(fast.counters.time_clamped, reference.counters.time_clamped) << what;
+  EXPECT_EQ(fast.counters.first_problem_offset, reference.counters.first_problem_offset) << what;
+}
+
+TEST(TextReader, FastAndPlainLineParsersAgreeOnEveryLineShape) {
+  std::mt19937 rng(7);
+  for (int round = 0; round < 12; ++round) {
+    const bool seconds = round % 2 == 0;
+    const std::string text = "1280 1280\n" + varied_text(rng, seconds, 4000);
+    expect_same_reading(text, "round " + std::to_string(round));
+    ReaderOptions plain;
+    plain.simd = false;
+    EXPECT_GT(read_text(text, plain).events.size(), 2800u);
+  }
+}
+
+TEST(TextReader, FastAndPlainLineParsersGiveTheSameErrors) {
+  const char* const kBadLines[] = {
+      "1.000300 3 x 0",  "1.000300 3 4 7",    "1.000300 3 4 1 9", "1.000300 3 70000 1",
+      "1.000300 3 4",    "1.000300 3 4 1,",   "1.0003 3 4 11",    "1.000300 3.5 4 1",
+      "0.000001 3 4 1",  "1.000300 3 4 1\r1", "1.0003\t3 4 \x80", "1..0003 3 4 1",
+      "1.000300 -3 4 1", "1.000300 3 4 2",    "1.000300 3  4 01", "100003 3 4 1",
+      "1.000300\r3 4 1",
+  };
+  for (const char* bad : kBadLines) {
+    const std::string text =
+        "0.5 1 1 1\n1.0002 1 1 1\n" + std::string(bad) + "\n" + "1.0004 1 1 1\n";
+    expect_same_reading(text, bad);
+    expect_same_reading(text + std::string(60, '\n'), std::string(bad) + " (padded)");
+  }
+  std::string micro = "100 1 1 1\n200 1 1 1\n300.5 1 1 1\n";
+  expect_same_reading(micro + std::string(60, '\n'), "a fraction among microseconds");
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
-// Differential libFuzzer target: an EVT 3.0 stream decoded with the AVX-512 block decoder and
-// with the scalar loop must give the same events, triggers, counts and errors. On a CPU without
-// AVX-512 both runs are scalar and the target only checks determinism.
+// Differential libFuzzer target for a reader with a vectorised path, chosen at compile time
+// (EVMOCAP_FUZZ_FORMAT): EVT 3.0 (the AVX-512 block decoder) or text (the 32-byte line parser).
+// The input read with ReaderOptions::simd on and off must give the same events, triggers,
+// counts and errors. On a CPU without the instructions both runs take the plain path and the
+// target only checks determinism.
 
 #include <cstddef>
 #include <cstdint>
@@ -19,7 +21,7 @@ struct Result {
 
 Result decode(const std::uint8_t* data, std::size_t size, bool simd) {
   evmocap::io::ReaderOptions options;
-  options.format = evmocap::io::FileFormat::kEvt3;
+  options.format = evmocap::io::FileFormat::EVMOCAP_FUZZ_FORMAT;
   options.simd = simd;
   options.batch_events = 1000;
   Result result;
