@@ -128,11 +128,13 @@ const std::vector<std::uint8_t>& input(const std::string& name) {
   return cache.emplace(name, std::move(bytes)).first->second;
 }
 
-void decode(benchmark::State& state, const std::string& name, FileFormat format, bool simd = true) {
+void decode(benchmark::State& state, const std::string& name, FileFormat format, bool simd = true,
+            bool decompress_ahead = true) {
   const std::vector<std::uint8_t>& bytes = input(name);
   ReaderOptions options;
   options.format = format;
   options.simd = simd;
+  options.decompress_ahead = decompress_ahead;
   std::uint64_t events = 0;
   for (auto _ : state) {
     auto reader = open_event_reader(ByteReader::from_memory(bytes, name), options);
@@ -177,6 +179,12 @@ void BM_Aedat4Lz4_Decode_Sparklers(benchmark::State& s) {
 }
 void BM_Aedat4Lz4_Decode_Davis346Real(benchmark::State& s) {
   decode(s, "davis346-multistream.aedat4", FileFormat::kAedat4);
+}
+void BM_Aedat4Lz4_Decode_SparklersOneThread(benchmark::State& s) {
+  decode(s, "sparklers.aedat4", FileFormat::kAedat4, true, false);
+}
+void BM_Aedat4Lz4_Decode_Davis346RealOneThread(benchmark::State& s) {
+  decode(s, "davis346-multistream.aedat4", FileFormat::kAedat4, true, false);
 }
 void BM_Text_Decode_Sparklers(benchmark::State& s) {
   decode(s, "sparklers.txt", FileFormat::kText);
@@ -251,9 +259,13 @@ BENCHMARK(BM_Evt3_Decode_CameraEvents)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt3_Decode_SparklersScalar)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt2_Decode_SparklersReal)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt2_Decode_Scattered)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Aedat4Lz4_Decode_Sparklers)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Aedat4Lz4_Decode_Davis346Real)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Aedat4Lz4_Lz4Only_Davis346Real)->Unit(benchmark::kMillisecond);
+// Wall-clock time: the AEDAT 4 reader decompresses on a helper thread, whose time the default
+// (the calling thread's CPU time) would leave out.
+BENCHMARK(BM_Aedat4Lz4_Decode_Sparklers)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Aedat4Lz4_Decode_Davis346Real)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Aedat4Lz4_Decode_SparklersOneThread)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Aedat4Lz4_Decode_Davis346RealOneThread)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Aedat4Lz4_Lz4Only_Davis346Real)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Text_Decode_Sparklers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Text_Decode_SparklersPlainLines)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dat_Decode_Sparklers)->Unit(benchmark::kMillisecond);

@@ -26,6 +26,7 @@ evmocap_add_stage(io
     src/byte_reader.cpp
     src/camera_yaml.cpp
     src/compression.cpp
+    src/decompress_ahead.cpp
     src/dat_reader.cpp
     src/event_reader.cpp
     src/file_format.cpp
@@ -44,7 +45,7 @@ evmocap_add_stage(io
     src/yaml_fields.cpp
   PUBLIC_DEPS evmocap::core yaml-cpp
   PRIVATE_DEPS flatbuffers::flatbuffers zstd::libzstd_shared PkgConfig::LZ4 SQLite::SQLite3
-    BZip2::BZip2 pugixml::pugixml)
+    BZip2::BZip2 pugixml::pugixml Threads::Threads)
 add_dependencies(evmocap_io evmocap_io_flatbuffers)
 # Generated code is not ours: include it as a system header so our warnings do not apply.
 target_include_directories(evmocap_io SYSTEM PRIVATE ${EVMOCAP_FBS_OUT})

@@ -15,11 +15,14 @@
 #include <evmocap/core/error.hpp>
 #include <evmocap/core/time.hpp>
 #include <evmocap/io/bytes.hpp>
+#include <exception>
 #include <map>
 #include <pugixml.hpp>
 #include <string>
+#include <utility>
 
 #include "detail/compression.hpp"
+#include "detail/decompress_ahead.hpp"
 #include "detail/reader_base.hpp"
 #include "detail/readers.hpp"
 #include "detail/text_util.hpp"
@@ -32,7 +35,11 @@ namespace fb = evmocap::io::aedat4;
 constexpr std::string_view kMagic = "#!AER-DAT4.0\r\n";
 constexpr std::uint32_t kMaxHeaderBytes = 16u << 20;
 constexpr std::size_t kMaxPacketBytes = 64u << 20;  // the largest window a ByteReader keeps
-constexpr std::size_t kMaxDecompressedBytes = 1024u << 20;
+// One packet decompressed: 8 M events, far beyond what DV writes (a few ms of events per packet).
+// With kPacketsAhead + 1 packets in memory at once, a hostile file can make the reader hold at
+// most 640 MiB.
+constexpr std::size_t kMaxDecompressedBytes = 128u << 20;
+constexpr std::size_t kPacketsAhead = 8;
 
 #if defined(__x86_64__)
 #define EVMOCAP_AVX512_TARGET __attribute__((target("avx512f,avx512bw")))
@@ -173,13 +180,14 @@ class Aedat4Reader final : public ReaderBase {
         copy_pending(output);
         continue;
       }
-      if (bytes_.at_end() || (table_position_ > 0 && bytes_.offset() >= table_position_)) break;
-      read_packet(output);
+      if (!packets_left()) break;
+      if (ahead_) {
+        take_packet_ahead(output);
+      } else {
+        read_packet(output);
+      }
     }
-    const bool exhausted =
-        pending_index_ >= pending_count_ &&
-        (bytes_.at_end() || (table_position_ > 0 && bytes_.offset() >= table_position_));
-    return end_batch(output, exhausted);
+    return end_batch(output, pending_index_ >= pending_count_ && !packets_left());
   }
 
  private:
@@ -217,11 +225,17 @@ class Aedat4Reader final : public ReaderBase {
     const std::string xml = io->info_node() ? io->info_node()->str() : std::string();
     streams_ = parse_info_node(xml, bytes_, header_offset);
     info_.header.emplace_back("compression", fb::EnumNameCompressionType(compression_));
+    std::optional<Decompressor::Codec> codec;
     if (compression_ == fb::CompressionType::Lz4 || compression_ == fb::CompressionType::Lz4High) {
-      decompressor_.emplace(Decompressor::Codec::kLz4Frame);
+      codec = Decompressor::Codec::kLz4Frame;
     } else if (compression_ == fb::CompressionType::Zstd ||
                compression_ == fb::CompressionType::ZstdHigh) {
-      decompressor_.emplace(Decompressor::Codec::kZstd);
+      codec = Decompressor::Codec::kZstd;
+    }
+    if (codec && options_.decompress_ahead) {
+      ahead_.emplace(*codec, kPacketsAhead, kMaxDecompressedBytes, true);
+    } else if (codec) {
+      decompressor_.emplace(*codec);
     }
     for (const auto& [id, stream] : streams_) {
       info_.header.emplace_back("stream " + std::to_string(id), stream.type + " " + stream.source);
@@ -236,11 +250,22 @@ class Aedat4Reader final : public ReaderBase {
     limits_ = limits_or(SensorGeometry{32768, 32768});
   }
 
-  void read_packet(DecodeOutput& output) {
-    const std::uint64_t at = bytes_.offset();
+  [[nodiscard]] bool at_packets_end() const {
+    return bytes_.at_end() || (table_position_ > 0 && bytes_.offset() >= table_position_);
+  }
+  [[nodiscard]] bool packets_left() const {
+    return !at_packets_end() || (ahead_ && (!ahead_->empty() || deferred_error_));
+  }
+
+  /// Reads the next packet's header. Packets of other streams are counted and skipped.
+  /// @return the stored (compressed) bytes of an event or trigger packet, valid until the
+  /// reader's window moves, or nothing for a skipped packet.
+  std::optional<std::span<const std::uint8_t>> read_packet_header(std::int32_t& stream_id,
+                                                                  std::uint64_t& at) {
+    at = bytes_.offset();
     std::uint8_t header[8];
     bytes_.read_exact(header, sizeof header, "AEDAT 4 packet header");
-    const auto stream_id = static_cast<std::int32_t>(load_le32(header));
+    stream_id = static_cast<std::int32_t>(load_le32(header));
     const auto size = static_cast<std::int32_t>(load_le32(header + 4));
     if (size <= 0 || static_cast<std::size_t>(size) > kMaxPacketBytes) {
       bytes_.fail("invalid AEDAT 4 packet size " + std::to_string(size), at);
@@ -255,14 +280,57 @@ class Aedat4Reader final : public ReaderBase {
       else
         ++counters_.other_packets;
       bytes_.skip(static_cast<std::uint64_t>(size), "AEDAT 4 packet");
-      return;
+      return std::nullopt;
     }
-    // Decompressed straight from the reader's window (no copy when reading from memory). An
-    // uncompressed packet is copied, because its events stay pending after the window moves.
     const std::span<const std::uint8_t> stored = bytes_.peek(static_cast<std::size_t>(size));
     if (stored.size() < static_cast<std::size_t>(size)) bytes_.fail("truncated AEDAT 4 packet", at);
-    const std::span<const std::uint8_t> content = decompress(stored, at);
-    bytes_.consume(stored.size());
+    return stored;
+  }
+
+  void read_packet(DecodeOutput& output) {
+    std::int32_t stream_id = 0;
+    std::uint64_t at = 0;
+    const auto stored = read_packet_header(stream_id, at);
+    if (!stored) return;
+    // Decompressed straight from the reader's window (no copy when reading from memory). An
+    // uncompressed packet is copied, because its events stay pending after the window moves.
+    const std::span<const std::uint8_t> content = decompress(*stored, at);
+    bytes_.consume(stored->size());
+    use_packet(stream_id, content, at, output);
+  }
+
+  /// Queues packets until the queue is full or the file ends. An error in the file is kept and
+  /// raised once the packets before it have been handed out, as without the queue.
+  void fill_ahead() {
+    while (!deferred_error_ && !at_packets_end() && ahead_->has_room()) {
+      try {
+        std::int32_t stream_id = 0;
+        std::uint64_t at = 0;
+        const auto stored = read_packet_header(stream_id, at);
+        if (!stored) continue;
+        ahead_->push(*stored, stream_id, at);
+        bytes_.consume(stored->size());
+      } catch (...) {
+        deferred_error_ = std::current_exception();
+      }
+    }
+  }
+
+  void take_packet_ahead(DecodeOutput& output) {
+    fill_ahead();
+    if (ahead_->empty()) {
+      if (deferred_error_) std::rethrow_exception(std::exchange(deferred_error_, nullptr));
+      return;
+    }
+    const DecompressAhead::Packet packet = ahead_->pop();
+    if (!packet.failure.empty()) bytes_.fail("AEDAT 4 packet: " + packet.failure, packet.offset);
+    use_packet(packet.tag, packet.content, packet.offset, output);
+    fill_ahead();  // the helper decompresses while these events are handed out
+  }
+
+  /// Takes the decompressed content of an event or trigger packet.
+  void use_packet(std::int32_t stream_id, std::span<const std::uint8_t> content, std::uint64_t at,
+                  DecodeOutput& output) {
     if (content.size() < 8) bytes_.fail("AEDAT 4 packet too short", at);
     const std::uint32_t prefixed = load_le32(content.data());
     if (prefixed > content.size() - 4)
@@ -376,6 +444,8 @@ class Aedat4Reader final : public ReaderBase {
   SensorGeometry limits_{};
   std::vector<std::uint8_t> packet_;
   std::optional<Decompressor> decompressor_;
+  std::optional<DecompressAhead> ahead_;  // instead of decompressor_ with decompress_ahead
+  std::exception_ptr deferred_error_;     // an error met while queueing packets ahead
   const std::uint8_t* pending_{nullptr};  // elements of the current event packet
   std::size_t pending_count_{0};
   std::size_t pending_index_{0};

@@ -6,6 +6,7 @@
 #include <zstd.h>
 
 #include <algorithm>
+#include <cstring>
 
 namespace evmocap::io::detail {
 
@@ -30,11 +31,19 @@ Decompressor::Decompressor(Codec codec) : codec_(codec), contexts_(std::make_uni
 
 Decompressor::~Decompressor() = default;
 
+void Decompressor::Buffer::resize(std::size_t size) {
+  if (size <= size_) return;
+  std::unique_ptr<std::uint8_t[]> grown(new std::uint8_t[size]);  // default-initialised
+  if (size_ > 0) std::memcpy(grown.get(), bytes_.get(), size_);
+  bytes_ = std::move(grown);
+  size_ = size;
+}
+
 void Decompressor::reserve(std::size_t size, std::size_t max_size) {
   if (size > max_size) {
     throw DecompressionFailure{"decompressed data exceeds " + std::to_string(max_size) + " bytes"};
   }
-  if (buffer_.size() < size) buffer_.resize(size);  // grows only; never zeroes again
+  buffer_.resize(size);
 }
 
 std::span<const std::uint8_t> Decompressor::decompress(std::span<const std::uint8_t> in,

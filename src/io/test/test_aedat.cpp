@@ -4,7 +4,9 @@
 
 #include <cstring>
 #include <evmocap/core/error.hpp>
+#include <evmocap/io/bytes.hpp>
 #include <evmocap/io/event_reader.hpp>
+#include <evmocap/io/event_writer.hpp>
 
 #include "test_builders.hpp"
 
@@ -250,6 +252,106 @@ TEST(Aedat4, EveryDefectIsFoundAtEveryPositionOfAPacket) {
     ASSERT_EQ(r.events.size(), static_cast<std::size_t>(kEvents)) << at;
     EXPECT_EQ(r.events[static_cast<std::size_t>(at)].polarity, kOn) << at;
   }
+}
+
+/// What a reader hands out batch by batch until the end or an error.
+struct Reading {
+  EventBuffer events;
+  std::vector<Trigger> triggers;
+  ReadCounters counters;
+  std::string error;  // after the file's name
+};
+
+Reading read_batches(const std::filesystem::path& path, bool decompress_ahead) {
+  ReaderOptions options;
+  options.batch_events = 1000;
+  options.decompress_ahead = decompress_ahead;
+  Reading reading;
+  try {
+    const auto reader = open_event_reader(path, options);
+    while (const auto batch = reader->next()) {
+      reading.events.insert(reading.events.end(), batch->events.begin(), batch->events.end());
+      reading.triggers.insert(reading.triggers.end(), batch->triggers.begin(),
+                              batch->triggers.end());
+    }
+    reading.counters = reader->counters();
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    reading.error = what.substr(std::min(what.size(), what.find(path.filename().string())));
+  }
+  return reading;
+}
+
+/// The offsets of an AEDAT 4 file's packets, walked from the end of its header.
+std::vector<std::size_t> aedat4_packet_offsets(const std::vector<std::uint8_t>& bytes) {
+  std::vector<std::size_t> offsets;
+  for (std::size_t at = 14 + 4 + load_le32(bytes.data() + 14); at + 8 <= bytes.size();
+       at += 8 + load_le32(bytes.data() + at + 4)) {
+    offsets.push_back(at);
+  }
+  return offsets;
+}
+
+TEST(Aedat4, DecompressingAheadChangesNothingButTheSpeed) {
+  // Packets decompressed ahead on a helper thread must come out as without it: the same events,
+  // triggers and counts, and an error in the file raised only after the events before it.
+  test::TempDir dir;
+  test::StreamShape shape;
+  shape.count = 60000;
+  const EventBuffer events = test::random_stream(5, shape);
+  WriterOptions options;
+  options.geometry = shape.geometry;
+  options.aedat4_packet_events = 2000;  // 30 packets of events, and trigger packets between
+  const auto writer = open_event_writer(dir / "clean.aedat4", FileFormat::kAedat4, options);
+  std::vector<Trigger> triggers;
+  for (std::int64_t t = 1000; t < events.back().t_us; t += 5000) triggers.push_back({t, 0, 1});
+  writer->write_triggers(triggers);
+  writer->write(events);
+  writer->close();
+  const std::vector<std::uint8_t> clean = test::read_file(dir / "clean.aedat4");
+  const std::vector<std::size_t> packets = aedat4_packet_offsets(clean);
+  ASSERT_GT(packets.size(), 30u);
+
+  std::vector<std::uint8_t> bad_frame = clean;  // packet 12's LZ4 frame loses its magic number
+  bad_frame[packets[12] + 8] ^= 0xFF;
+  std::vector<std::uint8_t> truncated(clean.begin(),  // cut inside packet 20's header
+                                      clean.begin() + static_cast<std::ptrdiff_t>(packets[20] + 5));
+  std::vector<std::uint8_t> bad_size = clean;  // packet 16 states a negative size
+  store_le32(bad_size.data() + packets[16] + 4, 0x80000000u);
+  test::write_file(dir / "bad_frame.aedat4", bad_frame);
+  test::write_file(dir / "truncated.aedat4", truncated);
+  test::write_file(dir / "bad_size.aedat4", bad_size);
+
+  for (const std::filesystem::path& file :
+       {dir / "clean.aedat4", dir / "bad_frame.aedat4", dir / "truncated.aedat4",
+        dir / "bad_size.aedat4", test::real_file("davis346-multistream.aedat4")}) {
+    const Reading plain = read_batches(file, false);
+    const Reading ahead = read_batches(file, true);
+    const std::string name = file.filename().string();
+    EXPECT_EQ(ahead.error, plain.error) << name;
+    EXPECT_EQ(ahead.events.size(), plain.events.size()) << name;
+    EXPECT_TRUE(ahead.events == plain.events) << name;
+    EXPECT_TRUE(ahead.triggers == plain.triggers) << name;
+    EXPECT_EQ(ahead.counters.packets, plain.counters.packets) << name;
+    EXPECT_EQ(ahead.counters.trigger_packets, plain.counters.trigger_packets) << name;
+    EXPECT_EQ(ahead.counters.frame_packets, plain.counters.frame_packets) << name;
+    EXPECT_EQ(ahead.counters.imu_packets, plain.counters.imu_packets) << name;
+    if (name == "clean.aedat4") {
+      EXPECT_EQ(ahead.error, "");
+      EXPECT_EQ(ahead.events.size(), events.size());
+      EXPECT_GT(ahead.triggers.size(), 40u);
+    } else if (name == "davis346-multistream.aedat4") {
+      EXPECT_EQ(ahead.events.size(), 117667u);
+    } else {
+      // Some events came out before the error, and not all.
+      EXPECT_NE(ahead.error, "") << name;
+      EXPECT_GT(ahead.events.size(), 4000u) << name;
+      EXPECT_LT(ahead.events.size(), 40000u) << name;
+    }
+  }
+  EXPECT_NE(read_batches(dir / "bad_frame.aedat4", true).error.find("LZ4"), std::string::npos);
+  EXPECT_NE(read_batches(dir / "truncated.aedat4", true).error.find("truncated"),
+            std::string::npos);
 }
 
 TEST(Aedat4, TimesBeyondTheRepresentableRangeAreFormatErrors) {

@@ -4,6 +4,7 @@
 // with a bound on the decompressed size so that a corrupt or hostile length can neither exhaust
 // memory nor hang; and LZ4 frame compression for the writers.
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -39,16 +40,35 @@ class Decompressor {
   std::span<const std::uint8_t> decompress(std::span<const std::uint8_t> in,
                                            std::size_t expected_size, std::size_t max_size);
 
+  /// Grows the output buffer to `size` bytes now (capped at max_size), so that a later
+  /// decompress() of up to that size allocates nothing; used to allocate on the reader's
+  /// thread rather than a helper's.
+  void prepare(std::size_t size, std::size_t max_size) {
+    reserve(std::min(size, max_size), max_size);
+  }
+
  private:
   void reserve(std::size_t size, std::size_t max_size);
   std::size_t lz4(std::span<const std::uint8_t> in, std::size_t max_size);
   std::size_t zstd(std::span<const std::uint8_t> in, std::size_t max_size);
   std::size_t bzip2(std::span<const std::uint8_t> in, std::size_t max_size);
 
+  /// Bytes that are not zeroed when they grow (a vector's resize would write each one twice).
+  class Buffer {
+   public:
+    [[nodiscard]] std::uint8_t* data() { return bytes_.get(); }
+    [[nodiscard]] std::size_t size() const { return size_; }
+    void resize(std::size_t size);  // grows only, keeping the content
+
+   private:
+    std::unique_ptr<std::uint8_t[]> bytes_;
+    std::size_t size_{0};
+  };
+
   Codec codec_;
   struct Contexts;
   std::unique_ptr<Contexts> contexts_;
-  std::vector<std::uint8_t> buffer_;
+  Buffer buffer_;
 };
 
 /// The codec a container names a compression by ("lz4", "bz2", "zstd"), if known.

@@ -74,6 +74,10 @@ struct ReaderOptions {
   /// Use vectorised decoders where the CPU has them (AVX-512 for EVT 3.0). The events are
   /// the same either way; false is for comparison and debugging.
   bool simd{true};
+  /// AEDAT 4 (LZ4 or ZSTD): decompress the next few packets on a helper thread while the
+  /// events of earlier ones are handed out, on machines with more than one core. The events,
+  /// counts and errors are the same either way, in the same order.
+  bool decompress_ahead{true};
 };
 
 /// @brief A streaming reader. Formats implement it; batch granularity makes the virtual call
