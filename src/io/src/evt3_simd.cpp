@@ -51,44 +51,91 @@ struct Halves {
   __m512i lo, hi;
 };
 
+/// The loop's constant vectors, built once per call and hidden from the optimiser: GCC would
+/// otherwise rebuild most of them in every block from a general register, a port-5 broadcast
+/// each (AVX-512 has two ports), where a register or a reload from the stack costs none.
+struct Constants {
+  __m512i type_y, type_x, type_low, type_high, type_trigger;  // u16 lanes
+  __m512i vector_types, reserved_types, one16;                // type bits; u16 lanes
+  __m512i low12, low11;                                       // u16 and u32 lanes alike
+  __m512i below_lo, below_hi, n31, last_lane;                 // u32 lanes
+  __m512i event_index[4], event_keep, event_shift;
+  __m512i column_index[3], column_iota;
+};
+
+EVMOCAP_SIMD_TARGET inline __m512i hidden(__m512i v) {
+  asm("" : "+v"(v));
+  return v;
+}
+
+EVMOCAP_SIMD_TARGET inline Constants make_constants() {
+  Constants c;
+  c.type_y = hidden(_mm512_set1_epi16(0x0));
+  c.type_x = hidden(_mm512_set1_epi16(0x2));
+  c.type_low = hidden(_mm512_set1_epi16(0x6));
+  c.type_high = hidden(_mm512_set1_epi16(0x8));
+  c.type_trigger = hidden(_mm512_set1_epi16(0xA));
+  c.vector_types = hidden(_mm512_set1_epi16(1 << 0x3 | 1 << 0x4 | 1 << 0x5));
+  // Reserved types 0x1, 0xB and 0xC; the rest not named here (CONTINUED_4, padding, IMU,
+  // OTHERS, CONTINUED_12) carry no state and emit nothing.
+  c.reserved_types = hidden(_mm512_set1_epi16(1 << 0x1 | 1 << 0xB | 1 << 0xC));
+  c.one16 = hidden(_mm512_set1_epi16(1));
+  c.low12 = hidden(_mm512_set1_epi16(0xFFF));
+  c.low11 = hidden(_mm512_set1_epi16(0x7FF));
+  c.below_lo = hidden(_mm512_set_epi32(0xFFFF, 0x7FFF, 0x3FFF, 0x1FFF, 0xFFF, 0x7FF, 0x3FF, 0x1FF,
+                                       0xFF, 0x7F, 0x3F, 0x1F, 0xF, 0x7, 0x3, 0x1));
+  c.below_hi = hidden(_mm512_set_epi32(-1, 0x7FFFFFFF, 0x3FFFFFFF, 0x1FFFFFFF, 0xFFFFFFF, 0x7FFFFFF,
+                                       0x3FFFFFF, 0x1FFFFFF, 0xFFFFFF, 0x7FFFFF, 0x3FFFFF, 0x1FFFFF,
+                                       0xFFFFF, 0x7FFFF, 0x3FFFF, 0x1FFFF));
+  c.n31 = hidden(_mm512_set1_epi32(31));
+  c.last_lane = hidden(_mm512_set1_epi32(15));
+  for (int i = 0; i < 4; ++i) {
+    const int e = 4 * i;
+    c.event_index[i] =
+        hidden(_mm512_set_epi32(16 + e + 3, 16 + e + 3, 0, e + 3, 16 + e + 2, 16 + e + 2, 0, e + 2,
+                                16 + e + 1, 16 + e + 1, 0, e + 1, 16 + e, 16 + e, 0, e));
+  }
+  c.event_keep = hidden(_mm512_set_epi32(
+      0x800, static_cast<int>(0xFFFF07FFu), -1, -1, 0x800, static_cast<int>(0xFFFF07FFu), -1, -1,
+      0x800, static_cast<int>(0xFFFF07FFu), -1, -1, 0x800, static_cast<int>(0xFFFF07FFu), -1, -1));
+  c.event_shift = hidden(_mm512_set_epi32(11, 0, 0, 0, 11, 0, 0, 0, 11, 0, 0, 0, 11, 0, 0, 0));
+  for (int i = 0; i < 3; ++i) {
+    const int e = 4 * i;
+    c.column_index[i] =
+        hidden(_mm512_set_epi32(0, e + 3, 0, 0, 0, e + 2, 0, 0, 0, e + 1, 0, 0, 0, e, 0, 0));
+  }
+  c.column_iota = hidden(_mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0));
+  return c;
+}
+
 EVMOCAP_SIMD_TARGET inline Halves widen(__m512i words16) {
   return {_mm512_cvtepu16_epi32(_mm512_castsi512_si256(words16)),
           _mm512_cvtepu16_epi32(_mm512_extracti64x4_epi64(words16, 1))};
 }
 
 /// For each lane i, the index of the last set bit of `mask` at or before i, or -1.
-EVMOCAP_SIMD_TARGET inline Halves last_index(std::uint32_t mask) {
-  const __m512i below_lo = _mm512_set_epi32(0xFFFF, 0x7FFF, 0x3FFF, 0x1FFF, 0xFFF, 0x7FF, 0x3FF,
-                                            0x1FF, 0xFF, 0x7F, 0x3F, 0x1F, 0xF, 0x7, 0x3, 0x1);
-  const __m512i below_hi = _mm512_set_epi32(-1, 0x7FFFFFFF, 0x3FFFFFFF, 0x1FFFFFFF, 0xFFFFFFF,
-                                            0x7FFFFFF, 0x3FFFFFF, 0x1FFFFFF, 0xFFFFFF, 0x7FFFFF,
-                                            0x3FFFFF, 0x1FFFFF, 0xFFFFF, 0x7FFFF, 0x3FFFF, 0x1FFFF);
+EVMOCAP_SIMD_TARGET inline Halves last_index(std::uint32_t mask, const Constants& c) {
   const __m512i m = _mm512_set1_epi32(static_cast<int>(mask));
-  const __m512i n31 = _mm512_set1_epi32(31);
-  return {_mm512_sub_epi32(n31, _mm512_lzcnt_epi32(_mm512_and_si512(m, below_lo))),
-          _mm512_sub_epi32(n31, _mm512_lzcnt_epi32(_mm512_and_si512(m, below_hi)))};
+  return {_mm512_sub_epi32(c.n31, _mm512_lzcnt_epi32(_mm512_and_si512(m, c.below_lo))),
+          _mm512_sub_epi32(c.n31, _mm512_lzcnt_epi32(_mm512_and_si512(m, c.below_hi)))};
 }
 
 /// The value of `source` at the last lane of `mask` at or before each lane; `carried` before
 /// the first.
 EVMOCAP_SIMD_TARGET inline Halves in_force(std::uint32_t mask, const Halves& source,
-                                           std::uint32_t carried) {
-  const Halves index = last_index(mask);
+                                           std::uint32_t carried, const Constants& c) {
+  const Halves index = last_index(mask, c);
   const std::uint32_t before_first = (mask & (0u - mask)) - 1u;  // lanes below the lowest bit
-  const __m512i c = _mm512_set1_epi32(static_cast<int>(carried));
+  const __m512i value = _mm512_set1_epi32(static_cast<int>(carried));
   return {_mm512_mask_mov_epi32(_mm512_permutex2var_epi32(source.lo, index.lo, source.hi),
-                                static_cast<__mmask16>(before_first), c),
+                                static_cast<__mmask16>(before_first), value),
           _mm512_mask_mov_epi32(_mm512_permutex2var_epi32(source.lo, index.hi, source.hi),
-                                static_cast<__mmask16>(before_first >> 16), c)};
+                                static_cast<__mmask16>(before_first >> 16), value)};
 }
 
 /// Lane i gets lane i - 1 of the block; lane 0 gets `first`.
 EVMOCAP_SIMD_TARGET inline Halves shift_one_lane(const Halves& x, __m512i first) {
   return {_mm512_alignr_epi32(x.lo, first, 15), _mm512_alignr_epi32(x.hi, x.lo, 15)};
-}
-
-EVMOCAP_SIMD_TARGET inline __mmask32 type_mask(__m512i type, int value) {
-  return _mm512_cmpeq_epi16_mask(type, _mm512_set1_epi16(static_cast<short>(value)));
 }
 
 /// TIME_LOW in force given the last TIME_LOW word's value and index, and the index of the last
@@ -104,27 +151,19 @@ EVMOCAP_SIMD_TARGET inline __m512i time_low_after_reset(__m512i word, __m512i i_
 
 /// Events e to e + 3 of compressed times and (word | row << 16) fields: per event the time's low
 /// and high u32, then the field twice, masked into x | y << 16 and the polarity.
-EVMOCAP_SIMD_TARGET inline __m512i four_events(__m512i times, __m512i fields, __m512i t_high,
-                                               int e) {
-  const __m512i index =
-      _mm512_set_epi32(16 + e + 3, 16 + e + 3, 0, e + 3, 16 + e + 2, 16 + e + 2, 0, e + 2,
-                       16 + e + 1, 16 + e + 1, 0, e + 1, 16 + e, 16 + e, 0, e);
-  const __m512i keep = _mm512_set_epi32(
-      0x800, static_cast<int>(0xFFFF07FFu), -1, -1, 0x800, static_cast<int>(0xFFFF07FFu), -1, -1,
-      0x800, static_cast<int>(0xFFFF07FFu), -1, -1, 0x800, static_cast<int>(0xFFFF07FFu), -1, -1);
-  const __m512i shift = _mm512_set_epi32(11, 0, 0, 0, 11, 0, 0, 0, 11, 0, 0, 0, 11, 0, 0, 0);
-  const __m512i mixed =
-      _mm512_mask_mov_epi32(_mm512_permutex2var_epi32(times, index, fields), 0x2222, t_high);
-  return _mm512_srlv_epi32(_mm512_and_si512(mixed, keep), shift);
+EVMOCAP_SIMD_TARGET inline __m512i four_events(__m512i times, __m512i fields, __m512i t_high, int e,
+                                               const Constants& c) {
+  const __m512i mixed = _mm512_mask_mov_epi32(
+      _mm512_permutex2var_epi32(times, c.event_index[e / 4], fields), 0x2222, t_high);
+  return _mm512_srlv_epi32(_mm512_and_si512(mixed, c.event_keep), c.event_shift);
 }
 
 /// Stores events e to e + 3 of a vector word: `event` (time and polarity) with the x | y << 16
 /// fields e to e + 3 put in.
 EVMOCAP_SIMD_TARGET inline void store_four_columns(unsigned char* bytes, __m512i event,
-                                                   __m512i fields, int e) {
-  const __m512i index =
-      _mm512_set_epi32(0, e + 3, 0, 0, 0, e + 2, 0, 0, 0, e + 1, 0, 0, 0, e, 0, 0);
-  _mm512_storeu_si512(bytes + 16 * e, _mm512_mask_permutexvar_epi32(event, 0x4444, index, fields));
+                                                   __m512i fields, int e, const Constants& c) {
+  _mm512_storeu_si512(bytes + 16 * e,
+                      _mm512_mask_permutexvar_epi32(event, 0x4444, c.column_index[e / 4], fields));
 }
 
 /// Writes the events of a vector word at `out`: one time, row and polarity, a run of columns
@@ -132,35 +171,36 @@ EVMOCAP_SIMD_TARGET inline void store_four_columns(unsigned char* bytes, __m512i
 /// there are 8 or fewer). @return the new end.
 EVMOCAP_SIMD_TARGET inline Event* store_vector_word(Event* out, std::int64_t t,
                                                     std::uint32_t first_x_row,
-                                                    std::uint32_t polarity, std::uint32_t bits) {
+                                                    std::uint32_t polarity, std::uint32_t bits,
+                                                    const Constants& c) {
   const __m512i columns =
-      _mm512_add_epi32(_mm512_set1_epi32(static_cast<int>(first_x_row)),
-                       _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0));
+      _mm512_add_epi32(_mm512_set1_epi32(static_cast<int>(first_x_row)), c.column_iota);
   const __m512i fields = _mm512_maskz_compress_epi32(static_cast<__mmask16>(bits), columns);
   const __m512i event =
       _mm512_mask_set1_epi32(_mm512_set1_epi64(t), 0x8888, static_cast<int>(polarity));
   auto* bytes = reinterpret_cast<unsigned char*>(out);
-  store_four_columns(bytes, event, fields, 0);
-  store_four_columns(bytes, event, fields, 4);
+  store_four_columns(bytes, event, fields, 0, c);
+  store_four_columns(bytes, event, fields, 4, c);
   const int count = std::popcount(bits);
-  if (count > 8) store_four_columns(bytes, event, fields, 8);
+  if (count > 8) store_four_columns(bytes, event, fields, 8, c);
   return out + count;
 }
 
 /// Writes the events of the lanes in `lanes` (ADDR_X words of one half) at `out`, in lane order.
 /// Writes 16 events' room at most (8 when there are 8 or fewer). @return the new end.
 EVMOCAP_SIMD_TARGET inline Event* emit_addr_x(Event* out, std::uint32_t lanes, __m512i t_low,
-                                              __m512i t_high, __m512i word_row) {
+                                              __m512i t_high, __m512i word_row,
+                                              const Constants& c) {
   const auto k = static_cast<__mmask16>(lanes);
   const __m512i times = _mm512_maskz_compress_epi32(k, t_low);
   const __m512i fields = _mm512_maskz_compress_epi32(k, word_row);
   auto* bytes = reinterpret_cast<unsigned char*>(out);
-  _mm512_storeu_si512(bytes, four_events(times, fields, t_high, 0));
-  _mm512_storeu_si512(bytes + 64, four_events(times, fields, t_high, 4));
+  _mm512_storeu_si512(bytes, four_events(times, fields, t_high, 0, c));
+  _mm512_storeu_si512(bytes + 64, four_events(times, fields, t_high, 4, c));
   const int count = std::popcount(lanes);
   if (count > 8) {
-    _mm512_storeu_si512(bytes + 128, four_events(times, fields, t_high, 8));
-    _mm512_storeu_si512(bytes + 192, four_events(times, fields, t_high, 12));
+    _mm512_storeu_si512(bytes + 128, four_events(times, fields, t_high, 8, c));
+    _mm512_storeu_si512(bytes + 192, four_events(times, fields, t_high, 12, c));
   }
   return out + count;
 }
@@ -176,45 +216,45 @@ struct BlockState {
 /// What stays fixed over a run of blocks.
 struct BlockLimits {
   std::uint32_t width, height;
-  std::int64_t base;  ///< time base plus counter loops, µs
-  __m512i base_low;   ///< its low u32 in every lane
-  __m512i t_high;     ///< its high u32 in every lane
+  std::int64_t base;          ///< time base plus counter loops, µs
+  __m512i base_low;           ///< its low u32 in every lane
+  __m512i t_high;             ///< its high u32 in every lane
+  __m512i width16, height16;  ///< in every u16 lane
 };
 
 /// Decodes one block of 32 words into `s`. @return false, with `s` unchanged, when the block
 /// holds anything left to the scalar loop.
 [[gnu::always_inline]] EVMOCAP_SIMD_TARGET inline bool decode_block(
-    const std::uint8_t* words, BlockState& s, const BlockLimits& limits,
+    const std::uint8_t* words, BlockState& s, const BlockLimits& limits, const Constants& c,
     std::vector<Trigger>& triggers) {
   const __m512i v = _mm512_loadu_si512(words);
   const __m512i type = _mm512_srli_epi16(v, 12);
-  const __mmask32 ky = type_mask(type, 0x0), kx = type_mask(type, 0x2);
-  const __mmask32 kvect = _mm512_cmple_epu16_mask(_mm512_sub_epi16(type, _mm512_set1_epi16(3)),
-                                                  _mm512_set1_epi16(2));  // 0x3, 0x4, 0x5
-  const __mmask32 kl = type_mask(type, 0x6), kh = type_mask(type, 0x8), kt = type_mask(type, 0xA);
-  // Reserved types 0x1, 0xB and 0xC; the rest not named above (CONTINUED_4, padding, IMU,
-  // OTHERS, CONTINUED_12) carry no state and emit nothing.
-  const __m512i type_bit = _mm512_sllv_epi16(_mm512_set1_epi16(1), type);
-  if (_mm512_test_epi16_mask(type_bit, _mm512_set1_epi16(0x1802)) != 0) return false;
+  const __mmask32 ky = _mm512_cmpeq_epi16_mask(type, c.type_y);
+  const __mmask32 kx = _mm512_cmpeq_epi16_mask(type, c.type_x);
+  const __mmask32 kl = _mm512_cmpeq_epi16_mask(type, c.type_low);
+  const __mmask32 kh = _mm512_cmpeq_epi16_mask(type, c.type_high);
+  const __mmask32 kt = _mm512_cmpeq_epi16_mask(type, c.type_trigger);
+  const __m512i type_bit = _mm512_sllv_epi16(c.one16, type);
+  const __mmask32 kvect = _mm512_test_epi16_mask(type_bit, c.vector_types);
+  if (_mm512_test_epi16_mask(type_bit, c.reserved_types) != 0) return false;
 
-  const __m512i low12_16 = _mm512_and_si512(v, _mm512_set1_epi16(0xFFF));
+  const __m512i low12_16 = _mm512_and_si512(v, c.low12);
   const Halves w = widen(v);
-  const __m512i mask12 = _mm512_set1_epi32(0xFFF);
-  const Halves low12 = {_mm512_and_si512(w.lo, mask12), _mm512_and_si512(w.hi, mask12)};
-  const Halves y = in_force(ky,
-                            {_mm512_and_si512(w.lo, _mm512_set1_epi32(0x7FF)),
-                             _mm512_and_si512(w.hi, _mm512_set1_epi32(0x7FF))},
-                            s.y);
+  const Halves low12 = {_mm512_and_si512(w.lo, c.low12), _mm512_and_si512(w.hi, c.low12)};
+  const Halves y =
+      in_force(ky, {_mm512_and_si512(w.lo, c.low11), _mm512_and_si512(w.hi, c.low11)}, s.y, c);
   const __m512i carried_th = _mm512_set1_epi32(static_cast<int>(s.time_high));
   Halves th = {carried_th, carried_th};
   Halves tl;
-  if (_mm512_mask_cmpneq_epi16_mask(kh, low12_16,
-                                    _mm512_set1_epi16(static_cast<short>(s.time_high))) == 0) {
+  const bool time_high_repeats =
+      _mm512_mask_cmpneq_epi16_mask(kh, low12_16,
+                                    _mm512_set1_epi16(static_cast<short>(s.time_high))) == 0;
+  if (time_high_repeats) {
     // Every TIME_HIGH in the block repeats the value in force (cameras send them that way):
     // the time high part is constant and TIME_LOW is never reset.
-    tl = in_force(kl, low12, s.time_low);
+    tl = in_force(kl, low12, s.time_low, c);
   } else {
-    th = in_force(kh, low12, s.time_high);
+    th = in_force(kh, low12, s.time_high, c);
     // A TIME_HIGH dropping by 2048 or more is a loop of the counter: the scalar loop counts it.
     const Halves th_before = shift_one_lane(th, carried_th);
     const __m512i loop = _mm512_set1_epi32(2048);
@@ -229,8 +269,8 @@ struct BlockLimits {
     const std::uint32_t changed =
         std::uint32_t{_mm512_mask_cmpneq_epu32_mask(kh_lo, low12.lo, th_before.lo)} |
         std::uint32_t{_mm512_mask_cmpneq_epu32_mask(kh_hi, low12.hi, th_before.hi)} << 16;
-    const Halves ir = last_index(changed), il = last_index(kl);
-    const Halves from_word = in_force(kl, low12, s.time_low);
+    const Halves ir = last_index(changed, c), il = last_index(kl, c);
+    const Halves from_word = in_force(kl, low12, s.time_low, c);
     tl = {time_low_after_reset(from_word.lo, ir.lo, il.lo, s.time_low),
           time_low_after_reset(from_word.hi, ir.hi, il.hi, s.time_low)};
   }
@@ -242,13 +282,15 @@ struct BlockLimits {
       0) {
     return false;  // a step back: the scalar loop clamps and counts, or rejects it
   }
+  // Pixels off the sensor: the scalar loop counts them. An ADDR_X past the last column, any
+  // ADDR_Y past the last row (whether or not a pixel follows it: the scalar loop sorts that
+  // out), or a carried row past the last one with pixels before the block's first ADDR_Y.
   const std::uint32_t kpixels = kx | kvect;
-  const __m512i height = _mm512_set1_epi32(static_cast<int>(limits.height));
-  if ((_mm512_mask_cmpge_epu32_mask(static_cast<__mmask16>(kpixels), y.lo, height) |
-       _mm512_mask_cmpge_epu32_mask(static_cast<__mmask16>(kpixels >> 16), y.hi, height)) != 0 ||
-      _mm512_mask_cmpge_epu16_mask(kx, _mm512_and_si512(v, _mm512_set1_epi16(0x7FF)),
-                                   _mm512_set1_epi16(static_cast<short>(limits.width))) != 0) {
-    return false;  // pixels off the sensor: the scalar loop counts them
+  if (_mm512_mask_cmpge_epu16_mask(kx | ky, _mm512_and_si512(v, c.low11),
+                                   _mm512_mask_blend_epi16(kx, limits.height16, limits.width16)) !=
+          0 ||
+      (s.y >= limits.height && (kpixels & ((ky & (0u - ky)) - 1u)) != 0)) {
+    return false;
   }
   const Halves t_low = {_mm512_add_epi32(t24.lo, limits.base_low),
                         _mm512_add_epi32(t24.hi, limits.base_low)};
@@ -264,8 +306,8 @@ struct BlockLimits {
   const std::uint32_t kvect_all = kvect;
   if (kvect_all == 0) {
     // No vector words (sparse streams): each half's ADDR_X lanes at once.
-    out = emit_addr_x(out, kx & 0xFFFFu, t_low.lo, limits.t_high, word_row.lo);
-    out = emit_addr_x(out, kx >> 16, t_low.hi, limits.t_high, word_row.hi);
+    out = emit_addr_x(out, kx & 0xFFFFu, t_low.lo, limits.t_high, word_row.lo, c);
+    out = emit_addr_x(out, kx >> 16, t_low.hi, limits.t_high, word_row.hi, c);
   } else {
     alignas(64) std::uint32_t t24s[32];
     alignas(64) std::uint32_t ys[32];
@@ -284,7 +326,7 @@ struct BlockLimits {
            vector_lanes &= vector_lanes - 1) {
         const auto lane = static_cast<std::uint32_t>(std::countr_zero(vector_lanes));
         const std::uint32_t run = half_x & ((1u << lane) - 1u) & ~((1u << next_lane) - 1u);
-        if (run != 0) out = emit_addr_x(out, run, half_t_low, limits.t_high, half_word_row);
+        if (run != 0) out = emit_addr_x(out, run, half_t_low, limits.t_high, half_word_row, c);
         next_lane = lane + 1;
         const std::uint32_t i = 16 * h + lane;
         const std::uint32_t word = load_le16(words + 2 * i);
@@ -299,11 +341,11 @@ struct BlockLimits {
             (bx >= limits.width || (bits >> (limits.width - bx)) != 0)) {
           return false;  // pixels past the last column: the scalar loop counts them
         }
-        out = store_vector_word(out, limits.base + t24s[i], bx | ys[i] << 16, bp, bits);
+        out = store_vector_word(out, limits.base + t24s[i], bx | ys[i] << 16, bp, bits, c);
         bx += span;
       }
       const std::uint32_t rest = half_x & ~((1u << next_lane) - 1u);
-      if (rest != 0) out = emit_addr_x(out, rest, half_t_low, limits.t_high, half_word_row);
+      if (rest != 0) out = emit_addr_x(out, rest, half_t_low, limits.t_high, half_word_row, c);
     }
   }
   // Triggers, in word order.
@@ -319,14 +361,19 @@ struct BlockLimits {
                                  static_cast<std::uint8_t>(word & 1u)});
     }
   }
-  // The state in force after the last lane, for the next block (lane 15 of each high half).
-  const __m512i last = _mm512_set1_epi32(15);
-  s.y = static_cast<std::uint32_t>(
-      _mm_cvtsi128_si32(_mm512_castsi512_si128(_mm512_permutexvar_epi32(last, y.hi))));
-  s.t24 = static_cast<std::uint32_t>(
-      _mm_cvtsi128_si32(_mm512_castsi512_si128(_mm512_permutexvar_epi32(last, t24.hi))));
-  s.time_low = s.t24 & 0xFFFu;
-  s.time_high = s.t24 >> 12;
+  // The state in force after the last lane, for the next block: read from the last word of
+  // its type (scalar ports, a shorter chain from block to block), or from lane 31 when a
+  // TIME_HIGH changed.
+  if (ky != 0) s.y = load_le16(words + 2 * (31 - std::countl_zero(ky))) & 0x7FFu;
+  if (time_high_repeats) {
+    if (kl != 0) s.time_low = load_le16(words + 2 * (31 - std::countl_zero(kl))) & 0xFFFu;
+  } else {
+    const auto t24_last = static_cast<std::uint32_t>(
+        _mm_cvtsi128_si32(_mm512_castsi512_si128(_mm512_permutexvar_epi32(c.last_lane, t24.hi))));
+    s.time_low = t24_last & 0xFFFu;
+    s.time_high = t24_last >> 12;
+  }
+  s.t24 = s.time_high << 12 | s.time_low;
   s.x = bx;
   s.polarity = bp;
   s.out = out;
@@ -346,8 +393,13 @@ EVMOCAP_SIMD_TARGET std::size_t Evt3Decoder::decode_blocks_simd(const std::uint8
   const auto base_low = static_cast<std::uint32_t>(base);
   if (base_low > 0xFFFFFFFFu - 0xFFFFFFu) return 0;
   const BlockLimits limits{
-      width_, height_, base, _mm512_set1_epi32(static_cast<int>(base_low)),
-      _mm512_set1_epi32(static_cast<int>(static_cast<std::uint64_t>(base) >> 32))};
+      width_,
+      height_,
+      base,
+      _mm512_set1_epi32(static_cast<int>(base_low)),
+      _mm512_set1_epi32(static_cast<int>(static_cast<std::uint64_t>(base) >> 32)),
+      _mm512_set1_epi16(static_cast<short>(width_)),
+      _mm512_set1_epi16(static_cast<short>(height_))};
   BlockState s{y_,
                time_low_,
                time_high_,
@@ -358,9 +410,10 @@ EVMOCAP_SIMD_TARGET std::size_t Evt3Decoder::decode_blocks_simd(const std::uint8
                0};
   Event* const out_end = ctx.output.out_end;
   std::vector<Trigger>& triggers = *ctx.output.triggers;
+  const Constants constants = make_constants();
   std::size_t done = 0;
   while (done < blocks && out_end - s.out >= static_cast<std::ptrdiff_t>(kBlockRoom) &&
-         decode_block(words + done * kBlockWords * kWordBytes, s, limits, triggers)) {
+         decode_block(words + done * kBlockWords * kWordBytes, s, limits, constants, triggers)) {
     ++done;
   }
   if (done == 0) return 0;
