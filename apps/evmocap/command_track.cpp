@@ -12,6 +12,7 @@
 #include <evmocap/markers/marker_tracker.hpp>
 #include <evmocap/pose/body_tracker.hpp>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -85,10 +86,14 @@ void run_track(const TrackArguments& args) {
   double writing_s = 0.0;  // output formatting inside the callback: not processing
   const auto on_observations = [&](std::span<const MarkerObservation> observations) {
     const auto write_start = std::chrono::steady_clock::now();
+    // LEDs held from an earlier window (older than its newest) were written then.
+    std::int64_t newest_us = std::numeric_limits<std::int64_t>::min();
+    for (const MarkerObservation& o : observations) newest_us = std::max(newest_us, o.t_us);
     for (const MarkerObservation& o : observations)
-      observations_csv.printf("%.6f,%s,%d,%.4f,%.4f,%.3f\n", static_cast<double>(o.t_us) * 1e-6,
-                              model.bodies[o.body].name.c_str(), o.marker, o.u_px, o.v_px,
-                              o.quality);
+      if (o.t_us == newest_us)
+        observations_csv.printf("%.6f,%s,%d,%.4f,%.4f,%.3f\n", static_cast<double>(o.t_us) * 1e-6,
+                                model.bodies[o.body].name.c_str(), o.marker, o.u_px, o.v_px,
+                                o.quality);
     writing_s +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
     for (std::size_t b = 0; b < model.bodies.size(); ++b) {

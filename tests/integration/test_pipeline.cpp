@@ -302,5 +302,52 @@ TEST(Pipeline, SixDronesNamedByBlinkCodesKeepTheirIdentities) {
   expect_drones_keep_their_identities("arena-6-coded.yaml", 1.0, 6);
 }
 
+TEST(Pipeline, VgaRigWithLedsBelowFiveHundredHertzKeepsTheKilohertzRate) {
+  // vga-rig's LEDs at 210-450 Hz: each blinks less than twice per 1 ms window, so in many
+  // windows fewer than three are seen. Holding each LED for one of its periods (fused at its
+  // age) keeps a pose in nearly every window; without, one in five is missing.
+  sim::Scenario scenario = sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/vga-rig.yaml");
+  scenario.duration_s = 1.0;
+  const double slow_hz[] = {210.0, 270.0, 330.0, 390.0, 450.0};
+  ASSERT_EQ(scenario.bodies.at(0).leds.size(), std::size(slow_hz));
+  for (std::size_t i = 0; i < std::size(slow_hz); ++i)
+    scenario.bodies[0].leds[i].frequency_hz = slow_hz[i];
+  sim::Simulator simulator(scenario);
+  PoseTruth truth;
+  markers::MarkerTracker::Config not_held;
+  not_held.tracker.hold_periods = 0.0;
+  markers::MarkerTracker held_tracker(simulator.geometry(), simulator.marker_model(), {});
+  markers::MarkerTracker plain_tracker(simulator.geometry(), simulator.marker_model(), not_held);
+  pose::BodyTracker held_bodies(simulator.camera(), simulator.marker_model());
+  pose::BodyTracker plain_bodies(simulator.camera(), simulator.marker_model());
+  std::vector<pose::PoseEstimate> held, plain;
+  simulator.run(
+      [&](EventSpan events) {
+        held_tracker.add(events, [&](std::span<const MarkerObservation> observations) {
+          if (const auto estimate = held_bodies.update(0, observations)) held.push_back(*estimate);
+        });
+        plain_tracker.add(events, [&](std::span<const MarkerObservation> observations) {
+          if (const auto estimate = plain_bodies.update(0, observations))
+            plain.push_back(*estimate);
+        });
+      },
+      &truth);
+  double translation_m = 0.0, rotation_deg = 0.0;
+  for (const pose::PoseEstimate& estimate : held) {
+    const RigidTransform reference = truth.at(estimate.t_us);
+    translation_m += (estimate.camera_from_body.translation() - reference.translation()).norm();
+    rotation_deg +=
+        rotation_angle_between(estimate.camera_from_body.rotation(), reference.rotation()) * 180.0 /
+        3.14159265358979323846;
+  }
+  const auto n = static_cast<double>(std::max<std::size_t>(held.size(), 1));
+  std::printf("slow vga-rig: %zu poses held, %zu not; held: %.2f cm, %.2f deg mean\n", held.size(),
+              plain.size(), 100.0 * translation_m / n, rotation_deg / n);
+  EXPECT_GT(held.size(), 950u);
+  EXPECT_LT(plain.size(), 850u);
+  EXPECT_LT(translation_m / n, 0.005);
+  EXPECT_LT(rotation_deg / n, 1.0);
+}
+
 }  // namespace
 }  // namespace evmocap

@@ -52,6 +52,7 @@ MarkerTracker::MarkerTracker(SensorGeometry geometry, MarkerModel model, Config 
   if (!(config_.tracker.candidate_sigma_px > 0.0))
     throw ConfigError("candidate_sigma_px", "must be > 0");
   if (config_.tracker.min_leds < 1) throw ConfigError("min_leds", "must be >= 1");
+  if (!(config_.tracker.hold_periods >= 0.0)) throw ConfigError("hold_periods", "must be >= 0");
   body_leds_.resize(model_.bodies.size());
   // In target order: the LEDs with frequencies, then those with codes.
   for (const bool coded : {false, true})
@@ -59,7 +60,10 @@ MarkerTracker::MarkerTracker(SensorGeometry geometry, MarkerModel model, Config 
       for (const MarkerLed& led : model_.bodies[b].leds) {
         if (led.code.empty() == coded) continue;
         body_leds_[b].push_back(leds_.size());
-        leds_.push_back({b, led.id, {}});
+        // A coded LED's carrier is faster than its code; it is not held.
+        const double period_us = coded ? 0.0 : 1e6 / led.frequency_hz;
+        const double hold_us = config_.tracker.hold_periods * period_us - config_.maps.window_us;
+        leds_.push_back({b, led.id, static_cast<std::int64_t>(std::max(hold_us, 0.0)), {}});
       }
 }
 
@@ -68,7 +72,7 @@ void MarkerTracker::add(
     const std::function<void(std::span<const MarkerObservation>)>& on_observations) {
   maps_.add(events, [&](std::int64_t newest_us, std::span<const Candidate> candidates) {
     ++windows_;
-    window_us_ = newest_us;
+    newest_us_ = newest_us;
     update(candidates);
     out_.clear();
     for (std::size_t b = 0; b < body_leds_.size(); ++b) combine(b, newest_us);
@@ -130,6 +134,8 @@ void MarkerTracker::update(std::span<const Candidate> candidates) {
     }
   }
   for (Led& led : leds_) {
+    led.seen = std::any_of(led.particles.begin(), led.particles.end(),
+                           [](const Particle& p) { return p.fresh; });
     std::sort(led.particles.begin(), led.particles.end(),
               [](const Particle& a, const Particle& b) { return a.weight > b.weight; });
     // Product of weights, as a sum of logs; +1 per LED so that more LEDs always score more.
@@ -144,19 +150,27 @@ void MarkerTracker::combine(std::size_t body, std::int64_t t_us) {
   bound_.assign(search_leds_.size() + 1, 0.0);
   for (std::size_t d = search_leds_.size(); d-- > 0;) {
     double best = 0.0;
-    for (const Particle& p : leds_[search_leds_[d]].particles)
-      if (p.fresh) best = std::max(best, p.score);
+    const Led& led = leds_[search_leds_[d]];
+    for (const Particle& p : led.particles)
+      if (reportable(led, p)) best = std::max(best, p.score);
     bound_[d] = bound_[d + 1] + best;
   }
   std::vector<int> choice(search_leds_.size(), -1);
   search(0, 0.0, choice);
   if (best_.empty()) return;
   const std::vector<int>& chosen = best_.front().second;
+  // Held LEDs alone say nothing new about the body.
+  bool any_fresh = false;
+  for (std::size_t d = 0; d < chosen.size(); ++d)
+    if (chosen[d] >= 0)
+      any_fresh |= leds_[search_leds_[d]].particles[static_cast<std::size_t>(chosen[d])].fresh;
+  if (!any_fresh) return;
   for (std::size_t d = 0; d < chosen.size(); ++d) {
     if (chosen[d] < 0) continue;
     const Led& led = leds_[search_leds_[d]];
     const Particle& p = led.particles[static_cast<std::size_t>(chosen[d])];
-    out_.push_back({t_us, body, led.id, p.measured_u_px, p.measured_v_px, p.weight});
+    out_.push_back({p.fresh ? t_us : p.t_updated_us, body, led.id, p.measured_u_px, p.measured_v_px,
+                    p.weight});
   }
 }
 
@@ -177,7 +191,7 @@ void MarkerTracker::search(std::size_t depth, double score, std::vector<int>& ch
   const double min_distinct2 = c.min_distinct_px * c.min_distinct_px;
   for (std::size_t i = 0; i < led.particles.size(); ++i) {
     const Particle& p = led.particles[i];
-    if (!p.fresh) continue;  // only LEDs seen in this window are reported
+    if (!reportable(led, p)) continue;
     bool distinct = true;
     for (std::size_t d = 0; d < depth && distinct; ++d) {
       if (choice[d] < 0) continue;

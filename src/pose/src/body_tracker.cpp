@@ -165,6 +165,7 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
                                                 std::span<const MarkerObservation> observations) {
   const MarkerBody& model = model_.bodies.at(body);
   std::vector<Observation> seen;
+  std::vector<std::int64_t> seen_t_us;
   std::int64_t t_us = std::numeric_limits<std::int64_t>::min();
   for (const MarkerObservation& o : observations) {
     if (o.body != body) continue;
@@ -175,18 +176,26 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
       const Eigen::Vector3d n =
           k_inverse_ * Eigen::Vector3d(undistorted->x(), undistorted->y(), 1.0);
       seen.push_back({{led.position_m, n.head<2>() / n.z()}, {o.u_px, o.v_px}});
+      seen_t_us.push_back(o.t_us);
       t_us = std::max(t_us, o.t_us);
       break;
     }
   }
   if (seen.empty()) return std::nullopt;
   const double t_s = static_cast<double>(t_us) * 1e-6;
+  // LEDs last seen before the newest (held by the marker tracker) are fused at their age; PnP
+  // solves from the newest alone.
+  std::vector<MarkerObservation> newest;
+  for (std::size_t i = 0; i < seen.size(); ++i)
+    seen[i].filter.age_s = static_cast<double>(t_us - seen_t_us[i]) * 1e-6;
+  for (const MarkerObservation& o : observations)
+    if (o.body == body && o.t_us == t_us) newest.push_back(o);
   Race& race = races_[body];
   const bool stale =
       race.hypotheses.empty() || t_s - last_accepted_s_[body] > config_.restart_after_s;
   int used = 0;
   if (stale) {
-    if (!restart(body, observations, t_s)) return std::nullopt;
+    if (!restart(body, newest, t_s)) return std::nullopt;
     used = static_cast<int>(seen.size());
   } else {
     std::vector<FilterObservation> filter_observations;
@@ -218,12 +227,13 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
     settle(race);
     if (used > 0) last_accepted_s_[body] = t_s;
     if (used < config_.min_markers) return std::nullopt;
-    challenge(body, observations, t_s);
+    challenge(body, newest, t_s);
   }
   last_accepted_s_[body] = t_s;
   const Hypothesis& best = race.hypotheses.front();
   race.last_pose = best.filter.pose();
   race.last_pose_s = t_s;
+  std::erase_if(seen, [](const Observation& o) { return o.filter.age_s > 0.0; });
   const double rms =
       std::sqrt(squared_error_px2(best.filter.pose(), seen) / static_cast<double>(seen.size()));
   PoseEstimate estimate{t_us, body, best.filter.pose(), used, rms};

@@ -49,7 +49,12 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
   last_nll_ = 0.0;
   // Sequential updates, one LED at a time (2x2 innovations), each gated on its own.
   for (const FilterObservation& o : observations) {
-    const Eigen::Vector3d q = pose_ * o.point_body;
+    // An older observation sees the pose of its own time, exp(-v age) * pose: its Jacobian is
+    // h_pose for the pose and -age * h_pose for the velocity.
+    const double age_s = std::max(o.age_s, 0.0);
+    const Eigen::Vector3d q = age_s > 0.0
+                                  ? RigidTransform::exp(-age_s * velocity_) * (pose_ * o.point_body)
+                                  : pose_ * o.point_body;
     if (q.z() <= 1e-6) continue;
     const double inv_z = 1.0 / q.z();
     const Eigen::Vector2d innovation = o.normalized - q.head<2>() * inv_z;
@@ -58,12 +63,17 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
     Eigen::Matrix<double, 3, 6> motion;
     motion.leftCols<3>() = Eigen::Matrix3d::Identity();
     motion.rightCols<3>() = -skew(q);
-    // The observation sees the pose only: h = [h_pose, 0], so every product is 2x6 or 6x12.
+    // h = [h_pose, -age h_pose], so every product is 2x6 or 6x12.
     const Eigen::Matrix<double, 2, 6> h_pose = projection * motion;
     // lazyProduct: for these sizes Eigen would otherwise call its large-matrix kernel.
-    const Eigen::Matrix<double, 2, 12> h_covariance = h_pose.lazyProduct(covariance_.topRows<6>());
-    const Eigen::Matrix2d s =
-        h_covariance.leftCols<6>() * h_pose.transpose() + r * Eigen::Matrix2d::Identity();
+    Eigen::Matrix<double, 2, 12> h_covariance = h_pose.lazyProduct(covariance_.topRows<6>());
+    Eigen::Matrix2d s = h_covariance.leftCols<6>() * h_pose.transpose();
+    if (age_s > 0.0) {
+      h_covariance.noalias() -= age_s * h_pose.lazyProduct(covariance_.bottomRows<6>());
+      s = h_covariance.leftCols<6>() * h_pose.transpose() -
+          age_s * h_covariance.rightCols<6>() * h_pose.transpose();
+    }
+    s += r * Eigen::Matrix2d::Identity();
     const Eigen::Matrix2d s_inverse = s.inverse();
     const double mahalanobis2 = innovation.dot(s_inverse * innovation);
     if (weigh_evidence)

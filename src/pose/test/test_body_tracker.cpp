@@ -231,6 +231,66 @@ TEST(BodyTracker, AThreeLedLayoutStartsAndKeepsAPose) {
   EXPECT_LT(late_translation_m / late, 0.01) << late_translation_m / late;
 }
 
+/// Mean translation error of a square of LEDs crossing the view at 1.5 m/s, 1.2 m away, two
+/// of its LEDs seen every millisecond and two (a slower frequency) only every 4 ms, reported
+/// in between at their last position: stamped with the time they were seen (`stamped`, as
+/// the marker tracker holds them) or with the current time.
+double held_leds_error_m(bool stamped) {
+  const CameraModel camera = vga();
+  MarkerModel model;
+  model.bodies.push_back({"square",
+                          {{0, 900.0, {0.1, 0.1, 0.0}},
+                           {1, 1000.0, {-0.1, 0.1, 0.0}},
+                           {2, 250.0, {-0.1, -0.1, 0.0}},
+                           {3, 300.0, {0.1, -0.1, 0.0}}}});
+  BodyTracker tracker(camera, model);
+  std::mt19937_64 random(5);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  const Eigen::Quaterniond level(
+      Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitX()));
+  std::vector<MarkerObservation> last_seen(2);
+  double error_m = 0.0;
+  int poses = 0;
+  for (int k = 0; k < 400; ++k) {
+    const std::int64_t t_us = 1000 * k;
+    const RigidTransform truth(
+        level, Eigen::Vector3d(-0.3 + 1.5e-6 * static_cast<double>(t_us), 0.02, 1.2));
+    std::vector<MarkerObservation> observations;
+    for (const MarkerLed& led : model.bodies[0].leds) {
+      const auto pixel = camera.project(truth * led.position_m);
+      EXPECT_TRUE(pixel);
+      const MarkerObservation seen{
+          t_us, 0, led.id, pixel->x() + noise(random), pixel->y() + noise(random), 1.0};
+      if (led.id < 2) {
+        observations.push_back(seen);
+        continue;
+      }
+      MarkerObservation& held = last_seen[static_cast<std::size_t>(led.id - 2)];
+      if (k % 4 == 0) held = seen;
+      observations.push_back(held);
+      if (!stamped) observations.back().t_us = t_us;
+    }
+    const auto estimate = tracker.update(0, observations);
+    if (!estimate || k < 100) continue;
+    EXPECT_EQ(estimate->t_us, t_us);
+    error_m += (estimate->camera_from_body.translation() - truth.translation()).norm();
+    ++poses;
+  }
+  EXPECT_EQ(poses, 300);
+  return poses > 0 ? error_m / poses : 1.0;
+}
+
+TEST(BodyTracker, LedsHeldFromEarlierWindowsAreFusedAtTheirAge) {
+  // Up to 3 ms old, those LEDs are up to 4.6 px behind (600 px/s): fused as if current they
+  // drag the pose back; fused at their age (the filter's constant velocity), they do not.
+  const double at_their_age_m = held_leds_error_m(true);
+  const double as_current_m = held_leds_error_m(false);
+  std::printf("held LEDs: %.2f mm at their age, %.2f mm as current\n", 1e3 * at_their_age_m,
+              1e3 * as_current_m);
+  EXPECT_LT(at_their_age_m, 0.003) << at_their_age_m;
+  EXPECT_LT(at_their_age_m, 0.5 * as_current_m) << at_their_age_m << " m against " << as_current_m;
+}
+
 TEST(BodyTracker, RefusesBadSettings) {
   BodyTrackerConfig bad;
   bad.observation_sigma_px = 0.0;

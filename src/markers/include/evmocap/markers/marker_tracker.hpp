@@ -27,7 +27,11 @@ struct TrackerConfig {
   double expiry_sigma_px{8.0};        ///< a particle this uncertain is deleted
   double min_distinct_px{3.0};        ///< two LEDs of one combination are at least this apart
   int min_leds{3};                    ///< fewer visible LEDs: no observation of the body
-  int hypotheses{8};                  ///< combinations kept during the search
+  /// An LED whose period is longer than the window is missing from some windows: it is still
+  /// reported until this many of its periods after its last candidate, with that candidate's
+  /// time (so the pose filter knows its age). 0: only LEDs seen in the window.
+  double hold_periods{1.0};
+  int hypotheses{8};  ///< combinations kept during the search
 };
 
 /// @brief Events in, marker observations out: the thesis pipeline for every body of a marker
@@ -44,7 +48,8 @@ class MarkerTracker {
 
   /// @brief Feeds time-ordered events; calls on_observations(std::span<const MarkerObservation>)
   /// once per window with every body seen in it (bodies with fewer than min_leds LEDs are left
-  /// out).
+  /// out). Observations of LEDs seen in the window carry its newest event's time; held ones
+  /// (see TrackerConfig::hold_periods) the time of the window they were last seen in.
   void add(EventSpan events,
            const std::function<void(std::span<const MarkerObservation>)>& on_observations);
 
@@ -65,8 +70,15 @@ class MarkerTracker {
   struct Led {
     std::size_t body;
     int id;
+    std::int64_t hold_us;  // beyond the window: see TrackerConfig::hold_periods
     std::vector<Particle> particles;
+    bool seen{false};  // a particle of it is fresh
   };
+  /// Whether a particle is reported in the current window: seen in it, or held while its LED
+  /// is not seen.
+  [[nodiscard]] bool reportable(const Led& led, const Particle& p) const {
+    return p.fresh || (!led.seen && newest_us_ - p.t_updated_us <= led.hold_us);
+  }
 
   void update(std::span<const Candidate> candidates);
   void combine(std::size_t body, std::int64_t t_us);
@@ -83,7 +95,7 @@ class MarkerTracker {
   std::vector<std::size_t> search_leds_;
   std::vector<double> bound_;
   std::vector<std::pair<double, std::vector<int>>> best_;
-  std::int64_t window_us_{0};
+  std::int64_t newest_us_{0};  // of the current window
 };
 
 }  // namespace evmocap::markers

@@ -23,11 +23,14 @@ struct PoseFilterConfig {
   double max_correction_rad{0.05};  ///< the most one LED's update may turn the pose
 };
 
-/// @brief One LED seen at the filter's time: its body-frame position and its undistorted,
-/// normalized image position (x / z, y / z).
+/// @brief One LED seen: its body-frame position and its undistorted, normalized image position
+/// (x / z, y / z), measured `age_s` before the filter's time (an LED slower than the window,
+/// last seen a few milliseconds ago). The filter compares it with the pose it predicts for
+/// that time by constant velocity.
 struct FilterObservation {
   Eigen::Vector3d point_body;
   Eigen::Vector2d normalized;
+  double age_s{0.0};
 };
 
 class PoseFilter {
