@@ -5,6 +5,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <evmocap/markers/marker_tracker.hpp>
 #include <evmocap/pose/body_tracker.hpp>
@@ -111,6 +112,27 @@ void BM_Markers_EventsToPoses_Arena6Coded(benchmark::State& state) {
 
 // The stages alone, to see where the time goes: the frequency maps (events to candidates), then
 // the marker tracker (events to observations, maps included).
+// The first step alone: the per-pixel transition detector, as the maps drive it.
+void events_to_transitions(benchmark::State& state, const Stream& stream) {
+  std::array<evmocap::markers::Transition, 512> found{};
+  std::size_t transitions = 0;
+  for (auto _ : state) {
+    evmocap::markers::TransitionDetector detector(stream.geometry);
+    transitions = 0;
+    for (evmocap::EventSpan rest(stream.events); !rest.empty();) {
+      const auto [consumed, count] = detector.detect(rest, found);
+      transitions += count;
+      benchmark::DoNotOptimize(found.data());
+      rest = rest.subspan(consumed);
+    }
+    benchmark::DoNotOptimize(transitions);
+  }
+  state.counters["events_per_s"] = benchmark::Counter(
+      static_cast<double>(stream.events.size()) * static_cast<double>(state.iterations()),
+      benchmark::Counter::kIsRate);
+  state.counters["transitions"] = static_cast<double>(transitions);
+}
+
 void events_to_candidates(benchmark::State& state, const Stream& stream) {
   std::size_t candidates = 0;
   for (auto _ : state) {
@@ -150,6 +172,12 @@ void events_to_observations(benchmark::State& state, const Stream& stream) {
   state.counters["observations"] = static_cast<double>(observations);
 }
 
+void BM_Transitions_EventsToTransitions_ThesisFlip(benchmark::State& state) {
+  events_to_transitions(state, thesis_flip());
+}
+void BM_Transitions_EventsToTransitions_Arena4Vga(benchmark::State& state) {
+  events_to_transitions(state, arena4());
+}
 void BM_Maps_EventsToCandidates_ThesisFlip(benchmark::State& state) {
   events_to_candidates(state, thesis_flip());
 }
@@ -168,6 +196,12 @@ void BM_Tracker_EventsToObservations_Arena4Vga(benchmark::State& state) {
 BENCHMARK(BM_Markers_EventsToPoses_ThesisFlip)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Markers_EventsToPoses_Arena4Vga)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Markers_EventsToPoses_Arena6Coded)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Transitions_EventsToTransitions_ThesisFlip)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_Transitions_EventsToTransitions_Arena4Vga)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_Maps_EventsToCandidates_ThesisFlip)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Maps_EventsToCandidates_Arena4Vga)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Tracker_EventsToObservations_ThesisFlip)->Unit(benchmark::kMillisecond)->UseRealTime();

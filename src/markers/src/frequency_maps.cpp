@@ -1,4 +1,6 @@
 #include <algorithm>
+#include <bit>
+#include <cstring>
 #include <evmocap/core/error.hpp>
 #include <evmocap/markers/frequency_maps.hpp>
 
@@ -14,7 +16,8 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
       window_us_(static_cast<std::int64_t>(std::llround(config.window_us))),
       transitions_(geometry),
       frequency_targets_(frequencies_hz_.size()),
-      targets_(frequencies_hz_.size() + codes.codes.size()) {
+      targets_(frequencies_hz_.size() + codes.codes.size()),
+      row_stride_((targets_ + kLanes - 1) / kLanes * kLanes) {
   if (pixel_count_ == 0) throw ConfigError("geometry", "the sensor has no pixels");
   if (targets_ == 0) throw ConfigError("frequencies_hz", "no target frequency or blink code");
   if (!(config_.sigma_hz > 0.0)) throw ConfigError("sigma_hz", "must be > 0");
@@ -41,15 +44,17 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
                                                 std::to_string(codes_->carrier_hz() / n) + " Hz)");
   }
   slot_of_pixel_.assign(pixel_count_, 0);
-  slot_weights_.assign(1024 * targets_, 0.0f);
-  touched_cells_.resize(targets_);
+  slot_weights_.assign(1024 * row_stride_, 0.0f);
   while (std::ldexp(1.0, static_cast<int>(grid_shift_) + 1) * std::sqrt(2.0) <
              config_.min_separation_px &&
          grid_shift_ < 10)
     ++grid_shift_;
   const std::size_t cell_px = std::size_t{1} << grid_shift_;
   grid_width_ = (width_ + cell_px - 1) / cell_px;
-  grid_best_.assign(grid_width_ * ((height_ + cell_px - 1) / cell_px) * targets_, {0.0f, 0});
+  const std::size_t grid_cells = grid_width_ * ((height_ + cell_px - 1) / cell_px);
+  grid_weight_.assign(grid_cells * row_stride_, 0.0f);
+  grid_pixel_.assign(grid_cells * row_stride_, 0);
+  cell_touched_.assign(grid_cells, 0);
   build_table();
 }
 
@@ -98,29 +103,63 @@ void FrequencyMaps::build_table() {
 
 void FrequencyMaps::close_window() {
   candidates_.clear();
+  find_grid_bests();
   for (std::size_t target = 0; target < targets_; ++target) find_maxima(target);
-  std::fill_n(slot_weights_.begin(), slot_pixels_.size() * targets_, 0.0f);
-  for (const std::uint32_t pixel : slot_pixels_) slot_of_pixel_[pixel] = 0;
+  for (const std::uint32_t cell : touched_cells_) {
+    std::fill_n(grid_weight_.data() + std::size_t{cell} * row_stride_, row_stride_, 0.0f);
+    cell_touched_[cell] = 0;
+  }
+  touched_cells_.clear();
+  std::fill_n(slot_weights_.data(), slot_pixels_.size() * row_stride_, 0.0f);
+  for (const SlotPixel& slot : slot_pixels_) slot_of_pixel_[slot.pixel] = 0;
   slot_pixels_.clear();
+}
+
+void FrequencyMaps::find_grid_bests() {
+  // One pass over the window's rows costs less than keeping every cell's best up to date as
+  // each weight grows: most pixels are weighed once or twice a window, and the best is a chain
+  // of dependent loads and stores through the cell. The pass goes kLanes targets at a time.
+  using Weights = float __attribute__((vector_size(sizeof(float) * kLanes)));
+  using Pixels = std::uint32_t __attribute__((vector_size(sizeof(std::uint32_t) * kLanes)));
+  static_assert(sizeof(Weights) == sizeof(Pixels));
+  const auto load = [](const auto* from, auto& to) { std::memcpy(&to, from, sizeof(to)); };
+  const auto store = [](const auto& from, auto* to) { std::memcpy(to, &from, sizeof(from)); };
+  const float* row = slot_weights_.data();
+  for (const SlotPixel& slot : slot_pixels_) {
+    std::uint8_t& touched = cell_touched_[slot.grid_cell];
+    if (touched == 0) {
+      touched = 1;
+      touched_cells_.push_back(slot.grid_cell);
+    }
+    float* const best_weight = grid_weight_.data() + slot.grid_cell * row_stride_;
+    std::uint32_t* const best_pixel = grid_pixel_.data() + slot.grid_cell * row_stride_;
+    const Pixels pixel = Pixels{} + slot.pixel;
+    for (std::size_t k = 0; k < row_stride_; k += kLanes) {
+      Weights weights;
+      Weights bests;
+      Pixels pixels;
+      load(row + k, weights);
+      load(best_weight + k, bests);
+      load(best_pixel + k, pixels);
+      const auto stronger = std::bit_cast<Pixels>(weights > bests);  // all ones or zero
+      store(std::bit_cast<Weights>((std::bit_cast<Pixels>(weights) & stronger) |
+                                   (std::bit_cast<Pixels>(bests) & ~stronger)),
+            best_weight + k);
+      store((pixel & stronger) | (pixels & ~stronger), best_pixel + k);
+    }
+    row += row_stride_;
+  }
 }
 
 void FrequencyMaps::find_maxima(std::size_t target) {
   // Only the grid cells' strongest pixels are ordered, a few hundred at most, where ordering
   // every touched pixel cost more than all the rest of the pipeline.
-  const auto weight_of = [this, target](std::uint32_t pixel) { return weight_at(pixel, target); };
   strongest_.clear();
-  for (const std::uint32_t cell : touched_cells_[target]) {
-    GridBest& best = grid_best_[cell * targets_ + target];
-    strongest_.push_back(best.pixel);
-    best = {0.0f, 0};
+  for (const std::uint32_t cell : touched_cells_) {
+    const float weight = grid_weight_[cell * row_stride_ + target];
+    if (weight > 0.0f) strongest_.push_back({weight, grid_pixel_[cell * row_stride_ + target]});
   }
-  touched_cells_[target].clear();
-  std::sort(strongest_.begin(), strongest_.end(), [&](std::uint32_t a, std::uint32_t b) {
-    const float wa = weight_of(a);
-    const float wb = weight_of(b);
-    return wa > wb || (wa == wb && a < b);
-  });
-  take_candidates(target, strongest_);
+  take_candidates(target);
 }
 
 void FrequencyMaps::gather_blob(long x, long y) {
@@ -133,8 +172,8 @@ void FrequencyMaps::gather_blob(long x, long y) {
       const std::uint32_t slot =
           slot_of_pixel_[static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx)];
       if (slot != 0)
-        blob_.push_back({(slot - 1) * static_cast<std::uint32_t>(targets_), static_cast<float>(xx),
-                         static_cast<float>(yy)});
+        blob_.push_back({(slot - 1) * static_cast<std::uint32_t>(row_stride_),
+                         static_cast<float>(xx), static_cast<float>(yy)});
     }
 }
 
@@ -157,8 +196,7 @@ bool FrequencyMaps::is_rivals_led(std::size_t target, double weight) const {
   });
 }
 
-void FrequencyMaps::take_candidates(std::size_t target,
-                                    std::span<const std::uint32_t> strongest_first) {
+void FrequencyMaps::take_candidates(std::size_t target) {
   const double min_separation2 = config_.min_separation_px * config_.min_separation_px;
   const std::size_t first_candidate = candidates_.size();
   const auto wanted = static_cast<std::size_t>(config_.maxima_per_frequency);
@@ -175,7 +213,14 @@ void FrequencyMaps::take_candidates(std::size_t target,
       if (near(u, v)) return true;
     return false;
   };
-  for (const std::uint32_t pixel : strongest_first) {
+  // Strongest first, ties to the lower pixel: a heap, as only the first few are looked at.
+  const auto weaker = [](const GridBest& a, const GridBest& b) {
+    return a.weight < b.weight || (a.weight == b.weight && a.pixel > b.pixel);
+  };
+  std::make_heap(strongest_.begin(), strongest_.end(), weaker);
+  for (auto heap_end = strongest_.end(); heap_end != strongest_.begin(); --heap_end) {
+    std::pop_heap(strongest_.begin(), heap_end, weaker);
+    const std::uint32_t pixel = (heap_end - 1)->pixel;
     if (candidates_.size() - first_candidate >= wanted) return;
     const auto x = static_cast<long>(pixel % width_);
     const auto y = static_cast<long>(pixel / width_);

@@ -54,6 +54,33 @@ TEST(FrequencyMaps, EachBlinkingPixelLightsItsOwnMap) {
   EXPECT_GE(per_target[3], 3);
 }
 
+TEST(FrequencyMaps, SixLedsInOneGridCellEachLightTheirOwnMap) {
+  // Six targets: more than one block of map lanes, the last one partly filled; all six LEDs in
+  // one 8x8 grid cell, whose strongest pixel is found per map, 3 px apart so that no blob
+  // holds another LED's pixel.
+  const std::vector<double> frequencies_hz{700.0, 1000.0, 1300.0, 1600.0, 1900.0, 2300.0};
+  const auto x_of = [](std::size_t k) { return static_cast<std::uint16_t>(8 + 3 * (k % 3)); };
+  const auto y_of = [](std::size_t k) { return static_cast<std::uint16_t>(8 + 3 * (k / 3)); };
+  std::vector<Event> events;
+  for (std::size_t k = 0; k < frequencies_hz.size(); ++k)
+    blink(events, x_of(k), y_of(k), frequencies_hz[k], 20000);
+  std::sort(events.begin(), events.end(),
+            [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  FrequencyMapConfig config;
+  config.window_us = 5000;
+  FrequencyMaps maps(SensorGeometry{64, 48}, frequencies_hz, config);
+  std::map<std::size_t, int> per_target;
+  maps.add(events, [&](std::int64_t, std::span<const Candidate> found) {
+    for (const Candidate& c : found) {
+      ++per_target[c.target];
+      EXPECT_NEAR(c.u_px, x_of(c.target), 1e-6) << "target " << c.target;
+      EXPECT_NEAR(c.v_px, y_of(c.target), 1e-6) << "target " << c.target;
+    }
+  });
+  for (std::size_t k = 0; k < frequencies_hz.size(); ++k)
+    EXPECT_GE(per_target[k], 3) << "target " << k;
+}
+
 TEST(FrequencyMaps, AMissedEdgeStillCountsAtTheRightFrequency) {
   // Every other blink missing: intervals of two periods of 1610 Hz (an apparent 805 Hz).
   std::vector<Event> events;

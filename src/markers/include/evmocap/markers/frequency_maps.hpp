@@ -138,51 +138,41 @@ class FrequencyMaps {
     weigh_near(near);
   }
 
-  /// Adds the weights of near_[0, count) to the maps.
+  /// Adds the weights of near_[0, count) to the maps. Only the pixel's row grows here; each grid
+  /// cell's strongest pixel is found once, at the window's end.
   void weigh_near(std::size_t count) {
+    const TableEntry* const table = table_.data();
     for (std::size_t n = 0; n < count; ++n) {
-      const NearTransition& t = near_[n];
-      const std::size_t pixel = static_cast<std::size_t>(t.y) * width_ + t.x;
-      const std::size_t grid_cell = grid_cell_of(t.x, t.y);
-      float* cells = cells_of(pixel);
-      for (std::uint32_t j = t.begin; j < t.end; ++j)
-        credit(cells, pixel, grid_cell, table_[j].target, table_[j].weight);
+      const NearTransition t = near_[n];
+      float* const cells = cells_of(t.x, t.y);
+      for (std::uint32_t j = t.begin; j < t.end; ++j) cells[table[j].target] += table[j].weight;
     }
-  }
-
-  /// Any two pixels of one grid cell are closer than the separation, so a grid cell gives at
-  /// most one maximum: its strongest pixel, kept up to date as weights only grow.
-  [[nodiscard]] std::size_t grid_cell_of(std::uint16_t x, std::uint16_t y) const {
-    return (std::size_t{y} >> grid_shift_) * grid_width_ + (std::size_t{x} >> grid_shift_);
   }
 
   void weigh_code(const Transition& t) {
     const int code = codes_->decode(t);
     if (code < 0) return;
-    const std::size_t pixel = static_cast<std::size_t>(t.y) * width_ + t.x;
-    credit(cells_of(pixel), pixel, grid_cell_of(t.x, t.y),
-           frequency_targets_ + static_cast<std::size_t>(code), 1.0f);
+    cells_of(t.x, t.y)[frequency_targets_ + static_cast<std::size_t>(code)] += 1.0f;
   }
 
   /// The pixel's row of cells, given one on its first weight in the window.
-  float* cells_of(std::size_t pixel) {
+  float* cells_of(std::uint16_t x, std::uint16_t y) {
+    const std::size_t pixel = static_cast<std::size_t>(y) * width_ + x;
     std::uint32_t& slot = slot_of_pixel_[pixel];
     if (slot == 0) {
-      slot_pixels_.push_back(static_cast<std::uint32_t>(pixel));
+      slot_pixels_.push_back(
+          {static_cast<std::uint32_t>(pixel), static_cast<std::uint32_t>(grid_cell_of(x, y))});
       slot = static_cast<std::uint32_t>(slot_pixels_.size());
-      if (slot_weights_.size() < slot_pixels_.size() * targets_)
-        slot_weights_.resize(2 * slot_pixels_.size() * targets_, 0.0f);
+      if (slot_weights_.size() < slot_pixels_.size() * row_stride_)
+        slot_weights_.resize(2 * slot_pixels_.size() * row_stride_, 0.0f);
     }
-    return &slot_weights_[(slot - 1) * targets_];
+    return &slot_weights_[(slot - 1) * row_stride_];
   }
 
-  void credit(float* cells, std::size_t pixel, std::size_t grid_cell, std::size_t target,
-              float weight_added) {
-    const float weight = cells[target] += weight_added;
-    GridBest& best = grid_best_[grid_cell * targets_ + target];
-    if (best.weight == 0.0f)
-      touched_cells_[target].push_back(static_cast<std::uint32_t>(grid_cell));
-    if (weight > best.weight) best = {weight, static_cast<std::uint32_t>(pixel)};
+  /// Any two pixels of one grid cell are closer than the separation, so a grid cell gives at
+  /// most one maximum per map: its strongest pixel.
+  [[nodiscard]] std::size_t grid_cell_of(std::uint16_t x, std::uint16_t y) const {
+    return (std::size_t{y} >> grid_shift_) * grid_width_ + (std::size_t{x} >> grid_shift_);
   }
 
   /// The weight of an interval for one target frequency: a Gaussian around its period, or
@@ -190,14 +180,16 @@ class FrequencyMaps {
   [[nodiscard]] double interval_weight(double interval_us, std::size_t target) const;
   [[nodiscard]] float weight_at(std::size_t pixel, std::size_t target) const {
     const std::uint32_t slot = slot_of_pixel_[pixel];
-    return slot == 0 ? 0.0f : slot_weights_[(slot - 1) * targets_ + target];
+    return slot == 0 ? 0.0f : slot_weights_[(slot - 1) * row_stride_ + target];
   }
   void build_table();
+  /// Finds each touched grid cell's strongest pixel in every map.
+  void find_grid_bests();
   void find_maxima(std::size_t target);
   /// Whether the gathered blob, of `weight` in the target's map, is a rival's LED.
   [[nodiscard]] bool is_rivals_led(std::size_t target, double weight) const;
-  /// Takes candidates from pixels ordered strongest first.
-  void take_candidates(std::size_t target, std::span<const std::uint32_t> strongest_first);
+  /// Takes candidates from the grid cells' strongest pixels (strongest_), strongest first.
+  void take_candidates(std::size_t target);
   /// Gathers into blob_ the weighted pixels of the blob around (x, y).
   void gather_blob(long x, long y);
   /// The summed weight of one target's map over the gathered blob.
@@ -232,23 +224,30 @@ class FrequencyMaps {
   std::array<NearTransition, 512> near_{};  // transitions near a target frequency
   std::size_t frequency_targets_;
   std::size_t targets_;
+  std::size_t row_stride_;  // targets_ rounded up to whole vectors of kLanes
+  static constexpr std::size_t kLanes = 4;
   std::optional<BlinkCodeDecoder> codes_;
   // The maps hold only the pixels weighted in the window: a pixel's row of cells (one per
   // target, side by side) is allocated on its first weight, so the memory touched per event
   // is that of the active pixels, not of the sensor times the targets.
   std::vector<std::uint32_t> slot_of_pixel_;  // per pixel: its row + 1, 0: none this window
-  std::vector<std::uint32_t> slot_pixels_;    // per row: its pixel
-  std::vector<float> slot_weights_;           // rows of targets_ cells
-  std::vector<std::uint32_t> table_begin_;    // per interval in us: its first entry in table_
+  struct SlotPixel {
+    std::uint32_t pixel;
+    std::uint32_t grid_cell;
+  };
+  std::vector<SlotPixel> slot_pixels_;      // per row: its pixel
+  std::vector<float> slot_weights_;         // rows of row_stride_ cells
+  std::vector<std::uint32_t> table_begin_;  // per interval in us: its first entry in table_
   std::vector<TableEntry> table_;
   std::vector<std::vector<std::uint32_t>> rivals_;  // per target: targets that share intervals
+  std::vector<std::uint32_t> touched_cells_;        // grid cells with a weighted pixel this window
+  std::vector<std::uint8_t> cell_touched_;          // per grid cell: 1 if in touched_cells_
+  std::vector<Candidate> candidates_;
   struct GridBest {
     float weight;
     std::uint32_t pixel;
   };
-  std::vector<std::vector<std::uint32_t>> touched_cells_;  // per target: grid cells weighted
-  std::vector<Candidate> candidates_;
-  std::vector<std::uint32_t> strongest_;  // the strongest pixel of each touched grid cell
+  std::vector<GridBest> strongest_;  // the strongest pixel of each touched grid cell
   std::vector<std::pair<double, double>> rival_blobs_;  // maxima found to be a rival's LED
   struct BlobPixel {
     std::uint32_t row;  // its row of cells in slot_weights_
@@ -258,7 +257,9 @@ class FrequencyMaps {
   std::vector<BlobPixel> blob_;  // the weighted pixels around a maximum
   unsigned grid_shift_{0};       // cell side 2^shift: at most the separation / sqrt(2)
   std::size_t grid_width_{1};
-  std::vector<GridBest> grid_best_;  // per grid cell and target: its strongest pixel
+  // Per grid cell and target, at the window's end: its strongest pixel and that one's weight.
+  std::vector<float> grid_weight_;
+  std::vector<std::uint32_t> grid_pixel_;
   bool started_{false};
   std::int64_t window_end_us_{0};
   std::int64_t newest_us_{0};
