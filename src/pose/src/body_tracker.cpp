@@ -35,6 +35,10 @@ BodyTracker::BodyTracker(CameraModel camera, MarkerModel model, BodyTrackerConfi
   if (!(config_.max_evidence_per_update > 0.0))
     throw ConfigError("max_evidence_per_update", "must be > 0");
   if (config_.max_hypotheses < 1) throw ConfigError("max_hypotheses", "must be >= 1");
+  if (!(config_.challenge_interval_s >= 0.0))
+    throw ConfigError("challenge_interval_s", "must be >= 0");
+  if (!(config_.max_challenge_interval_s >= config_.challenge_interval_s))
+    throw ConfigError("max_challenge_interval_s", "must be >= challenge_interval_s");
 }
 
 double BodyTracker::squared_error_px2(const RigidTransform& pose,
@@ -48,8 +52,9 @@ double BodyTracker::squared_error_px2(const RigidTransform& pose,
   return sum;
 }
 
-void BodyTracker::add_hypothesis(Race& race, const RigidTransform& pose, double t_s) const {
-  Hypothesis h{PoseFilter(config_.filter), 0.0, 0};
+void BodyTracker::add_hypothesis(Race& race, const RigidTransform& pose, double t_s,
+                                 bool challenger) const {
+  Hypothesis h{PoseFilter(config_.filter), 0.0, 0, challenger};
   h.filter.reset(pose, t_s);
   if (!race.hypotheses.empty()) {  // joins level with the best
     const Hypothesis& front = race.hypotheses.front();
@@ -90,6 +95,7 @@ bool BodyTracker::restart(std::size_t body, std::span<const MarkerObservation> o
     add_hypothesis(race, s.camera_from_body, t_s);
   }
   race.last_challenge_s = t_s;
+  race.challenge_interval_s = config_.challenge_interval_s;
   race.incumbent = continues || race.hypotheses.size() == 1;
   return true;
 }
@@ -98,7 +104,7 @@ void BodyTracker::challenge(std::size_t body, std::span<const MarkerObservation>
                             double t_s) {
   Race& race = races_[body];
   if (static_cast<int>(race.hypotheses.size()) >= config_.max_hypotheses ||
-      t_s - race.last_challenge_s < config_.challenge_interval_s)
+      t_s - race.last_challenge_s < race.challenge_interval_s)
     return;
   const std::vector<PoseEstimate> solutions = pnp_.solutions(body, observations);
   if (solutions.empty()) return;
@@ -114,13 +120,14 @@ void BodyTracker::challenge(std::size_t body, std::span<const MarkerObservation>
                  2.0 * config_.merge_angle_deg * kDegree;
         });
     if (known) continue;
-    add_hypothesis(race, s.camera_from_body, t_s);
+    add_hypothesis(race, s.camera_from_body, t_s, true);
     return;
   }
 }
 
 void BodyTracker::settle(Race& race) const {
   std::vector<Hypothesis>& hypotheses = race.hypotheses;
+  bool merged_challenger = false;
   // Hypotheses that have met are one; the reported one stays.
   for (std::size_t i = 1; i < hypotheses.size();) {
     bool met = false;
@@ -129,12 +136,18 @@ void BodyTracker::settle(Race& race) const {
                                    hypotheses[j].filter.pose().rotation()) <
             config_.merge_angle_deg * kDegree;
     if (met) {
+      merged_challenger = merged_challenger || hypotheses[i].challenger;
       hypotheses.erase(hypotheses.begin() + static_cast<std::ptrdiff_t>(i));
     } else {
       ++i;
     }
   }
-  if (hypotheses.size() < 2) return;
+  if (hypotheses.size() < 2) {
+    // The challenger was the tracked pose again and nothing else races: the next challenge can
+    // wait longer. While a start's pose and mirror still race, challenges keep their pace.
+    if (merged_challenger) back_off_challenges(race);
+    return;
+  }
   const auto best = std::min_element(hypotheses.begin(), hypotheses.end(),
                                      [](const Hypothesis& a, const Hypothesis& b) {
                                        return a.negative_log_likelihood < b.negative_log_likelihood;
@@ -148,6 +161,7 @@ void BodyTracker::settle(Race& race) const {
   if (log_likelihood_ratio(hypotheses.front()) >
       (race.incumbent ? config_.overturn_log_likelihood : config_.switch_log_likelihood)) {
     std::iter_swap(hypotheses.begin(), best);  // the best is reported from now on
+    race.challenge_interval_s = config_.challenge_interval_s;
   }
   const std::size_t before = hypotheses.size();
   // The reported one stays; challengers clearly worse than the best go.
@@ -159,6 +173,11 @@ void BodyTracker::settle(Race& race) const {
                                   }),
                    hypotheses.end());
   if (hypotheses.size() < before) race.incumbent = true;
+}
+
+void BodyTracker::back_off_challenges(Race& race) const {
+  race.challenge_interval_s =
+      std::min(2.0 * race.challenge_interval_s, config_.max_challenge_interval_s);
 }
 
 std::optional<PoseEstimate> BodyTracker::update(std::size_t body,

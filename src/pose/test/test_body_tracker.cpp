@@ -125,6 +125,79 @@ TEST(BodyTracker, AFarSmallSquareEndsOnItsTruePoseNotItsMirror) {
   EXPECT_GE(mirrors_without_race, 1);
 }
 
+/// The thesis' set-up: a DVS128 (f = 112.5 px) 1.05 m below a 20 cm square of LEDs, near the
+/// optical axis, hovering with a slow sway; 0.25 px of noise on the LEDs.
+struct HoverRun {
+  double mean_rotation_error_deg;
+  std::size_t poses;
+  std::size_t racing;  // poses reported while another hypothesis raced
+};
+HoverRun hover(const BodyTrackerConfig& config, std::uint64_t seed) {
+  CameraModel::Config c;
+  c.width_px = 128;
+  c.height_px = 128;
+  c.fx_px = 112.5;
+  c.fy_px = 112.5;
+  c.cx_px = 63.5;
+  c.cy_px = 63.5;
+  const CameraModel camera(c);
+  MarkerModel model;
+  model.bodies.push_back({"ardrone",
+                          {{0, 740.0, {0.1, 0.1, -0.02}},
+                           {1, 1030.0, {-0.1, 0.1, -0.02}},
+                           {2, 1320.0, {-0.1, -0.1, -0.02}},
+                           {3, 1610.0, {0.1, -0.1, -0.02}}}});
+  BodyTracker tracker(camera, model, config);
+  std::mt19937_64 random(seed);
+  std::normal_distribution<double> noise(0.0, 0.25);
+  HoverRun run{0.0, 0, 0};
+  for (int k = 0; k < 1000; ++k) {  // 1 s at 1 kHz
+    const double t_s = 0.001 * k;
+    const double sway = 5.0 * kDegree * std::sin(3.0 * t_s);
+    const Eigen::Quaterniond q =
+        Eigen::Quaterniond(Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitX())) *
+        Eigen::AngleAxisd(sway, Eigen::Vector3d::UnitY());
+    const RigidTransform truth(q, Eigen::Vector3d(0.02 + 0.02 * std::sin(2.0 * t_s), 0.02, 1.05));
+    std::vector<MarkerObservation> observations;
+    for (const MarkerLed& led : model.bodies[0].leds) {
+      const auto pixel = camera.project(truth * led.position_m);
+      EXPECT_TRUE(pixel);
+      observations.push_back({static_cast<std::int64_t>(std::llround(t_s * 1e6)), 0, led.id,
+                              pixel->x() + noise(random), pixel->y() + noise(random), 1.0});
+    }
+    const auto estimate = tracker.update(0, observations);
+    if (!estimate) continue;
+    ++run.poses;
+    run.racing += estimate->hypotheses > 1 ? 1u : 0u;
+    run.mean_rotation_error_deg +=
+        rotation_angle_between(estimate->camera_from_body.rotation(), truth.rotation()) / kDegree;
+  }
+  if (run.poses > 0) run.mean_rotation_error_deg /= static_cast<double>(run.poses);
+  return run;
+}
+
+TEST(BodyTracker, ChallengersThatMergeWithTheTrackedPoseComeLessOften) {
+  // A PnP solution from four LEDs 20 px apart is several degrees off, so a challenge every
+  // 20 ms mostly races the tracked pose against itself until the two merge; after each merge
+  // that leaves nothing else racing, the next challenge waits twice as long. The poses are the
+  // same.
+  BodyTrackerConfig no_back_off;
+  no_back_off.max_challenge_interval_s = no_back_off.challenge_interval_s;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const HoverRun run = hover({}, seed);
+    const HoverRun without = hover(no_back_off, seed);
+    std::printf(
+        "seed %lu: %zu of %zu poses with a race (%zu of %zu without the back-off), "
+        "rotation error %.2f deg (%.2f)\n",
+        static_cast<unsigned long>(seed), run.racing, run.poses, without.racing, without.poses,
+        run.mean_rotation_error_deg, without.mean_rotation_error_deg);
+    EXPECT_EQ(run.poses, 1000u);
+    EXPECT_LT(3 * run.racing, 2 * without.racing) << "seed " << seed;
+    EXPECT_LT(run.mean_rotation_error_deg, without.mean_rotation_error_deg + 0.3)
+        << "seed " << seed;
+  }
+}
+
 TEST(BodyTracker, BurstsOfDisplacedLedsDoNotOverturnTheRace) {
   // The starts of the test above, with a burst of LEDs displaced by 3, 4 or 5 px every 0.1 s.
   int overturned_without_cap = 0;
@@ -297,6 +370,9 @@ TEST(BodyTracker, RefusesBadSettings) {
   EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
   bad = {};
   bad.max_hypotheses = 0;
+  EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
+  bad = {};
+  bad.max_challenge_interval_s = 0.5 * bad.challenge_interval_s;
   EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
   MarkerModel two_leds = small_square();
   two_leds.bodies[0].leds.resize(2);

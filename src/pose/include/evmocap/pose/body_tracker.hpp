@@ -43,6 +43,10 @@ struct BodyTrackerConfig {
   double switch_log_likelihood{4.0};     ///< before a decision, the margin to switch the reported
   double merge_angle_deg{2.0};           ///< hypotheses closer than this are one
   double challenge_interval_s{0.02};     ///< how often a tracked pose is re-solved from scratch
+  /// A PnP solution from a few LEDs is several degrees off, so most challengers are the
+  /// tracked pose again, not its mirror, and merge with it: each one that does, leaving no
+  /// other hypothesis, doubles the interval, up to this; a restart or a switch resets it.
+  double max_challenge_interval_s{0.32};
   int race_burn_in{5};  ///< updates before a new hypothesis' errors count (its filter settles)
   double evidence_forgetting{0.999};  ///< per update: the race's memory is ~1 / (1 - this)
   /// The most one update may count against a hypothesis, in nats beyond that update's best:
@@ -68,12 +72,14 @@ class BodyTracker {
     PoseFilter filter;
     double negative_log_likelihood{0.0};  // of its updates' LEDs, forgetting older updates
     int updates{0};                       // since it joined
+    bool challenger{false};               // joined by a challenge, not at a start
   };
   struct Race {  // per body: the hypotheses, the reported one first
     std::vector<Hypothesis> hypotheses;
     std::vector<double> update_errors;  // per hypothesis, of the latest update
     bool incumbent{false};              // false after a start: the best fit so far is reported
     double last_challenge_s{-std::numeric_limits<double>::infinity()};
+    double challenge_interval_s{0.0};         // now: doubles with each challenger that merged
     std::optional<RigidTransform> last_pose;  // the last one reported, and when
     double last_pose_s{0.0};
   };
@@ -84,9 +90,11 @@ class BodyTracker {
 
   bool restart(std::size_t body, std::span<const MarkerObservation> observations, double t_s);
   void challenge(std::size_t body, std::span<const MarkerObservation> observations, double t_s);
-  void add_hypothesis(Race& race, const RigidTransform& pose, double t_s) const;
+  void add_hypothesis(Race& race, const RigidTransform& pose, double t_s,
+                      bool challenger = false) const;
   double squared_error_px2(const RigidTransform& pose, const std::vector<Observation>& seen) const;
   void settle(Race& race) const;
+  void back_off_challenges(Race& race) const;
 
   CameraModel camera_;
   MarkerModel model_;
