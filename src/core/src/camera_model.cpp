@@ -39,6 +39,27 @@ double equidistant_theta(const std::vector<double>& k, double theta_d) {
   return theta;
 }
 
+/// The rational radial-tangential model at p, and its Jacobian d distorted / d p.
+Eigen::Vector2d plumb_bob(const std::vector<double>& k, const Eigen::Vector2d& p,
+                          Eigen::Matrix2d& jacobian) {
+  const double x = p.x(), y = p.y();
+  const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
+  const double numerator = 1.0 + k[0] * r2 + k[1] * r4 + k[4] * r6;
+  const double denominator = 1.0 + k[5] * r2 + k[6] * r4 + k[7] * r6;
+  const double radial = numerator / denominator;
+  const double d_numerator = k[0] + 2.0 * k[1] * r2 + 3.0 * k[4] * r4;  // d / d r2
+  const double d_denominator = k[5] + 2.0 * k[6] * r2 + 3.0 * k[7] * r4;
+  const double d_radial =
+      (d_numerator * denominator - numerator * d_denominator) / (denominator * denominator);
+  const double p1 = k[2], p2 = k[3];
+  jacobian(0, 0) = radial + 2.0 * x * x * d_radial + 2.0 * p1 * y + 6.0 * p2 * x;
+  jacobian(0, 1) = 2.0 * x * y * d_radial + 2.0 * p1 * x + 2.0 * p2 * y;
+  jacobian(1, 0) = 2.0 * x * y * d_radial + 2.0 * p1 * x + 2.0 * p2 * y;
+  jacobian(1, 1) = radial + 2.0 * y * y * d_radial + 6.0 * p1 * y + 2.0 * p2 * x;
+  return {x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
+          y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y};
+}
+
 }  // namespace
 
 std::string_view to_string(DistortionModel model) {
@@ -128,11 +149,8 @@ Eigen::Vector2d CameraModel::distort_normalized(const Eigen::Vector2d& p) const 
     case DistortionModel::kNone:
       return p;
     case DistortionModel::kPlumbBob: {
-      const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
-      const double radial =
-          (1.0 + k[0] * r2 + k[1] * r4 + k[4] * r6) / (1.0 + k[5] * r2 + k[6] * r4 + k[7] * r6);
-      return {x * radial + 2.0 * k[2] * x * y + k[3] * (r2 + 2.0 * x * x),
-              y * radial + k[2] * (r2 + 2.0 * y * y) + 2.0 * k[3] * x * y};
+      Eigen::Matrix2d unused;
+      return plumb_bob(k, p, unused);
     }
     case DistortionModel::kEquidistant: {
       const double r = std::sqrt(x * x + y * y);
@@ -142,6 +160,28 @@ Eigen::Vector2d CameraModel::distort_normalized(const Eigen::Vector2d& p) const 
     }
   }
   return p;
+}
+
+Eigen::Matrix2d CameraModel::distortion_jacobian(const Eigen::Vector2d& undistorted) const {
+  Eigen::Matrix2d jacobian = Eigen::Matrix2d::Identity();
+  switch (config_.distortion) {
+    case DistortionModel::kNone:
+      break;
+    case DistortionModel::kPlumbBob:
+      plumb_bob(config_.coefficients, undistorted, jacobian);
+      break;
+    case DistortionModel::kEquidistant: {
+      constexpr double h = 1e-7;
+      for (int axis = 0; axis < 2; ++axis) {
+        const Eigen::Vector2d step = h * Eigen::Vector2d::Unit(axis);
+        jacobian.col(axis) =
+            (distort_normalized(undistorted + step) - distort_normalized(undistorted - step)) /
+            (2.0 * h);
+      }
+      break;
+    }
+  }
+  return jacobian;
 }
 
 Eigen::Vector2d CameraModel::undistort_normalized(const Eigen::Vector2d& distorted) const {
@@ -154,20 +194,18 @@ Eigen::Vector2d CameraModel::undistort_normalized(const Eigen::Vector2d& distort
     theta = std::min(theta, 1.5707963267948966 - 1e-9);
     return distorted * (std::tan(theta) / theta_d);
   }
-  // Gauss-Newton on distort(p) = distorted, with a numeric Jacobian.
+  // Newton on distort(p) = distorted, with the model's analytic Jacobian.
   Eigen::Vector2d p = distorted;
   for (int i = 0; i < kMaxUndistortIterations; ++i) {
-    const Eigen::Vector2d residual = distort_normalized(p) - distorted;
-    if (residual.squaredNorm() < 1e-26) break;
-    constexpr double h = 1e-7;
     Eigen::Matrix2d jacobian;
-    jacobian.col(0) = (distort_normalized(p + Eigen::Vector2d(h, 0)) -
-                       distort_normalized(p - Eigen::Vector2d(h, 0))) /
-                      (2 * h);
-    jacobian.col(1) = (distort_normalized(p + Eigen::Vector2d(0, h)) -
-                       distort_normalized(p - Eigen::Vector2d(0, h))) /
-                      (2 * h);
-    const Eigen::Vector2d step = jacobian.partialPivLu().solve(residual);
+    const Eigen::Vector2d residual = plumb_bob(config_.coefficients, p, jacobian) - distorted;
+    if (residual.squaredNorm() < 1e-26) break;
+    const double determinant = jacobian.determinant();
+    if (!(std::abs(determinant) > 1e-300)) break;
+    const Eigen::Vector2d step =
+        Eigen::Vector2d(jacobian(1, 1) * residual.x() - jacobian(0, 1) * residual.y(),
+                        jacobian(0, 0) * residual.y() - jacobian(1, 0) * residual.x()) /
+        determinant;
     if (!step.allFinite()) break;
     p -= step;
   }

@@ -74,12 +74,29 @@ TEST_P(CameraRoundTrip, UnprojectInvertsProjectAcrossTheImage) {
   }
 }
 
+TEST_P(CameraRoundTrip, DistortionJacobianMatchesCentralDifferences) {
+  const CameraModel cam(GetParam());
+  for (double y = -0.6; y <= 0.6; y += 0.3)
+    for (double x = -0.8; x <= 0.8; x += 0.4) {
+      const Eigen::Vector2d p(x, y);
+      const Eigen::Matrix2d analytic = cam.distortion_jacobian(p);
+      constexpr double h = 1e-6;
+      for (int axis = 0; axis < 2; ++axis) {
+        const Eigen::Vector2d step = h * Eigen::Vector2d::Unit(axis);
+        const Eigen::Vector2d numeric =
+            (cam.distort_normalized(p + step) - cam.distort_normalized(p - step)) / (2.0 * h);
+        EXPECT_NEAR((analytic.col(axis) - numeric).norm(), 0.0, 1e-6)
+            << "at " << x << "," << y << ", axis " << axis;
+      }
+    }
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Models, CameraRoundTrip,
     ::testing::Values(vga(DistortionModel::kNone, {}),
                       vga(DistortionModel::kPlumbBob, {-0.28, 0.07, 0.0005, -0.0003, 0.0}),
                       vga(DistortionModel::kPlumbBob, {0.1, -0.02, 0.001, 0.001, 0.003}),
-                      vga(DistortionModel::kPlumbBob, {0.1, 0.01, 0, 0, 0.001, 0.05, 0.01, 0.0}),
+                      vga(DistortionModel::kPlumbBob, {0.1, 0.01, 0, 0, 0.001, 0.05, 0.01, 0.002}),
                       vga(DistortionModel::kEquidistant, {0.05, -0.01, 0.002, -0.0003})));
 
 TEST(CameraModel, RejectsInvalidConfigurationNamingTheField) {

@@ -68,6 +68,9 @@ class CameraModel {
 
   /// @brief Applies the distortion to normalized image coordinates (x/z, y/z).
   [[nodiscard]] Eigen::Vector2d distort_normalized(const Eigen::Vector2d& undistorted) const;
+  /// @brief d distort_normalized() / d undistorted: analytic for the radial-tangential model,
+  /// by central differences for the equidistant one.
+  [[nodiscard]] Eigen::Matrix2d distortion_jacobian(const Eigen::Vector2d& undistorted) const;
   /// @brief Inverts distort_normalized() iteratively.
   [[nodiscard]] Eigen::Vector2d undistort_normalized(const Eigen::Vector2d& distorted) const;
 
