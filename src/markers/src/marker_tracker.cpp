@@ -145,7 +145,8 @@ void MarkerTracker::update(std::span<const Candidate> candidates) {
 
 void MarkerTracker::combine(std::size_t body, std::int64_t t_us) {
   search_leds_ = body_leds_[body];
-  best_.clear();
+  best_scores_.clear();
+  best_choices_.clear();
   // Upper bound of what the LEDs from `depth` on can still add (the log of their best weight).
   bound_.assign(search_leds_.size() + 1, 0.0);
   for (std::size_t d = search_leds_.size(); d-- > 0;) {
@@ -155,10 +156,10 @@ void MarkerTracker::combine(std::size_t body, std::int64_t t_us) {
       if (reportable(led, p)) best = std::max(best, p.score);
     bound_[d] = bound_[d + 1] + best;
   }
-  std::vector<int> choice(search_leds_.size(), -1);
-  search(0, 0.0, choice);
-  if (best_.empty()) return;
-  const std::vector<int>& chosen = best_.front().second;
+  choice_.assign(search_leds_.size(), -1);
+  search(0, 0.0);
+  if (best_scores_.empty()) return;
+  const std::span<const int> chosen(best_choices_.data(), search_leds_.size());
   // Held LEDs alone say nothing new about the body.
   bool any_fresh = false;
   for (std::size_t d = 0; d < chosen.size(); ++d)
@@ -174,17 +175,29 @@ void MarkerTracker::combine(std::size_t body, std::int64_t t_us) {
   }
 }
 
-void MarkerTracker::search(std::size_t depth, double score, std::vector<int>& choice) {
+void MarkerTracker::search(std::size_t depth, double score) {
   const TrackerConfig& c = config_.tracker;
   const auto kept = static_cast<std::size_t>(std::max(c.hypotheses, 1));
-  if (best_.size() >= kept && score + bound_[depth] <= best_.back().first) return;
-  if (depth == search_leds_.size()) {
-    const auto used = std::count_if(choice.begin(), choice.end(), [](int i) { return i >= 0; });
+  if (best_scores_.size() >= kept && score + bound_[depth] <= best_scores_.back()) return;
+  const std::size_t leds = search_leds_.size();
+  if (depth == leds) {
+    const auto used = std::count_if(choice_.begin(), choice_.end(), [](int i) { return i >= 0; });
     if (used < c.min_leds) return;
-    best_.emplace_back(score, choice);
-    std::sort(best_.begin(), best_.end(),
-              [](const auto& a, const auto& b) { return a.first > b.first; });
-    if (best_.size() > kept) best_.pop_back();
+    // Into the sorted list of the best, without an allocation: in the last place (a new one
+    // or the weakest's), then up past every weaker one.
+    if (best_scores_.size() < kept) {
+      best_scores_.push_back(score);
+      best_choices_.resize(best_scores_.size() * leds);
+    }
+    std::size_t place = best_scores_.size() - 1;
+    for (; place > 0 && best_scores_[place - 1] < score; --place) {
+      best_scores_[place] = best_scores_[place - 1];
+      std::copy_n(best_choices_.begin() + static_cast<std::ptrdiff_t>((place - 1) * leds), leds,
+                  best_choices_.begin() + static_cast<std::ptrdiff_t>(place * leds));
+    }
+    best_scores_[place] = score;
+    std::copy(choice_.begin(), choice_.end(),
+              best_choices_.begin() + static_cast<std::ptrdiff_t>(place * leds));
     return;
   }
   const Led& led = leds_[search_leds_[depth]];
@@ -194,18 +207,18 @@ void MarkerTracker::search(std::size_t depth, double score, std::vector<int>& ch
     if (!reportable(led, p)) continue;
     bool distinct = true;
     for (std::size_t d = 0; d < depth && distinct; ++d) {
-      if (choice[d] < 0) continue;
-      const Particle& q = leds_[search_leds_[d]].particles[static_cast<std::size_t>(choice[d])];
+      if (choice_[d] < 0) continue;
+      const Particle& q = leds_[search_leds_[d]].particles[static_cast<std::size_t>(choice_[d])];
       const double du = p.u_px - q.u_px;
       const double dv = p.v_px - q.v_px;
       distinct = du * du + dv * dv >= min_distinct2;
     }
     if (!distinct) continue;
-    choice[depth] = static_cast<int>(i);
-    search(depth + 1, score + p.score, choice);
+    choice_[depth] = static_cast<int>(i);
+    search(depth + 1, score + p.score);
   }
-  choice[depth] = -1;
-  search(depth + 1, score, choice);
+  choice_[depth] = -1;
+  search(depth + 1, score);
 }
 
 }  // namespace evmocap::markers

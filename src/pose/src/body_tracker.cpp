@@ -183,8 +183,11 @@ void BodyTracker::back_off_challenges(Race& race) const {
 std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
                                                 std::span<const MarkerObservation> observations) {
   const MarkerBody& model = model_.bodies.at(body);
-  std::vector<Observation> seen;
-  std::vector<std::int64_t> seen_t_us;
+  // Scratch buffers kept between updates: no allocation once warmed up.
+  std::vector<Observation>& seen = seen_;
+  std::vector<std::int64_t>& seen_t_us = seen_t_us_;
+  seen.clear();
+  seen_t_us.clear();
   std::int64_t t_us = std::numeric_limits<std::int64_t>::min();
   for (const MarkerObservation& o : observations) {
     if (o.body != body) continue;
@@ -204,7 +207,8 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
   const double t_s = static_cast<double>(t_us) * 1e-6;
   // LEDs last seen before the newest (held by the marker tracker) are fused at their age; PnP
   // solves from the newest alone.
-  std::vector<MarkerObservation> newest;
+  std::vector<MarkerObservation>& newest = newest_;
+  newest.clear();
   for (std::size_t i = 0; i < seen.size(); ++i)
     seen[i].filter.age_s = static_cast<double>(t_us - seen_t_us[i]) * 1e-6;
   for (const MarkerObservation& o : observations)
@@ -217,8 +221,8 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
     if (!restart(body, newest, t_s)) return std::nullopt;
     used = static_cast<int>(seen.size());
   } else {
-    std::vector<FilterObservation> filter_observations;
-    filter_observations.reserve(seen.size());
+    std::vector<FilterObservation>& filter_observations = filter_observations_;
+    filter_observations.clear();
     for (const Observation& o : seen) filter_observations.push_back(o.filter);
     const double forget = config_.evidence_forgetting;
     std::vector<double>& errors = race.update_errors;

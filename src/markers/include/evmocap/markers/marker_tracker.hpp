@@ -82,7 +82,7 @@ class MarkerTracker {
 
   void update(std::span<const Candidate> candidates);
   void combine(std::size_t body, std::int64_t t_us);
-  void search(std::size_t depth, double score, std::vector<int>& choice);
+  void search(std::size_t depth, double score);
 
   MarkerModel model_;
   Config config_;
@@ -94,7 +94,10 @@ class MarkerTracker {
   // Combination search state.
   std::vector<std::size_t> search_leds_;
   std::vector<double> bound_;
-  std::vector<std::pair<double, std::vector<int>>> best_;
+  std::vector<int> choice_;  // per LED of the body: its particle, -1: none
+  // The best combinations found, best first: their scores, and their choices side by side.
+  std::vector<double> best_scores_;
+  std::vector<int> best_choices_;
   std::int64_t newest_us_{0};  // of the current window
 };
 

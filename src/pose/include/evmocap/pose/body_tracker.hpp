@@ -103,6 +103,11 @@ class BodyTracker {
   std::vector<Race> races_;
   std::vector<double> last_accepted_s_;
   Eigen::Matrix3d k_inverse_;
+  // Scratch buffers of update().
+  std::vector<Observation> seen_;
+  std::vector<std::int64_t> seen_t_us_;
+  std::vector<MarkerObservation> newest_;
+  std::vector<FilterObservation> filter_observations_;
 };
 
 }  // namespace evmocap::pose
