@@ -110,9 +110,9 @@ void FrequencyMaps::close_window() {
     cell_touched_[cell] = 0;
   }
   touched_cells_.clear();
-  std::fill_n(slot_weights_.data(), slot_pixels_.size() * row_stride_, 0.0f);
-  for (const SlotPixel& slot : slot_pixels_) slot_of_pixel_[slot.pixel] = 0;
-  slot_pixels_.clear();
+  std::fill_n(slot_weights_.data(), slot_count_ * row_stride_, 0.0f);
+  for (std::size_t s = 0; s < slot_count_; ++s) slot_of_pixel_[slot_pixels_[s].pixel] = 0;
+  slot_count_ = 0;
 }
 
 void FrequencyMaps::find_grid_bests() {
@@ -125,7 +125,7 @@ void FrequencyMaps::find_grid_bests() {
   const auto load = [](const auto* from, auto& to) { std::memcpy(&to, from, sizeof(to)); };
   const auto store = [](const auto& from, auto* to) { std::memcpy(to, &from, sizeof(from)); };
   const float* row = slot_weights_.data();
-  for (const SlotPixel& slot : slot_pixels_) {
+  for (const SlotPixel& slot : std::span(slot_pixels_).first(slot_count_)) {
     std::uint8_t& touched = cell_touched_[slot.grid_cell];
     if (touched == 0) {
       touched = 1;

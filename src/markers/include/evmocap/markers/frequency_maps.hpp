@@ -127,6 +127,7 @@ class FrequencyMaps {
   /// intervals are near no target frequency (noise, edges): those are dropped without a branch
   /// first, as a branch on them would be mispredicted half the time.
   void weigh(std::size_t count) {
+    reserve_rows(2 * count + 1);  // codes, then frequencies; cells_of() writes one past
     if (codes_)
       for (std::size_t k = 0; k < count; ++k) weigh_code(found_[k]);
     std::size_t near = 0;
@@ -155,17 +156,25 @@ class FrequencyMaps {
     cells_of(t.x, t.y)[frequency_targets_ + static_cast<std::size_t>(code)] += 1.0f;
   }
 
-  /// The pixel's row of cells, given one on its first weight in the window.
+  /// Room for `more` new rows (one per transition of a batch): cells_of() then checks none.
+  void reserve_rows(std::size_t more) {
+    if (slot_pixels_.size() < slot_count_ + more) slot_pixels_.resize(2 * (slot_count_ + more));
+    if (slot_weights_.size() < slot_pixels_.size() * row_stride_)
+      slot_weights_.resize(slot_pixels_.size() * row_stride_, 0.0f);
+  }
+
+  /// The pixel's row of cells, given one on its first weight in the window; without a branch,
+  /// as whether a pixel already has one is as good as random and known only once its slot has
+  /// come from memory.
   float* cells_of(std::uint16_t x, std::uint16_t y) {
     const std::size_t pixel = static_cast<std::size_t>(y) * width_ + x;
-    std::uint32_t& slot = slot_of_pixel_[pixel];
-    if (slot == 0) {
-      slot_pixels_.push_back(
-          {static_cast<std::uint32_t>(pixel), static_cast<std::uint32_t>(grid_cell_of(x, y))});
-      slot = static_cast<std::uint32_t>(slot_pixels_.size());
-      if (slot_weights_.size() < slot_pixels_.size() * row_stride_)
-        slot_weights_.resize(2 * slot_pixels_.size() * row_stride_, 0.0f);
-    }
+    const std::uint32_t old_slot = slot_of_pixel_[pixel];
+    const std::uint32_t is_new = old_slot == 0 ? 1u : 0u;
+    slot_pixels_[slot_count_] = {static_cast<std::uint32_t>(pixel),
+                                 static_cast<std::uint32_t>(grid_cell_of(x, y))};
+    slot_count_ += is_new;
+    const std::uint32_t slot = is_new != 0 ? static_cast<std::uint32_t>(slot_count_) : old_slot;
+    slot_of_pixel_[pixel] = slot;
     return &slot_weights_[(slot - 1) * row_stride_];
   }
 
@@ -235,7 +244,8 @@ class FrequencyMaps {
     std::uint32_t pixel;
     std::uint32_t grid_cell;
   };
-  std::vector<SlotPixel> slot_pixels_;      // per row: its pixel
+  std::vector<SlotPixel> slot_pixels_;  // per row: its pixel (slot_count_ of them in use)
+  std::size_t slot_count_{0};
   std::vector<float> slot_weights_;         // rows of row_stride_ cells
   std::vector<std::uint32_t> table_begin_;  // per interval in us: its first entry in table_
   std::vector<TableEntry> table_;
