@@ -3,6 +3,13 @@
 #include <cstring>
 #include <evmocap/core/error.hpp>
 #include <evmocap/markers/frequency_maps.hpp>
+#include <span>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define EVMOCAP_MAPS_AVX512 1
+#else
+#define EVMOCAP_MAPS_AVX512 0
+#endif
 
 namespace evmocap::markers {
 
@@ -90,6 +97,13 @@ void FrequencyMaps::build_table() {
     }
   }
   table_begin_[intervals] = static_cast<std::uint32_t>(table_.size());
+  dense_table_.clear();
+  if (intervals * row_stride_ * sizeof(float) <= kDenseTableBytesMax) {
+    dense_table_.assign(intervals * row_stride_, 0.0f);
+    for (std::size_t interval = 0; interval < intervals; ++interval)
+      for (std::uint32_t j = table_begin_[interval]; j < table_begin_[interval + 1]; ++j)
+        dense_table_[interval * row_stride_ + table_[j].target] = table_[j].weight;
+  }
   // Two frequencies that weigh one interval are rivals: either's LED feeds the other's map.
   rivals_.assign(targets_, {});
   for (std::size_t interval = 0; interval < intervals; ++interval)
@@ -115,40 +129,140 @@ void FrequencyMaps::close_window() {
   slot_count_ = 0;
 }
 
-void FrequencyMaps::find_grid_bests() {
-  // One pass over the window's rows costs less than keeping every cell's best up to date as
-  // each weight grows: most pixels are weighed once or twice a window, and the best is a chain
-  // of dependent loads and stores through the cell. The pass goes kLanes targets at a time.
-  using Weights = float __attribute__((vector_size(sizeof(float) * kLanes)));
-  using Pixels = std::uint32_t __attribute__((vector_size(sizeof(std::uint32_t) * kLanes)));
+namespace {
+
+// A row's cells 4 or (AVX-512) 16 at a time: the row stride is a multiple of 4.
+using Weights4 = float __attribute__((vector_size(16)));
+using Pixels4 = std::uint32_t __attribute__((vector_size(16)));
+using Weights16 = float __attribute__((vector_size(64)));
+using Pixels16 = std::uint32_t __attribute__((vector_size(64)));
+
+#if EVMOCAP_MAPS_AVX512
+bool avx512_available() {
+  static const bool available = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") != 0;
+  }();
+  return available;
+}
+#endif
+
+/// Each grid cell's strongest pixel per target over the window's rows, a vector of targets at a
+/// time. Pointers come as arguments: GCC would reload members after each store.
+template <class Weights, class Pixels>
+[[gnu::always_inline]] inline void grid_bests_pass(std::span<const detail::SlotPixel> slots,
+                                                   const float* row, std::size_t stride,
+                                                   float* grid_weight, std::uint32_t* grid_pixel) {
   static_assert(sizeof(Weights) == sizeof(Pixels));
+  constexpr std::size_t kWidth = sizeof(Weights) / sizeof(float);
   const auto load = [](const auto* from, auto& to) { std::memcpy(&to, from, sizeof(to)); };
   const auto store = [](const auto& from, auto* to) { std::memcpy(to, &from, sizeof(from)); };
-  const float* row = slot_weights_.data();
-  for (const SlotPixel& slot : std::span(slot_pixels_).first(slot_count_)) {
-    std::uint8_t& touched = cell_touched_[slot.grid_cell];
-    if (touched == 0) {
-      touched = 1;
-      touched_cells_.push_back(slot.grid_cell);
-    }
-    float* const best_weight = grid_weight_.data() + slot.grid_cell * row_stride_;
-    std::uint32_t* const best_pixel = grid_pixel_.data() + slot.grid_cell * row_stride_;
+  for (const detail::SlotPixel& slot : slots) {
+    float* const best_weight = grid_weight + std::size_t{slot.grid_cell} * stride;
+    std::uint32_t* const best_pixel = grid_pixel + std::size_t{slot.grid_cell} * stride;
     const Pixels pixel = Pixels{} + slot.pixel;
-    for (std::size_t k = 0; k < row_stride_; k += kLanes) {
+    for (std::size_t k = 0; k < stride; k += kWidth) {
       Weights weights;
       Weights bests;
       Pixels pixels;
       load(row + k, weights);
       load(best_weight + k, bests);
       load(best_pixel + k, pixels);
-      const auto stronger = std::bit_cast<Pixels>(weights > bests);  // all ones or zero
-      store(std::bit_cast<Weights>((std::bit_cast<Pixels>(weights) & stronger) |
-                                   (std::bit_cast<Pixels>(bests) & ~stronger)),
-            best_weight + k);
+      const auto stronger = __builtin_bit_cast(Pixels, weights > bests);  // all ones or zero
+      const Pixels kept = (__builtin_bit_cast(Pixels, weights) & stronger) |
+                          (__builtin_bit_cast(Pixels, bests) & ~stronger);
+      store(kept, best_weight + k);
       store((pixel & stronger) | (pixels & ~stronger), best_pixel + k);
     }
-    row += row_stride_;
+    row += stride;
   }
+}
+
+void grid_bests_portable(std::span<const detail::SlotPixel> slots, const float* rows,
+                         std::size_t stride, float* grid_weight, std::uint32_t* grid_pixel) {
+  grid_bests_pass<Weights4, Pixels4>(slots, rows, stride, grid_weight, grid_pixel);
+}
+
+#if EVMOCAP_MAPS_AVX512
+__attribute__((target("avx512f"))) void grid_bests_avx512(std::span<const detail::SlotPixel> slots,
+                                                          const float* rows, std::size_t stride,
+                                                          float* grid_weight,
+                                                          std::uint32_t* grid_pixel) {
+  grid_bests_pass<Weights16, Pixels16>(slots, rows, stride, grid_weight, grid_pixel);
+}
+#endif
+
+}  // namespace
+
+template <class Lanes>
+void FrequencyMaps::weigh_near_dense(std::size_t count) {
+  constexpr std::size_t kWidth = sizeof(Lanes) / sizeof(float);
+  const float* const table = dense_table_.data();
+  const std::size_t stride = row_stride_;
+  for (const NearTransition& t : std::span(near_).first(count)) {
+    float* const cells = cells_of(t.x, t.y);
+    const float* const weights = table + std::size_t{t.interval_us} * stride;
+    for (std::size_t k = 0; k < stride; k += kWidth) {
+      Lanes sum;
+      Lanes weight;
+      std::memcpy(&sum, cells + k, sizeof(sum));
+      std::memcpy(&weight, weights + k, sizeof(weight));
+      sum += weight;
+      std::memcpy(cells + k, &sum, sizeof(sum));
+    }
+  }
+}
+
+#if EVMOCAP_MAPS_AVX512
+__attribute__((target("avx512f"))) void FrequencyMaps::weigh_near_dense_avx512(std::size_t count) {
+  weigh_near_dense<Weights16>(count);
+}
+#else
+void FrequencyMaps::weigh_near_dense_avx512(std::size_t count) {
+  weigh_near_dense<Weights4>(count);
+}
+#endif
+
+void FrequencyMaps::weigh_near(std::size_t count) {
+  if (dense_table_.empty()) {
+    const TableEntry* const table = table_.data();
+    for (const NearTransition& t : std::span(near_).first(count)) {
+      float* const cells = cells_of(t.x, t.y);
+      for (std::uint32_t j = table_begin_[t.interval_us]; j < table_begin_[t.interval_us + 1]; ++j)
+        cells[table[j].target] += table[j].weight;
+    }
+    return;
+  }
+#if EVMOCAP_MAPS_AVX512
+  if (row_stride_ % 16 == 0 && avx512_available()) {
+    weigh_near_dense_avx512(count);
+    return;
+  }
+#endif
+  weigh_near_dense<Weights4>(count);
+}
+
+void FrequencyMaps::find_grid_bests() {
+  // One pass over the window's rows costs less than keeping every cell's best up to date as
+  // each weight grows: most pixels are weighed once or twice a window, and the best is a chain
+  // of dependent loads and stores through the cell.
+  const std::span<const SlotPixel> slots(slot_pixels_.data(), slot_count_);
+  for (const SlotPixel& slot : slots) {
+    std::uint8_t& touched = cell_touched_[slot.grid_cell];
+    if (touched == 0) {
+      touched = 1;
+      touched_cells_.push_back(slot.grid_cell);
+    }
+  }
+#if EVMOCAP_MAPS_AVX512
+  if (row_stride_ % 16 == 0 && avx512_available()) {
+    grid_bests_avx512(slots, slot_weights_.data(), row_stride_, grid_weight_.data(),
+                      grid_pixel_.data());
+    return;
+  }
+#endif
+  grid_bests_portable(slots, slot_weights_.data(), row_stride_, grid_weight_.data(),
+                      grid_pixel_.data());
 }
 
 void FrequencyMaps::find_maxima(std::size_t target) {

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <evmocap/core/error.hpp>
 #include <evmocap/markers/frequency_maps.hpp>
 #include <evmocap/sim/scenario_yaml.hpp>
@@ -137,6 +138,68 @@ std::vector<Candidate> candidates_of(std::vector<Event> events, std::vector<doub
     found.insert(found.end(), c.begin(), c.end());
   });
   return found;
+}
+
+TEST(FrequencyMaps, SixteenLedsFourToAGridCellEachLightTheirOwnMap) {
+  // Sixteen targets: rows of one AVX-512 vector, which both the weighing and the search for
+  // each grid cell's strongest pixel then take whole where the CPU has it. Frequencies 8 sigma
+  // apart; the LEDs on a 4 px lattice, four to each 8x8 grid cell.
+  std::vector<double> frequencies_hz;
+  for (int k = 0; k < 16; ++k) frequencies_hz.push_back(600.0 + 250.0 * k);
+  const auto x_of = [](std::size_t k) { return static_cast<std::uint16_t>(16 + 4 * (k % 4)); };
+  const auto y_of = [](std::size_t k) { return static_cast<std::uint16_t>(8 + 4 * (k / 4)); };
+  std::vector<Event> events;
+  for (std::size_t k = 0; k < frequencies_hz.size(); ++k)
+    blink(events, x_of(k), y_of(k), frequencies_hz[k], 20000);
+  FrequencyMapConfig config;
+  config.window_us = 5000;
+  const std::vector<Candidate> found = candidates_of(events, frequencies_hz, config);
+  std::map<std::size_t, int> per_target;
+  for (const Candidate& c : found) {
+    ++per_target[c.target];
+    EXPECT_NEAR(c.u_px, x_of(c.target), 1e-6) << "target " << c.target;
+    EXPECT_NEAR(c.v_px, y_of(c.target), 1e-6) << "target " << c.target;
+  }
+  for (std::size_t k = 0; k < frequencies_hz.size(); ++k)
+    EXPECT_EQ(per_target[k], 3) << "target " << k;  // one per closed window
+}
+
+TEST(FrequencyMaps, DenseAndSparseWeightTablesWeighAlike) {
+  // The same LEDs with and without a 20 Hz target, whose intervals up to a second make the
+  // table too large to keep dense: the 740 and 1610 Hz maps must come out the same.
+  std::mt19937 random(3);
+  std::vector<Event> events;
+  jittery_blob(events, 10, 10, 740.0, 40.0, 30000, random);
+  jittery_blob(events, 40, 30, 1610.0, 20.0, 30000, random);
+  std::sort(events.begin(), events.end(),
+            [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  FrequencyMapConfig config;
+  config.window_us = 5000;
+  config.exclusive_rivals = false;  // the 20 Hz map would rival both
+  FrequencyMaps dense(SensorGeometry{64, 48}, {740.0, 1610.0}, config);
+  FrequencyMaps sparse(SensorGeometry{64, 48}, {740.0, 1610.0, 20.0}, config);
+  EXPECT_TRUE(dense.dense_table());
+  EXPECT_FALSE(sparse.dense_table());
+  std::vector<Candidate> from_dense;
+  std::vector<Candidate> from_sparse;
+  dense.add(events, [&](std::int64_t, std::span<const Candidate> c) {
+    from_dense.insert(from_dense.end(), c.begin(), c.end());
+  });
+  sparse.add(events, [&](std::int64_t, std::span<const Candidate> c) {
+    for (const Candidate& candidate : c)
+      if (candidate.target < 2) from_sparse.push_back(candidate);
+  });
+  ASSERT_GE(from_dense.size(), 10u);
+  ASSERT_EQ(from_dense.size(), from_sparse.size());
+  for (std::size_t k = 0; k < from_dense.size(); ++k) {
+    EXPECT_EQ(from_dense[k].t_us, from_sparse[k].t_us);
+    EXPECT_EQ(from_dense[k].target, from_sparse[k].target);
+    EXPECT_EQ(from_dense[k].u_px, from_sparse[k].u_px);
+    EXPECT_EQ(from_dense[k].v_px, from_sparse[k].v_px);
+    EXPECT_EQ(from_dense[k].weight, from_sparse[k].weight);
+  }
+  // Jittered intervals weigh less than 1 each: the sums are not whole counts.
+  EXPECT_NE(from_dense.front().weight, std::round(from_dense.front().weight));
 }
 
 TEST(FrequencyMaps, AnLedOutOfViewDoesNotTakeItsNeighboursBlob) {

@@ -30,6 +30,26 @@ TEST(Transitions, PolarityChangesGiveTransitionsAndPeriods) {
   }
 }
 
+TEST(Transitions, DetectionStopsAtTheFirstEventOfTheNextWindow) {
+  TransitionDetector detector(SensorGeometry{4, 4});
+  const std::vector<Event> events = {
+      {100, 1, 2, kOn}, {200, 1, 2, kOff}, {300, 1, 2, kOn}, {400, 1, 2, kOff}, {500, 1, 2, kOn},
+  };
+  std::vector<Transition> out(8);
+  const auto [consumed, count] = detector.detect_before(events, 400, out);
+  EXPECT_EQ(consumed, 3u);  // 400 belongs to the next window
+  EXPECT_EQ(count, 2u);     // the first event is no transition
+  const auto [rest_consumed, rest_count] =
+      detector.detect_before(std::span(events).subspan(consumed), 1000, out);
+  EXPECT_EQ(rest_consumed, 2u);
+  EXPECT_EQ(rest_count, 2u);
+  EXPECT_EQ(out[0].interval_us, 200);  // falls at 200 and 400: the state carried over
+  // A full output stops the loop as well.
+  TransitionDetector again(SensorGeometry{4, 4});
+  std::vector<Transition> two(2);
+  EXPECT_EQ(again.detect_before(events, 1000, two).first, 3u);
+}
+
 TEST(Transitions, HistogramBinsFrequencies) {
   FrequencyHistogram histogram(10.0, 2000.0);
   histogram.add({0, 0, 0, true, 1000});  // 1000 Hz

@@ -26,6 +26,14 @@
 
 namespace evmocap::markers {
 
+namespace detail {
+/// A row of the maps: its pixel and the grid cell the pixel is in.
+struct SlotPixel {
+  std::uint32_t pixel;
+  std::uint32_t grid_cell;
+};
+}  // namespace detail
+
 /// @brief Settings of the frequency weighting and the maxima search.
 struct FrequencyMapConfig {
   double sigma_hz{30.0};           ///< thesis: 30 Hz
@@ -71,6 +79,12 @@ class FrequencyMaps {
   FrequencyMaps(SensorGeometry geometry, std::vector<double> frequencies_hz,
                 FrequencyMapConfig config = {}, BlinkCodes codes = {});
 
+  /// The weight table is kept dense, a row of every target per interval, up to this size (a
+  /// share of a core's L2 cache); a larger one (LEDs below a few hundred hertz) stays sparse.
+  static constexpr std::size_t kDenseTableBytesMax = std::size_t{512} << 10;
+  /// Whether this set of targets uses the dense table.
+  [[nodiscard]] bool dense_table() const { return !dense_table_.empty(); }
+
   [[nodiscard]] const FrequencyMapConfig& config() const { return config_; }
   [[nodiscard]] const std::vector<double>& frequencies_hz() const { return frequencies_hz_; }
 
@@ -92,17 +106,11 @@ class FrequencyMaps {
         window_end_us_ += window_us_;
         continue;
       }
-      // The run of events before the window's end goes through one tight loop.
-      const auto run_end = std::partition_point(
-          events.begin(), events.end(), [this](const Event& e) { return e.t_us < window_end_us_; });
-      const auto run = static_cast<std::size_t>(run_end - events.begin());
-      for (EventSpan rest = events.first(run); !rest.empty();) {
-        const auto [consumed, count] = transitions_.detect(rest, found_);
-        weigh(count);
-        rest = rest.subspan(consumed);
-      }
-      newest_us_ = events[run - 1].t_us;
-      events = events.subspan(run);
+      // The events before the window's end go through one tight loop.
+      const auto [consumed, count] = transitions_.detect_before(events, window_end_us_, found_);
+      weigh(count);
+      newest_us_ = events[consumed - 1].t_us;
+      events = events.subspan(consumed);
     }
   }
 
@@ -112,17 +120,6 @@ class FrequencyMaps {
   }
 
  private:
-  /// Table entries of an interval: a look-up gives the few frequencies it is near.
-  struct Entries {
-    std::uint32_t begin;
-    std::uint32_t end;
-  };
-  [[nodiscard]] Entries entries_of(std::uint64_t interval_us) const {
-    // A negative interval reads as a huge one; both and 0 take the empty entry of interval 0.
-    const std::size_t index = interval_us < table_begin_.size() - 1 ? interval_us : 0;
-    return {table_begin_[index], table_begin_[index + 1]};
-  }
-
   /// Adds the weights of found_[0, count) to the maps, first those of blink codes. Most
   /// intervals are near no target frequency (noise, edges): those are dropped without a branch
   /// first, as a branch on them would be mispredicted half the time.
@@ -130,25 +127,25 @@ class FrequencyMaps {
     reserve_rows(2 * count + 1);  // codes, then frequencies; cells_of() writes one past
     if (codes_)
       for (std::size_t k = 0; k < count; ++k) weigh_code(found_[k]);
+    const std::size_t intervals = table_begin_.size() - 1;
     std::size_t near = 0;
     for (std::size_t k = 0; k < count; ++k) {
-      const Entries entries = entries_of(static_cast<std::uint64_t>(found_[k].interval_us));
-      near_[near] = {found_[k].x, found_[k].y, entries.begin, entries.end};
-      near += entries.begin != entries.end ? 1 : 0;
+      // A negative interval reads as a huge one; both and 0 take the empty entry of interval 0.
+      const auto interval_us = static_cast<std::uint64_t>(found_[k].interval_us);
+      const std::size_t index = interval_us < intervals ? interval_us : std::uint64_t{0};
+      near_[near] = {found_[k].x, found_[k].y, static_cast<std::uint32_t>(index)};
+      near += table_begin_[index] != table_begin_[index + 1] ? 1u : 0u;
     }
     weigh_near(near);
   }
 
   /// Adds the weights of near_[0, count) to the maps. Only the pixel's row grows here; each grid
   /// cell's strongest pixel is found once, at the window's end.
-  void weigh_near(std::size_t count) {
-    const TableEntry* const table = table_.data();
-    for (std::size_t n = 0; n < count; ++n) {
-      const NearTransition t = near_[n];
-      float* const cells = cells_of(t.x, t.y);
-      for (std::uint32_t j = t.begin; j < t.end; ++j) cells[table[j].target] += table[j].weight;
-    }
-  }
+  void weigh_near(std::size_t count);
+  /// The same with the dense table, `Lanes` (a vector type) cells at a time.
+  template <class Lanes>
+  void weigh_near_dense(std::size_t count);
+  void weigh_near_dense_avx512(std::size_t count);
 
   void weigh_code(const Transition& t) {
     const int code = codes_->decode(t);
@@ -227,8 +224,7 @@ class FrequencyMaps {
   struct NearTransition {
     std::uint16_t x;
     std::uint16_t y;
-    std::uint32_t begin;  // its interval's entries in table_
-    std::uint32_t end;
+    std::uint32_t interval_us;  // an index into the tables
   };
   std::array<NearTransition, 512> near_{};  // transitions near a target frequency
   std::size_t frequency_targets_;
@@ -240,15 +236,16 @@ class FrequencyMaps {
   // target, side by side) is allocated on its first weight, so the memory touched per event
   // is that of the active pixels, not of the sensor times the targets.
   std::vector<std::uint32_t> slot_of_pixel_;  // per pixel: its row + 1, 0: none this window
-  struct SlotPixel {
-    std::uint32_t pixel;
-    std::uint32_t grid_cell;
-  };
+  using SlotPixel = detail::SlotPixel;
   std::vector<SlotPixel> slot_pixels_;  // per row: its pixel (slot_count_ of them in use)
   std::size_t slot_count_{0};
   std::vector<float> slot_weights_;         // rows of row_stride_ cells
   std::vector<std::uint32_t> table_begin_;  // per interval in us: its first entry in table_
   std::vector<TableEntry> table_;
+  // The same weights, dense: per interval a row of row_stride_, added to a pixel's row whole
+  // (no loop of varying length, whose end is mispredicted); empty when it would not fit in a
+  // core's cache.
+  std::vector<float> dense_table_;
   std::vector<std::vector<std::uint32_t>> rivals_;  // per target: targets that share intervals
   std::vector<std::uint32_t> touched_cells_;        // grid cells with a weighted pixel this window
   std::vector<std::uint8_t> cell_touched_;          // per grid cell: 1 if in touched_cells_

@@ -56,9 +56,17 @@ class TransitionDetector {
   /// end; only a transition moves the end on.
   /// @return {events consumed, transitions written}.
   std::pair<std::size_t, std::size_t> detect(EventSpan events, std::span<Transition> out) {
+    return detect_before(events, std::numeric_limits<std::int64_t>::max(), out);
+  }
+
+  /// @brief The same, stopping also at the first event at or after `end_us`. Events are read
+  /// in order only: a binary search for the end would touch lines far ahead first, a chain of
+  /// misses to memory before the stream's prefetch has fetched them.
+  std::pair<std::size_t, std::size_t> detect_before(EventSpan events, std::int64_t end_us,
+                                                    std::span<Transition> out) {
     std::size_t count = 0;
     std::size_t i = 0;
-    for (; i < events.size() && count < out.size(); ++i) {
+    for (; i < events.size() && count < out.size() && events[i].t_us < end_us; ++i) {
       const Event& e = events[i];
       const Step step = this->step(e);
       out[count] = Transition{e.t_us, e.x, e.y, e.polarity == kOn, std::int64_t{step.interval_us}};
