@@ -131,8 +131,9 @@ class FrequencyMaps {
     std::size_t near = 0;
     for (std::size_t k = 0; k < count; ++k) {
       // A negative interval reads as a huge one; both and 0 take the empty entry of interval 0.
+      // A mask, not a select: GCC makes the select a branch, mispredicted on noise.
       const auto interval_us = static_cast<std::uint64_t>(found_[k].interval_us);
-      const std::size_t index = interval_us < intervals ? interval_us : std::uint64_t{0};
+      const std::size_t index = interval_us & (std::uint64_t{0} - (interval_us < intervals));
       near_[near] = {found_[k].x, found_[k].y, static_cast<std::uint32_t>(index)};
       near += table_begin_[index] != table_begin_[index + 1] ? 1u : 0u;
     }
