@@ -21,6 +21,7 @@
 #include <evmocap/markers/transitions.hpp>
 #include <optional>
 #include <span>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -107,8 +108,17 @@ class FrequencyMaps {
         continue;
       }
       // The events before the window's end go through one tight loop.
-      const auto [consumed, count] = transitions_.detect_before(events, window_end_us_, found_);
-      weigh(count);
+      std::size_t consumed = 0;
+      if (codes_) {
+        std::size_t count = 0;
+        std::tie(consumed, count) = transitions_.detect_before(events, window_end_us_, found_);
+        weigh(count);
+      } else {
+        std::size_t count = 0;
+        std::tie(consumed, count) =
+            transitions_.detect_intervals_before(events, window_end_us_, near_);
+        weigh_intervals(count);
+      }
       newest_us_ = events[consumed - 1].t_us;
       events = events.subspan(consumed);
     }
@@ -120,21 +130,30 @@ class FrequencyMaps {
   }
 
  private:
-  /// Adds the weights of found_[0, count) to the maps, first those of blink codes. Most
-  /// intervals are near no target frequency (noise, edges): those are dropped without a branch
-  /// first, as a branch on them would be mispredicted half the time.
+  /// Adds the weights of found_[0, count) to the maps: those of blink codes, then through
+  /// weigh_intervals() those of frequencies.
   void weigh(std::size_t count) {
-    reserve_rows(2 * count + 1);  // codes, then frequencies; cells_of() writes one past
-    if (codes_)
-      for (std::size_t k = 0; k < count; ++k) weigh_code(found_[k]);
+    reserve_rows(count + 1);  // cells_of() writes one past
+    for (std::size_t k = 0; k < count; ++k) weigh_code(found_[k]);
+    for (std::size_t k = 0; k < count; ++k)
+      near_[k] = {found_[k].x, found_[k].y, static_cast<std::uint32_t>(found_[k].interval_us)};
+    weigh_intervals(count);
+  }
+
+  /// Adds the weights of the transitions in near_[0, count) (their pixels and intervals) to the
+  /// maps. Most intervals are near no target frequency (noise, edges): those are dropped
+  /// without a branch first, moving the near ones to the front in place, as a branch on them
+  /// would be mispredicted half the time.
+  void weigh_intervals(std::size_t count) {
+    reserve_rows(count + 1);  // cells_of() writes one past
     const std::size_t intervals = table_begin_.size() - 1;
     std::size_t near = 0;
     for (std::size_t k = 0; k < count; ++k) {
-      // A negative interval reads as a huge one; both and 0 take the empty entry of interval 0.
-      // A mask, not a select: GCC makes the select a branch, mispredicted on noise.
-      const auto interval_us = static_cast<std::uint64_t>(found_[k].interval_us);
+      // 0 (the first of its kind) and one past the table take the empty entry of interval 0:
+      // a mask, not a select, which GCC makes a branch, mispredicted on noise.
+      const std::uint64_t interval_us = near_[k].interval_us;
       const std::size_t index = interval_us & (std::uint64_t{0} - (interval_us < intervals));
-      near_[near] = {found_[k].x, found_[k].y, static_cast<std::uint32_t>(index)};
+      near_[near] = {near_[k].x, near_[k].y, static_cast<std::uint32_t>(index)};
       near += table_begin_[index] != table_begin_[index + 1] ? 1u : 0u;
     }
     weigh_near(near);
@@ -222,12 +241,8 @@ class FrequencyMaps {
   };
   TransitionDetector transitions_;
   std::array<Transition, 512> found_{};  // transitions of a run of events, before weighing
-  struct NearTransition {
-    std::uint16_t x;
-    std::uint16_t y;
-    std::uint32_t interval_us;  // an index into the tables
-  };
-  std::array<NearTransition, 512> near_{};  // transitions near a target frequency
+  using NearTransition = TransitionDetector::PixelInterval;  // interval_us: a table index
+  std::array<NearTransition, 512> near_{};                   // transitions near a target frequency
   std::size_t frequency_targets_;
   std::size_t targets_;
   std::size_t row_stride_;  // targets_ rounded up to whole vectors of kLanes

@@ -64,15 +64,25 @@ class TransitionDetector {
   /// misses to memory before the stream's prefetch has fetched them.
   std::pair<std::size_t, std::size_t> detect_before(EventSpan events, std::int64_t end_us,
                                                     std::span<Transition> out) {
-    std::size_t count = 0;
-    std::size_t i = 0;
-    for (; i < events.size() && count < out.size() && events[i].t_us < end_us; ++i) {
-      const Event& e = events[i];
-      const Step step = this->step(e);
-      out[count] = Transition{e.t_us, e.x, e.y, e.polarity == kOn, std::int64_t{step.interval_us}};
-      count += step.transition;
-    }
-    return {i, count};
+    return detect_into(events, end_us, out, [](const Event& e, std::uint32_t interval_us) {
+      return Transition{e.t_us, e.x, e.y, e.polarity == kOn, std::int64_t{interval_us}};
+    });
+  }
+
+  /// @brief A transition's pixel and interval only, all that a frequency weighting needs.
+  struct PixelInterval {
+    std::uint16_t x;
+    std::uint16_t y;
+    std::uint32_t interval_us;  ///< 0: the first of its kind
+  };
+
+  /// @brief detect_before() writing only each transition's pixel and interval: one 8-byte
+  /// store per event.
+  std::pair<std::size_t, std::size_t> detect_intervals_before(EventSpan events, std::int64_t end_us,
+                                                              std::span<PixelInterval> out) {
+    return detect_into(events, end_us, out, [](const Event& e, std::uint32_t interval_us) {
+      return PixelInterval{e.x, e.y, interval_us};
+    });
   }
 
   /// @brief What one event is: a transition or not, and if it is, the interval since the last
@@ -106,6 +116,20 @@ class TransitionDetector {
   }
 
  private:
+  template <class Record, class MakeRecord>
+  std::pair<std::size_t, std::size_t> detect_into(EventSpan events, std::int64_t end_us,
+                                                  std::span<Record> out, MakeRecord make) {
+    std::size_t count = 0;
+    std::size_t i = 0;
+    for (; i < events.size() && count < out.size() && events[i].t_us < end_us; ++i) {
+      const Event& e = events[i];
+      const Step step = this->step(e);
+      out[count] = make(e, step.interval_us);
+      count += step.transition;
+    }
+    return {i, count};
+  }
+
   static constexpr std::uint8_t kLastOff = 1;  // bits 0-1: the last event's polarity, 0: none
   static constexpr std::uint8_t kLastOn = 2;
   static constexpr std::uint8_t kLastMask = 3;
