@@ -3,6 +3,7 @@
 #include <cstring>
 #include <evmocap/core/error.hpp>
 #include <evmocap/markers/frequency_maps.hpp>
+#include <limits>
 #include <span>
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -268,11 +269,19 @@ void FrequencyMaps::find_grid_bests() {
 void FrequencyMaps::find_maxima(std::size_t target) {
   // Only the grid cells' strongest pixels are ordered, a few hundred at most, where ordering
   // every touched pixel cost more than all the rest of the pipeline.
-  strongest_.clear();
+  // Each as one integer key, strongest first and ties to the lower pixel: a weight is a sum
+  // of positive floats, whose bits order as the floats do. Cells of no weight in this map are
+  // dropped without a branch.
+  strongest_.resize(touched_cells_.size());
+  std::size_t count = 0;
   for (const std::uint32_t cell : touched_cells_) {
     const float weight = grid_weight_[cell * row_stride_ + target];
-    if (weight > 0.0f) strongest_.push_back({weight, grid_pixel_[cell * row_stride_ + target]});
+    const std::uint32_t pixel = grid_pixel_[cell * row_stride_ + target];
+    strongest_[count] = std::uint64_t{std::bit_cast<std::uint32_t>(weight)} << 32 |
+                        (std::numeric_limits<std::uint32_t>::max() - pixel);
+    count += weight > 0.0f ? 1u : 0u;
   }
+  strongest_.resize(count);
   take_candidates(target);
 }
 
@@ -327,15 +336,13 @@ void FrequencyMaps::take_candidates(std::size_t target) {
       if (near(u, v)) return true;
     return false;
   };
-  // Strongest first, ties to the lower pixel: a heap, as only the first few are looked at.
-  const auto weaker = [](const GridBest& a, const GridBest& b) {
-    return a.weight < b.weight || (a.weight == b.weight && a.pixel > b.pixel);
-  };
-  std::make_heap(strongest_.begin(), strongest_.end(), weaker);
+  // Strongest first: a heap, as only the first few are looked at.
+  std::make_heap(strongest_.begin(), strongest_.end());
   for (auto heap_end = strongest_.end(); heap_end != strongest_.begin(); --heap_end) {
-    std::pop_heap(strongest_.begin(), heap_end, weaker);
-    const std::uint32_t pixel = (heap_end - 1)->pixel;
     if (candidates_.size() - first_candidate >= wanted) return;
+    std::pop_heap(strongest_.begin(), heap_end);
+    const std::uint32_t pixel =
+        std::numeric_limits<std::uint32_t>::max() - static_cast<std::uint32_t>(*(heap_end - 1));
     const auto x = static_cast<long>(pixel % width_);
     const auto y = static_cast<long>(pixel / width_);
     if (near_any(x, y)) continue;

@@ -266,11 +266,8 @@ class FrequencyMaps {
   std::vector<std::uint32_t> touched_cells_;        // grid cells with a weighted pixel this window
   std::vector<std::uint8_t> cell_touched_;          // per grid cell: 1 if in touched_cells_
   std::vector<Candidate> candidates_;
-  struct GridBest {
-    float weight;
-    std::uint32_t pixel;
-  };
-  std::vector<GridBest> strongest_;  // the strongest pixel of each touched grid cell
+  // Per touched grid cell of one map: its strongest pixel, as weight bits << 32 | ~pixel.
+  std::vector<std::uint64_t> strongest_;
   std::vector<std::pair<double, double>> rival_blobs_;  // maxima found to be a rival's LED
   struct BlobPixel {
     std::uint32_t row;  // its row of cells in slot_weights_
