@@ -67,10 +67,6 @@ double rotation_angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterni
   return so3_log(a.conjugate() * b).norm();
 }
 
-RigidTransform::RigidTransform(const Eigen::Quaterniond& rotation,
-                               const Eigen::Vector3d& translation)
-    : rotation_(rotation.normalized()), translation_(translation) {}
-
 RigidTransform::RigidTransform(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation)
     : rotation_(Eigen::Quaterniond(orthonormalize(rotation)).normalized()),
       translation_(translation) {}
@@ -85,14 +81,6 @@ Eigen::Matrix4d RigidTransform::matrix() const {
 RigidTransform RigidTransform::from_matrix(const Eigen::Matrix4d& matrix) {
   return {Eigen::Matrix3d(matrix.topLeftCorner<3, 3>()),
           Eigen::Vector3d(matrix.topRightCorner<3, 1>())};
-}
-
-RigidTransform RigidTransform::operator*(const RigidTransform& other) const {
-  return {rotation_ * other.rotation_, rotation_ * other.translation_ + translation_};
-}
-
-Eigen::Vector3d RigidTransform::operator*(const Eigen::Vector3d& point) const {
-  return rotation_ * point + translation_;
 }
 
 RigidTransform RigidTransform::inverse() const {

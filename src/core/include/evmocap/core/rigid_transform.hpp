@@ -16,7 +16,8 @@ class RigidTransform {
   RigidTransform() = default;
   /// @param rotation any non-zero quaternion; normalized here.
   /// @param translation translation, metres.
-  RigidTransform(const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation);
+  RigidTransform(const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation)
+      : rotation_(rotation.normalized()), translation_(translation) {}
   /// @param rotation a rotation matrix (orthonormalized here).
   RigidTransform(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation);
 
@@ -30,9 +31,13 @@ class RigidTransform {
   [[nodiscard]] const Eigen::Vector3d& translation() const { return translation_; }
 
   /// @return T_a_c = T_a_b * T_b_c.
-  [[nodiscard]] RigidTransform operator*(const RigidTransform& other) const;
+  [[nodiscard]] RigidTransform operator*(const RigidTransform& other) const {
+    return {rotation_ * other.rotation_, rotation_ * other.translation_ + translation_};
+  }
   /// @return p_a = T_a_b * p_b.
-  [[nodiscard]] Eigen::Vector3d operator*(const Eigen::Vector3d& point) const;
+  [[nodiscard]] Eigen::Vector3d operator*(const Eigen::Vector3d& point) const {
+    return rotation_ * point + translation_;
+  }
   /// @return T_b_a.
   [[nodiscard]] RigidTransform inverse() const;
 
