@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <evmocap/markers/marker_tracker.hpp>
@@ -302,16 +303,18 @@ TEST(Pipeline, SixDronesNamedByBlinkCodesKeepTheirIdentities) {
   expect_drones_keep_their_identities("arena-6-coded.yaml", 1.0, 6);
 }
 
-TEST(Pipeline, VgaRigWithLedsBelowFiveHundredHertzKeepsTheKilohertzRate) {
-  // vga-rig's LEDs at 210-450 Hz: each blinks less than twice per 1 ms window, so in many
-  // windows fewer than three are seen. Holding each LED for one of its periods (fused at its
-  // age) keeps a pose in nearly every window; without, one in five is missing.
+struct SlowRigRun {
+  std::size_t held_poses, plain_poses;  // with LEDs held, and without (hold_periods = 0)
+  double translation_m, rotation_deg;   // mean, held
+};
+
+/// vga-rig for 1 s with its five LEDs at these frequencies.
+SlowRigRun slow_vga_rig(const std::array<double, 5>& frequencies_hz) {
   sim::Scenario scenario = sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/vga-rig.yaml");
   scenario.duration_s = 1.0;
-  const double slow_hz[] = {210.0, 270.0, 330.0, 390.0, 450.0};
-  ASSERT_EQ(scenario.bodies.at(0).leds.size(), std::size(slow_hz));
-  for (std::size_t i = 0; i < std::size(slow_hz); ++i)
-    scenario.bodies[0].leds[i].frequency_hz = slow_hz[i];
+  EXPECT_EQ(scenario.bodies.at(0).leds.size(), frequencies_hz.size());
+  for (std::size_t i = 0; i < frequencies_hz.size(); ++i)
+    scenario.bodies[0].leds.at(i).frequency_hz = frequencies_hz[i];
   sim::Simulator simulator(scenario);
   PoseTruth truth;
   markers::MarkerTracker::Config not_held;
@@ -341,12 +344,32 @@ TEST(Pipeline, VgaRigWithLedsBelowFiveHundredHertzKeepsTheKilohertzRate) {
         3.14159265358979323846;
   }
   const auto n = static_cast<double>(std::max<std::size_t>(held.size(), 1));
-  std::printf("slow vga-rig: %zu poses held, %zu not; held: %.2f cm, %.2f deg mean\n", held.size(),
-              plain.size(), 100.0 * translation_m / n, rotation_deg / n);
-  EXPECT_GT(held.size(), 950u);
-  EXPECT_LT(plain.size(), 850u);
-  EXPECT_LT(translation_m / n, 0.005);
-  EXPECT_LT(rotation_deg / n, 1.0);
+  std::printf("vga-rig at %.0f-%.0f Hz: %zu poses held, %zu not; held: %.2f cm, %.2f deg mean\n",
+              frequencies_hz.front(), frequencies_hz.back(), held.size(), plain.size(),
+              100.0 * translation_m / n, rotation_deg / n);
+  return {held.size(), plain.size(), translation_m / n, rotation_deg / n};
+}
+
+TEST(Pipeline, VgaRigWithLedsBelowFiveHundredHertzKeepsTheKilohertzRate) {
+  // vga-rig's LEDs at 210-450 Hz: each blinks less than twice per 1 ms window, so in many
+  // windows fewer than three are seen. Holding each LED for one of its periods (fused at its
+  // age) keeps a pose in nearly every window; without, one in five is missing.
+  const SlowRigRun run = slow_vga_rig({210.0, 270.0, 330.0, 390.0, 450.0});
+  EXPECT_GT(run.held_poses, 950u);
+  EXPECT_LT(run.plain_poses, 850u);
+  EXPECT_LT(run.translation_m, 0.005);
+  EXPECT_LT(run.rotation_deg, 1.0);
+}
+
+TEST(Pipeline, VgaRigWithLedsAtOneHundredToOneHundredEightyHertzKeepsItsPose) {
+  // Each LED is measured in a third to a half of the windows and four are rarely in one: the
+  // body starts from the LEDs held in the last few milliseconds, and each held LED is fused
+  // once (263 poses in this second, 0.95 cm and 1.52 degrees, when they were fused in every
+  // window they were reported in and a start needed four in one window).
+  const SlowRigRun run = slow_vga_rig({100.0, 120.0, 140.0, 160.0, 180.0});
+  EXPECT_GT(run.held_poses, 850u);
+  EXPECT_LT(run.translation_m, 0.008);
+  EXPECT_LT(run.rotation_deg, 1.2);
 }
 
 }  // namespace

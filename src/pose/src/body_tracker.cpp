@@ -26,11 +26,15 @@ BodyTracker::BodyTracker(CameraModel camera, MarkerModel model, BodyTrackerConfi
       pnp_(camera_, model_, config.pnp),
       races_(model_.bodies.size()),
       last_accepted_s_(model_.bodies.size(), -std::numeric_limits<double>::infinity()),
+      fused_(model_.bodies.size()),
       k_inverse_(camera_.camera_matrix().inverse()) {
   config_.filter = with_pixel_sigma(config_.filter, config_, camera_);
+  for (std::size_t b = 0; b < model_.bodies.size(); ++b)
+    fused_[b].resize(model_.bodies[b].leds.size());
   if (!(config_.mirror_rms_ratio >= 1.0)) throw ConfigError("mirror_rms_ratio", "must be >= 1");
   if (!(config_.decisive_log_likelihood > 0.0))
     throw ConfigError("decisive_log_likelihood", "must be > 0");
+  if (!(config_.start_hold_s >= 0.0)) throw ConfigError("start_hold_s", "must be >= 0");
   if (config_.race_burn_in < 0) throw ConfigError("race_burn_in", "must be >= 0");
   if (!(config_.max_evidence_per_update > 0.0))
     throw ConfigError("max_evidence_per_update", "must be > 0");
@@ -191,13 +195,14 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
   std::int64_t t_us = std::numeric_limits<std::int64_t>::min();
   for (const MarkerObservation& o : observations) {
     if (o.body != body) continue;
-    for (const MarkerLed& led : model.leds) {
+    for (std::size_t l = 0; l < model.leds.size(); ++l) {
+      const MarkerLed& led = model.leds[l];
       if (led.id != o.marker) continue;
       const auto undistorted = camera_.undistort_pixel({o.u_px, o.v_px});
       if (!undistorted) break;
       const Eigen::Vector3d n =
           k_inverse_ * Eigen::Vector3d(undistorted->x(), undistorted->y(), 1.0);
-      seen.push_back({{led.position_m, n.head<2>() / n.z()}, {o.u_px, o.v_px}});
+      seen.push_back({{led.position_m, n.head<2>() / n.z()}, {o.u_px, o.v_px}, l});
       seen_t_us.push_back(o.t_us);
       t_us = std::max(t_us, o.t_us);
       break;
@@ -216,23 +221,51 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
   Race& race = races_[body];
   const bool stale =
       race.hypotheses.empty() || t_s - last_accepted_s_[body] > config_.restart_after_s;
-  int used = 0;
+  std::vector<Fused>& fused = fused_[body];
+  int used = 0;  // LEDs accepted in this update, or in the one that fused them
+  int newly_accepted = 0;
   if (stale) {
-    if (!restart(body, newest, t_s)) return std::nullopt;
+    // LEDs slower than the window are rarely all in one: held ones seen a little earlier
+    // start the body too when the newest alone do not.
+    std::int64_t oldest_used_us = t_us;
+    if (!restart(body, newest, t_s)) {
+      const auto max_age_us = static_cast<std::int64_t>(config_.start_hold_s * 1e6);
+      std::vector<MarkerObservation>& recent = recent_;
+      recent.clear();
+      for (const MarkerObservation& o : observations)
+        if (o.body == body && t_us - o.t_us <= max_age_us) recent.push_back(o);
+      if (recent.size() == newest.size() || !restart(body, recent, t_s)) return std::nullopt;
+      oldest_used_us = t_us - max_age_us;
+    }
     used = static_cast<int>(seen.size());
+    // The LEDs PnP used are fused; older ones are still news to the new filter.
+    for (std::size_t i = 0; i < seen.size(); ++i)
+      fused[seen[i].led] = seen_t_us[i] >= oldest_used_us ? Fused{seen_t_us[i], true} : Fused{};
   } else {
     std::vector<FilterObservation>& filter_observations = filter_observations_;
     filter_observations.clear();
-    for (const Observation& o : seen) filter_observations.push_back(o.filter);
+    fusing_.clear();
+    for (std::size_t i = 0; i < seen.size(); ++i) {
+      const Fused& before = fused[seen[i].led];
+      if (seen_t_us[i] > before.t_us) {
+        filter_observations.push_back(seen[i].filter);
+        fusing_.push_back(i);
+      } else if (before.accepted) {
+        ++used;  // fused in an earlier window, and accepted there
+      }
+    }
     const double forget = config_.evidence_forgetting;
     std::vector<double>& errors = race.update_errors;
     errors.assign(race.hypotheses.size(), 0.0);
     for (std::size_t h = 0; h < race.hypotheses.size(); ++h) {
       const int accepted =
           race.hypotheses[h].filter.update(t_s, filter_observations, race.hypotheses.size() > 1);
-      if (h == 0) used = accepted;
+      if (h == 0) newly_accepted = accepted;
       errors[h] = race.hypotheses[h].filter.last_negative_log_likelihood();
     }
+    const PoseFilter& reported = race.hypotheses.front().filter;
+    for (std::size_t j = 0; j < fusing_.size(); ++j)
+      fused[seen[fusing_[j]].led] = {seen_t_us[fusing_[j]], reported.accepted(j)};
     // One window's evidence counts at most so much against the best of that window: a burst of
     // misread or delayed LEDs (a strobe) must not overturn what many windows agreed on.
     const double best_error = *std::min_element(errors.begin(), errors.end());
@@ -248,7 +281,8 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
       hypothesis.negative_log_likelihood = forget * hypothesis.negative_log_likelihood + error;
     }
     settle(race);
-    if (used > 0) last_accepted_s_[body] = t_s;
+    used += newly_accepted;
+    if (newly_accepted > 0) last_accepted_s_[body] = t_s;
     if (used < config_.min_markers) return std::nullopt;
     challenge(body, newest, t_s);
   }

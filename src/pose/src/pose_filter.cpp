@@ -47,8 +47,10 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
   const double r = config_.observation_sigma * config_.observation_sigma;
   int used = 0;
   last_nll_ = 0.0;
+  accepted_.assign(observations.size(), 0);
   // Sequential updates, one LED at a time (2x2 innovations), each gated on its own.
-  for (const FilterObservation& o : observations) {
+  for (std::size_t i = 0; i < observations.size(); ++i) {
+    const FilterObservation& o = observations[i];
     // An older observation sees the pose of its own time, exp(-v age) * pose: its Jacobian is
     // h_pose for the pose and -age * h_pose for the velocity.
     const double age_s = std::max(o.age_s, 0.0);
@@ -88,6 +90,7 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
     pose_ = RigidTransform::exp(correction.head<6>()) * pose_;
     velocity_ += correction.tail<6>();
     covariance_.noalias() -= gain.lazyProduct(h_covariance);
+    accepted_[i] = 1;
     ++used;
   }
   // Rounding leaves the covariance a little asymmetric: once per update suffices.

@@ -8,6 +8,7 @@
 #include <evmocap/pose/body_tracker.hpp>
 #include <evmocap/pose/intrinsics.hpp>
 #include <limits>
+#include <optional>
 #include <random>
 
 namespace evmocap::pose {
@@ -364,6 +365,143 @@ TEST(BodyTracker, LedsHeldFromEarlierWindowsAreFusedAtTheirAge) {
   EXPECT_LT(at_their_age_m, 0.5 * as_current_m) << at_their_age_m << " m against " << as_current_m;
 }
 
+struct SlowLedsRun {
+  int first_pose_ms;
+  int poses;
+  int updates;  // from the first pose
+  double mean_translation_m;
+  double mean_rotation_deg;
+  double mean_position_nees;  // squared error against the reported covariance: ~3 if honest
+};
+
+/// A square of LEDs slower than the window (as at 100-180 Hz: each seen every 4 to 7 ms, in
+/// different windows), crossing the view at 1 m/s, 1.2 m away; in between, the marker tracker
+/// reports each again, held, with the time it was seen.
+SlowLedsRun slow_leds(const BodyTrackerConfig& config) {
+  const CameraModel camera = vga();
+  MarkerModel model;
+  model.bodies.push_back({"square",
+                          {{0, 250.0, {0.1, 0.1, 0.0}},
+                           {1, 200.0, {-0.1, 0.1, 0.0}},
+                           {2, 167.0, {-0.1, -0.1, 0.0}},
+                           {3, 143.0, {0.1, -0.1, 0.0}}}});
+  BodyTracker tracker(camera, model, config);
+  std::mt19937_64 random(9);
+  std::normal_distribution<double> noise(0.0, 0.2);
+  const Eigen::Quaterniond level(
+      Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitX()));
+  std::vector<std::optional<MarkerObservation>> last_seen(4);
+  SlowLedsRun run{-1, 0, 0, 0.0, 0.0, 0.0};
+  for (int k = 0; k < 300; ++k) {
+    const std::int64_t t_us = 1000 * k;
+    const double tilt = 10.0 * kDegree * std::sin(6.0 * 1e-6 * static_cast<double>(t_us));
+    const RigidTransform truth(
+        level * Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitY()),
+        Eigen::Vector3d(-0.15 + 1e-6 * static_cast<double>(t_us), 0.03, 1.2));
+    std::vector<MarkerObservation> observations;
+    bool fresh = false;
+    for (const MarkerLed& led : model.bodies[0].leds) {
+      const auto i = static_cast<std::size_t>(led.id);
+      if (k % (4 + led.id) == led.id) {
+        const auto pixel = camera.project(truth * led.position_m);
+        EXPECT_TRUE(pixel);
+        last_seen[i] = {t_us, 0, led.id, pixel->x() + noise(random), pixel->y() + noise(random),
+                        1.0};
+        fresh = true;
+      }
+      if (last_seen[i] && t_us - last_seen[i]->t_us < 8000) observations.push_back(*last_seen[i]);
+    }
+    if (!fresh || observations.size() < 3) continue;  // as the marker tracker reports
+    const auto estimate = tracker.update(0, observations);
+    if (run.first_pose_ms >= 0) ++run.updates;
+    if (!estimate) continue;
+    if (run.first_pose_ms < 0) {
+      run.first_pose_ms = k;
+      run.updates = 1;
+    }
+    ++run.poses;
+    const Eigen::Vector3d error_m = estimate->camera_from_body.translation() - truth.translation();
+    run.mean_translation_m += error_m.norm();
+    run.mean_position_nees +=
+        error_m.dot(estimate->covariance.topLeftCorner<3, 3>().inverse() * error_m);
+    run.mean_rotation_deg +=
+        rotation_angle_between(estimate->camera_from_body.rotation(), truth.rotation()) / kDegree;
+  }
+  if (run.poses > 0) {
+    run.mean_translation_m /= run.poses;
+    run.mean_rotation_deg /= run.poses;
+    run.mean_position_nees /= run.poses;
+  }
+  return run;
+}
+
+TEST(BodyTracker, SlowLedsStartFromTheHeldOnesOfTheLastFewMilliseconds) {
+  // No window has all four LEDs: a start takes the held ones of the last 3 ms.
+  const SlowLedsRun run = slow_leds({});
+  std::printf(
+      "slow LEDs: first pose at %d ms, %d poses in %d updates, %.2f mm, %.2f deg, NEES %.1f\n",
+      run.first_pose_ms, run.poses, run.updates, 1e3 * run.mean_translation_m,
+      run.mean_rotation_deg, run.mean_position_nees);
+  EXPECT_GE(run.first_pose_ms, 0);
+  EXPECT_LE(run.first_pose_ms, 20);
+  EXPECT_GE(run.poses, 0.95 * run.updates);
+  EXPECT_LT(run.mean_translation_m, 0.003);
+  EXPECT_LT(run.mean_rotation_deg, 1.5);
+}
+
+/// Mean reprojection offset, in pixels, of a hovering body's slow LED under its tracked poses:
+/// the LED is seen every 8 ms, 1.5 px off (its blob only partly lit), and reported held in
+/// between; the four others are seen every millisecond.
+double held_misread_offset_px() {
+  const CameraModel camera = vga();
+  MarkerModel model;
+  model.bodies.push_back({"square",
+                          {{0, 900.0, {0.1, 0.1, 0.0}},
+                           {1, 1000.0, {-0.1, 0.1, 0.0}},
+                           {2, 1100.0, {-0.1, -0.1, 0.0}},
+                           {3, 1200.0, {0.1, -0.1, 0.0}},
+                           {4, 125.0, {0.0, 0.0, -0.05}}}});
+  BodyTracker tracker(camera, model);
+  std::mt19937_64 random(3);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  const RigidTransform truth(
+      Eigen::Quaterniond(Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitX())),
+      Eigen::Vector3d(0.1, 0.05, 1.2));
+  const Eigen::Vector3d slow_m = model.bodies[0].leds[4].position_m;
+  const Eigen::Vector2d slow_px = *camera.project(truth * slow_m);
+  MarkerObservation held{};
+  double offset_px = 0.0;
+  int poses = 0;
+  for (int k = 0; k < 400; ++k) {
+    const std::int64_t t_us = 1000 * k;
+    std::vector<MarkerObservation> observations;
+    for (const MarkerLed& led : model.bodies[0].leds) {
+      const Eigen::Vector2d pixel = *camera.project(truth * led.position_m);
+      if (led.id < 4) {
+        observations.push_back(
+            {t_us, 0, led.id, pixel.x() + noise(random), pixel.y() + noise(random), 1.0});
+        continue;
+      }
+      if (k % 8 == 0) held = {t_us, 0, led.id, pixel.x() + 1.5, pixel.y(), 1.0};
+      observations.push_back(held);
+    }
+    const auto estimate = tracker.update(0, observations);
+    if (!estimate || k < 100) continue;
+    offset_px += (*camera.project(estimate->camera_from_body * slow_m) - slow_px).norm();
+    ++poses;
+  }
+  EXPECT_EQ(poses, 300);
+  return poses > 0 ? offset_px / poses : 100.0;
+}
+
+TEST(BodyTracker, AHeldLedCountsOnceNotInEveryWindowItIsReportedIn) {
+  // Fused again in each of the 8 windows it is reported in, the misread LED would weigh as
+  // much as a fresh one and pull the pose towards its error.
+  const double offset_px = held_misread_offset_px();
+  std::printf("held misread LED: the pose puts it %.3f px off its true position\n", offset_px);
+  EXPECT_LT(offset_px, 0.6);  // 0.73 px when fused in every window
+}
+
 TEST(BodyTracker, RefusesBadSettings) {
   BodyTrackerConfig bad;
   bad.observation_sigma_px = 0.0;
@@ -373,6 +511,9 @@ TEST(BodyTracker, RefusesBadSettings) {
   EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
   bad = {};
   bad.max_challenge_interval_s = 0.5 * bad.challenge_interval_s;
+  EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
+  bad = {};
+  bad.start_hold_s = -0.001;
   EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
   MarkerModel two_leds = small_square();
   two_leds.bodies[0].leds.resize(2);

@@ -33,7 +33,9 @@ struct BodyTrackerConfig {
   PoseFilterConfig filter{};         ///< its observation_sigma is set from observation_sigma_px
   double observation_sigma_px{0.5};  ///< noise of an LED's image position
   double restart_after_s{0.02};      ///< without an accepted LED for this long, restart from PnP
-  int min_markers{2};                ///< LEDs the filter needs in an update to report a pose
+  /// When the newest LEDs alone do not give a start, held LEDs this recent join them.
+  double start_hold_s{0.003};
+  int min_markers{2};  ///< LEDs the filter needs in an update to report a pose
   /// A second PnP solution within this factor of the best one's RMS error (or within
   /// mirror_margin_px of it) is tracked beside it.
   double mirror_rms_ratio{3.0};
@@ -86,6 +88,13 @@ class BodyTracker {
   struct Observation {
     FilterObservation filter;
     Eigen::Vector2d pixel;
+    std::size_t led;  // index into the body's LEDs
+  };
+  /// A held LED comes again in later windows with the time it was measured at: it is fused
+  /// once, and later counts as its first fusion did.
+  struct Fused {
+    std::int64_t t_us{std::numeric_limits<std::int64_t>::min()};
+    bool accepted{false};
   };
 
   bool restart(std::size_t body, std::span<const MarkerObservation> observations, double t_s);
@@ -102,12 +111,15 @@ class BodyTracker {
   PnpSolver pnp_;
   std::vector<Race> races_;
   std::vector<double> last_accepted_s_;
+  std::vector<std::vector<Fused>> fused_;  // per body, per LED: its last fused observation
   Eigen::Matrix3d k_inverse_;
   // Scratch buffers of update().
   std::vector<Observation> seen_;
   std::vector<std::int64_t> seen_t_us_;
   std::vector<MarkerObservation> newest_;
+  std::vector<MarkerObservation> recent_;
   std::vector<FilterObservation> filter_observations_;
+  std::vector<std::size_t> fusing_;  // the index in seen_ of each of filter_observations_
 };
 
 }  // namespace evmocap::pose

@@ -46,6 +46,8 @@ class PoseFilter {
   /// @return how many observations passed the gate.
   int update(double t_s, const std::vector<FilterObservation>& observations,
              bool weigh_evidence = false);
+  /// @return whether observation i of the last update passed the gate.
+  [[nodiscard]] bool accepted(std::size_t i) const { return accepted_[i] != 0; }
 
   [[nodiscard]] const RigidTransform& pose() const { return pose_; }
   /// @return the negative log-likelihood of the last update's observations under the
@@ -68,6 +70,7 @@ class PoseFilter {
   RigidTransform pose_;
   Eigen::Matrix<double, 6, 1> velocity_{Eigen::Matrix<double, 6, 1>::Zero()};
   Eigen::Matrix<double, 12, 12> covariance_{Eigen::Matrix<double, 12, 12>::Identity()};
+  std::vector<char> accepted_;  // per observation of the last update
 };
 
 }  // namespace evmocap::pose
