@@ -9,6 +9,7 @@
 #include <evmocap/io/text_file.hpp>
 #include <evmocap/io/tum.hpp>
 #include <evmocap/pose/body_tracker.hpp>
+#include <evmocap/pose/held_observations.hpp>
 #include <evmocap/pose/intrinsics.hpp>
 #include <iostream>
 #include <memory>
@@ -30,6 +31,7 @@ struct PoseArguments {
   std::string markers;
   std::string out;
   double gap_s{0.05};
+  double hold_s{0.01};
   double pixel_sigma{1.0};
   double max_reprojection_px{5.0};
   bool refine_intrinsics{false};
@@ -54,6 +56,10 @@ void run_pose(const PoseArguments& args) {
   pose::BodyTrackerConfig config;
   config.observation_sigma_px = args.pixel_sigma;
   config.pnp.max_reprojection_px = args.max_reprojection_px;
+  // Observations may come LED by LED, each at its own time: each time is posed with the
+  // newest of every LED within the hold, and may start from them.
+  config.start_hold_s = args.hold_s;
+  pose::HeldObservations held(model, args.hold_s);
   pose::BodyTracker tracker(camera, model, config);
 
   StagingFolder staging(args.out, args.force);
@@ -78,7 +84,7 @@ void run_pose(const PoseArguments& args) {
                        [&](const MarkerObservation& o) { return o.body == b; }))
         continue;
       ++times[b];
-      const auto estimate = tracker.update(b, group);
+      const auto estimate = tracker.update(b, held.gather(b, group));
       if (!estimate) continue;
       trajectories[b]->write({t_s, estimate->camera_from_body});
       quality_csv.write(t_s, *estimate);
@@ -151,6 +157,9 @@ void register_pose(CLI::App& app) {
   command->add_option("--out", args->out, "Output folder (written completely or not at all)")
       ->required();
   command->add_option("--gap-s", args->gap_s, "A pause longer than this is a gap (default 0.05 s)");
+  command->add_option("--hold-s", args->hold_s,
+                      "Each time is posed with the newest observation of every LED this recent "
+                      "(default 0.01 s): observations may come LED by LED");
   command->add_option("--pixel-sigma", args->pixel_sigma,
                       "Noise of the observed positions, pixels (default 1)");
   command->add_option("--max-reprojection-px", args->max_reprojection_px,

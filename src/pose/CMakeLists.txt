@@ -4,6 +4,7 @@ evmocap_add_stage(pose
     src/pnp.cpp
     src/pose_filter.cpp
     src/body_tracker.cpp
+    src/held_observations.cpp
     src/intrinsics.cpp
   PUBLIC_DEPS evmocap::core
   PRIVATE_DEPS opencv_core opencv_calib3d)
@@ -15,6 +16,7 @@ if(EVMOCAP_BUILD_TESTS)
       test/test_ippe.cpp
       test/test_pnp.cpp
       test/test_body_tracker.cpp
+      test/test_held_observations.cpp
     DEPS opencv_core opencv_calib3d)
   target_include_directories(evmocap_pose_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -605,6 +606,49 @@ TEST(CliPose, GroundTruthLedPixelsGiveTheGroundTruthPose) {
   // The camera is used as given unless --refine-intrinsics asks otherwise.
   EXPECT_FALSE(summary["intrinsics"]["refined"].get<bool>());
   EXPECT_FALSE(std::filesystem::exists(out / "camera_refined.yaml"));
+  // Observations that come LED by LED, each at its own time (here LED i 0.2 i ms after the
+  // image it was measured in): each time is posed with the newest of every LED.
+  {
+    std::istringstream lines(file_text(sim / "gt/leds.csv"));
+    std::string header;
+    std::getline(lines, header);
+    std::string line;
+    std::vector<std::pair<double, std::string>> shifted;
+    while (std::getline(lines, line)) {
+      const std::size_t first = line.find(',');
+      const std::size_t second = line.find(',', first + 1);
+      const std::size_t third = line.find(',', second + 1);
+      const int marker = std::stoi(line.substr(second + 1, third - second - 1));
+      const double t_s = std::stod(line.substr(0, first)) + 0.0002 * marker;
+      shifted.emplace_back(t_s, line.substr(first));
+    }
+    std::stable_sort(shifted.begin(), shifted.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::ofstream csv(sim / "async.csv");
+    csv << header << "\n";
+    for (const auto& [t_s, rest] : shifted)
+      csv << std::fixed << std::setprecision(6) << t_s << rest << "\n";
+  }
+  const auto async_out = sim / "async-out";
+  const CommandResult async =
+      evmocap({"pose", "--observations", (sim / "async.csv").string(), "--camera",
+               (sim / "camera.yaml").string(), "--markers", (sim / "markers.yaml").string(),
+               "--out", async_out.string()});
+  ASSERT_EQ(async.exit_code, 0) << async.err;
+  const auto async_poses = tum_rows(async_out / "ardrone.tum");
+  EXPECT_GT(async_poses.size(), 3 * truth.size());  // each LED its own time: four per image
+  double async_worst_m = 0.0;
+  std::size_t next = 0;
+  for (const auto& pose : async_poses) {
+    while (next + 1 < truth.size() && truth[next + 1][0] <= pose[0] + 1e-9) ++next;
+    // The newest LED was seen in the image of `next`, up to 0.6 ms before the pose's time.
+    async_worst_m = std::max(
+        async_worst_m,
+        std::hypot(pose[1] - truth[next][1], pose[2] - truth[next][2], pose[3] - truth[next][3]));
+  }
+  EXPECT_LT(async_worst_m, 0.005) << async_worst_m;
+  const auto async_summary = nlohmann::json::parse(file_text(async_out / "summary.json"));
+  EXPECT_GT(async_summary["coverage"]["ardrone"].get<double>(), 0.99);
   // An unknown body is a clear error naming the line.
   std::string csv = file_text(sim / "gt/leds.csv");
   csv.replace(csv.find(",ardrone,"), 9, ",nobody,");
