@@ -32,6 +32,8 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
   if (window_us_ <= 0) throw ConfigError("window_us", "must be >= 1");
   if (config_.maxima_per_frequency < 1) throw ConfigError("maxima_per_frequency", "must be >= 1");
   if (config_.centroid_radius_px < 0) throw ConfigError("centroid_radius_px", "must be >= 0");
+  if (config_.max_centroid_radius_px < config_.centroid_radius_px)
+    throw ConfigError("max_centroid_radius_px", "must be >= centroid_radius_px");
   for (const double f : frequencies_hz_) {
     if (!(f > 0.0) || !std::isfinite(f)) throw ConfigError("frequency_hz", "must be > 0");
     const double period = 1e6 / f;
@@ -285,8 +287,7 @@ void FrequencyMaps::find_maxima(std::size_t target) {
   take_candidates(target);
 }
 
-void FrequencyMaps::gather_blob(long x, long y) {
-  const auto radius = static_cast<long>(config_.centroid_radius_px);
+void FrequencyMaps::gather_blob(long x, long y, long radius) {
   blob_.clear();
   for (long yy = std::max(0L, y - radius); yy <= std::min<long>(y + radius, long(height_) - 1);
        ++yy)
@@ -296,17 +297,77 @@ void FrequencyMaps::gather_blob(long x, long y) {
           slot_of_pixel_[static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx)];
       if (slot != 0)
         blob_.push_back({(slot - 1) * static_cast<std::uint32_t>(row_stride_),
-                         static_cast<float>(xx), static_cast<float>(yy)});
+                         static_cast<float>(xx), static_cast<float>(yy),
+                         std::abs(xx - x) == radius || std::abs(yy - y) == radius});
     }
 }
 
 FrequencyMaps::BlobSum FrequencyMaps::blob_sum(std::size_t target) const {
-  BlobSum blob{0.0, 0.0, 0.0};
+  BlobSum blob{0.0, 0.0, 0.0, 0.0, 0.0};
   for (const BlobPixel& p : blob_) {
     const double w = slot_weights_[p.row + target];
     blob.sum += w;
     blob.sum_x += w * p.x_px;
     blob.sum_y += w * p.y_px;
+  }
+  return blob;
+}
+
+void FrequencyMaps::add_blob_shape(std::size_t target, BlobSum& blob) const {
+  blob.ring = 0.0;
+  blob.peak = 0.0;
+  for (const BlobPixel& p : blob_) {
+    const double w = slot_weights_[p.row + target];
+    blob.ring += p.on_ring ? w : 0.0;
+    blob.peak = std::max(blob.peak, w);
+  }
+}
+
+void FrequencyMaps::add_ring(std::size_t target, long x, long y, long radius, BlobSum& blob) const {
+  blob.ring = 0.0;
+  const auto add = [&](long xx, long yy) {
+    if (xx < 0 || yy < 0 || xx >= long(width_) || yy >= long(height_)) return;
+    const std::uint32_t slot =
+        slot_of_pixel_[static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx)];
+    if (slot == 0) return;
+    const double w = slot_weights_[(slot - 1) * row_stride_ + target];
+    blob.sum += w;
+    blob.sum_x += w * static_cast<double>(xx);
+    blob.sum_y += w * static_cast<double>(yy);
+    blob.ring += w;
+    blob.peak = std::max(blob.peak, w);
+  };
+  for (long xx = x - radius; xx <= x + radius; ++xx) {
+    add(xx, y - radius);
+    add(xx, y + radius);
+  }
+  for (long yy = y - radius + 1; yy < y + radius; ++yy) {
+    add(x - radius, yy);
+    add(x + radius, yy);
+  }
+}
+
+FrequencyMaps::BlobSum FrequencyMaps::refined_blob(std::size_t target, long x, long y,
+                                                   BlobSum blob) {
+  // The ring is lit when its pixels weigh on average at least this share of the strongest.
+  constexpr double kLitRingShare = 0.5;
+  constexpr int kMaxMoves = 6;
+  long radius = config_.centroid_radius_px;
+  const long max_radius = config_.max_centroid_radius_px;
+  add_blob_shape(target, blob);
+  for (int move = 0; blob.sum > 0.0; ++move) {
+    // Grown ring by ring while the outermost is lit, then centred on the centroid again.
+    while (radius > 0 && radius < max_radius &&
+           blob.ring > kLitRingShare * blob.peak * 8.0 * static_cast<double>(radius))
+      add_ring(target, x, y, ++radius, blob);
+    const long cx = std::lround(blob.sum_x / blob.sum);
+    const long cy = std::lround(blob.sum_y / blob.sum);
+    if ((cx == x && cy == y) || move == kMaxMoves) break;
+    x = cx;
+    y = cy;
+    gather_blob(x, y, radius);
+    blob = blob_sum(target);
+    add_blob_shape(target, blob);
   }
   return blob;
 }
@@ -346,16 +407,19 @@ void FrequencyMaps::take_candidates(std::size_t target) {
     const auto x = static_cast<long>(pixel % width_);
     const auto y = static_cast<long>(pixel / width_);
     if (near_any(x, y)) continue;
-    gather_blob(x, y);
+    // Support and rivalry are judged on the blob of centroid_radius_px, the position on the
+    // refined one: a grown blob also sums faint pixels that are no LED's.
+    const long radius = config_.centroid_radius_px;
+    gather_blob(x, y, radius);
     const BlobSum blob = blob_sum(target);
     if (blob.sum < config_.min_weight) return;  // the rest are weaker still
-    const double u = blob.sum_x / blob.sum;
-    const double v = blob.sum_y / blob.sum;
     if (config_.exclusive_rivals && is_rivals_led(target, blob.sum)) {
-      rival_blobs_.emplace_back(u, v);
+      rival_blobs_.emplace_back(blob.sum_x / blob.sum, blob.sum_y / blob.sum);
       continue;
     }
-    candidates_.push_back({newest_us_, target, u, v, blob.sum});
+    const BlobSum refined = refined_blob(target, x, y, blob);
+    candidates_.push_back(
+        {newest_us_, target, refined.sum_x / refined.sum, refined.sum_y / refined.sum, blob.sum});
   }
 }
 

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <evmocap/core/error.hpp>
 #include <evmocap/markers/frequency_maps.hpp>
 #include <evmocap/sim/scenario_yaml.hpp>
@@ -231,11 +232,85 @@ TEST(FrequencyMaps, AnLedOutOfViewDoesNotTakeItsNeighboursBlob) {
   EXPECT_GE(count(both, 1), 9);
 }
 
+/// The events 250 us later, after one at t = 0 far away that starts the first window: the
+/// blink edges fall away from the windows' ends.
+std::vector<Event> away_from_window_ends(std::vector<Event> events) {
+  for (Event& e : events) e.t_us += 250;
+  events.push_back({0, 1, 1, kOn});
+  return events;
+}
+
+/// Mean distance of the 1000 Hz candidates from (30, 20).
+double mean_offset_px(const std::vector<Candidate>& found) {
+  double offset_px = 0.0;
+  int n = 0;
+  for (const Candidate& c : found) {
+    if (c.target != 0) continue;
+    offset_px += std::hypot(c.u_px - 30.0, c.v_px - 20.0);
+    ++n;
+  }
+  EXPECT_GE(n, 15);
+  return n > 0 ? offset_px / n : 100.0;
+}
+
+/// mean_offset_px of the 1000 Hz candidates (edges away from the windows' ends) with the blob
+/// refined, and with the 5x5 blob alone.
+std::pair<double, double> offsets_refined_and_fixed(const std::vector<Event>& events) {
+  const std::vector<Event> shifted = away_from_window_ends(events);
+  FrequencyMapConfig config;
+  const double refined_px = mean_offset_px(candidates_of(shifted, {1000.0}, config));
+  config.max_centroid_radius_px = config.centroid_radius_px;
+  return {refined_px, mean_offset_px(candidates_of(shifted, {1000.0}, config))};
+}
+
+TEST(FrequencyMaps, AWideSpotIsCentredOnItsMiddleNotOnItsStrongestPixel) {
+  // A defocused or near LED: a disc of radius 4 px, every pixel of it alike, so the strongest
+  // pixel is any of its pixels (the first in row order); a 5x5 blob around it is off-centre.
+  std::mt19937 random(11);
+  std::vector<Event> events;
+  for (int dy = -4; dy <= 4; ++dy)
+    for (int dx = -4; dx <= 4; ++dx)
+      if (dx * dx + dy * dy <= 16) {
+        std::vector<Event> pixel;
+        jittery_blob(pixel, 0, 0, 1000.0, 5.0, 20000, random);
+        for (Event e : pixel)
+          if (e.x == 0 && e.y == 0) {
+            e.x = static_cast<std::uint16_t>(30 + dx);
+            e.y = static_cast<std::uint16_t>(20 + dy);
+            events.push_back(e);
+          }
+      }
+  const auto [refined_px, fixed_px] = offsets_refined_and_fixed(events);
+  std::printf("wide spot: %.2f px off its middle, %.2f px with a fixed 5x5 blob\n", refined_px,
+              fixed_px);
+  EXPECT_LT(refined_px, 0.3);
+  EXPECT_GT(fixed_px, 1.0);
+}
+
+TEST(FrequencyMaps, ASpotBesideAWeaklyLitAreaDoesNotGrowIntoIt) {
+  // A propeller disc beside an LED: its pixels blink at half the LED's frequency, each weighing
+  // a quarter of the LED's pixels (half the transitions, at the missed-edge alias weight).
+  std::mt19937 random(12);
+  std::vector<Event> events;
+  jittery_blob(events, 29, 19, 1000.0, 5.0, 20000, random);  // 3x3 around (30, 20)
+  for (std::uint16_t x = 33; x < 42; x += 3)
+    for (std::uint16_t y = 14; y < 27; y += 3)
+      jittery_blob(events, x, y, 500.0, 5.0, 20000, random);
+  const auto [refined_px, fixed_px] = offsets_refined_and_fixed(events);
+  std::printf("spot beside a lit area: %.2f px off, %.2f px with a fixed 5x5 blob\n", refined_px,
+              fixed_px);
+  EXPECT_LT(refined_px, 0.1);
+  EXPECT_LT(refined_px, fixed_px + 0.02);
+}
+
 TEST(FrequencyMaps, BadSettingsAreRefused) {
   EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {}), ConfigError);
   EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {-3.0}), ConfigError);
   FrequencyMapConfig config;
   config.window_us = 0;
+  EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {100.0}, config), ConfigError);
+  config = {};
+  config.max_centroid_radius_px = config.centroid_radius_px - 1;
   EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {100.0}, config), ConfigError);
 }
 

@@ -45,6 +45,9 @@ struct FrequencyMapConfig {
   double min_separation_px{15.0};  ///< between maxima of one map (thesis: 15 px)
   double min_weight{1.5};          ///< support a maximum needs to be a candidate
   int centroid_radius_px{2};       ///< blob around a maximum used for the sub-pixel position
+  /// A blob whose outermost ring is still lit (a large or defocused LED spot) grows, and is
+  /// centred again on its centroid, up to this radius.
+  int max_centroid_radius_px{6};
   /// A blob that a rival frequency's map weighs more is the rival's LED, no candidate of this
   /// map (an LED out of view would otherwise take its neighbour's). Rivals are frequencies
   /// whose LEDs' intervals both maps weigh: a neighbour within a few sigma, or the half
@@ -216,15 +219,24 @@ class FrequencyMaps {
   [[nodiscard]] bool is_rivals_led(std::size_t target, double weight) const;
   /// Takes candidates from the grid cells' strongest pixels (strongest_), strongest first.
   void take_candidates(std::size_t target);
-  /// Gathers into blob_ the weighted pixels of the blob around (x, y).
-  void gather_blob(long x, long y);
-  /// The summed weight of one target's map over the gathered blob.
+  /// Gathers into blob_ the weighted pixels of the square of `radius` around (x, y).
+  void gather_blob(long x, long y, long radius);
+  /// The summed weight of one target's map over the gathered blob, and its centroid's sums.
   struct BlobSum {
     double sum;
     double sum_x;
     double sum_y;
+    double ring;  // over its outermost ring: see add_blob_shape
+    double peak;  // the strongest pixel's weight: see add_blob_shape
   };
   [[nodiscard]] BlobSum blob_sum(std::size_t target) const;
+  /// Sets the ring and peak of the gathered blob.
+  void add_blob_shape(std::size_t target, BlobSum& blob) const;
+  /// The blob of a maximum at (x, y) in the target's map (`blob`, of centroid_radius_px,
+  /// gathered), grown and centred again while its outermost ring is lit.
+  [[nodiscard]] BlobSum refined_blob(std::size_t target, long x, long y, BlobSum blob);
+  /// Adds to `blob` the ring of `radius` around (x, y), which becomes its outermost.
+  void add_ring(std::size_t target, long x, long y, long radius, BlobSum& blob) const;
   void close_window();
 
   FrequencyMapConfig config_;
@@ -273,6 +285,7 @@ class FrequencyMaps {
     std::uint32_t row;  // its row of cells in slot_weights_
     float x_px;
     float y_px;
+    bool on_ring;  // on the gathered square's outermost ring
   };
   std::vector<BlobPixel> blob_;  // the weighted pixels around a maximum
   unsigned grid_shift_{0};       // cell side 2^shift: at most the separation / sqrt(2)
