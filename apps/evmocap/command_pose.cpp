@@ -56,6 +56,7 @@ void run_pose(const PoseArguments& args) {
   pose::BodyTrackerConfig config;
   config.observation_sigma_px = args.pixel_sigma;
   config.pnp.max_reprojection_px = args.max_reprojection_px;
+  config.max_start_rms_px = args.max_reprojection_px;
   // Observations may come LED by LED, each at its own time: each time is posed with the
   // newest of every LED within the hold, and may start from them.
   config.start_hold_s = args.hold_s;

@@ -34,6 +34,7 @@ BodyTracker::BodyTracker(CameraModel camera, MarkerModel model, BodyTrackerConfi
   if (!(config_.mirror_rms_ratio >= 1.0)) throw ConfigError("mirror_rms_ratio", "must be >= 1");
   if (!(config_.decisive_log_likelihood > 0.0))
     throw ConfigError("decisive_log_likelihood", "must be > 0");
+  if (!(config_.max_start_rms_px > 0.0)) throw ConfigError("max_start_rms_px", "must be > 0");
   if (!(config_.start_hold_s >= 0.0)) throw ConfigError("start_hold_s", "must be >= 0");
   if (config_.race_burn_in < 0) throw ConfigError("race_burn_in", "must be >= 0");
   if (!(config_.max_evidence_per_update > 0.0))
@@ -79,13 +80,16 @@ bool BodyTracker::restart(std::size_t body, std::span<const MarkerObservation> o
     solutions.push_back(*estimate);
   }
   const double best_rms = solutions.front().reprojection_rms_px;
+  // After a short loss the pose it had continues: the fitting solution nearest to it is
+  // reported, and its rival has to overturn it.
+  const bool continues = race.last_pose && t_s - race.last_pose_s <= config_.continuity_s;
+  // A first start that fits poorly has a misread LED among few (of four, one misread is not
+  // told apart): the next windows bring a clean set soon.
+  if (!continues && best_rms > config_.max_start_rms_px) return false;
   std::erase_if(solutions, [&](const PoseEstimate& s) {
     return s.reprojection_rms_px > config_.mirror_rms_ratio * best_rms &&
            s.reprojection_rms_px > best_rms + config_.mirror_margin_px;
   });
-  // After a short loss the pose it had continues: the fitting solution nearest to it is
-  // reported, and its rival has to overturn it.
-  const bool continues = race.last_pose && t_s - race.last_pose_s <= config_.continuity_s;
   if (continues)
     std::stable_sort(solutions.begin(), solutions.end(), [&](const auto& a, const auto& b) {
       return rotation_angle_between(a.camera_from_body.rotation(), race.last_pose->rotation()) <

@@ -502,6 +502,49 @@ TEST(BodyTracker, AHeldLedCountsOnceNotInEveryWindowItIsReportedIn) {
   EXPECT_LT(offset_px, 0.6);  // 0.73 px when fused in every window
 }
 
+/// Rotation error, in degrees, of the first pose of a five-LED rig (vga-rig's layout) 1.3 m
+/// away, whose first three windows see four LEDs, one of them misread `misread_px` away (a
+/// propeller's blade edges at its frequency), and later windows all five, well read.
+double first_pose_error_deg(double misread_px) {
+  const CameraModel camera = vga();
+  MarkerModel model;
+  model.bodies.push_back({"rig",
+                          {{0, 410.0, {0.12, 0.0, -0.02}},
+                           {1, 520.0, {0.0, 0.09, -0.05}},
+                           {2, 630.0, {-0.10, 0.0, -0.02}},
+                           {3, 750.0, {0.0, -0.11, -0.03}},
+                           {4, 880.0, {0.03, 0.02, -0.09}}}});
+  BodyTracker tracker(camera, model);
+  std::mt19937_64 random(4);
+  std::normal_distribution<double> noise(0.0, 0.2);
+  const RigidTransform truth(
+      Eigen::Quaterniond(Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitZ())),
+      Eigen::Vector3d(0.0, 0.0, 1.3));
+  for (int k = 0; k < 20; ++k) {
+    std::vector<MarkerObservation> observations;
+    for (const MarkerLed& led : model.bodies[0].leds) {
+      if (k < 3 && led.id == 3) continue;
+      const Eigen::Vector2d pixel = *camera.project(truth * led.position_m);
+      const double shift_px = k < 3 && led.id == 0 ? misread_px : 0.0;
+      observations.push_back({1000 * k, 0, led.id, pixel.x() + shift_px + noise(random),
+                              pixel.y() + 0.3 * shift_px + noise(random), 1.0});
+    }
+    if (const auto estimate = tracker.update(0, observations))
+      return rotation_angle_between(estimate->camera_from_body.rotation(), truth.rotation()) /
+             kDegree;
+  }
+  return 180.0;
+}
+
+TEST(BodyTracker, AFirstStartThatFitsPoorlyWaitsForBetterLeds) {
+  // Four LEDs, one misread: the pose absorbs much of the error (a fit of 1-2 px RMS, within
+  // PnP's acceptance) and is tens of degrees off. The start waits for a clean set.
+  const double error_deg = first_pose_error_deg(12.0);  // 17 degrees when it did not wait
+  std::printf("first pose with a misread LED among four: %.2f deg off\n", error_deg);
+  EXPECT_LT(error_deg, 2.0);
+  EXPECT_LT(first_pose_error_deg(0.0), 2.0);
+}
+
 TEST(BodyTracker, RefusesBadSettings) {
   BodyTrackerConfig bad;
   bad.observation_sigma_px = 0.0;
@@ -511,6 +554,9 @@ TEST(BodyTracker, RefusesBadSettings) {
   EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
   bad = {};
   bad.max_challenge_interval_s = 0.5 * bad.challenge_interval_s;
+  EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
+  bad = {};
+  bad.max_start_rms_px = 0.0;
   EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
   bad = {};
   bad.start_hold_s = -0.001;
