@@ -297,8 +297,7 @@ void FrequencyMaps::gather_blob(long x, long y, long radius) {
           slot_of_pixel_[static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx)];
       if (slot != 0)
         blob_.push_back({(slot - 1) * static_cast<std::uint32_t>(row_stride_),
-                         static_cast<float>(xx), static_cast<float>(yy),
-                         std::abs(xx - x) == radius || std::abs(yy - y) == radius});
+                         static_cast<float>(xx), static_cast<float>(yy)});
     }
 }
 
@@ -313,12 +312,17 @@ FrequencyMaps::BlobSum FrequencyMaps::blob_sum(std::size_t target) const {
   return blob;
 }
 
-void FrequencyMaps::add_blob_shape(std::size_t target, BlobSum& blob) const {
+void FrequencyMaps::add_blob_shape(std::size_t target, long x, long y, long radius,
+                                   BlobSum& blob) const {
   blob.ring = 0.0;
   blob.peak = 0.0;
+  const auto edge = static_cast<float>(radius);
+  const auto fx = static_cast<float>(x);
+  const auto fy = static_cast<float>(y);
   for (const BlobPixel& p : blob_) {
     const double w = slot_weights_[p.row + target];
-    blob.ring += p.on_ring ? w : 0.0;
+    const bool on_ring = std::max(std::abs(p.x_px - fx), std::abs(p.y_px - fy)) == edge;
+    blob.ring += on_ring ? w : 0.0;
     blob.peak = std::max(blob.peak, w);
   }
 }
@@ -354,7 +358,7 @@ FrequencyMaps::BlobSum FrequencyMaps::refined_blob(std::size_t target, long x, l
   constexpr int kMaxMoves = 6;
   long radius = config_.centroid_radius_px;
   const long max_radius = config_.max_centroid_radius_px;
-  add_blob_shape(target, blob);
+  add_blob_shape(target, x, y, radius, blob);
   for (int move = 0; blob.sum > 0.0; ++move) {
     // Grown ring by ring while the outermost is lit, then centred on the centroid again.
     while (radius > 0 && radius < max_radius &&
@@ -367,7 +371,7 @@ FrequencyMaps::BlobSum FrequencyMaps::refined_blob(std::size_t target, long x, l
     y = cy;
     gather_blob(x, y, radius);
     blob = blob_sum(target);
-    add_blob_shape(target, blob);
+    add_blob_shape(target, x, y, radius, blob);
   }
   return blob;
 }

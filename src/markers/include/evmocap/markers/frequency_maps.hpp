@@ -230,8 +230,8 @@ class FrequencyMaps {
     double peak;  // the strongest pixel's weight: see add_blob_shape
   };
   [[nodiscard]] BlobSum blob_sum(std::size_t target) const;
-  /// Sets the ring and peak of the gathered blob.
-  void add_blob_shape(std::size_t target, BlobSum& blob) const;
+  /// Sets the ring and peak of the blob gathered as the square of `radius` around (x, y).
+  void add_blob_shape(std::size_t target, long x, long y, long radius, BlobSum& blob) const;
   /// The blob of a maximum at (x, y) in the target's map (`blob`, of centroid_radius_px,
   /// gathered), grown and centred again while its outermost ring is lit.
   [[nodiscard]] BlobSum refined_blob(std::size_t target, long x, long y, BlobSum blob);
@@ -285,7 +285,6 @@ class FrequencyMaps {
     std::uint32_t row;  // its row of cells in slot_weights_
     float x_px;
     float y_px;
-    bool on_ring;  // on the gathered square's outermost ring
   };
   std::vector<BlobPixel> blob_;  // the weighted pixels around a maximum
   unsigned grid_shift_{0};       // cell side 2^shift: at most the separation / sqrt(2)
