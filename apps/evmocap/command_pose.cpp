@@ -51,6 +51,7 @@ void run_pose(const PoseArguments& args) {
   const CameraModel& camera = intrinsics.camera;
   if (!(args.pixel_sigma > 0.0)) throw ConfigError("--pixel-sigma", "must be > 0");
   if (!(args.max_reprojection_px > 0.0)) throw ConfigError("--max-reprojection-px", "must be > 0");
+  if (!(args.hold_s >= 0.0)) throw ConfigError("--hold-s", "must be >= 0");
   // Observations from elsewhere are noisier than evmocap's own and the calibration may be
   // approximate: the filter's noise and the PnP acceptance follow the options.
   pose::BodyTrackerConfig config;

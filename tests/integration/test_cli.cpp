@@ -659,6 +659,13 @@ TEST(CliPose, GroundTruthLedPixelsGiveTheGroundTruthPose) {
                "--out", (sim / "bad-out").string()});
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.err.find("line 2: body 'nobody'"), std::string::npos) << bad.err;
+  const CommandResult bad_hold =
+      evmocap({"pose", "--observations", (sim / "gt/leds.csv").string(), "--camera",
+               (sim / "camera.yaml").string(), "--markers", (sim / "markers.yaml").string(),
+               "--out", (sim / "bad-hold").string(), "--hold-s", "-1"});
+  EXPECT_EQ(bad_hold.exit_code, 1);
+  EXPECT_NE(bad_hold.err.find("--hold-s"), std::string::npos) << bad_hold.err;
+  EXPECT_FALSE(std::filesystem::exists(sim / "bad-hold"));
   std::filesystem::remove_all(sim);
   std::filesystem::remove_all(out);
 }
