@@ -53,6 +53,9 @@ MarkerTracker::MarkerTracker(SensorGeometry geometry, MarkerModel model, Config 
     throw ConfigError("candidate_sigma_px", "must be > 0");
   if (config_.tracker.min_leds < 1) throw ConfigError("min_leds", "must be >= 1");
   if (!(config_.tracker.hold_periods >= 0.0)) throw ConfigError("hold_periods", "must be >= 0");
+  if (!(config_.tracker.min_weight_share >= 0.0 && config_.tracker.min_weight_share < 1.0))
+    throw ConfigError("min_weight_share", "must be in [0, 1)");
+  if (!(config_.tracker.level_memory_us > 0.0)) throw ConfigError("level_memory_us", "must be > 0");
   body_leds_.resize(model_.bodies.size());
   // In target order: the LEDs with frequencies, then those with codes.
   for (const bool coded : {false, true})
@@ -63,7 +66,7 @@ MarkerTracker::MarkerTracker(SensorGeometry geometry, MarkerModel model, Config 
         // A coded LED's carrier is faster than its code; it is not held.
         const double period_us = coded ? 0.0 : 1e6 / led.frequency_hz;
         const double hold_us = config_.tracker.hold_periods * period_us - config_.maps.window_us;
-        leds_.push_back({b, led.id, static_cast<std::int64_t>(std::max(hold_us, 0.0)), {}});
+        leds_.push_back({b, led.id, static_cast<std::int64_t>(std::max(hold_us, 0.0)), coded, {}});
       }
 }
 
@@ -133,9 +136,14 @@ void MarkerTracker::update(std::span<const Candidate> candidates) {
       *oldest = fresh;
     }
   }
+  const double level_decay = std::exp(-config_.maps.window_us / c.level_memory_us);
   for (Led& led : leds_) {
     led.seen = std::any_of(led.particles.begin(), led.particles.end(),
                            [](const Particle& p) { return p.fresh; });
+    // A coded LED's support varies with its code's bits: it keeps no level.
+    led.level *= level_decay;
+    for (const Particle& p : led.particles)
+      if (p.fresh && !led.coded) led.level = std::max(led.level, p.weight);
     std::sort(led.particles.begin(), led.particles.end(),
               [](const Particle& a, const Particle& b) { return a.weight > b.weight; });
     // Product of weights, as a sum of logs; +1 per LED so that more LEDs always score more.

@@ -32,6 +32,11 @@ struct TrackerConfig {
   /// time (so the pose filter knows its age). 0: only LEDs seen in the window.
   double hold_periods{1.0};
   int hypotheses{8};  ///< combinations kept during the search
+  /// A particle weaker than this share of its LED's recent strongest is not reported: in a
+  /// window an LED is missing from, the strongest of many noise pixels (hot pixels) in its map
+  /// may still pass min_weight, anywhere in the image. LEDs with blink codes are exempt.
+  double min_weight_share{0.1};
+  double level_memory_us{50000.0};  ///< how fast an LED's recent strongest is forgotten
 };
 
 /// @brief Events in, marker observations out: the thesis pipeline for every body of a marker
@@ -71,13 +76,16 @@ class MarkerTracker {
     std::size_t body;
     int id;
     std::int64_t hold_us;  // beyond the window: see TrackerConfig::hold_periods
+    bool coded;            // identified by a blink code, not a frequency
     std::vector<Particle> particles;
-    bool seen{false};  // a particle of it is fresh
+    bool seen{false};   // a particle of it is fresh
+    double level{0.0};  // its fresh particles' strongest weight lately (see min_weight_share)
   };
   /// Whether a particle is reported in the current window: seen in it, or held while its LED
   /// is not seen.
   [[nodiscard]] bool reportable(const Led& led, const Particle& p) const {
-    return p.fresh || (!led.seen && newest_us_ - p.t_updated_us <= led.hold_us);
+    return (p.fresh || (!led.seen && newest_us_ - p.t_updated_us <= led.hold_us)) &&
+           p.weight >= config_.tracker.min_weight_share * led.level;
   }
 
   void update(std::span<const Candidate> candidates);

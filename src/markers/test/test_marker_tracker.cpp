@@ -1,0 +1,94 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <evmocap/core/error.hpp>
+#include <evmocap/markers/marker_tracker.hpp>
+#include <vector>
+
+namespace evmocap::markers {
+namespace {
+
+/// A square of `side` pixels from (x, y), without its corners when it is wider than 3 (a round
+/// spot), blinking at `frequency_hz` from `from_us` to `until_us`, its edges 250 us after the
+/// multiples of its period (away from the windows' ends, which start at 0).
+void blink_square(std::vector<Event>& events, int x, int y, int side, double frequency_hz,
+                  std::int64_t from_us, std::int64_t until_us) {
+  const double period_us = 1e6 / frequency_hz;
+  for (int n = 0;; ++n) {
+    const auto rise = static_cast<std::int64_t>(250.0 + n * period_us);
+    if (rise >= until_us) break;
+    if (rise < from_us) continue;
+    const auto fall = static_cast<std::int64_t>(250.0 + (n + 0.5) * period_us);
+    for (int dy = 0; dy < side; ++dy)
+      for (int dx = 0; dx < side; ++dx) {
+        const bool corner = (dx == 0 || dx == side - 1) && (dy == 0 || dy == side - 1);
+        if (side > 3 && corner) continue;
+        const auto px = static_cast<std::uint16_t>(x + dx);
+        const auto py = static_cast<std::uint16_t>(y + dy);
+        events.push_back({rise, px, py, kOn});
+        events.push_back({fall, px, py, kOff});
+      }
+  }
+}
+
+/// Observations of LED 0 at a lone pixel (a hot pixel) that blinks at its frequency elsewhere,
+/// while the LED is out of view for a few windows (30 to 36 ms).
+int observations_of_the_lone_pixel(const TrackerConfig& tracker) {
+  MarkerModel model;
+  model.bodies.push_back({"rig",
+                          {{0, 1000.0, {0.1, 0.0, 0.0}},
+                           {1, 1300.0, {0.0, 0.1, 0.0}},
+                           {2, 1600.0, {-0.1, 0.0, 0.0}}}});
+  std::vector<Event> events{{0, 0, 0, kOn}};
+  blink_square(events, 25, 30, 5, 1000.0, 0, 30000);      // LED 0, until it leaves the view
+  blink_square(events, 25, 30, 5, 1000.0, 36000, 50000);  // and back
+  blink_square(events, 10, 10, 3, 1300.0, 0, 50000);
+  blink_square(events, 40, 10, 3, 1600.0, 0, 50000);
+  blink_square(events, 55, 40, 1, 1e6 / 1020.0, 0, 50000);  // the lone pixel, 20 us off
+  std::stable_sort(events.begin(), events.end(),
+                   [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  MarkerTracker::Config config;
+  config.tracker = tracker;
+  MarkerTracker markers(SensorGeometry{64, 48}, model, config);
+  int at_the_lone_pixel = 0;
+  int at_the_led = 0;
+  markers.add(events, [&](std::span<const MarkerObservation> observations) {
+    for (const MarkerObservation& o : observations) {
+      if (o.marker != 0) continue;
+      if (std::hypot(o.u_px - 55.0, o.v_px - 40.0) < 1.0) {
+        at_the_lone_pixel += o.t_us > 10000 ? 1 : 0;  // before, the LED is new too
+      } else if (o.t_us > 5000 && (o.t_us <= 29000 || o.t_us > 40000)) {
+        EXPECT_NEAR(o.u_px, 27.0, 0.5);
+        EXPECT_NEAR(o.v_px, 32.0, 0.5);
+        ++at_the_led;
+      }
+    }
+  });
+  EXPECT_GE(at_the_led, 25);
+  return at_the_lone_pixel;
+}
+
+TEST(MarkerTracker, AnLedOutOfViewIsNotTakenForAWeakNoisePixel) {
+  // The LED's particles weigh 44, the lone pixel's 3.2 (1.6 per window, above min_weight): it
+  // is not the LED's weaker self.
+  EXPECT_EQ(observations_of_the_lone_pixel(TrackerConfig{}), 0);
+  TrackerConfig without;
+  without.min_weight_share = 0.0;
+  EXPECT_GE(observations_of_the_lone_pixel(without), 2);  // in the windows without the LED
+}
+
+TEST(MarkerTracker, RefusesBadSettings) {
+  MarkerModel model;
+  model.bodies.push_back({"rig", {{0, 1000.0, {0.1, 0.0, 0.0}}}});
+  MarkerTracker::Config config;
+  config.tracker.min_weight_share = 1.0;
+  EXPECT_THROW(MarkerTracker(SensorGeometry{8, 8}, model, config), ConfigError);
+  config = {};
+  config.tracker.level_memory_us = 0.0;
+  EXPECT_THROW(MarkerTracker(SensorGeometry{8, 8}, model, config), ConfigError);
+}
+
+}  // namespace
+}  // namespace evmocap::markers
