@@ -31,6 +31,7 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
   if (!(config_.sigma_hz > 0.0)) throw ConfigError("sigma_hz", "must be > 0");
   if (window_us_ <= 0) throw ConfigError("window_us", "must be >= 1");
   if (config_.maxima_per_frequency < 1) throw ConfigError("maxima_per_frequency", "must be >= 1");
+  if (!(config_.cell_support_peaks >= 1.0)) throw ConfigError("cell_support_peaks", "must be >= 1");
   if (config_.centroid_radius_px < 0) throw ConfigError("centroid_radius_px", "must be >= 0");
   if (config_.max_centroid_radius_px < config_.centroid_radius_px)
     throw ConfigError("max_centroid_radius_px", "must be >= centroid_radius_px");
@@ -64,6 +65,7 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
   const std::size_t grid_cells = grid_width_ * ((height_ + cell_px - 1) / cell_px);
   grid_weight_.assign(grid_cells * row_stride_, 0.0f);
   grid_pixel_.assign(grid_cells * row_stride_, 0);
+  grid_sum_.assign(grid_cells * row_stride_, 0.0f);
   cell_touched_.assign(grid_cells, 0);
   build_table();
 }
@@ -124,6 +126,7 @@ void FrequencyMaps::close_window() {
   for (std::size_t target = 0; target < targets_; ++target) find_maxima(target);
   for (const std::uint32_t cell : touched_cells_) {
     std::fill_n(grid_weight_.data() + std::size_t{cell} * row_stride_, row_stride_, 0.0f);
+    std::fill_n(grid_sum_.data() + std::size_t{cell} * row_stride_, row_stride_, 0.0f);
     cell_touched_[cell] = 0;
   }
   touched_cells_.clear();
@@ -155,7 +158,8 @@ bool avx512_available() {
 template <class Weights, class Pixels>
 [[gnu::always_inline]] inline void grid_bests_pass(std::span<const detail::SlotPixel> slots,
                                                    const float* row, std::size_t stride,
-                                                   float* grid_weight, std::uint32_t* grid_pixel) {
+                                                   float* grid_weight, std::uint32_t* grid_pixel,
+                                                   float* grid_sum) {
   static_assert(sizeof(Weights) == sizeof(Pixels));
   constexpr std::size_t kWidth = sizeof(Weights) / sizeof(float);
   const auto load = [](const auto* from, auto& to) { std::memcpy(&to, from, sizeof(to)); };
@@ -163,6 +167,7 @@ template <class Weights, class Pixels>
   for (const detail::SlotPixel& slot : slots) {
     float* const best_weight = grid_weight + std::size_t{slot.grid_cell} * stride;
     std::uint32_t* const best_pixel = grid_pixel + std::size_t{slot.grid_cell} * stride;
+    float* const sum = grid_sum + std::size_t{slot.grid_cell} * stride;
     const Pixels pixel = Pixels{} + slot.pixel;
     for (std::size_t k = 0; k < stride; k += kWidth) {
       Weights weights;
@@ -176,22 +181,28 @@ template <class Weights, class Pixels>
                           (__builtin_bit_cast(Pixels, bests) & ~stronger);
       store(kept, best_weight + k);
       store((pixel & stronger) | (pixels & ~stronger), best_pixel + k);
+      Weights sums;
+      load(sum + k, sums);
+      sums += weights;
+      store(sums, sum + k);
     }
     row += stride;
   }
 }
 
 void grid_bests_portable(std::span<const detail::SlotPixel> slots, const float* rows,
-                         std::size_t stride, float* grid_weight, std::uint32_t* grid_pixel) {
-  grid_bests_pass<Weights4, Pixels4>(slots, rows, stride, grid_weight, grid_pixel);
+                         std::size_t stride, float* grid_weight, std::uint32_t* grid_pixel,
+                         float* grid_sum) {
+  grid_bests_pass<Weights4, Pixels4>(slots, rows, stride, grid_weight, grid_pixel, grid_sum);
 }
 
 #if EVMOCAP_MAPS_AVX512
 __attribute__((target("avx512f"))) void grid_bests_avx512(std::span<const detail::SlotPixel> slots,
                                                           const float* rows, std::size_t stride,
                                                           float* grid_weight,
-                                                          std::uint32_t* grid_pixel) {
-  grid_bests_pass<Weights16, Pixels16>(slots, rows, stride, grid_weight, grid_pixel);
+                                                          std::uint32_t* grid_pixel,
+                                                          float* grid_sum) {
+  grid_bests_pass<Weights16, Pixels16>(slots, rows, stride, grid_weight, grid_pixel, grid_sum);
 }
 #endif
 
@@ -260,28 +271,30 @@ void FrequencyMaps::find_grid_bests() {
 #if EVMOCAP_MAPS_AVX512
   if (row_stride_ % 16 == 0 && avx512_available()) {
     grid_bests_avx512(slots, slot_weights_.data(), row_stride_, grid_weight_.data(),
-                      grid_pixel_.data());
+                      grid_pixel_.data(), grid_sum_.data());
     return;
   }
 #endif
   grid_bests_portable(slots, slot_weights_.data(), row_stride_, grid_weight_.data(),
-                      grid_pixel_.data());
+                      grid_pixel_.data(), grid_sum_.data());
 }
 
 void FrequencyMaps::find_maxima(std::size_t target) {
   // Only the grid cells' strongest pixels are ordered, a few hundred at most, where ordering
-  // every touched pixel cost more than all the rest of the pipeline.
-  // Each as one integer key, strongest first and ties to the lower pixel: a weight is a sum
-  // of positive floats, whose bits order as the floats do. Cells of no weight in this map are
-  // dropped without a branch.
+  // every touched pixel cost more than all the rest of the pipeline. Each is ranked by its
+  // cell's weight, up to cell_support_peaks times its own, as one integer key, strongest first
+  // and ties to the lower pixel: a weight is a sum of positive floats, whose bits order as the
+  // floats do. Cells of no weight in this map are dropped without a branch.
   strongest_.resize(touched_cells_.size());
+  const auto peak_support = static_cast<float>(config_.cell_support_peaks);
   std::size_t count = 0;
   for (const std::uint32_t cell : touched_cells_) {
-    const float weight = grid_weight_[cell * row_stride_ + target];
+    const float peak = grid_weight_[cell * row_stride_ + target];
+    const float support = std::min(grid_sum_[cell * row_stride_ + target], peak_support * peak);
     const std::uint32_t pixel = grid_pixel_[cell * row_stride_ + target];
-    strongest_[count] = std::uint64_t{std::bit_cast<std::uint32_t>(weight)} << 32 |
+    strongest_[count] = std::uint64_t{std::bit_cast<std::uint32_t>(support)} << 32 |
                         (std::numeric_limits<std::uint32_t>::max() - pixel);
-    count += weight > 0.0f ? 1u : 0u;
+    count += support > 0.0f ? 1u : 0u;
   }
   strongest_.resize(count);
   take_candidates(target);
@@ -406,6 +419,10 @@ void FrequencyMaps::take_candidates(std::size_t target) {
   for (auto heap_end = strongest_.end(); heap_end != strongest_.begin(); --heap_end) {
     if (candidates_.size() - first_candidate >= wanted) return;
     std::pop_heap(strongest_.begin(), heap_end);
+    // The rest are lighter still. A blob may weigh more than its cell, being in up to four,
+    // but its strongest pixel's cell holds most of a compact one.
+    const auto support = std::bit_cast<float>(static_cast<std::uint32_t>(*(heap_end - 1) >> 32));
+    if (support < config_.min_weight) return;
     const std::uint32_t pixel =
         std::numeric_limits<std::uint32_t>::max() - static_cast<std::uint32_t>(*(heap_end - 1));
     const auto x = static_cast<long>(pixel % width_);
@@ -416,7 +433,7 @@ void FrequencyMaps::take_candidates(std::size_t target) {
     const long radius = config_.centroid_radius_px;
     gather_blob(x, y, radius);
     const BlobSum blob = blob_sum(target);
-    if (blob.sum < config_.min_weight) return;  // the rest are weaker still
+    if (blob.sum < config_.min_weight) continue;
     if (config_.exclusive_rivals && is_rivals_led(target, blob.sum)) {
       rival_blobs_.emplace_back(blob.sum_x / blob.sum, blob.sum_y / blob.sum);
       continue;

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <evmocap/core/error.hpp>
@@ -303,6 +304,41 @@ TEST(FrequencyMaps, ASpotBesideAWeaklyLitAreaDoesNotGrowIntoIt) {
   EXPECT_LT(refined_px, fixed_px + 0.02);
 }
 
+/// Windows with a candidate of target 0 within 1 px of (x, y).
+int windows_found_at(const std::vector<Candidate>& found, double x, double y) {
+  std::vector<std::int64_t> windows;
+  for (const Candidate& c : found)
+    if (c.target == 0 && std::hypot(c.u_px - x, c.v_px - y) < 1.0) windows.push_back(c.t_us);
+  return static_cast<int>(std::unique(windows.begin(), windows.end()) - windows.begin());
+}
+
+TEST(FrequencyMaps, HotPixelsDoNotHideAnLedOfWeakerPixels) {
+  // An LED slower than the window: each of its pixels has at most one transition a window, so
+  // it weighs at most 1. Hot pixels fire at 2 kHz with random polarity; now and then two of a
+  // hot pixel's intervals fall near the LED's period, and that one pixel weighs more than any
+  // of the LED's. The LED's blob still weighs several times more.
+  std::mt19937 random(13);
+  std::vector<Event> led;
+  jittery_blob(led, 30, 20, 410.0, 5.0, 100000, random);  // 3x3 around (31, 21)
+  std::vector<Event> noisy = led;
+  std::exponential_distribution<double> gap_us(2000.0 / 1e6);
+  std::bernoulli_distribution on(0.5);
+  std::uniform_int_distribution<int> column(0, 63);
+  std::uniform_int_distribution<int> row(0, 47);
+  for (int hot = 0; hot < 60; ++hot) {
+    const auto x = static_cast<std::uint16_t>(column(random));
+    const auto y = static_cast<std::uint16_t>(row(random));
+    if (std::abs(x - 31) < 5 && std::abs(y - 21) < 5) continue;
+    for (double t_us = gap_us(random); t_us < 100000.0; t_us += gap_us(random))
+      noisy.push_back({static_cast<std::int64_t>(t_us), x, y, on(random) ? kOn : kOff});
+  }
+  const int alone = windows_found_at(candidates_of(led, {410.0}, {}), 31.0, 21.0);
+  const int among_hot_pixels = windows_found_at(candidates_of(noisy, {410.0}, {}), 31.0, 21.0);
+  std::printf("LED found in %d windows alone, %d among hot pixels\n", alone, among_hot_pixels);
+  EXPECT_GE(alone, 60);
+  EXPECT_GE(among_hot_pixels, alone * 9 / 10);
+}
+
 TEST(FrequencyMaps, BadSettingsAreRefused) {
   EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {}), ConfigError);
   EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {-3.0}), ConfigError);
@@ -311,6 +347,9 @@ TEST(FrequencyMaps, BadSettingsAreRefused) {
   EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {100.0}, config), ConfigError);
   config = {};
   config.max_centroid_radius_px = config.centroid_radius_px - 1;
+  EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {100.0}, config), ConfigError);
+  config = {};
+  config.cell_support_peaks = 0.5;
   EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {100.0}, config), ConfigError);
 }
 

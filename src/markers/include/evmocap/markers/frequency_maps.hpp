@@ -44,7 +44,12 @@ struct FrequencyMapConfig {
   int maxima_per_frequency{3};     ///< thesis: 3
   double min_separation_px{15.0};  ///< between maxima of one map (thesis: 15 px)
   double min_weight{1.5};          ///< support a maximum needs to be a candidate
-  int centroid_radius_px{2};       ///< blob around a maximum used for the sub-pixel position
+  /// Maxima are looked at in the order of their grid cell's weight, counted up to this many
+  /// times their own (the thesis: their own). A lone hot pixel's two lucky intervals then rank
+  /// below an LED's blob of weaker pixels, and a broad faint area (a propeller disc) below a
+  /// compact LED; ranked by their own weight, hot pixels ended the search before the LED.
+  double cell_support_peaks{4.0};
+  int centroid_radius_px{2};  ///< blob around a maximum used for the sub-pixel position
   /// A blob whose outermost ring is still lit (a large or defocused LED spot) grows, and is
   /// centred again on its centroid, up to this radius.
   int max_centroid_radius_px{6};
@@ -289,9 +294,11 @@ class FrequencyMaps {
   std::vector<BlobPixel> blob_;  // the weighted pixels around a maximum
   unsigned grid_shift_{0};       // cell side 2^shift: at most the separation / sqrt(2)
   std::size_t grid_width_{1};
-  // Per grid cell and target, at the window's end: its strongest pixel and that one's weight.
+  // Per grid cell and target, at the window's end: its strongest pixel, that one's weight, and
+  // the weight of all its pixels.
   std::vector<float> grid_weight_;
   std::vector<std::uint32_t> grid_pixel_;
+  std::vector<float> grid_sum_;
   bool started_{false};
   std::int64_t window_end_us_{0};
   std::int64_t newest_us_{0};
