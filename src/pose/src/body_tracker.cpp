@@ -286,7 +286,6 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
     }
     settle(race);
     used += newly_accepted;
-    if (newly_accepted > 0) last_accepted_s_[body] = t_s;
     if (used < config_.min_markers) return std::nullopt;
     challenge(body, newest, t_s);
   }

@@ -502,11 +502,8 @@ TEST(BodyTracker, AHeldLedCountsOnceNotInEveryWindowItIsReportedIn) {
   EXPECT_LT(offset_px, 0.6);  // 0.73 px when fused in every window
 }
 
-/// Rotation error, in degrees, of the first pose of a five-LED rig (vga-rig's layout) 1.3 m
-/// away, whose first three windows see four LEDs, one of them misread `misread_px` away (a
-/// propeller's blade edges at its frequency), and later windows all five, well read.
-double first_pose_error_deg(double misread_px) {
-  const CameraModel camera = vga();
+/// vga-rig's five LEDs, not in one plane.
+MarkerModel vga_rig_model() {
   MarkerModel model;
   model.bodies.push_back({"rig",
                           {{0, 410.0, {0.12, 0.0, -0.02}},
@@ -514,12 +511,26 @@ double first_pose_error_deg(double misread_px) {
                            {2, 630.0, {-0.10, 0.0, -0.02}},
                            {3, 750.0, {0.0, -0.11, -0.03}},
                            {4, 880.0, {0.03, 0.02, -0.09}}}});
+  return model;
+}
+
+/// The rig 1.3 m ahead of the camera, facing it.
+RigidTransform rig_ahead() {
+  return RigidTransform(
+      Eigen::Quaterniond(Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitZ())),
+      Eigen::Vector3d(0.0, 0.0, 1.3));
+}
+
+/// Rotation error, in degrees, of the first pose of a five-LED rig (vga-rig's layout) 1.3 m
+/// away, whose first three windows see four LEDs, one of them misread `misread_px` away (a
+/// propeller's blade edges at its frequency), and later windows all five, well read.
+double first_pose_error_deg(double misread_px) {
+  const CameraModel camera = vga();
+  const MarkerModel model = vga_rig_model();
   BodyTracker tracker(camera, model);
   std::mt19937_64 random(4);
   std::normal_distribution<double> noise(0.0, 0.2);
-  const RigidTransform truth(
-      Eigen::Quaterniond(Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitZ())),
-      Eigen::Vector3d(0.0, 0.0, 1.3));
+  const RigidTransform truth = rig_ahead();
   for (int k = 0; k < 20; ++k) {
     std::vector<MarkerObservation> observations;
     for (const MarkerLed& led : model.bodies[0].leds) {
@@ -543,6 +554,50 @@ TEST(BodyTracker, AFirstStartThatFitsPoorlyWaitsForBetterLeds) {
   std::printf("first pose with a misread LED among four: %.2f deg off\n", error_deg);
   EXPECT_LT(error_deg, 2.0);
   EXPECT_LT(first_pose_error_deg(0.0), 2.0);
+}
+
+TEST(BodyTracker, AFilterThatKeepsOnlyOneLedRestartsFromPnp) {
+  // The rig turns 60 degrees about its LED 0 between two windows (a stand-in for a filter that
+  // has lost its body): LED 0's image stays where the filter expects it, every other LED is far
+  // outside its gate. One LED a window is too few for a pose; the filter must not be kept on
+  // by it, but restart from PnP on all five.
+  const CameraModel camera = vga();
+  const MarkerModel model = vga_rig_model();
+  BodyTracker tracker(camera, model);
+  std::mt19937_64 random(5);
+  std::normal_distribution<double> noise(0.0, 0.2);
+  const RigidTransform before = rig_ahead();
+  const Eigen::Vector3d pivot_m = before * model.bodies[0].leds[0].position_m;
+  const Eigen::Quaterniond turn(Eigen::AngleAxisd(60.0 * kDegree, Eigen::Vector3d::UnitY()));
+  const RigidTransform after(turn * before.rotation(),
+                             pivot_m + turn * (before.translation() - pivot_m));
+  constexpr int kTurnWindow = 50;
+  int poses_before = 0;
+  int first_pose_after = -1;
+  double error_deg = 180.0;
+  for (int k = 0; k < kTurnWindow + 100 && first_pose_after < 0; ++k) {
+    const RigidTransform& truth = k < kTurnWindow ? before : after;
+    std::vector<MarkerObservation> observations;
+    for (const MarkerLed& led : model.bodies[0].leds) {
+      const Eigen::Vector2d pixel = *camera.project(truth * led.position_m);
+      observations.push_back(
+          {1000 * k, 0, led.id, pixel.x() + noise(random), pixel.y() + noise(random), 1.0});
+    }
+    const auto estimate = tracker.update(0, observations);
+    if (!estimate) continue;
+    if (k < kTurnWindow) {
+      ++poses_before;
+      continue;
+    }
+    first_pose_after = k - kTurnWindow;
+    error_deg =
+        rotation_angle_between(estimate->camera_from_body.rotation(), after.rotation()) / kDegree;
+  }
+  std::printf("first pose %d windows after the turn, %.2f deg off\n", first_pose_after, error_deg);
+  EXPECT_GE(poses_before, kTurnWindow - 2);
+  ASSERT_GE(first_pose_after, 0);
+  EXPECT_LE(first_pose_after, 25);  // restart_after_s is 20 ms
+  EXPECT_LT(error_deg, 1.0);
 }
 
 TEST(BodyTracker, RefusesBadSettings) {

@@ -32,7 +32,7 @@ struct BodyTrackerConfig {
   PnpConfig pnp{};
   PoseFilterConfig filter{};         ///< its observation_sigma is set from observation_sigma_px
   double observation_sigma_px{0.5};  ///< noise of an LED's image position
-  double restart_after_s{0.02};      ///< without an accepted LED for this long, restart from PnP
+  double restart_after_s{0.02};      ///< without a pose for this long, restart from PnP
   /// A start (not after a short loss) whose PnP fit is worse than this waits for better LEDs.
   double max_start_rms_px{1.0};
   /// When the newest LEDs alone do not give a start, held LEDs this recent join them.
