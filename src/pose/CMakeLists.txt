@@ -17,6 +17,7 @@ if(EVMOCAP_BUILD_TESTS)
       test/test_pnp.cpp
       test/test_body_tracker.cpp
       test/test_held_observations.cpp
+      test/test_pose_filter.cpp
     DEPS opencv_core opencv_calib3d)
   target_include_directories(evmocap_pose_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <evmocap/pose/pose_filter.hpp>
+#include <limits>
 
 namespace evmocap::pose {
 
@@ -48,8 +49,20 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
   int used = 0;
   last_nll_ = 0.0;
   accepted_.assign(observations.size(), 0);
-  // Sequential updates, one LED at a time (2x2 innovations), each gated on its own.
+  // Sequential updates, one LED at a time (2x2 innovations), each gated on its own, the
+  // nearest to the prediction first: a misread LED that still passes the gate (late events
+  // under a strobe) would otherwise pull the pose off before the well-read ones are weighed,
+  // which then fail the gate.
+  order_.resize(observations.size());
   for (std::size_t i = 0; i < observations.size(); ++i) {
+    const Eigen::Vector3d q = pose_ * observations[i].point_body;
+    const double miss2 = q.z() > 1e-6
+                             ? (observations[i].normalized - q.head<2>() / q.z()).squaredNorm()
+                             : std::numeric_limits<double>::infinity();
+    order_[i] = {miss2, i};
+  }
+  std::sort(order_.begin(), order_.end());
+  for (const auto& [miss2, i] : order_) {
     const FilterObservation& o = observations[i];
     // An older observation sees the pose of its own time, exp(-v age) * pose: its Jacobian is
     // h_pose for the pose and -age * h_pose for the velocity.

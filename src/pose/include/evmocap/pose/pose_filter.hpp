@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <evmocap/core/rigid_transform.hpp>
 #include <optional>
+#include <utility>
 #include <vector>
 
 namespace evmocap::pose {
@@ -70,7 +71,9 @@ class PoseFilter {
   RigidTransform pose_;
   Eigen::Matrix<double, 6, 1> velocity_{Eigen::Matrix<double, 6, 1>::Zero()};
   Eigen::Matrix<double, 12, 12> covariance_{Eigen::Matrix<double, 12, 12>::Identity()};
-  std::vector<char> accepted_;  // per observation of the last update
+  std::vector<char> accepted_;
+  std::vector<std::pair<double, std::size_t>>
+      order_;  // of the last update's observations  // per observation of the last update
 };
 
 }  // namespace evmocap::pose
