@@ -35,6 +35,8 @@ BodyTracker::BodyTracker(CameraModel camera, MarkerModel model, BodyTrackerConfi
   if (!(config_.decisive_log_likelihood > 0.0))
     throw ConfigError("decisive_log_likelihood", "must be > 0");
   if (!(config_.max_start_rms_px > 0.0)) throw ConfigError("max_start_rms_px", "must be > 0");
+  if (!(config_.filter.outvoted_max_miss_sigmas > 0.0))
+    throw ConfigError("outvoted_max_miss_sigmas", "must be > 0");
   if (!(config_.start_hold_s >= 0.0)) throw ConfigError("start_hold_s", "must be >= 0");
   if (config_.race_burn_in < 0) throw ConfigError("race_burn_in", "must be >= 0");
   if (!(config_.max_evidence_per_update > 0.0))

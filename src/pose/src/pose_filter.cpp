@@ -45,6 +45,12 @@ void PoseFilter::predict(double t_s) {
 int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observations,
                        bool weigh_evidence) {
   predict(t_s);
+  const RigidTransform predicted_pose = pose_;
+  const Eigen::Matrix<double, 6, 1> predicted_velocity = velocity_;
+  const Eigen::Matrix<double, 12, 12> predicted_covariance = covariance_;
+  double worst_accepted = 0.0;  // the largest miss from the prediction of an accepted LED
+  const double outvoted_miss2 =
+      std::pow(config_.outvoted_max_miss_sigmas * config_.observation_sigma, 2);
   const double r = config_.observation_sigma * config_.observation_sigma;
   int used = 0;
   last_nll_ = 0.0;
@@ -104,7 +110,19 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
     velocity_ += correction.tail<6>();
     covariance_.noalias() -= gain.lazyProduct(h_covariance);
     accepted_[i] = 1;
+    worst_accepted = std::max(worst_accepted, miss2);
     ++used;
+  }
+  // Outvoted: most of three or more LEDs failed the gate, and one that passed it only just
+  // (under a strobe's burst, a lone LED misread a few pixels off, in a gate widened by the
+  // milliseconds before without an LED) would pull the pose off the next, well-read windows.
+  if (observations.size() >= 3 && 2 * static_cast<std::size_t>(used) < observations.size() &&
+      worst_accepted > outvoted_miss2) {
+    pose_ = predicted_pose;
+    velocity_ = predicted_velocity;
+    covariance_ = predicted_covariance;
+    std::fill(accepted_.begin(), accepted_.end(), 0);
+    return 0;
   }
   // Rounding leaves the covariance a little asymmetric: once per update suffices.
   if (used > 0) covariance_ = 0.5 * (covariance_ + covariance_.transpose()).eval();

@@ -204,6 +204,8 @@ TEST(BodyTracker, BurstsOfDisplacedLedsDoNotOverturnTheRace) {
   int overturned_without_cap = 0;
   BodyTrackerConfig uncapped;
   uncapped.max_evidence_per_update = std::numeric_limits<double>::infinity();
+  // Nor are outvoted LEDs left out, which also keeps some bursts from the race.
+  uncapped.filter.outvoted_max_miss_sigmas = std::numeric_limits<double>::infinity();
   for (const double burst_px : {3.0, 4.0, 5.0})
     for (int i = 0; i < 10; ++i) {
       const double radius_m = 0.4 + 0.05 * (i % 3);
@@ -612,6 +614,9 @@ TEST(BodyTracker, RefusesBadSettings) {
   EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
   bad = {};
   bad.max_start_rms_px = 0.0;
+  EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
+  bad = {};
+  bad.filter.outvoted_max_miss_sigmas = 0.0;
   EXPECT_THROW(BodyTracker(vga(), small_square(), bad), ConfigError);
   bad = {};
   bad.start_hold_s = -0.001;

@@ -70,5 +70,63 @@ TEST(PoseFilter, AMisreadLedFirstInTheListDoesNotPushOutTheWellReadOnes) {
   EXPECT_EQ(misread_first(8.0, 30).accepted, 4);
 }
 
+struct OutvotedRun {
+  int accepted_outvoted;  ///< of the window with one LED near and two far off
+  int accepted_next;      ///< of the well-read window after it
+  double error_px;        ///< of LED 1 at the filter's pose after that window
+};
+
+/// A filter that has followed the rig for 30 ms, then `blank_ms` without an LED, then a window
+/// of three LEDs: LED 0 misread `misread_px` off, LEDs 1 and 2 40 px off (a strobe's burst);
+/// then a window of all five, well read.
+OutvotedRun outvoted(double outvoted_max_miss_sigmas, double blank_ms = 3.0,
+                     double misread_px = 6.0) {
+  const RigidTransform truth(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.0, 0.0, 1.3));
+  PoseFilterConfig config;
+  config.observation_sigma = 0.5 / kFocalPx;
+  config.outvoted_max_miss_sigmas = outvoted_max_miss_sigmas;
+  PoseFilter filter(config);
+  filter.reset(truth, 0.0);
+  std::vector<FilterObservation> observations;
+  const auto well_read = [&] {
+    observations.clear();
+    for (const Eigen::Vector3d& led : kLeds) observations.push_back(seen(truth, led, {0.0, 0.0}));
+  };
+  for (int k = 1; k <= 30; ++k) {
+    well_read();
+    filter.update(1e-3 * k, observations);
+  }
+  observations = {seen(truth, kLeds[0], {misread_px, 0.0}), seen(truth, kLeds[1], {40.0, 0.0}),
+                  seen(truth, kLeds[2], {0.0, 40.0})};
+  const int accepted_outvoted = filter.update(1e-3 * (31 + blank_ms), observations);
+  well_read();
+  const int accepted_next = filter.update(1e-3 * (32 + blank_ms), observations);
+  const Eigen::Vector3d at = filter.pose() * kLeds[1];
+  const Eigen::Vector3d true_at = truth * kLeds[1];
+  return {accepted_outvoted, accepted_next,
+          kFocalPx * (at.head<2>() / at.z() - true_at.head<2>() / true_at.z()).norm()};
+}
+
+TEST(PoseFilter, AnLedTheOthersOutvoteIsNotFusedWhenFarFromThePrediction) {
+  // After 3 ms without an LED the gate is wide: LED 0, misread 6 px off, passes it while the
+  // other two fail it. Fused, it pulled the pose 7.9 px off, and the next window's five
+  // well-read LEDs all failed the gate.
+  const OutvotedRun run = outvoted(PoseFilterConfig{}.outvoted_max_miss_sigmas);
+  const OutvotedRun fused = outvoted(1e9);  // every LED that passes the gate is fused
+  std::printf(
+      "outvoted LED left out: %d then %d of 5 accepted, %.2f px off; fused: %d then %d, "
+      "%.2f px off\n",
+      run.accepted_outvoted, run.accepted_next, run.error_px, fused.accepted_outvoted,
+      fused.accepted_next, fused.error_px);
+  EXPECT_EQ(run.accepted_outvoted, 0);
+  EXPECT_EQ(run.accepted_next, 5);
+  EXPECT_LT(run.error_px, 0.3);
+  EXPECT_EQ(fused.accepted_outvoted, 1);  // the case bites: it passes the gate
+  EXPECT_EQ(fused.accepted_next, 0);
+  // Near the prediction, an LED the others outvote is still fused (one LED of a slow rig
+  // among misread ones).
+  EXPECT_EQ(outvoted(PoseFilterConfig{}.outvoted_max_miss_sigmas, 3.0, 1.0).accepted_outvoted, 1);
+}
+
 }  // namespace
 }  // namespace evmocap::pose

@@ -22,6 +22,9 @@ struct PoseFilterConfig {
   double linear_acceleration_m_s2{10};
   double gate_chi2{16.0};           ///< per-LED gate on the 2-dof Mahalanobis distance
   double max_correction_rad{0.05};  ///< the most one LED's update may turn the pose
+  /// When most of an update's LEDs (three or more) fail the gate, those that pass must lie
+  /// within this many observation sigmas of the prediction, or none of them is fused.
+  double outvoted_max_miss_sigmas{6.0};
 };
 
 /// @brief One LED seen: its body-frame position and its undistorted, normalized image position
