@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "csv_line.hpp"
 #include "output_folder.hpp"
 #include "pose_quality.hpp"
 #include "progress.hpp"
@@ -91,9 +92,14 @@ void run_track(const TrackArguments& args) {
     for (const MarkerObservation& o : observations) newest_us = std::max(newest_us, o.t_us);
     for (const MarkerObservation& o : observations)
       if (o.t_us == newest_us)
-        observations_csv.printf("%.6f,%s,%d,%.4f,%.4f,%.3f\n", static_cast<double>(o.t_us) * 1e-6,
-                                model.bodies[o.body].name.c_str(), o.marker, o.u_px, o.v_px,
-                                o.quality);
+        CsvLine(observations_csv)
+            .fixed(static_cast<double>(o.t_us) * 1e-6, 6)
+            .text(model.bodies[o.body].name)
+            .integer(o.marker)
+            .fixed(o.u_px, 4)
+            .fixed(o.v_px, 4)
+            .fixed(o.quality, 3)
+            .end();
     writing_s +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
     for (std::size_t b = 0; b < model.bodies.size(); ++b) {

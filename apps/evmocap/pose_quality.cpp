@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "csv_line.hpp"
+
 namespace evmocap::cli {
 
 PoseQualityCsv::PoseQualityCsv(const std::filesystem::path& path, const MarkerModel& model)
@@ -14,10 +16,14 @@ PoseQualityCsv::PoseQualityCsv(const std::filesystem::path& path, const MarkerMo
 void PoseQualityCsv::write(double t_s, const pose::PoseEstimate& estimate) {
   constexpr double kDegree = 3.14159265358979323846 / 180.0;
   const auto sigma = [&](int i) { return std::sqrt(std::max(estimate.covariance(i, i), 0.0)); };
-  out_.printf("%.6f,%s,%d,%.4f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%d\n", t_s,
-              model_.bodies[estimate.body].name.c_str(), estimate.markers_used,
-              estimate.reprojection_rms_px, sigma(0), sigma(1), sigma(2), sigma(3) / kDegree,
-              sigma(4) / kDegree, sigma(5) / kDegree, estimate.hypotheses);
+  CsvLine line(out_);
+  line.fixed(t_s, 6)
+      .text(model_.bodies[estimate.body].name)
+      .integer(estimate.markers_used)
+      .fixed(estimate.reprojection_rms_px, 4);
+  for (int i = 0; i < 3; ++i) line.fixed(sigma(i), 6);
+  for (int i = 3; i < 6; ++i) line.fixed(sigma(i) / kDegree, 4);
+  line.integer(estimate.hypotheses).end();
 }
 
 }  // namespace evmocap::cli

@@ -66,6 +66,7 @@ if(EVMOCAP_BUILD_TESTS)
       test/test_text_reader.cpp
       test/test_trajectory_markers.cpp
       test/test_observations_csv.cpp
+      test/test_text_file.cpp
     DEPS flatbuffers::flatbuffers zstd::libzstd_shared PkgConfig::LZ4 SQLite::SQLite3 BZip2::BZip2)
   target_include_directories(evmocap_io_tests SYSTEM PRIVATE ${EVMOCAP_FBS_OUT})
   add_dependencies(evmocap_io_tests evmocap_io_flatbuffers)

@@ -1,9 +1,11 @@
+#include <charconv>
 #include <cstdarg>
 #include <cstdio>
 #include <evmocap/core/error.hpp>
 #include <evmocap/io/text_file.hpp>
 #include <fstream>
 #include <sstream>
+#include <system_error>
 
 #include "detail/byte_writer.hpp"
 
@@ -48,6 +50,27 @@ void TextFileWriter::printf(const char* format, ...) {
   const std::size_t used =
       written < 0 ? 0 : std::min(static_cast<std::size_t>(written), kMaxLine - 1);
   out_->unreserve(kMaxLine - used);
+}
+
+void TextFileWriter::write_fixed(double value, int decimals) {
+  // Enough for any value below 1e40 at up to 20 decimals; larger ones take printf's path.
+  constexpr std::size_t kMaxChars = 64;
+  char* const space = reinterpret_cast<char*>(out_->reserve(kMaxChars));
+  const std::to_chars_result result =
+      std::to_chars(space, space + kMaxChars, value, std::chars_format::fixed, decimals);
+  if (result.ec == std::errc{}) {
+    out_->unreserve(kMaxChars - static_cast<std::size_t>(result.ptr - space));
+    return;
+  }
+  out_->unreserve(kMaxChars);
+  printf("%.*f", decimals, value);
+}
+
+void TextFileWriter::write_integer(long long value) {
+  constexpr std::size_t kMaxChars = 24;
+  char* const space = reinterpret_cast<char*>(out_->reserve(kMaxChars));
+  const std::to_chars_result result = std::to_chars(space, space + kMaxChars, value);
+  out_->unreserve(kMaxChars - static_cast<std::size_t>(result.ptr - space));
 }
 
 void TextFileWriter::close() {

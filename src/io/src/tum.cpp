@@ -2,6 +2,7 @@
 #include <cmath>
 #include <evmocap/core/error.hpp>
 #include <evmocap/io/tum.hpp>
+#include <iterator>
 #include <vector>
 
 namespace evmocap::io {
@@ -71,8 +72,12 @@ TumWriter::TumWriter(const std::filesystem::path& path, const std::string& comme
 void TumWriter::write(const StampedPose& pose) {
   const Eigen::Vector3d& p = pose.pose.translation();
   const Eigen::Quaterniond& q = pose.pose.rotation();
-  out_.printf("%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", pose.t_s, p.x(), p.y(), p.z(), q.x(),
-              q.y(), q.z(), q.w());
+  const double fields[] = {pose.t_s, p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w()};
+  for (std::size_t i = 0; i < std::size(fields); ++i) {
+    if (i > 0) out_.write(" ");
+    out_.write_fixed(fields[i], 9);
+  }
+  out_.write("\n");
   ++poses_written_;
 }
 

@@ -36,6 +36,11 @@ class TextFileWriter {
   void write(std::string_view text);
   /// @brief Appends printf-style formatted text (at most 1 KiB per call).
   void printf(const char* format, ...) __attribute__((format(printf, 2, 3)));
+  /// @brief Appends `value` with `decimals` digits after the point, the text printf's "%.*f"
+  /// gives, several times faster (std::to_chars): for files of many numbers.
+  void write_fixed(double value, int decimals);
+  /// @brief Appends `value` in decimal.
+  void write_integer(long long value);
   /// @throws IoError.
   void close();
 
