@@ -59,9 +59,16 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
   // nearest to the prediction first: a misread LED that still passes the gate (late events
   // under a strobe) would otherwise pull the pose off before the well-read ones are weighed,
   // which then fail the gate.
+  // An older observation sees the pose of its own time, exp(-v age) * pose: its Jacobian is
+  // h_pose for the pose and -age * h_pose for the velocity.
+  const auto camera_point = [&](const FilterObservation& o) -> Eigen::Vector3d {
+    const double age_s = std::max(o.age_s, 0.0);
+    return age_s > 0.0 ? RigidTransform::exp(-age_s * velocity_) * (pose_ * o.point_body)
+                       : pose_ * o.point_body;
+  };
   order_.resize(observations.size());
   for (std::size_t i = 0; i < observations.size(); ++i) {
-    const Eigen::Vector3d q = pose_ * observations[i].point_body;
+    const Eigen::Vector3d q = camera_point(observations[i]);
     const double miss2 = q.z() > 1e-6
                              ? (observations[i].normalized - q.head<2>() / q.z()).squaredNorm()
                              : std::numeric_limits<double>::infinity();
@@ -70,12 +77,8 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
   std::sort(order_.begin(), order_.end());
   for (const auto& [miss2, i] : order_) {
     const FilterObservation& o = observations[i];
-    // An older observation sees the pose of its own time, exp(-v age) * pose: its Jacobian is
-    // h_pose for the pose and -age * h_pose for the velocity.
     const double age_s = std::max(o.age_s, 0.0);
-    const Eigen::Vector3d q = age_s > 0.0
-                                  ? RigidTransform::exp(-age_s * velocity_) * (pose_ * o.point_body)
-                                  : pose_ * o.point_body;
+    const Eigen::Vector3d q = camera_point(o);
     if (q.z() <= 1e-6) continue;
     const double inv_z = 1.0 / q.z();
     const Eigen::Vector2d innovation = o.normalized - q.head<2>() * inv_z;
@@ -113,9 +116,10 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
     worst_accepted = std::max(worst_accepted, miss2);
     ++used;
   }
-  // Outvoted: most of three or more LEDs failed the gate, and one that passed it only just
-  // (under a strobe's burst, a lone LED misread a few pixels off, in a gate widened by the
-  // milliseconds before without an LED) would pull the pose off the next, well-read windows.
+  // Outvoted: most of three or more LEDs failed the gate, and one that passed it lies far from
+  // the prediction (under a strobe's burst, a lone LED misread a few pixels off, in a gate
+  // widened by the milliseconds before without an LED): fused, it would pull the pose so far
+  // that the next window's well-read LEDs fail the gate.
   if (observations.size() >= 3 && 2 * static_cast<std::size_t>(used) < observations.size() &&
       worst_accepted > outvoted_miss2) {
     pose_ = predicted_pose;
