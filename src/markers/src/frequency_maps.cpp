@@ -284,7 +284,8 @@ void FrequencyMaps::find_maxima(std::size_t target) {
   // every touched pixel cost more than all the rest of the pipeline. Each is ranked by its
   // cell's weight, up to cell_support_peaks times its own, as one integer key, strongest first
   // and ties to the lower pixel: a weight is a sum of positive floats, whose bits order as the
-  // floats do. Cells of no weight in this map are dropped without a branch.
+  // floats do. Cells of no weight in this map, or lighter than min_weight (where the search
+  // stops), are dropped without a branch: the heap holds only those that can be taken.
   strongest_.resize(touched_cells_.size());
   const auto peak_support = static_cast<float>(config_.cell_support_peaks);
   std::size_t count = 0;
@@ -294,7 +295,7 @@ void FrequencyMaps::find_maxima(std::size_t target) {
     const std::uint32_t pixel = grid_pixel_[cell * row_stride_ + target];
     strongest_[count] = std::uint64_t{std::bit_cast<std::uint32_t>(support)} << 32 |
                         (std::numeric_limits<std::uint32_t>::max() - pixel);
-    count += support > 0.0f ? 1u : 0u;
+    count += support > 0.0f && static_cast<double>(support) >= config_.min_weight ? 1u : 0u;
   }
   strongest_.resize(count);
   take_candidates(target);
