@@ -44,10 +44,13 @@ TEST(Transitions, DetectionStopsAtTheFirstEventOfTheNextWindow) {
   EXPECT_EQ(rest_consumed, 2u);
   EXPECT_EQ(rest_count, 2u);
   EXPECT_EQ(out[0].interval_us, 200);  // falls at 200 and 400: the state carried over
-  // A full output stops the loop as well.
+  // No more events are read than the output has room for, transitions or not.
   TransitionDetector again(SensorGeometry{4, 4});
   std::vector<Transition> two(2);
-  EXPECT_EQ(again.detect_before(events, 1000, two).first, 3u);
+  const auto [two_consumed, two_count] = again.detect_before(events, 1000, two);
+  EXPECT_EQ(two_consumed, 2u);
+  EXPECT_EQ(two_count, 1u);
+  EXPECT_EQ(two[0].t_us, 200);
 }
 
 TEST(Transitions, HistogramBinsFrequencies) {

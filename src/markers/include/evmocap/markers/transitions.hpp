@@ -6,6 +6,7 @@
 /// switched off), and the interval between two transitions of the same type, i.e. one period
 /// of a blinking LED.
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <evmocap/core/event.hpp>
@@ -49,7 +50,7 @@ class TransitionDetector {
     }
   }
 
-  /// @brief Feeds events (time-ordered) until `out` is full, writing a transition for each
+  /// @brief Feeds up to `out.size()` events (time-ordered), writing a transition for each
   /// polarity change: a loop with no call and no data-dependent branch in it, for the hot path
   /// (whether an event is a transition, and of which kind, is as good as random: a branch on it
   /// costs a misprediction on every other event). Every event writes a transition at `out`'s
@@ -119,12 +120,22 @@ class TransitionDetector {
   template <class Record, class MakeRecord>
   std::pair<std::size_t, std::size_t> detect_into(EventSpan events, std::int64_t end_us,
                                                   std::span<Record> out, MakeRecord make) {
+    // No more events than `out` holds, so it cannot fill; and when the last of them comes before
+    // `end_us`, all do: the loop then checks neither per event. (One load ahead, not a chain.)
+    const std::size_t n = std::min(events.size(), out.size());
     std::size_t count = 0;
+    if (n > 0 && events[n - 1].t_us < end_us) {
+      for (std::size_t i = 0; i < n; ++i) {
+        const Step step = this->step(events[i]);
+        out[count] = make(events[i], step.interval_us);
+        count += step.transition;
+      }
+      return {n, count};
+    }
     std::size_t i = 0;
-    for (; i < events.size() && count < out.size() && events[i].t_us < end_us; ++i) {
-      const Event& e = events[i];
-      const Step step = this->step(e);
-      out[count] = make(e, step.interval_us);
+    for (; i < n && events[i].t_us < end_us; ++i) {
+      const Step step = this->step(events[i]);
+      out[count] = make(events[i], step.interval_us);
       count += step.transition;
     }
     return {i, count};
