@@ -41,6 +41,7 @@ struct PoseArguments {
 void run_pose(const PoseArguments& args) {
   const CameraModel given_camera = io::read_camera_yaml(args.camera);
   const MarkerModel model = io::read_marker_yaml(args.markers);
+  warn_ambiguous_bodies(args.markers, model);
   const std::vector<MarkerObservation> observations =
       io::read_observations_csv(args.observations, model);
   // The LED layout is a calibration target seen in many poses: on request, an approximate

@@ -51,6 +51,7 @@ double percentile(std::vector<double> values, double fraction) {
 void run_track(const TrackArguments& args) {
   const CameraModel camera = io::read_camera_yaml(args.camera);
   const MarkerModel model = io::read_marker_yaml(args.markers);
+  warn_ambiguous_bodies(args.markers, model);
   const auto reader = io::open_event_reader(args.events, args.reader.options());
   auto batch = reader->next();
   const auto geometry = reader->info().geometry;

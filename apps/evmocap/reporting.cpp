@@ -54,6 +54,14 @@ void warn_skips(const std::string& file, const io::ReadCounters& counters,
   if (!text.empty()) std::cerr << "evmocap: warning: " << file << ": " << text << '\n';
 }
 
+void warn_ambiguous_bodies(const std::string& file, const MarkerModel& model) {
+  for (const MarkerBody& body : model.bodies)
+    if (body.leds.size() == 3)
+      std::cerr << "evmocap: warning: " << file << ": body '" << body.name
+                << "' has three markers: two mirror poses fit three points, and its pose may be "
+                   "the wrong one; give it four or more\n";
+}
+
 std::string file_safe(const std::string& name) {
   std::string safe = name;
   for (char& c : safe)

@@ -30,4 +30,9 @@ std::string describe_skips(const io::ReadCounters& counters, const io::FileInfo&
 void warn_skips(const std::string& file, const io::ReadCounters& counters,
                 const io::FileInfo& info);
 
+/// @brief Warns on stderr of each body of exactly three LEDs: two mirror poses fit three points
+/// exactly, and nothing in the image tells them apart, so its pose may be tracked on the wrong
+/// one (fewer than three is an error of the pose stage).
+void warn_ambiguous_bodies(const std::string& file, const MarkerModel& model);
+
 }  // namespace evmocap::cli

@@ -578,6 +578,37 @@ TEST(CliRender, DrawsFramesWithOverlaysAndAnMp4) {
 
 }  // namespace
 
+TEST(CliPose, ABodyOfThreeMarkersIsWarnedOfAsAmbiguous) {
+  const auto dir = fresh_folder("pose-three");
+  std::filesystem::create_directories(dir);
+  const std::string camera =
+      "image_width: 128\nimage_height: 128\ncamera_matrix:\n  rows: 3\n  cols: 3\n"
+      "  data: [100, 0, 64, 0, 100, 64, 0, 0, 1]\n";
+  std::ofstream(dir / "camera.yaml") << camera;
+  const std::string four =
+      "bodies:\n  - name: quad\n    markers:\n"
+      "      - {id: 0, frequency_hz: 740, position_m: [0.1, 0.1, 0.0]}\n"
+      "      - {id: 1, frequency_hz: 1030, position_m: [-0.1, 0.1, 0.0]}\n"
+      "      - {id: 2, frequency_hz: 1320, position_m: [-0.1, -0.1, 0.0]}\n";
+  std::ofstream(dir / "three.yaml") << four;
+  std::ofstream(dir / "four.yaml")
+      << four << "      - {id: 3, frequency_hz: 1610, position_m: [0.1, -0.1, 0.0]}\n";
+  // Three corners of a square 1 m ahead, seen face on: LEDs at 64 +- 10 px.
+  std::ofstream(dir / "obs.csv") << "t_s,body,marker,u_px,v_px\n"
+                                    "0.001,quad,0,74,74\n0.001,quad,1,54,74\n"
+                                    "0.001,quad,2,54,54\n";
+  for (const std::string layout : {"three", "four"}) {
+    const CommandResult run =
+        evmocap({"pose", "--observations", (dir / "obs.csv").string(), "--camera",
+                 (dir / "camera.yaml").string(), "--markers", (dir / (layout + ".yaml")).string(),
+                 "--out", (dir / ("out-" + layout)).string()});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    const bool warned = run.err.find("body 'quad' has three markers") != std::string::npos;
+    EXPECT_EQ(warned, layout == "three") << layout << ": " << run.err;
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CliPose, GroundTruthLedPixelsGiveTheGroundTruthPose) {
   const auto sim = fresh_folder("pose-sim");
   const auto out = fresh_folder("pose-out");
