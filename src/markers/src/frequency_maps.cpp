@@ -130,7 +130,6 @@ void FrequencyMaps::close_window() {
     cell_touched_[cell] = 0;
   }
   touched_cells_.clear();
-  std::fill_n(slot_weights_.data(), slot_count_ * row_stride_, 0.0f);
   for (std::size_t s = 0; s < slot_count_; ++s) slot_of_pixel_[slot_pixels_[s].pixel] = 0;
   slot_count_ = 0;
 }
@@ -208,32 +207,35 @@ __attribute__((target("avx512f"))) void grid_bests_avx512(std::span<const detail
 
 }  // namespace
 
-template <class Lanes>
+template <class Lanes, class Bits>
 void FrequencyMaps::weigh_near_dense(std::size_t count) {
+  static_assert(sizeof(Lanes) == sizeof(Bits));
   constexpr std::size_t kWidth = sizeof(Lanes) / sizeof(float);
   const float* const table = dense_table_.data();
   const std::size_t stride = row_stride_;
   for (const NearTransition& t : std::span(near_).first(count)) {
-    float* const cells = cells_of(t.x, t.y);
+    const Row row = row_of(t.x, t.y);
+    // A new row's cells are masked to zero (an earlier window's weights), without a branch.
+    const Bits kept = Bits{} + (row.is_new - 1u);  // all ones unless new
     const float* const weights = table + std::size_t{t.interval_us} * stride;
     for (std::size_t k = 0; k < stride; k += kWidth) {
       Lanes sum;
       Lanes weight;
-      std::memcpy(&sum, cells + k, sizeof(sum));
+      std::memcpy(&sum, row.cells + k, sizeof(sum));
       std::memcpy(&weight, weights + k, sizeof(weight));
-      sum += weight;
-      std::memcpy(cells + k, &sum, sizeof(sum));
+      sum = __builtin_bit_cast(Lanes, __builtin_bit_cast(Bits, sum) & kept) + weight;
+      std::memcpy(row.cells + k, &sum, sizeof(sum));
     }
   }
 }
 
 #if EVMOCAP_MAPS_AVX512
 __attribute__((target("avx512f"))) void FrequencyMaps::weigh_near_dense_avx512(std::size_t count) {
-  weigh_near_dense<Weights16>(count);
+  weigh_near_dense<Weights16, Pixels16>(count);
 }
 #else
 void FrequencyMaps::weigh_near_dense_avx512(std::size_t count) {
-  weigh_near_dense<Weights4>(count);
+  weigh_near_dense<Weights4, Pixels4>(count);
 }
 #endif
 
@@ -253,7 +255,7 @@ void FrequencyMaps::weigh_near(std::size_t count) {
     return;
   }
 #endif
-  weigh_near_dense<Weights4>(count);
+  weigh_near_dense<Weights4, Pixels4>(count);
 }
 
 void FrequencyMaps::find_grid_bests() {

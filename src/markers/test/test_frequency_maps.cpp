@@ -57,6 +57,28 @@ TEST(FrequencyMaps, EachBlinkingPixelLightsItsOwnMap) {
   EXPECT_GE(per_target[3], 3);
 }
 
+TEST(FrequencyMaps, EachWindowWeighsOnlyItsOwnTransitions) {
+  // A blinks at 1 kHz for three 1 ms windows; B, at 2 kHz, starts in the fourth and takes the
+  // row A had (rows are handed out afresh each window and not cleared in between).
+  std::vector<Event> events;
+  blink(events, 1, 1, 1000.0, 3000);
+  std::vector<Event> b;
+  blink(b, 5, 5, 2000.0, 1000);
+  for (Event e : b) {
+    e.t_us += 3000;
+    events.push_back(e);
+  }
+  FrequencyMapConfig config;
+  config.window_us = 1000;
+  FrequencyMaps maps(SensorGeometry{16, 16}, {1000.0, 2000.0}, config);
+  ASSERT_TRUE(maps.dense_table());
+  maps.add(events, [](std::int64_t, std::span<const Candidate>) {});
+  // The fourth window so far: B's one full period since its first fall (at 3,250 and 3,750 us).
+  EXPECT_FLOAT_EQ(maps.weight(1, 5, 5), 1.0f);
+  EXPECT_FLOAT_EQ(maps.weight(0, 5, 5), 0.0f);  // nothing of A's 1 kHz weights
+  EXPECT_FLOAT_EQ(maps.weight(0, 1, 1), 0.0f);
+}
+
 TEST(FrequencyMaps, SixLedsInOneGridCellEachLightTheirOwnMap) {
   // Six targets: more than one block of map lanes, the last one partly filled; all six LEDs in
   // one 8x8 grid cell, whose strongest pixel is found per map, 3 px apart so that no blob

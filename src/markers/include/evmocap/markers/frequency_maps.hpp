@@ -141,7 +141,7 @@ class FrequencyMaps {
   /// Adds the weights of found_[0, count) to the maps: those of blink codes, then through
   /// weigh_intervals() those of frequencies.
   void weigh(std::size_t count) {
-    reserve_rows(count + 1);  // cells_of() writes one past
+    reserve_rows(count + 1);  // row_of() writes one past
     for (std::size_t k = 0; k < count; ++k) weigh_code(found_[k]);
     for (std::size_t k = 0; k < count; ++k)
       near_[k] = {found_[k].x, found_[k].y, static_cast<std::uint32_t>(found_[k].interval_us)};
@@ -153,7 +153,7 @@ class FrequencyMaps {
   /// without a branch first, moving the near ones to the front in place, as a branch on them
   /// would be mispredicted half the time.
   void weigh_intervals(std::size_t count) {
-    reserve_rows(count + 1);  // cells_of() writes one past
+    reserve_rows(count + 1);  // row_of() writes one past
     const std::size_t intervals = table_begin_.size() - 1;
     std::size_t near = 0;
     for (std::size_t k = 0; k < count; ++k) {
@@ -170,8 +170,9 @@ class FrequencyMaps {
   /// Adds the weights of near_[0, count) to the maps. Only the pixel's row grows here; each grid
   /// cell's strongest pixel is found once, at the window's end.
   void weigh_near(std::size_t count);
-  /// The same with the dense table, `Lanes` (a vector type) cells at a time.
-  template <class Lanes>
+  /// The same with the dense table, `Lanes` (a vector type) cells at a time; `Bits` is the
+  /// unsigned vector of the same width.
+  template <class Lanes, class Bits>
   void weigh_near_dense(std::size_t count);
   void weigh_near_dense_avx512(std::size_t count);
 
@@ -181,17 +182,23 @@ class FrequencyMaps {
     cells_of(t.x, t.y)[frequency_targets_ + static_cast<std::size_t>(code)] += 1.0f;
   }
 
-  /// Room for `more` new rows (one per transition of a batch): cells_of() then checks none.
+  /// Room for `more` new rows (one per transition of a batch): row_of() then checks none.
   void reserve_rows(std::size_t more) {
     if (slot_pixels_.size() < slot_count_ + more) slot_pixels_.resize(2 * (slot_count_ + more));
     if (slot_weights_.size() < slot_pixels_.size() * row_stride_)
       slot_weights_.resize(slot_pixels_.size() * row_stride_, 0.0f);
   }
 
+  /// A pixel's row of cells and whether it is new in this window.
+  struct Row {
+    float* cells;
+    std::uint32_t is_new;  ///< 1: its cells still hold an earlier window's weights
+  };
   /// The pixel's row of cells, given one on its first weight in the window; without a branch,
   /// as whether a pixel already has one is as good as random and known only once its slot has
-  /// come from memory.
-  float* cells_of(std::uint16_t x, std::uint16_t y) {
+  /// come from memory. Rows are not cleared at the window's end: a new row's first weights
+  /// replace what it holds instead of adding to it.
+  Row row_of(std::uint16_t x, std::uint16_t y) {
     const std::size_t pixel = static_cast<std::size_t>(y) * width_ + x;
     const std::uint32_t old_slot = slot_of_pixel_[pixel];
     const std::uint32_t is_new = old_slot == 0 ? 1u : 0u;
@@ -200,7 +207,13 @@ class FrequencyMaps {
     slot_count_ += is_new;
     const std::uint32_t slot = is_new != 0 ? static_cast<std::uint32_t>(slot_count_) : old_slot;
     slot_of_pixel_[pixel] = slot;
-    return &slot_weights_[(slot - 1) * row_stride_];
+    return {&slot_weights_[(slot - 1) * row_stride_], is_new};
+  }
+  /// row_of()'s cells, cleared if new: for the paths that add to a few cells only.
+  float* cells_of(std::uint16_t x, std::uint16_t y) {
+    const Row row = row_of(x, y);
+    if (row.is_new != 0) std::fill_n(row.cells, row_stride_, 0.0f);
+    return row.cells;
   }
 
   /// Any two pixels of one grid cell are closer than the separation, so a grid cell gives at
