@@ -30,6 +30,26 @@ TEST(Transitions, PolarityChangesGiveTransitionsAndPeriods) {
   }
 }
 
+TEST(Transitions, AFilterInTheLoopKeepsOnlyTheTransitionsItMarks) {
+  TransitionDetector detector(SensorGeometry{4, 4});
+  // The same pixel as above: transitions with intervals 0, 0, 300, 400 and 400.
+  const std::vector<Event> events = {
+      {100, 1, 2, kOn},  {150, 1, 2, kOn},  {200, 1, 2, kOff}, {250, 1, 2, kOff}, {300, 1, 2, kOn},
+      {400, 3, 0, kOff}, {500, 1, 2, kOff}, {700, 1, 2, kOn},  {900, 1, 2, kOff},
+  };
+  std::vector<TransitionDetector::PixelInterval> out(16);
+  const auto [consumed, count] =
+      detector.detect_kept_before(events, 800, out, [](std::uint32_t interval_us) {
+        return TransitionDetector::Kept{interval_us / 100, interval_us >= 300 ? 1u : 0u};
+      });
+  EXPECT_EQ(consumed, 8u);  // 900 is past the end
+  ASSERT_EQ(count, 2u);     // 300 and 400 kept; the firsts of their kind (0) dropped
+  EXPECT_EQ(out[0].interval_us, 3u);
+  EXPECT_EQ(out[1].interval_us, 4u);
+  EXPECT_EQ(out[1].x, 1);
+  EXPECT_EQ(out[1].y, 2);
+}
+
 TEST(Transitions, DetectionStopsAtTheFirstEventOfTheNextWindow) {
   TransitionDetector detector(SensorGeometry{4, 4});
   const std::vector<Event> events = {

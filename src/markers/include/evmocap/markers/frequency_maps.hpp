@@ -123,9 +123,14 @@ class FrequencyMaps {
         weigh(count);
       } else {
         std::size_t count = 0;
-        std::tie(consumed, count) =
-            transitions_.detect_intervals_before(events, window_end_us_, near_);
-        weigh_intervals(count);
+        std::tie(consumed, count) = transitions_.detect_kept_before(
+            events, window_end_us_, near_, [this](std::uint32_t interval_us) {
+              const std::size_t index = table_index(interval_us);
+              return TransitionDetector::Kept{static_cast<std::uint32_t>(index),
+                                              table_begin_[index] != table_begin_[index + 1]};
+            });
+        reserve_rows(count + 1);  // row_of() writes one past
+        weigh_near(count);
       }
       newest_us_ = events[consumed - 1].t_us;
       events = events.subspan(consumed);
@@ -148,19 +153,23 @@ class FrequencyMaps {
     weigh_intervals(count);
   }
 
+  /// An interval's row in the weight table. 0 (the first of its kind) and one past the table
+  /// take the empty entry of interval 0: a mask, not a select, which GCC makes a branch,
+  /// mispredicted on noise.
+  [[nodiscard]] std::size_t table_index(std::uint64_t interval_us) const {
+    const std::size_t intervals = table_begin_.size() - 1;
+    return interval_us & (std::uint64_t{0} - (interval_us < intervals));
+  }
+
   /// Adds the weights of the transitions in near_[0, count) (their pixels and intervals) to the
   /// maps. Most intervals are near no target frequency (noise, edges): those are dropped
   /// without a branch first, moving the near ones to the front in place, as a branch on them
-  /// would be mispredicted half the time.
+  /// would be mispredicted half the time. (Without blink codes the detector drops them itself.)
   void weigh_intervals(std::size_t count) {
     reserve_rows(count + 1);  // row_of() writes one past
-    const std::size_t intervals = table_begin_.size() - 1;
     std::size_t near = 0;
     for (std::size_t k = 0; k < count; ++k) {
-      // 0 (the first of its kind) and one past the table take the empty entry of interval 0:
-      // a mask, not a select, which GCC makes a branch, mispredicted on noise.
-      const std::uint64_t interval_us = near_[k].interval_us;
-      const std::size_t index = interval_us & (std::uint64_t{0} - (interval_us < intervals));
+      const std::size_t index = table_index(near_[k].interval_us);
       near_[near] = {near_[k].x, near_[k].y, static_cast<std::uint32_t>(index)};
       near += table_begin_[index] != table_begin_[index + 1] ? 1u : 0u;
     }

@@ -65,9 +65,11 @@ class TransitionDetector {
   /// misses to memory before the stream's prefetch has fetched them.
   std::pair<std::size_t, std::size_t> detect_before(EventSpan events, std::int64_t end_us,
                                                     std::span<Transition> out) {
-    return detect_into(events, end_us, out, [](const Event& e, std::uint32_t interval_us) {
-      return Transition{e.t_us, e.x, e.y, e.polarity == kOn, std::int64_t{interval_us}};
-    });
+    return detect_into(events, end_us, out,
+                       [](const Event& e, std::uint32_t interval_us, Transition& record) {
+                         record = {e.t_us, e.x, e.y, e.polarity == kOn, std::int64_t{interval_us}};
+                         return 1u;
+                       });
   }
 
   /// @brief A transition's pixel and interval only, all that a frequency weighting needs.
@@ -81,9 +83,33 @@ class TransitionDetector {
   /// store per event.
   std::pair<std::size_t, std::size_t> detect_intervals_before(EventSpan events, std::int64_t end_us,
                                                               std::span<PixelInterval> out) {
-    return detect_into(events, end_us, out, [](const Event& e, std::uint32_t interval_us) {
-      return PixelInterval{e.x, e.y, interval_us};
-    });
+    return detect_into(events, end_us, out,
+                       [](const Event& e, std::uint32_t interval_us, PixelInterval& record) {
+                         record = {e.x, e.y, interval_us};
+                         return 1u;
+                       });
+  }
+
+  /// @brief What a filter makes of an interval: the value to record for it (a table index,
+  /// say), and 1 to keep the transition or 0 to drop it.
+  struct Kept {
+    std::uint32_t value;
+    std::uint32_t keep;
+  };
+
+  /// @brief detect_intervals_before() keeping only the transitions that `filter(interval_us)`
+  /// (returning Kept) keeps, with the value it gives in place of the interval: the filter runs
+  /// in the detector's loop without a branch, and saves a second pass over the transitions.
+  template <class Filter>
+  std::pair<std::size_t, std::size_t> detect_kept_before(EventSpan events, std::int64_t end_us,
+                                                         std::span<PixelInterval> out,
+                                                         Filter filter) {
+    return detect_into(events, end_us, out,
+                       [&](const Event& e, std::uint32_t interval_us, PixelInterval& record) {
+                         const Kept kept = filter(interval_us);
+                         record = {e.x, e.y, kept.value};
+                         return kept.keep;
+                       });
   }
 
   /// @brief What one event is: a transition or not, and if it is, the interval since the last
@@ -117,6 +143,7 @@ class TransitionDetector {
   }
 
  private:
+  /// make(event, interval_us, Record&) writes the record and returns 1 to keep it, 0 not to.
   template <class Record, class MakeRecord>
   std::pair<std::size_t, std::size_t> detect_into(EventSpan events, std::int64_t end_us,
                                                   std::span<Record> out, MakeRecord make) {
@@ -127,16 +154,16 @@ class TransitionDetector {
     if (n > 0 && events[n - 1].t_us < end_us) {
       for (std::size_t i = 0; i < n; ++i) {
         const Step step = this->step(events[i]);
-        out[count] = make(events[i], step.interval_us);
-        count += step.transition;
+        const std::uint32_t keep = make(events[i], step.interval_us, out[count]);
+        count += step.transition & keep;
       }
       return {n, count};
     }
     std::size_t i = 0;
     for (; i < n && events[i].t_us < end_us; ++i) {
       const Step step = this->step(events[i]);
-      out[count] = make(events[i], step.interval_us);
-      count += step.transition;
+      const std::uint32_t keep = make(events[i], step.interval_us, out[count]);
+      count += step.transition & keep;
     }
     return {i, count};
   }
