@@ -123,7 +123,7 @@ void FrequencyMaps::build_table() {
 void FrequencyMaps::close_window() {
   candidates_.clear();
   find_grid_bests();
-  for (std::size_t target = 0; target < targets_; ++target) find_maxima(target);
+  find_maxima();
   for (const std::uint32_t cell : touched_cells_) {
     std::fill_n(grid_weight_.data() + std::size_t{cell} * row_stride_, row_stride_, 0.0f);
     std::fill_n(grid_sum_.data() + std::size_t{cell} * row_stride_, row_stride_, 0.0f);
@@ -281,26 +281,34 @@ void FrequencyMaps::find_grid_bests() {
                       grid_pixel_.data(), grid_sum_.data());
 }
 
-void FrequencyMaps::find_maxima(std::size_t target) {
+void FrequencyMaps::find_maxima() {
   // Only the grid cells' strongest pixels are ordered, a few hundred at most, where ordering
   // every touched pixel cost more than all the rest of the pipeline. Each is ranked by its
   // cell's weight, up to cell_support_peaks times its own, as one integer key, strongest first
   // and ties to the lower pixel: a weight is a sum of positive floats, whose bits order as the
-  // floats do. Cells of no weight in this map, or lighter than min_weight (where the search
-  // stops), are dropped without a branch: the heap holds only those that can be taken.
-  strongest_.resize(touched_cells_.size());
+  // floats do. Cells of no weight in a map, or lighter than min_weight (where the search
+  // stops), are dropped without a branch: each map's heap holds only those that can be taken.
+  // Cell by cell, every map at once: a cell's targets lie side by side.
+  const std::size_t cells = touched_cells_.size();
+  strongest_.resize(targets_ * cells);
+  strongest_count_.assign(targets_, 0);
   const auto peak_support = static_cast<float>(config_.cell_support_peaks);
-  std::size_t count = 0;
   for (const std::uint32_t cell : touched_cells_) {
-    const float peak = grid_weight_[cell * row_stride_ + target];
-    const float support = std::min(grid_sum_[cell * row_stride_ + target], peak_support * peak);
-    const std::uint32_t pixel = grid_pixel_[cell * row_stride_ + target];
-    strongest_[count] = std::uint64_t{std::bit_cast<std::uint32_t>(support)} << 32 |
-                        (std::numeric_limits<std::uint32_t>::max() - pixel);
-    count += support > 0.0f && static_cast<double>(support) >= config_.min_weight ? 1u : 0u;
+    const float* const peaks = grid_weight_.data() + std::size_t{cell} * row_stride_;
+    const float* const sums = grid_sum_.data() + std::size_t{cell} * row_stride_;
+    const std::uint32_t* const pixels = grid_pixel_.data() + std::size_t{cell} * row_stride_;
+    for (std::size_t target = 0; target < targets_; ++target) {
+      const float support = std::min(sums[target], peak_support * peaks[target]);
+      std::size_t& count = strongest_count_[target];
+      strongest_[target * cells + count] =
+          std::uint64_t{std::bit_cast<std::uint32_t>(support)} << 32 |
+          (std::numeric_limits<std::uint32_t>::max() - pixels[target]);
+      count += support > 0.0f && static_cast<double>(support) >= config_.min_weight ? 1u : 0u;
+    }
   }
-  strongest_.resize(count);
-  take_candidates(target);
+  for (std::size_t target = 0; target < targets_; ++target)
+    take_candidates(target,
+                    std::span(strongest_).subspan(target * cells, strongest_count_[target]));
 }
 
 void FrequencyMaps::gather_blob(long x, long y, long radius) {
@@ -400,7 +408,7 @@ bool FrequencyMaps::is_rivals_led(std::size_t target, double weight) const {
   });
 }
 
-void FrequencyMaps::take_candidates(std::size_t target) {
+void FrequencyMaps::take_candidates(std::size_t target, std::span<std::uint64_t> strongest) {
   const double min_separation2 = config_.min_separation_px * config_.min_separation_px;
   const std::size_t first_candidate = candidates_.size();
   const auto wanted = static_cast<std::size_t>(config_.maxima_per_frequency);
@@ -418,10 +426,10 @@ void FrequencyMaps::take_candidates(std::size_t target) {
     return false;
   };
   // Strongest first: a heap, as only the first few are looked at.
-  std::make_heap(strongest_.begin(), strongest_.end());
-  for (auto heap_end = strongest_.end(); heap_end != strongest_.begin(); --heap_end) {
+  std::make_heap(strongest.begin(), strongest.end());
+  for (auto heap_end = strongest.end(); heap_end != strongest.begin(); --heap_end) {
     if (candidates_.size() - first_candidate >= wanted) return;
-    std::pop_heap(strongest_.begin(), heap_end);
+    std::pop_heap(strongest.begin(), heap_end);
     // The rest are lighter still. A blob may weigh more than its cell, being in up to four,
     // but its strongest pixel's cell holds most of a compact one.
     const auto support = std::bit_cast<float>(static_cast<std::uint32_t>(*(heap_end - 1) >> 32));

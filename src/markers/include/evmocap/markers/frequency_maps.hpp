@@ -241,11 +241,13 @@ class FrequencyMaps {
   void build_table();
   /// Finds each touched grid cell's strongest pixel in every map.
   void find_grid_bests();
-  void find_maxima(std::size_t target);
+  /// Takes each map's candidates from the touched grid cells' strongest pixels.
+  void find_maxima();
   /// Whether the gathered blob, of `weight` in the target's map, is a rival's LED.
   [[nodiscard]] bool is_rivals_led(std::size_t target, double weight) const;
-  /// Takes candidates from the grid cells' strongest pixels (strongest_), strongest first.
-  void take_candidates(std::size_t target);
+  /// Takes candidates from the grid cells' strongest pixels (`strongest`, keys in a heap's
+  /// order once made), strongest first.
+  void take_candidates(std::size_t target, std::span<std::uint64_t> strongest);
   /// Gathers into blob_ the weighted pixels of the square of `radius` around (x, y).
   void gather_blob(long x, long y, long radius);
   /// The summed weight of one target's map over the gathered blob, and its centroid's sums.
@@ -305,8 +307,10 @@ class FrequencyMaps {
   std::vector<std::uint32_t> touched_cells_;        // grid cells with a weighted pixel this window
   std::vector<std::uint8_t> cell_touched_;          // per grid cell: 1 if in touched_cells_
   std::vector<Candidate> candidates_;
-  // Per touched grid cell of one map: its strongest pixel, as weight bits << 32 | ~pixel.
+  // Per map, per touched grid cell that can be taken: its strongest pixel, as support bits
+  // << 32 | ~pixel (map k's at [k * touched cells, + strongest_count_[k])).
   std::vector<std::uint64_t> strongest_;
+  std::vector<std::size_t> strongest_count_;
   std::vector<std::pair<double, double>> rival_blobs_;  // maxima found to be a rival's LED
   struct BlobPixel {
     std::uint32_t row;  // its row of cells in slot_weights_
