@@ -102,6 +102,9 @@ void FrequencyMaps::build_table() {
     }
   }
   table_begin_[intervals] = static_cast<std::uint32_t>(table_.size());
+  interval_weighed_.assign(intervals, 0);  // interval 0 (the first of its kind) stays 0
+  for (std::size_t interval = 0; interval < intervals; ++interval)
+    interval_weighed_[interval] = table_begin_[interval] != table_begin_[interval + 1] ? 1u : 0u;
   dense_table_.clear();
   if (intervals * row_stride_ * sizeof(float) <= kDenseTableBytesMax) {
     dense_table_.assign(intervals * row_stride_, 0.0f);

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <evmocap/markers/transitions.hpp>
+#include <random>
 #include <vector>
 
 namespace evmocap::markers {
@@ -37,17 +38,59 @@ TEST(Transitions, AFilterInTheLoopKeepsOnlyTheTransitionsItMarks) {
       {100, 1, 2, kOn},  {150, 1, 2, kOn},  {200, 1, 2, kOff}, {250, 1, 2, kOff}, {300, 1, 2, kOn},
       {400, 3, 0, kOff}, {500, 1, 2, kOff}, {700, 1, 2, kOn},  {900, 1, 2, kOff},
   };
+  std::vector<std::uint32_t> keep(350, 0);  // 300 kept; 400 is beyond the table
+  keep[300] = 1;
   std::vector<TransitionDetector::PixelInterval> out(16);
-  const auto [consumed, count] =
-      detector.detect_kept_before(events, 800, out, [](std::uint32_t interval_us) {
-        return TransitionDetector::Kept{interval_us / 100, interval_us >= 300 ? 1u : 0u};
-      });
+  const auto [consumed, count] = detector.detect_kept_before(events, 800, keep, out);
   EXPECT_EQ(consumed, 8u);  // 900 is past the end
-  ASSERT_EQ(count, 2u);     // 300 and 400 kept; the firsts of their kind (0) dropped
-  EXPECT_EQ(out[0].interval_us, 3u);
-  EXPECT_EQ(out[1].interval_us, 4u);
-  EXPECT_EQ(out[1].x, 1);
-  EXPECT_EQ(out[1].y, 2);
+  ASSERT_EQ(count, 1u);     // the firsts of their kind (0) and 400 dropped
+  EXPECT_EQ(out[0].interval_us, 300u);
+  EXPECT_EQ(out[0].x, 1);
+  EXPECT_EQ(out[0].y, 2);
+}
+
+TEST(Transitions, SixteenEventsAtATimeDetectAsOneAtATime) {
+  // Random events on a small sensor, many pixels twice within 16 (the vector loop's fallback),
+  // in runs that end inside a window and at its end.
+  std::mt19937 random(7);
+  const SensorGeometry geometry{37, 23};
+  std::vector<Event> events;
+  std::int64_t t_us = 1'000'000'000'000;  // beyond 32 bits
+  for (int k = 0; k < 200'000; ++k) {
+    t_us += static_cast<std::int64_t>(random() % 40);
+    const bool crowded = (k / 5000) % 2 == 0;  // a few pixels, or the whole sensor
+    events.push_back({t_us, static_cast<std::uint16_t>(random() % (crowded ? 3 : geometry.width)),
+                      static_cast<std::uint16_t>(random() % (crowded ? 2 : geometry.height)),
+                      static_cast<std::uint8_t>(random() % 2)});
+  }
+  std::vector<std::uint32_t> keep(900, 0);
+  for (std::size_t k = 1; k < keep.size(); ++k) keep[k] = random() % 3 == 0 ? 1u : 0u;
+  std::vector<std::vector<TransitionDetector::PixelInterval>> found(2);
+  for (const bool vector_loop : {false, true}) {
+    TransitionDetector detector(geometry, vector_loop);
+    std::vector<TransitionDetector::PixelInterval> out(512);
+    std::int64_t end_us = events.front().t_us + 20'000;  // windows of about 1,000 events
+    for (EventSpan rest(events); !rest.empty();) {
+      if (rest.front().t_us >= end_us) {
+        end_us += 20'000;
+        continue;
+      }
+      const std::size_t size = 100 + random() % 413;  // runs of any length up to 512
+      const auto [consumed, count] =
+          detector.detect_kept_before(rest, end_us, keep, std::span(out).first(size));
+      ASSERT_GT(consumed, 0u);
+      found[vector_loop].insert(found[vector_loop].end(), out.begin(),
+                                out.begin() + static_cast<std::ptrdiff_t>(count));
+      rest = rest.subspan(consumed);
+    }
+  }
+  ASSERT_GT(found[0].size(), 10'000u);
+  ASSERT_EQ(found[0].size(), found[1].size());
+  for (std::size_t k = 0; k < found[0].size(); ++k) {
+    ASSERT_EQ(found[0][k].x, found[1][k].x) << k;
+    ASSERT_EQ(found[0][k].y, found[1][k].y) << k;
+    ASSERT_EQ(found[0][k].interval_us, found[1][k].interval_us) << k;
+  }
 }
 
 TEST(Transitions, DetectionStopsAtTheFirstEventOfTheNextWindow) {

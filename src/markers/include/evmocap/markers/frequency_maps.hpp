@@ -123,12 +123,8 @@ class FrequencyMaps {
         weigh(count);
       } else {
         std::size_t count = 0;
-        std::tie(consumed, count) = transitions_.detect_kept_before(
-            events, window_end_us_, near_, [this](std::uint32_t interval_us) {
-              const std::size_t index = table_index(interval_us);
-              return TransitionDetector::Kept{static_cast<std::uint32_t>(index),
-                                              table_begin_[index] != table_begin_[index + 1]};
-            });
+        std::tie(consumed, count) =
+            transitions_.detect_kept_before(events, window_end_us_, interval_weighed_, near_);
         reserve_rows(count + 1);  // row_of() writes one past
         weigh_near(count);
       }
@@ -296,8 +292,9 @@ class FrequencyMaps {
   using SlotPixel = detail::SlotPixel;
   std::vector<SlotPixel> slot_pixels_;  // per row: its pixel (slot_count_ of them in use)
   std::size_t slot_count_{0};
-  std::vector<float> slot_weights_;         // rows of row_stride_ cells
-  std::vector<std::uint32_t> table_begin_;  // per interval in us: its first entry in table_
+  std::vector<float> slot_weights_;              // rows of row_stride_ cells
+  std::vector<std::uint32_t> table_begin_;       // per interval in us: its first entry in table_
+  std::vector<std::uint32_t> interval_weighed_;  // per interval in us: 1 if it has an entry
   std::vector<TableEntry> table_;
   // The same weights, dense: per interval a row of row_stride_, added to a pixel's row whole
   // (no loop of varying length, whose end is mispredicted); empty when it would not fit in a

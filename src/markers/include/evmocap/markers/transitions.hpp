@@ -26,18 +26,40 @@ struct Transition {
   std::int64_t interval_us;  ///< since the previous transition of the same type; 0: none yet
 };
 
+namespace detail {
+/// Whether the CPU runs the detector's AVX-512 loop (F, CD and BW).
+bool detector_avx512_available();
+/// The detector's AVX-512 loop (transitions_avx512.cpp) over events [0, n), n a multiple of 16,
+/// 16 at a time: each gathers its pixels' states and times, and scatters them back. It stops at
+/// a group of 16 whose last event is at or after `end_us`, or with a pixel in it twice, which
+/// the caller feeds one event at a time. Writes {x, y, kept index} records as the detector's
+/// kept-interval loop does, up to 16 past the last kept one.
+/// @return {events consumed, transitions kept}.
+std::pair<std::size_t, std::size_t> detect_kept_avx512(const Event* events, std::size_t n,
+                                                       std::int64_t end_us, std::uint32_t width,
+                                                       std::uint32_t* state, std::uint32_t* times,
+                                                       const std::uint32_t* keep,
+                                                       std::uint32_t keep_size, void* out);
+}  // namespace detail
+
 /// @brief Per-pixel transition detector over flat arrays; allocation-free per event.
 ///
-/// Every event reads one byte of its pixel (its last polarity and which transitions it has
-/// seen): a VGA sensor's bytes fit in a core's L2 cache. Only a transition also touches the
-/// pixel's transition times, kept as the low 32 bits of the microsecond time: intervals are
-/// their difference modulo 2^32, exact below 71 minutes (a blink period is far shorter).
+/// Every event reads 4 bytes of its pixel (its last polarity and which transitions it has
+/// seen) and one of its two transition times, kept as the low 32 bits of the microsecond time:
+/// intervals are their difference modulo 2^32, exact below 71 minutes (a blink period is far
+/// shorter). Where the CPU has AVX-512, detect_kept_before() takes 16 events at a time.
 class TransitionDetector {
  public:
-  explicit TransitionDetector(SensorGeometry geometry)
+  /// @param vector_loop whether detect_kept_before() may use the AVX-512 loop (tests compare
+  /// it with the scalar one).
+  explicit TransitionDetector(SensorGeometry geometry, bool vector_loop = true)
       : width_(geometry.width),
         state_(static_cast<std::size_t>(geometry.width) * geometry.height, 0),
-        times_(state_.size()) {}
+        times_(2 * state_.size(), 0),
+        // The loop's pixel and time indexes are signed 32-bit and its x and y 16-bit.
+        vector_loop_(vector_loop && geometry.width < 32768 &&
+                     state_.size() < (std::size_t{1} << 29) &&
+                     detail::detector_avx512_available()) {}
 
   /// @brief Feeds events (time-ordered); calls on_transition(const Transition&) for each.
   template <class OnTransition>
@@ -90,26 +112,44 @@ class TransitionDetector {
                        });
   }
 
-  /// @brief What a filter makes of an interval: the value to record for it (a table index,
-  /// say), and 1 to keep the transition or 0 to drop it.
-  struct Kept {
-    std::uint32_t value;
-    std::uint32_t keep;
-  };
-
-  /// @brief detect_intervals_before() keeping only the transitions that `filter(interval_us)`
-  /// (returning Kept) keeps, with the value it gives in place of the interval: the filter runs
-  /// in the detector's loop without a branch, and saves a second pass over the transitions.
-  template <class Filter>
+  /// @brief detect_intervals_before() keeping only the transitions whose interval `keep`
+  /// marks (non-zero), with the interval replaced by its index into `keep` (0 for an interval
+  /// beyond it; keep[0] must be 0): the filter runs in the detector's loop without a branch,
+  /// and saves a second pass over the transitions. With AVX-512, 16 events at a time.
   std::pair<std::size_t, std::size_t> detect_kept_before(EventSpan events, std::int64_t end_us,
-                                                         std::span<PixelInterval> out,
-                                                         Filter filter) {
-    return detect_into(events, end_us, out,
-                       [&](const Event& e, std::uint32_t interval_us, PixelInterval& record) {
-                         const Kept kept = filter(interval_us);
-                         record = {e.x, e.y, kept.value};
-                         return kept.keep;
-                       });
+                                                         std::span<const std::uint32_t> keep,
+                                                         std::span<PixelInterval> out) {
+    const std::size_t n = std::min(events.size(), out.size());
+    const auto keep_size = static_cast<std::uint32_t>(keep.size());
+    const auto kept = [&](const Event& e, std::uint32_t interval_us, PixelInterval& record) {
+      // A mask, not a select, which GCC makes a branch, mispredicted on noise.
+      const std::uint32_t index = interval_us & (0u - (interval_us < keep_size ? 1u : 0u));
+      record = {e.x, e.y, index};
+      return keep[index] != 0 ? 1u : 0u;
+    };
+    std::size_t i = 0;
+    std::size_t count = 0;
+    if (vector_loop_) {
+      // Whole groups of 16 before the window's end: then the rest, one at a time.
+      const std::size_t groups_end = n & ~std::size_t{15};
+      const auto group_fits = [&] { return i < groups_end && events[i + 15].t_us < end_us; };
+      while (group_fits()) {
+        const auto [used, found] = detail::detect_kept_avx512(
+            events.data() + i, groups_end - i, end_us, static_cast<std::uint32_t>(width_),
+            state_.data(), times_.data(), keep.data(), keep_size, out.data() + count);
+        i += used;
+        count += found;
+        if (!group_fits()) break;
+        for (const std::size_t end = i + 16; i < end; ++i) {  // a pixel twice in 16
+          const Step step = this->step(events[i]);
+          const std::uint32_t keep_it = kept(events[i], step.interval_us, out[count]);
+          count += step.transition & keep_it;
+        }
+      }
+    }
+    const auto [rest_used, rest_found] =
+        detect_into(events.subspan(i), end_us, out.subspan(count), kept);
+    return {i + rest_used, count + rest_found};
   }
 
   /// @brief What one event is: a transition or not, and if it is, the interval since the last
@@ -132,13 +172,12 @@ class TransitionDetector {
     const std::uint32_t kind = 1u - rising;  // index into last_us: 0 rise, 1 fall
     const std::uint32_t seen_bit = std::uint32_t{kSeenRise} << kind;
     const auto now = static_cast<std::uint32_t>(e.t_us);
-    std::uint32_t& last = times_[pixel].last_us[kind];
+    std::uint32_t& last = times_[2 * pixel + kind];
     const std::uint32_t previous = last;
     const std::uint32_t seen_mask = 0u - static_cast<std::uint32_t>((state & seen_bit) != 0);
     const std::uint32_t transition_mask = 0u - transition;
     last = (now & transition_mask) | (previous & ~transition_mask);
-    state_[pixel] = static_cast<std::uint8_t>((state & ~std::uint32_t{kLastMask}) | polarity |
-                                              (seen_bit & transition_mask));
+    state_[pixel] = (state & ~std::uint32_t{kLastMask}) | polarity | (seen_bit & transition_mask);
     return {transition, (now - previous) & seen_mask};
   }
 
@@ -168,18 +207,17 @@ class TransitionDetector {
     return {i, count};
   }
 
-  static constexpr std::uint8_t kLastOff = 1;  // bits 0-1: the last event's polarity, 0: none
-  static constexpr std::uint8_t kLastOn = 2;
-  static constexpr std::uint8_t kLastMask = 3;
-  static constexpr std::uint8_t kSeenRise = 4;
-  static constexpr std::uint8_t kSeenFall = 8;
-  struct TransitionTimes {
-    std::uint32_t last_us[2]{0, 0};  // low 32 bits of the last rise's and fall's times
-  };
+  // The state's bits (transitions_avx512.cpp uses the same).
+  static constexpr std::uint32_t kLastOff = 1;  // bits 0-1: the last event's polarity, 0: none
+  static constexpr std::uint32_t kLastOn = 2;
+  static constexpr std::uint32_t kLastMask = 3;
+  static constexpr std::uint32_t kSeenRise = 4;
+  static constexpr std::uint32_t kSeenFall = 8;
 
   std::size_t width_;
-  std::vector<std::uint8_t> state_;
-  std::vector<TransitionTimes> times_;
+  std::vector<std::uint32_t> state_;
+  std::vector<std::uint32_t> times_;  // per pixel: the low 32 bits of its last rise and fall
+  bool vector_loop_;
 };
 
 /// @brief Counts of transition frequencies (1 / interval) in bins of `bin_hz` up to `max_hz`:
