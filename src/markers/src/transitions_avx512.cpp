@@ -12,9 +12,11 @@ namespace evmocap::markers::detail {
 #if EVMOCAP_DETECTOR_AVX512
 
 // GCC 12's AVX-512 headers start gathers and casts from _mm512_undefined_*(), which it then
-// reports as maybe uninitialised (a known false positive).
+// reports as maybe uninitialised (a known false positive; Clang has no such warning).
+#if !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 bool detector_avx512_available() {
   static const bool available = [] {
@@ -110,7 +112,9 @@ EVMOCAP_AVX512 std::pair<std::size_t, std::size_t> detect_kept_avx512(
 }
 
 #undef EVMOCAP_AVX512
+#if !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 
 #else
 

@@ -56,8 +56,8 @@ class TransitionDetector {
       : width_(geometry.width),
         state_(static_cast<std::size_t>(geometry.width) * geometry.height, 0),
         times_(2 * state_.size(), 0),
-        // The loop's pixel and time indexes are signed 32-bit and its x and y 16-bit.
-        vector_loop_(vector_loop && geometry.width < 32768 &&
+        // The vector loop takes pixel and time indexes as signed 32-bit, x and y as signed 16-bit.
+        vector_loop_(vector_loop && geometry.width < 32768 && geometry.height < 32768 &&
                      state_.size() < (std::size_t{1} << 29) &&
                      detail::detector_avx512_available()) {}
 
