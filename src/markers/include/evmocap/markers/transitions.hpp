@@ -147,8 +147,9 @@ class TransitionDetector {
         }
       }
     }
+    // The rest of the n, up to the window's end: the next call starts with whole groups again.
     const auto [rest_used, rest_found] =
-        detect_into(events.subspan(i), end_us, out.subspan(count), kept);
+        detect_into(events.subspan(i, n - i), end_us, out.subspan(count), kept);
     return {i + rest_used, count + rest_found};
   }
 
