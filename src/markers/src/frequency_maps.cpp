@@ -7,9 +7,9 @@
 #include <span>
 
 #if defined(__x86_64__) && defined(__GNUC__)
-#define EVMOCAP_MAPS_AVX512 1
+#define EVMOCAP_MAPS_SIMD 1
 #else
-#define EVMOCAP_MAPS_AVX512 0
+#define EVMOCAP_MAPS_SIMD 0
 #endif
 
 namespace evmocap::markers {
@@ -25,7 +25,8 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
       transitions_(geometry),
       frequency_targets_(frequencies_hz_.size()),
       targets_(frequencies_hz_.size() + codes.codes.size()),
-      row_stride_((targets_ + kLanes - 1) / kLanes * kLanes) {
+      row_stride_((targets_ + kLanes - 1) / kLanes * kLanes),
+      vector_(vector_for(row_stride_)) {
   if (pixel_count_ == 0) throw ConfigError("geometry", "the sensor has no pixels");
   if (targets_ == 0) throw ConfigError("frequencies_hz", "no target frequency or blink code");
   if (!(config_.sigma_hz > 0.0)) throw ConfigError("sigma_hz", "must be > 0");
@@ -139,13 +140,15 @@ void FrequencyMaps::close_window() {
 
 namespace {
 
-// A row's cells 4 or (AVX-512) 16 at a time: the row stride is a multiple of 4.
+// A row's cells 4, (AVX2) 8 or (AVX-512) 16 at a time: the row stride is a multiple of 4.
 using Weights4 = float __attribute__((vector_size(16)));
 using Pixels4 = std::uint32_t __attribute__((vector_size(16)));
+using Weights8 = float __attribute__((vector_size(32)));
+using Pixels8 = std::uint32_t __attribute__((vector_size(32)));
 using Weights16 = float __attribute__((vector_size(64)));
 using Pixels16 = std::uint32_t __attribute__((vector_size(64)));
 
-#if EVMOCAP_MAPS_AVX512
+#if EVMOCAP_MAPS_SIMD
 bool avx512_available() {
   static const bool available = [] {
     __builtin_cpu_init();
@@ -153,10 +156,42 @@ bool avx512_available() {
   }();
   return available;
 }
+bool avx2_available() {
+  static const bool available = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") != 0;
+  }();
+  return available;
+}
 #endif
 
+/// One grid cell's strongest pixel and sum for the targets [k, k + width of W) of one row.
+template <class W, class P>
+[[gnu::always_inline]] inline void add_to_grid_cell(std::size_t k, P pixel, const float* row,
+                                                    float* best_weight, std::uint32_t* best_pixel,
+                                                    float* sum) {
+  W weights;
+  W bests;
+  P pixels;
+  W sums;
+  std::memcpy(&weights, row + k, sizeof(W));
+  std::memcpy(&bests, best_weight + k, sizeof(W));
+  std::memcpy(&pixels, best_pixel + k, sizeof(P));
+  std::memcpy(&sums, sum + k, sizeof(W));
+  const auto stronger = __builtin_bit_cast(P, weights > bests);  // all ones or zero
+  const P kept =
+      (__builtin_bit_cast(P, weights) & stronger) | (__builtin_bit_cast(P, bests) & ~stronger);
+  const P kept_pixels = (pixel & stronger) | (pixels & ~stronger);
+  sums += weights;
+  std::memcpy(best_weight + k, &kept, sizeof(P));
+  std::memcpy(best_pixel + k, &kept_pixels, sizeof(P));
+  std::memcpy(sum + k, &sums, sizeof(W));
+}
+
 /// Each grid cell's strongest pixel per target over the window's rows, a vector of targets at a
-/// time. Pointers come as arguments: GCC would reload members after each store.
+/// time (and a row's last 4 targets 4 at a time when the vector is wider). Pointers come as
+/// arguments: GCC would reload members after each store. Inlined only, and without lambdas:
+/// code outside the caller's target attribute would split its wide vectors into SSE halves.
 template <class Weights, class Pixels>
 [[gnu::always_inline]] inline void grid_bests_pass(std::span<const detail::SlotPixel> slots,
                                                    const float* row, std::size_t stride,
@@ -164,32 +199,31 @@ template <class Weights, class Pixels>
                                                    float* grid_sum) {
   static_assert(sizeof(Weights) == sizeof(Pixels));
   constexpr std::size_t kWidth = sizeof(Weights) / sizeof(float);
-  const auto load = [](const auto* from, auto& to) { std::memcpy(&to, from, sizeof(to)); };
-  const auto store = [](const auto& from, auto* to) { std::memcpy(to, &from, sizeof(from)); };
+  const std::size_t wide_end = stride / kWidth * kWidth;
   for (const detail::SlotPixel& slot : slots) {
     float* const best_weight = grid_weight + std::size_t{slot.grid_cell} * stride;
     std::uint32_t* const best_pixel = grid_pixel + std::size_t{slot.grid_cell} * stride;
     float* const sum = grid_sum + std::size_t{slot.grid_cell} * stride;
-    const Pixels pixel = Pixels{} + slot.pixel;
-    for (std::size_t k = 0; k < stride; k += kWidth) {
-      Weights weights;
-      Weights bests;
-      Pixels pixels;
-      load(row + k, weights);
-      load(best_weight + k, bests);
-      load(best_pixel + k, pixels);
-      const auto stronger = __builtin_bit_cast(Pixels, weights > bests);  // all ones or zero
-      const Pixels kept = (__builtin_bit_cast(Pixels, weights) & stronger) |
-                          (__builtin_bit_cast(Pixels, bests) & ~stronger);
-      store(kept, best_weight + k);
-      store((pixel & stronger) | (pixels & ~stronger), best_pixel + k);
-      Weights sums;
-      load(sum + k, sums);
-      sums += weights;
-      store(sums, sum + k);
-    }
+    for (std::size_t k = 0; k < wide_end; k += kWidth)
+      add_to_grid_cell<Weights, Pixels>(k, Pixels{} + slot.pixel, row, best_weight, best_pixel,
+                                        sum);
+    for (std::size_t k = wide_end; k < stride; k += 4)
+      add_to_grid_cell<Weights4, Pixels4>(k, Pixels4{} + slot.pixel, row, best_weight, best_pixel,
+                                          sum);
     row += stride;
   }
+}
+
+/// Adds one row of table weights to a pixel's cells [0, width of L), zeroing them first where
+/// `kept` is 0 (a row new in the window).
+template <class L, class B>
+[[gnu::always_inline]] inline void add_weights(float* cells, const float* weights, B kept) {
+  L sum;
+  L weight;
+  std::memcpy(&sum, cells, sizeof(L));
+  std::memcpy(&weight, weights, sizeof(L));
+  sum = __builtin_bit_cast(L, __builtin_bit_cast(B, sum) & kept) + weight;
+  std::memcpy(cells, &sum, sizeof(L));
 }
 
 void grid_bests_portable(std::span<const detail::SlotPixel> slots, const float* rows,
@@ -198,7 +232,14 @@ void grid_bests_portable(std::span<const detail::SlotPixel> slots, const float* 
   grid_bests_pass<Weights4, Pixels4>(slots, rows, stride, grid_weight, grid_pixel, grid_sum);
 }
 
-#if EVMOCAP_MAPS_AVX512
+#if EVMOCAP_MAPS_SIMD
+__attribute__((target("avx2"))) void grid_bests_avx2(std::span<const detail::SlotPixel> slots,
+                                                     const float* rows, std::size_t stride,
+                                                     float* grid_weight, std::uint32_t* grid_pixel,
+                                                     float* grid_sum) {
+  grid_bests_pass<Weights8, Pixels8>(slots, rows, stride, grid_weight, grid_pixel, grid_sum);
+}
+
 __attribute__((target("avx512f"))) void grid_bests_avx512(std::span<const detail::SlotPixel> slots,
                                                           const float* rows, std::size_t stride,
                                                           float* grid_weight,
@@ -206,37 +247,53 @@ __attribute__((target("avx512f"))) void grid_bests_avx512(std::span<const detail
                                                           float* grid_sum) {
   grid_bests_pass<Weights16, Pixels16>(slots, rows, stride, grid_weight, grid_pixel, grid_sum);
 }
+#else
+constexpr auto grid_bests_avx2 = grid_bests_portable;
+constexpr auto grid_bests_avx512 = grid_bests_portable;
 #endif
 
 }  // namespace
 
+FrequencyMaps::Vector FrequencyMaps::vector_for(std::size_t row_stride) {
+#if EVMOCAP_MAPS_SIMD
+  if (row_stride % 16 == 0 && avx512_available()) return Vector::kAvx512;
+  if (row_stride >= 8 && avx2_available()) return Vector::kAvx2;
+#else
+  (void)row_stride;
+#endif
+  return Vector::kPortable;
+}
+
 template <class Lanes, class Bits>
-void FrequencyMaps::weigh_near_dense(std::size_t count) {
+[[gnu::always_inline]] inline void FrequencyMaps::weigh_near_dense(std::size_t count) {
   static_assert(sizeof(Lanes) == sizeof(Bits));
   constexpr std::size_t kWidth = sizeof(Lanes) / sizeof(float);
   const float* const table = dense_table_.data();
   const std::size_t stride = row_stride_;
+  const std::size_t wide_end = stride / kWidth * kWidth;
   for (const NearTransition& t : std::span(near_).first(count)) {
     const Row row = row_of(t.x, t.y);
     // A new row's cells are masked to zero (an earlier window's weights), without a branch.
-    const Bits kept = Bits{} + (row.is_new - 1u);  // all ones unless new
+    const std::uint32_t kept = row.is_new - 1u;  // all ones unless new
     const float* const weights = table + std::size_t{t.interval_us} * stride;
-    for (std::size_t k = 0; k < stride; k += kWidth) {
-      Lanes sum;
-      Lanes weight;
-      std::memcpy(&sum, row.cells + k, sizeof(sum));
-      std::memcpy(&weight, weights + k, sizeof(weight));
-      sum = __builtin_bit_cast(Lanes, __builtin_bit_cast(Bits, sum) & kept) + weight;
-      std::memcpy(row.cells + k, &sum, sizeof(sum));
-    }
+    for (std::size_t k = 0; k < wide_end; k += kWidth)
+      add_weights<Lanes, Bits>(row.cells + k, weights + k, Bits{} + kept);
+    for (std::size_t k = wide_end; k < stride; k += 4)
+      add_weights<Weights4, Pixels4>(row.cells + k, weights + k, Pixels4{} + kept);
   }
 }
 
-#if EVMOCAP_MAPS_AVX512
+#if EVMOCAP_MAPS_SIMD
+__attribute__((target("avx2"))) void FrequencyMaps::weigh_near_dense_avx2(std::size_t count) {
+  weigh_near_dense<Weights8, Pixels8>(count);
+}
 __attribute__((target("avx512f"))) void FrequencyMaps::weigh_near_dense_avx512(std::size_t count) {
   weigh_near_dense<Weights16, Pixels16>(count);
 }
 #else
+void FrequencyMaps::weigh_near_dense_avx2(std::size_t count) {
+  weigh_near_dense<Weights4, Pixels4>(count);
+}
 void FrequencyMaps::weigh_near_dense_avx512(std::size_t count) {
   weigh_near_dense<Weights4, Pixels4>(count);
 }
@@ -252,13 +309,17 @@ void FrequencyMaps::weigh_near(std::size_t count) {
     }
     return;
   }
-#if EVMOCAP_MAPS_AVX512
-  if (row_stride_ % 16 == 0 && avx512_available()) {
-    weigh_near_dense_avx512(count);
-    return;
+  switch (vector_) {
+    case Vector::kAvx512:
+      weigh_near_dense_avx512(count);
+      return;
+    case Vector::kAvx2:
+      weigh_near_dense_avx2(count);
+      return;
+    case Vector::kPortable:
+      weigh_near_dense<Weights4, Pixels4>(count);
+      return;
   }
-#endif
-  weigh_near_dense<Weights4, Pixels4>(count);
 }
 
 void FrequencyMaps::find_grid_bests() {
@@ -273,15 +334,11 @@ void FrequencyMaps::find_grid_bests() {
       touched_cells_.push_back(slot.grid_cell);
     }
   }
-#if EVMOCAP_MAPS_AVX512
-  if (row_stride_ % 16 == 0 && avx512_available()) {
-    grid_bests_avx512(slots, slot_weights_.data(), row_stride_, grid_weight_.data(),
-                      grid_pixel_.data(), grid_sum_.data());
-    return;
-  }
-#endif
-  grid_bests_portable(slots, slot_weights_.data(), row_stride_, grid_weight_.data(),
-                      grid_pixel_.data(), grid_sum_.data());
+  const auto pass = vector_ == Vector::kAvx512 ? grid_bests_avx512
+                    : vector_ == Vector::kAvx2 ? grid_bests_avx2
+                                               : grid_bests_portable;
+  pass(slots, slot_weights_.data(), row_stride_, grid_weight_.data(), grid_pixel_.data(),
+       grid_sum_.data());
 }
 
 void FrequencyMaps::find_maxima() {

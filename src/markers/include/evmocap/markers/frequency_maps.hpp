@@ -179,6 +179,7 @@ class FrequencyMaps {
   /// unsigned vector of the same width.
   template <class Lanes, class Bits>
   void weigh_near_dense(std::size_t count);
+  void weigh_near_dense_avx2(std::size_t count);
   void weigh_near_dense_avx512(std::size_t count);
 
   void weigh_code(const Transition& t) {
@@ -284,6 +285,11 @@ class FrequencyMaps {
   std::size_t targets_;
   std::size_t row_stride_;  // targets_ rounded up to whole vectors of kLanes
   static constexpr std::size_t kLanes = 4;
+  /// The widest vectors of cells the CPU runs over a row: AVX-512 only for whole rows of 16,
+  /// AVX2 with a last 4 at a time.
+  enum class Vector { kPortable, kAvx2, kAvx512 };
+  static Vector vector_for(std::size_t row_stride);
+  Vector vector_;
   std::optional<BlinkCodeDecoder> codes_;
   // The maps hold only the pixels weighted in the window: a pixel's row of cells (one per
   // target, side by side) is allocated on its first weight, so the memory touched per event
