@@ -3,6 +3,7 @@ evmocap_add_stage(markers
     src/blink_codes.cpp
     src/frequency_maps.cpp
     src/marker_tracker.cpp
+    src/transitions_avx2.cpp
     src/transitions_avx512.cpp
   PUBLIC_DEPS evmocap::core)
 

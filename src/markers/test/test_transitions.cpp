@@ -49,25 +49,32 @@ TEST(Transitions, AFilterInTheLoopKeepsOnlyTheTransitionsItMarks) {
   EXPECT_EQ(out[0].y, 2);
 }
 
-TEST(Transitions, SixteenEventsAtATimeDetectAsOneAtATime) {
-  // Random events on a small sensor, many pixels twice within 16 (the vector loop's fallback),
-  // in runs that end inside a window and at its end.
+TEST(Transitions, EightOrSixteenEventsAtATimeDetectAsOneAtATime) {
+  // Random events on a small sensor, many pixels twice within 8 or 16 (the vector loops'
+  // fallback), in runs that end inside a window and at its end. Each loop the CPU lacks is
+  // the scalar one again.
   std::mt19937 random(7);
   const SensorGeometry geometry{37, 23};
   std::vector<Event> events;
   std::int64_t t_us = 1'000'000'000'000;  // beyond 32 bits
-  for (int k = 0; k < 200'000; ++k) {
-    t_us += static_cast<std::int64_t>(random() % 40);
-    const bool crowded = (k / 5000) % 2 == 0;  // a few pixels, or the whole sensor
-    events.push_back({t_us, static_cast<std::uint16_t>(random() % (crowded ? 3 : geometry.width)),
-                      static_cast<std::uint16_t>(random() % (crowded ? 2 : geometry.height)),
+  for (int k = 0; k < 300'000; ++k) {
+    // A few pixels (nearly every group has one twice); 40 pixels at a few microseconds apart
+    // (half the groups do, and many intervals are kept); or the whole sensor.
+    const int phase = (k / 5000) % 3;
+    const std::uint32_t width = phase == 0 ? 3 : phase == 1 ? 8 : geometry.width;
+    const std::uint32_t height = phase == 0 ? 2 : phase == 1 ? 5 : geometry.height;
+    t_us += static_cast<std::int64_t>(random() % (phase == 1 ? 5 : 40));
+    events.push_back({t_us, static_cast<std::uint16_t>(random() % width),
+                      static_cast<std::uint16_t>(random() % height),
                       static_cast<std::uint8_t>(random() % 2)});
   }
   std::vector<std::uint32_t> keep(900, 0);
   for (std::size_t k = 1; k < keep.size(); ++k) keep[k] = random() % 3 == 0 ? 1u : 0u;
-  std::vector<std::vector<TransitionDetector::PixelInterval>> found(2);
-  for (const bool vector_loop : {false, true}) {
-    TransitionDetector detector(geometry, vector_loop);
+  std::vector<std::vector<TransitionDetector::PixelInterval>> found(3);
+  for (const DetectorLoop loop :
+       {DetectorLoop::kScalar, DetectorLoop::kAvx2, DetectorLoop::kFastest}) {
+    const auto run = static_cast<std::size_t>(loop);
+    TransitionDetector detector(geometry, loop);
     std::vector<TransitionDetector::PixelInterval> out(512);
     std::int64_t end_us = events.front().t_us + 20'000;  // windows of about 1,000 events
     for (EventSpan rest(events); !rest.empty();) {
@@ -79,17 +86,19 @@ TEST(Transitions, SixteenEventsAtATimeDetectAsOneAtATime) {
       const auto [consumed, count] =
           detector.detect_kept_before(rest, end_us, keep, std::span(out).first(size));
       ASSERT_GT(consumed, 0u);
-      found[vector_loop].insert(found[vector_loop].end(), out.begin(),
-                                out.begin() + static_cast<std::ptrdiff_t>(count));
+      found[run].insert(found[run].end(), out.begin(),
+                        out.begin() + static_cast<std::ptrdiff_t>(count));
       rest = rest.subspan(consumed);
     }
   }
   ASSERT_GT(found[0].size(), 10'000u);
-  ASSERT_EQ(found[0].size(), found[1].size());
-  for (std::size_t k = 0; k < found[0].size(); ++k) {
-    ASSERT_EQ(found[0][k].x, found[1][k].x) << k;
-    ASSERT_EQ(found[0][k].y, found[1][k].y) << k;
-    ASSERT_EQ(found[0][k].interval_us, found[1][k].interval_us) << k;
+  for (const std::size_t run : {1u, 2u}) {
+    ASSERT_EQ(found[0].size(), found[run].size()) << run;
+    for (std::size_t k = 0; k < found[0].size(); ++k) {
+      ASSERT_EQ(found[0][k].x, found[run][k].x) << run << " " << k;
+      ASSERT_EQ(found[0][k].y, found[run][k].y) << run << " " << k;
+      ASSERT_EQ(found[0][k].interval_us, found[run][k].interval_us) << run << " " << k;
+    }
   }
 }
 

@@ -40,26 +40,38 @@ std::pair<std::size_t, std::size_t> detect_kept_avx512(const Event* events, std:
                                                        std::uint32_t* state, std::uint32_t* times,
                                                        const std::uint32_t* keep,
                                                        std::uint32_t keep_size, void* out);
+/// Whether the CPU runs the detector's AVX2 loop.
+bool detector_avx2_available();
+/// The same loop in AVX2 (transitions_avx2.cpp), 8 events at a time (n a multiple of 8): it
+/// gathers as the AVX-512 one does, but puts the states and times back one by one.
+std::pair<std::size_t, std::size_t> detect_kept_avx2(const Event* events, std::size_t n,
+                                                     std::int64_t end_us, std::uint32_t width,
+                                                     std::uint32_t* state, std::uint32_t* times,
+                                                     const std::uint32_t* keep,
+                                                     std::uint32_t keep_size, void* out);
 }  // namespace detail
+
+/// @brief Which loop detect_kept_before() runs: tests compare them.
+enum class DetectorLoop {
+  kScalar,   ///< one event at a time
+  kAvx2,     ///< 8 at a time where the CPU has AVX2, else one at a time
+  kFastest,  ///< 16 at a time where the CPU has AVX-512, else as kAvx2
+};
 
 /// @brief Per-pixel transition detector over flat arrays; allocation-free per event.
 ///
 /// Every event reads 4 bytes of its pixel (its last polarity and which transitions it has
 /// seen) and one of its two transition times, kept as the low 32 bits of the microsecond time:
 /// intervals are their difference modulo 2^32, exact below 71 minutes (a blink period is far
-/// shorter). Where the CPU has AVX-512, detect_kept_before() takes 16 events at a time.
+/// shorter). Where the CPU has AVX-512 or AVX2, detect_kept_before() takes 16 or 8 events at a
+/// time.
 class TransitionDetector {
  public:
-  /// @param vector_loop whether detect_kept_before() may use the AVX-512 loop (tests compare
-  /// it with the scalar one).
-  explicit TransitionDetector(SensorGeometry geometry, bool vector_loop = true)
+  explicit TransitionDetector(SensorGeometry geometry, DetectorLoop loop = DetectorLoop::kFastest)
       : width_(geometry.width),
         state_(static_cast<std::size_t>(geometry.width) * geometry.height, 0),
         times_(2 * state_.size(), 0),
-        // The vector loop takes pixel and time indexes as signed 32-bit, x and y as signed 16-bit.
-        vector_loop_(vector_loop && geometry.width < 32768 && geometry.height < 32768 &&
-                     state_.size() < (std::size_t{1} << 29) &&
-                     detail::detector_avx512_available()) {}
+        vector_(vector_loop_for(geometry, loop)) {}
 
   /// @brief Feeds events (time-ordered); calls on_transition(const Transition&) for each.
   template <class OnTransition>
@@ -115,7 +127,8 @@ class TransitionDetector {
   /// @brief detect_intervals_before() keeping only the transitions whose interval `keep`
   /// marks (non-zero), with the interval replaced by its index into `keep` (0 for an interval
   /// beyond it; keep[0] must be 0): the filter runs in the detector's loop without a branch,
-  /// and saves a second pass over the transitions. With AVX-512, 16 events at a time.
+  /// and saves a second pass over the transitions. With AVX-512 or AVX2, 16 or 8 events at a
+  /// time.
   std::pair<std::size_t, std::size_t> detect_kept_before(EventSpan events, std::int64_t end_us,
                                                          std::span<const std::uint32_t> keep,
                                                          std::span<PixelInterval> out) {
@@ -129,18 +142,21 @@ class TransitionDetector {
     };
     std::size_t i = 0;
     std::size_t count = 0;
-    if (vector_loop_) {
-      // Whole groups of 16 before the window's end: then the rest, one at a time.
-      const std::size_t groups_end = n & ~std::size_t{15};
-      const auto group_fits = [&] { return i < groups_end && events[i + 15].t_us < end_us; };
+    if (vector_ != Vector::kNone) {
+      // Whole groups before the window's end: then the rest, one at a time.
+      const std::size_t group = vector_ == Vector::kAvx512 ? 16 : 8;
+      const auto loop =
+          vector_ == Vector::kAvx512 ? detail::detect_kept_avx512 : detail::detect_kept_avx2;
+      const std::size_t groups_end = n / group * group;
+      const auto group_fits = [&] { return i < groups_end && events[i + group - 1].t_us < end_us; };
       while (group_fits()) {
-        const auto [used, found] = detail::detect_kept_avx512(
-            events.data() + i, groups_end - i, end_us, static_cast<std::uint32_t>(width_),
-            state_.data(), times_.data(), keep.data(), keep_size, out.data() + count);
+        const auto [used, found] =
+            loop(events.data() + i, groups_end - i, end_us, static_cast<std::uint32_t>(width_),
+                 state_.data(), times_.data(), keep.data(), keep_size, out.data() + count);
         i += used;
         count += found;
         if (!group_fits()) break;
-        for (const std::size_t end = i + 16; i < end; ++i) {  // a pixel twice in 16
+        for (const std::size_t end = i + group; i < end; ++i) {  // a pixel twice in the group
           const Step step = this->step(events[i]);
           const std::uint32_t keep_it = kept(events[i], step.interval_us, out[count]);
           count += step.transition & keep_it;
@@ -215,10 +231,22 @@ class TransitionDetector {
   static constexpr std::uint32_t kSeenRise = 4;
   static constexpr std::uint32_t kSeenFall = 8;
 
+  enum class Vector { kNone, kAvx2, kAvx512 };
+  static Vector vector_loop_for(SensorGeometry geometry, DetectorLoop loop) {
+    // The vector loops take pixel and time indexes as signed 32-bit, x and y as signed 16-bit.
+    const std::size_t pixels = static_cast<std::size_t>(geometry.width) * geometry.height;
+    if (loop == DetectorLoop::kScalar || geometry.width >= 32768 || geometry.height >= 32768 ||
+        pixels >= (std::size_t{1} << 29))
+      return Vector::kNone;
+    if (loop == DetectorLoop::kFastest && detail::detector_avx512_available())
+      return Vector::kAvx512;
+    return detail::detector_avx2_available() ? Vector::kAvx2 : Vector::kNone;
+  }
+
   std::size_t width_;
   std::vector<std::uint32_t> state_;
   std::vector<std::uint32_t> times_;  // per pixel: the low 32 bits of its last rise and fall
-  bool vector_loop_;
+  Vector vector_;
 };
 
 /// @brief Counts of transition frequencies (1 / interval) in bins of `bin_hz` up to `max_hz`:
