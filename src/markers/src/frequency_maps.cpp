@@ -167,9 +167,12 @@ bool avx2_available() {
 
 /// One grid cell's strongest pixel and sum for the targets [k, k + width of W) of one row.
 template <class W, class P>
-[[gnu::always_inline]] inline void add_to_grid_cell(std::size_t k, P pixel, const float* row,
-                                                    float* best_weight, std::uint32_t* best_pixel,
-                                                    float* sum) {
+[[gnu::always_inline]] inline void add_to_grid_cell(std::size_t k, std::uint32_t row_pixel,
+                                                    const float* row, float* best_weight,
+                                                    std::uint32_t* best_pixel, float* sum) {
+  // Vectors are made here, not passed: a vector argument wider than the caller's target would
+  // change the ABI (Clang's -Wpsabi).
+  const P pixel = P{} + row_pixel;
   W weights;
   W bests;
   P pixels;
@@ -205,19 +208,19 @@ template <class Weights, class Pixels>
     std::uint32_t* const best_pixel = grid_pixel + std::size_t{slot.grid_cell} * stride;
     float* const sum = grid_sum + std::size_t{slot.grid_cell} * stride;
     for (std::size_t k = 0; k < wide_end; k += kWidth)
-      add_to_grid_cell<Weights, Pixels>(k, Pixels{} + slot.pixel, row, best_weight, best_pixel,
-                                        sum);
+      add_to_grid_cell<Weights, Pixels>(k, slot.pixel, row, best_weight, best_pixel, sum);
     for (std::size_t k = wide_end; k < stride; k += 4)
-      add_to_grid_cell<Weights4, Pixels4>(k, Pixels4{} + slot.pixel, row, best_weight, best_pixel,
-                                          sum);
+      add_to_grid_cell<Weights4, Pixels4>(k, slot.pixel, row, best_weight, best_pixel, sum);
     row += stride;
   }
 }
 
 /// Adds one row of table weights to a pixel's cells [0, width of L), zeroing them first where
-/// `kept` is 0 (a row new in the window).
+/// `kept_bits` is 0 (a row new in the window).
 template <class L, class B>
-[[gnu::always_inline]] inline void add_weights(float* cells, const float* weights, B kept) {
+[[gnu::always_inline]] inline void add_weights(float* cells, const float* weights,
+                                               std::uint32_t kept_bits) {
+  const B kept = B{} + kept_bits;
   L sum;
   L weight;
   std::memcpy(&sum, cells, sizeof(L));
@@ -277,9 +280,9 @@ template <class Lanes, class Bits>
     const std::uint32_t kept = row.is_new - 1u;  // all ones unless new
     const float* const weights = table + std::size_t{t.interval_us} * stride;
     for (std::size_t k = 0; k < wide_end; k += kWidth)
-      add_weights<Lanes, Bits>(row.cells + k, weights + k, Bits{} + kept);
+      add_weights<Lanes, Bits>(row.cells + k, weights + k, kept);
     for (std::size_t k = wide_end; k < stride; k += 4)
-      add_weights<Weights4, Pixels4>(row.cells + k, weights + k, Pixels4{} + kept);
+      add_weights<Weights4, Pixels4>(row.cells + k, weights + k, kept);
   }
 }
 
