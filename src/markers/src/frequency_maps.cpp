@@ -375,22 +375,31 @@ void FrequencyMaps::find_maxima() {
 }
 
 void FrequencyMaps::gather_blob(long x, long y, long radius) {
-  blob_.clear();
-  for (long yy = std::max(0L, y - radius); yy <= std::min<long>(y + radius, long(height_) - 1);
-       ++yy)
-    for (long xx = std::max(0L, x - radius); xx <= std::min<long>(x + radius, long(width_) - 1);
-         ++xx) {
-      const std::uint32_t slot =
-          slot_of_pixel_[static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx)];
-      if (slot != 0)
-        blob_.push_back({(slot - 1) * static_cast<std::uint32_t>(row_stride_),
-                         static_cast<float>(xx), static_cast<float>(yy)});
+  const long x_begin = std::max(0L, x - radius);
+  const long x_end = std::min<long>(x + radius + 1, long(width_));
+  const long y_begin = std::max(0L, y - radius);
+  const long y_end = std::min<long>(y + radius + 1, long(height_));
+  const auto most = static_cast<std::size_t>((x_end - x_begin) * (y_end - y_begin));
+  if (blob_pixels_.size() < most) blob_pixels_.resize(most);  // grows to the largest blob once
+  // Every pixel is written and only a weighted one kept, without a branch: whether a pixel
+  // around a maximum is weighted is as good as random.
+  const auto stride = static_cast<std::uint32_t>(row_stride_);
+  std::size_t count = 0;
+  for (long yy = y_begin; yy < y_end; ++yy) {
+    const std::uint32_t* const slots =
+        slot_of_pixel_.data() + static_cast<std::size_t>(yy) * width_;
+    for (long xx = x_begin; xx < x_end; ++xx) {
+      const std::uint32_t slot = slots[xx];
+      blob_pixels_[count] = {(slot - 1) * stride, static_cast<float>(xx), static_cast<float>(yy)};
+      count += slot != 0 ? 1u : 0u;
     }
+  }
+  blob_count_ = count;
 }
 
 FrequencyMaps::BlobSum FrequencyMaps::blob_sum(std::size_t target) const {
   BlobSum blob{0.0, 0.0, 0.0, 0.0, 0.0};
-  for (const BlobPixel& p : blob_) {
+  for (const BlobPixel& p : gathered_blob()) {
     const double w = slot_weights_[p.row + target];
     blob.sum += w;
     blob.sum_x += w * p.x_px;
@@ -406,7 +415,7 @@ void FrequencyMaps::add_blob_shape(std::size_t target, long x, long y, long radi
   const auto edge = static_cast<float>(radius);
   const auto fx = static_cast<float>(x);
   const auto fy = static_cast<float>(y);
-  for (const BlobPixel& p : blob_) {
+  for (const BlobPixel& p : gathered_blob()) {
     const double w = slot_weights_[p.row + target];
     const bool on_ring = std::max(std::abs(p.x_px - fx), std::abs(p.y_px - fy)) == edge;
     blob.ring += on_ring ? w : 0.0;
@@ -466,7 +475,7 @@ FrequencyMaps::BlobSum FrequencyMaps::refined_blob(std::size_t target, long x, l
 bool FrequencyMaps::is_rivals_led(std::size_t target, double weight) const {
   return std::any_of(rivals_[target].begin(), rivals_[target].end(), [&](std::uint32_t rival) {
     double sum = 0.0;
-    for (const BlobPixel& p : blob_) sum += slot_weights_[p.row + rival];
+    for (const BlobPixel& p : gathered_blob()) sum += slot_weights_[p.row + rival];
     return sum > weight;
   });
 }

@@ -245,7 +245,7 @@ class FrequencyMaps {
   /// Takes candidates from the grid cells' strongest pixels (`strongest`, keys in a heap's
   /// order once made), strongest first.
   void take_candidates(std::size_t target, std::span<std::uint64_t> strongest);
-  /// Gathers into blob_ the weighted pixels of the square of `radius` around (x, y).
+  /// Gathers into gathered_blob() the weighted pixels of the square of `radius` around (x, y).
   void gather_blob(long x, long y, long radius);
   /// The summed weight of one target's map over the gathered blob, and its centroid's sums.
   struct BlobSum {
@@ -320,8 +320,12 @@ class FrequencyMaps {
     float x_px;
     float y_px;
   };
-  std::vector<BlobPixel> blob_;  // the weighted pixels around a maximum
-  unsigned grid_shift_{0};       // cell side 2^shift: at most the separation / sqrt(2)
+  std::vector<BlobPixel> blob_pixels_;  // room for the largest blob gathered
+  std::size_t blob_count_{0};           // its first pixels: the weighted ones around a maximum
+  [[nodiscard]] std::span<const BlobPixel> gathered_blob() const {
+    return {blob_pixels_.data(), blob_count_};
+  }
+  unsigned grid_shift_{0};  // cell side 2^shift: at most the separation / sqrt(2)
   std::size_t grid_width_{1};
   // Per grid cell and target, at the window's end: its strongest pixel, that one's weight, and
   // the weight of all its pixels.
