@@ -274,8 +274,9 @@ template <class Lanes, class Bits>
   const float* const table = dense_table_.data();
   const std::size_t stride = row_stride_;
   const std::size_t wide_end = stride / kWidth * kWidth;
+  RowAllocator rows = row_allocator();
   for (const NearTransition& t : std::span(near_).first(count)) {
-    const Row row = row_of(t.x, t.y);
+    const Row row = rows.row_of(t.x, t.y);
     // A new row's cells are masked to zero (an earlier window's weights), without a branch.
     const std::uint32_t kept = row.is_new - 1u;  // all ones unless new
     const float* const weights = table + std::size_t{t.interval_us} * stride;
@@ -284,6 +285,7 @@ template <class Lanes, class Bits>
     for (std::size_t k = wide_end; k < stride; k += 4)
       add_weights<Weights4, Pixels4>(row.cells + k, weights + k, kept);
   }
+  slot_count_ = rows.slot_count;
 }
 
 #if EVMOCAP_MAPS_SIMD

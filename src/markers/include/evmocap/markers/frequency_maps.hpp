@@ -200,32 +200,54 @@ class FrequencyMaps {
     float* cells;
     std::uint32_t is_new;  ///< 1: its cells still hold an earlier window's weights
   };
-  /// The pixel's row of cells, given one on its first weight in the window; without a branch,
-  /// as whether a pixel already has one is as good as random and known only once its slot has
-  /// come from memory. Rows are not cleared at the window's end: a new row's first weights
-  /// replace what it holds instead of adding to it.
+  /// The members that give pixels their rows, copied into locals for a loop over many
+  /// transitions: GCC would reload each member, and store the row count, after every store.
+  struct RowAllocator {
+    std::uint32_t* slot_of_pixel;
+    detail::SlotPixel* slot_pixels;
+    float* rows;
+    std::size_t width;
+    std::size_t stride;
+    std::size_t grid_width;
+    unsigned grid_shift;
+    std::size_t slot_count;
+
+    /// The pixel's row of cells, given one on its first weight in the window; without a
+    /// branch, as whether a pixel already has one is as good as random and known only once its
+    /// slot has come from memory. Rows are not cleared at the window's end: a new row's first
+    /// weights replace what it holds instead of adding to it.
+    [[gnu::always_inline]] Row row_of(std::uint16_t x, std::uint16_t y) {
+      const std::size_t pixel = std::size_t{y} * width + x;
+      const std::uint32_t old_slot = slot_of_pixel[pixel];
+      const std::uint32_t is_new = old_slot == 0 ? 1u : 0u;
+      // Any two pixels of one grid cell are closer than the separation, so a grid cell gives
+      // at most one maximum per map: its strongest pixel.
+      const std::size_t grid_cell =
+          (std::size_t{y} >> grid_shift) * grid_width + (std::size_t{x} >> grid_shift);
+      slot_pixels[slot_count] = {static_cast<std::uint32_t>(pixel),
+                                 static_cast<std::uint32_t>(grid_cell)};
+      slot_count += is_new;
+      const std::uint32_t slot = is_new != 0 ? static_cast<std::uint32_t>(slot_count) : old_slot;
+      slot_of_pixel[pixel] = slot;
+      return {rows + std::size_t{slot - 1} * stride, is_new};
+    }
+  };
+  /// Valid until reserve_rows(); hand its slot_count back to slot_count_ when done.
+  RowAllocator row_allocator() {
+    return {slot_of_pixel_.data(), slot_pixels_.data(), slot_weights_.data(), width_,
+            row_stride_,           grid_width_,         grid_shift_,          slot_count_};
+  }
   Row row_of(std::uint16_t x, std::uint16_t y) {
-    const std::size_t pixel = static_cast<std::size_t>(y) * width_ + x;
-    const std::uint32_t old_slot = slot_of_pixel_[pixel];
-    const std::uint32_t is_new = old_slot == 0 ? 1u : 0u;
-    slot_pixels_[slot_count_] = {static_cast<std::uint32_t>(pixel),
-                                 static_cast<std::uint32_t>(grid_cell_of(x, y))};
-    slot_count_ += is_new;
-    const std::uint32_t slot = is_new != 0 ? static_cast<std::uint32_t>(slot_count_) : old_slot;
-    slot_of_pixel_[pixel] = slot;
-    return {&slot_weights_[(slot - 1) * row_stride_], is_new};
+    RowAllocator rows = row_allocator();
+    const Row row = rows.row_of(x, y);
+    slot_count_ = rows.slot_count;
+    return row;
   }
   /// row_of()'s cells, cleared if new: for the paths that add to a few cells only.
   float* cells_of(std::uint16_t x, std::uint16_t y) {
     const Row row = row_of(x, y);
     if (row.is_new != 0) std::fill_n(row.cells, row_stride_, 0.0f);
     return row.cells;
-  }
-
-  /// Any two pixels of one grid cell are closer than the separation, so a grid cell gives at
-  /// most one maximum per map: its strongest pixel.
-  [[nodiscard]] std::size_t grid_cell_of(std::uint16_t x, std::uint16_t y) const {
-    return (std::size_t{y} >> grid_shift_) * grid_width_ + (std::size_t{x} >> grid_shift_);
   }
 
   /// The weight of an interval for one target frequency: a Gaussian around its period, or
