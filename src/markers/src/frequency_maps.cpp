@@ -267,12 +267,14 @@ FrequencyMaps::Vector FrequencyMaps::vector_for(std::size_t row_stride) {
   return Vector::kPortable;
 }
 
-template <class Lanes, class Bits>
+template <class Lanes, class Bits, std::size_t kStride>
 [[gnu::always_inline]] inline void FrequencyMaps::weigh_near_dense(std::size_t count) {
   static_assert(sizeof(Lanes) == sizeof(Bits));
   constexpr std::size_t kWidth = sizeof(Lanes) / sizeof(float);
   const float* const table = dense_table_.data();
-  const std::size_t stride = row_stride_;
+  // A stride known at compile time unrolls the row into straight code: the loop's own
+  // instructions were a good part of each transition's.
+  const std::size_t stride = kStride != 0 ? kStride : row_stride_;
   const std::size_t wide_end = stride / kWidth * kWidth;
   RowAllocator rows = row_allocator();
   for (const NearTransition& t : std::span(near_).first(count)) {
@@ -288,19 +290,39 @@ template <class Lanes, class Bits>
   slot_count_ = rows.slot_count;
 }
 
+template <class Lanes, class Bits>
+[[gnu::always_inline]] inline void FrequencyMaps::weigh_near_dense_by_stride(std::size_t count) {
+  switch (row_stride_) {
+    case 4:
+      return weigh_near_dense<Lanes, Bits, 4>(count);
+    case 8:
+      return weigh_near_dense<Lanes, Bits, 8>(count);
+    case 12:
+      return weigh_near_dense<Lanes, Bits, 12>(count);
+    case 16:
+      return weigh_near_dense<Lanes, Bits, 16>(count);
+    case 24:
+      return weigh_near_dense<Lanes, Bits, 24>(count);
+    case 32:
+      return weigh_near_dense<Lanes, Bits, 32>(count);
+    default:
+      return weigh_near_dense<Lanes, Bits, 0>(count);
+  }
+}
+
 #if EVMOCAP_MAPS_SIMD
 __attribute__((target("avx2"))) void FrequencyMaps::weigh_near_dense_avx2(std::size_t count) {
-  weigh_near_dense<Weights8, Pixels8>(count);
+  weigh_near_dense_by_stride<Weights8, Pixels8>(count);
 }
 __attribute__((target("avx512f"))) void FrequencyMaps::weigh_near_dense_avx512(std::size_t count) {
-  weigh_near_dense<Weights16, Pixels16>(count);
+  weigh_near_dense_by_stride<Weights16, Pixels16>(count);
 }
 #else
 void FrequencyMaps::weigh_near_dense_avx2(std::size_t count) {
-  weigh_near_dense<Weights4, Pixels4>(count);
+  weigh_near_dense_by_stride<Weights4, Pixels4>(count);
 }
 void FrequencyMaps::weigh_near_dense_avx512(std::size_t count) {
-  weigh_near_dense<Weights4, Pixels4>(count);
+  weigh_near_dense_by_stride<Weights4, Pixels4>(count);
 }
 #endif
 
@@ -322,7 +344,7 @@ void FrequencyMaps::weigh_near(std::size_t count) {
       weigh_near_dense_avx2(count);
       return;
     case Vector::kPortable:
-      weigh_near_dense<Weights4, Pixels4>(count);
+      weigh_near_dense_by_stride<Weights4, Pixels4>(count);
       return;
   }
 }

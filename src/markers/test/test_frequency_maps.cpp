@@ -188,10 +188,12 @@ TEST(FrequencyMaps, SixteenLedsFourToAGridCellEachLightTheirOwnMap) {
     EXPECT_EQ(per_target[k], 3) << "target " << k;  // one per closed window
 }
 
-TEST(FrequencyMaps, DenseAndSparseWeightTablesWeighAlike) {
+TEST(FrequencyMaps, DenseAndSparseWeightTablesWeighAlikeAtEveryRowWidth) {
   // The same LEDs with and without a 20 Hz target, whose intervals up to a second make the
-  // table too large to keep dense: the 740 and 1610 Hz maps must come out the same.
-  std::mt19937 random(3);
+  // table too large to keep dense: the 740 and 1610 Hz maps must come out the same. Extra
+  // targets above 2 kHz, where no LED blinks, widen the rows from 4 to 32 targets, each width
+  // weighed by its own unrolled loop (20 by the general one).
+  std::mt19937 random(5);
   std::vector<Event> events;
   jittery_blob(events, 10, 10, 740.0, 40.0, 30000, random);
   jittery_blob(events, 40, 30, 1610.0, 20.0, 30000, random);
@@ -199,31 +201,41 @@ TEST(FrequencyMaps, DenseAndSparseWeightTablesWeighAlike) {
             [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
   FrequencyMapConfig config;
   config.window_us = 5000;
-  config.exclusive_rivals = false;  // the 20 Hz map would rival both
-  FrequencyMaps dense(SensorGeometry{64, 48}, {740.0, 1610.0}, config);
-  FrequencyMaps sparse(SensorGeometry{64, 48}, {740.0, 1610.0, 20.0}, config);
-  EXPECT_TRUE(dense.dense_table());
-  EXPECT_FALSE(sparse.dense_table());
-  std::vector<Candidate> from_dense;
-  std::vector<Candidate> from_sparse;
-  dense.add(events, [&](std::int64_t, std::span<const Candidate> c) {
-    from_dense.insert(from_dense.end(), c.begin(), c.end());
-  });
-  sparse.add(events, [&](std::int64_t, std::span<const Candidate> c) {
-    for (const Candidate& candidate : c)
-      if (candidate.target < 2) from_sparse.push_back(candidate);
-  });
-  ASSERT_GE(from_dense.size(), 10u);
-  ASSERT_EQ(from_dense.size(), from_sparse.size());
-  for (std::size_t k = 0; k < from_dense.size(); ++k) {
-    EXPECT_EQ(from_dense[k].t_us, from_sparse[k].t_us);
-    EXPECT_EQ(from_dense[k].target, from_sparse[k].target);
-    EXPECT_EQ(from_dense[k].u_px, from_sparse[k].u_px);
-    EXPECT_EQ(from_dense[k].v_px, from_sparse[k].v_px);
-    EXPECT_EQ(from_dense[k].weight, from_sparse[k].weight);
+  config.exclusive_rivals = false;
+  const auto found = [&](FrequencyMaps& maps) {
+    std::vector<Candidate> candidates;
+    maps.add(events, [&](std::int64_t, std::span<const Candidate> c) {
+      for (const Candidate& candidate : c)
+        if (candidate.target < 2) candidates.push_back(candidate);
+    });
+    return candidates;
+  };
+  for (const std::size_t extra : {0u, 4u, 8u, 12u, 16u, 20u, 28u}) {
+    SCOPED_TRACE(extra + 2);
+    std::vector<double> frequencies_hz = {740.0, 1610.0};
+    std::vector<double> sparse_hz = {740.0, 1610.0, 20.0};
+    for (std::size_t k = 0; k < extra; ++k) {
+      frequencies_hz.push_back(2200.0 + 150.0 * static_cast<double>(k));
+      sparse_hz.push_back(frequencies_hz.back());
+    }
+    FrequencyMaps dense(SensorGeometry{64, 48}, frequencies_hz, config);
+    FrequencyMaps sparse(SensorGeometry{64, 48}, sparse_hz, config);
+    ASSERT_TRUE(dense.dense_table());
+    ASSERT_FALSE(sparse.dense_table());
+    const std::vector<Candidate> from_dense = found(dense);
+    const std::vector<Candidate> from_sparse = found(sparse);
+    ASSERT_GE(from_dense.size(), 10u);
+    ASSERT_EQ(from_dense.size(), from_sparse.size());
+    for (std::size_t k = 0; k < from_dense.size(); ++k) {
+      EXPECT_EQ(from_dense[k].t_us, from_sparse[k].t_us);
+      EXPECT_EQ(from_dense[k].target, from_sparse[k].target);
+      EXPECT_EQ(from_dense[k].u_px, from_sparse[k].u_px);
+      EXPECT_EQ(from_dense[k].v_px, from_sparse[k].v_px);
+      EXPECT_EQ(from_dense[k].weight, from_sparse[k].weight);
+    }
+    // Jittered intervals weigh less than 1 each: the sums are not whole counts.
+    EXPECT_NE(from_dense.front().weight, std::round(from_dense.front().weight));
   }
-  // Jittered intervals weigh less than 1 each: the sums are not whole counts.
-  EXPECT_NE(from_dense.front().weight, std::round(from_dense.front().weight));
 }
 
 TEST(FrequencyMaps, AnLedOutOfViewDoesNotTakeItsNeighboursBlob) {

@@ -177,8 +177,10 @@ class FrequencyMaps {
   void weigh_near(std::size_t count);
   /// The same with the dense table, `Lanes` (a vector type) cells at a time; `Bits` is the
   /// unsigned vector of the same width.
-  template <class Lanes, class Bits>
+  template <class Lanes, class Bits, std::size_t kStride>
   void weigh_near_dense(std::size_t count);
+  template <class Lanes, class Bits>
+  void weigh_near_dense_by_stride(std::size_t count);
   void weigh_near_dense_avx2(std::size_t count);
   void weigh_near_dense_avx512(std::size_t count);
 
