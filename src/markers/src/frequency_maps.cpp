@@ -14,6 +14,11 @@
 
 namespace evmocap::markers {
 
+// The least support of a target too slow for min_weight on one pixel: one well-matched
+// transition; and how many sigmas its frequency must be for that (a narrow band).
+constexpr double kOneTransition = 0.9;
+constexpr double kNarrowBandSigmas = 10.0;
+
 FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> frequencies_hz,
                              FrequencyMapConfig config, BlinkCodes codes)
     : config_(config),
@@ -42,7 +47,16 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
     periods_us_.push_back(period);
     // A Gaussian of sigma_hz in frequency is one of period * sigma_hz / f in period.
     period_sigma_us_.push_back(period * config_.sigma_hz / f);
+    // A pixel sees about 2 f window transitions (rises and falls) a window: an LED too slow to
+    // reach min_weight on one pixel (a small or far one) needs only a transition or two, where
+    // its band is narrow enough (f >= 10 sigma) that clutter's intervals rarely fall in it.
+    const double per_pixel = 2.0 * f * config_.window_us * 1e-6;
+    min_weight_.push_back(f >= kNarrowBandSigmas * config_.sigma_hz
+                              ? std::clamp(per_pixel, std::min(config_.min_weight, kOneTransition),
+                                           config_.min_weight)
+                              : config_.min_weight);
   }
+  min_weight_.resize(targets_, config_.min_weight);  // blink codes
   if (!codes.codes.empty()) {
     codes_.emplace(geometry, codes.carrier_hz, std::move(codes.codes), config_.code_tolerance);
     // A code's intervals are whole carrier periods; a frequency they would feed cannot be told
@@ -390,7 +404,7 @@ void FrequencyMaps::find_maxima() {
       strongest_[target * cells + count] =
           std::uint64_t{std::bit_cast<std::uint32_t>(support)} << 32 |
           (std::numeric_limits<std::uint32_t>::max() - pixels[target]);
-      count += support > 0.0f && static_cast<double>(support) >= config_.min_weight ? 1u : 0u;
+      count += support > 0.0f && static_cast<double>(support) >= min_weight_[target] ? 1u : 0u;
     }
   }
   for (std::size_t target = 0; target < targets_; ++target)
@@ -529,7 +543,7 @@ void FrequencyMaps::take_candidates(std::size_t target, std::span<std::uint64_t>
     // The rest are lighter still. A blob may weigh more than its cell, being in up to four,
     // but its strongest pixel's cell holds most of a compact one.
     const auto support = std::bit_cast<float>(static_cast<std::uint32_t>(*(heap_end - 1) >> 32));
-    if (support < config_.min_weight) return;
+    if (support < min_weight_[target]) return;
     const std::uint32_t pixel =
         std::numeric_limits<std::uint32_t>::max() - static_cast<std::uint32_t>(*(heap_end - 1));
     const auto x = static_cast<long>(pixel % width_);
@@ -540,7 +554,7 @@ void FrequencyMaps::take_candidates(std::size_t target, std::span<std::uint64_t>
     const long radius = config_.centroid_radius_px;
     gather_blob(x, y, radius);
     const BlobSum blob = blob_sum(target);
-    if (blob.sum < config_.min_weight) continue;
+    if (blob.sum < min_weight_[target]) continue;
     if (config_.exclusive_rivals && is_rivals_led(target, blob.sum)) {
       rival_blobs_.emplace_back(blob.sum_x / blob.sum, blob.sum_y / blob.sum);
       continue;

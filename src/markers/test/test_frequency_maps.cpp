@@ -238,6 +238,34 @@ TEST(FrequencyMaps, DenseAndSparseWeightTablesWeighAlikeAtEveryRowWidth) {
   }
 }
 
+/// How many 1 ms windows of 300 ms of one pixel blinking at `frequency_hz` give a candidate
+/// there (beside a second target at `other_hz`).
+int windows_found_on_one_pixel(double frequency_hz, double other_hz) {
+  constexpr std::uint16_t kX = 20;
+  constexpr std::uint16_t kY = 12;
+  std::vector<Event> events;
+  blink(events, kX, kY, frequency_hz, 300000);
+  std::sort(events.begin(), events.end(),
+            [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  FrequencyMaps maps(SensorGeometry{48, 32}, {frequency_hz, other_hz});
+  int found = 0;
+  maps.add(events, [&](std::int64_t, std::span<const Candidate> candidates) {
+    for (const Candidate& c : candidates)
+      if (c.target == 0 && c.u_px == kX && c.v_px == kY) ++found;
+  });
+  return found;
+}
+
+TEST(FrequencyMaps, AnLedTooSlowForTwoTransitionsAWindowIsFoundOnOnePixel) {
+  // At 450 Hz a pixel changes every 1.11 ms: at most one transition in a 1 ms window, which
+  // weighs under min_weight (1.5). A far LED lighting one pixel is still found, in most of the
+  // 300 windows.
+  EXPECT_GT(windows_found_on_one_pixel(450.0, 1200.0), 200);
+  // At 150 Hz the band of 30 Hz is a fifth of the frequency: intervals of clutter fall in it
+  // often, and one transition is not enough.
+  EXPECT_EQ(windows_found_on_one_pixel(150.0, 1200.0), 0);
+}
+
 TEST(FrequencyMaps, AnLedOutOfViewDoesNotTakeItsNeighboursBlob) {
   // A 2200 Hz LED with 8 us of timing jitter weighs enough in the map of 2300 Hz (3.5 sigma
   // away) to be its candidate, when the 2300 Hz LED is out of view.

@@ -43,7 +43,9 @@ struct FrequencyMapConfig {
   double alias_weight{0.5};        ///< weight of an interval of two periods (a missed edge)
   int maxima_per_frequency{3};     ///< thesis: 3
   double min_separation_px{15.0};  ///< between maxima of one map (thesis: 15 px)
-  double min_weight{1.5};          ///< support a maximum needs to be a candidate
+  /// Support a maximum needs to be a candidate. For a target below 1.5 transitions a pixel a
+  /// window (2 f window_us), that many instead, at least 0.9, where f >= 10 sigma_hz.
+  double min_weight{1.5};
   /// Maxima are looked at in the order of their grid cell's weight, counted up to this many
   /// times their own (the thesis: their own). A lone hot pixel's two lucky intervals then rank
   /// below an LED's blob of weaker pixels, and a broad faint area (a propeller disc) below a
@@ -293,6 +295,7 @@ class FrequencyMaps {
   std::vector<double> frequencies_hz_;
   std::vector<double> periods_us_;
   std::vector<double> period_sigma_us_;
+  std::vector<double> min_weight_;  // per target: config_.min_weight, less for slow LEDs
   std::size_t width_;
   std::size_t height_;
   std::size_t pixel_count_;
