@@ -138,8 +138,12 @@ void MarkerTracker::update(std::span<const Candidate> candidates) {
   }
   const double level_decay = std::exp(-config_.maps.window_us / c.level_memory_us);
   for (Led& led : leds_) {
-    led.seen = std::any_of(led.particles.begin(), led.particles.end(),
-                           [](const Particle& p) { return p.fresh; });
+    led.seen = std::any_of(led.particles.begin(), led.particles.end(), [](const Particle& p) {
+      return p.fresh && p.t_created_us != p.t_updated_us;
+    });
+    led.held = std::any_of(led.particles.begin(), led.particles.end(), [&](const Particle& p) {
+      return !p.fresh && newest_us_ - p.t_updated_us <= led.hold_us;
+    });
     // A coded LED's support varies with its code's bits: it keeps no level.
     led.level *= level_decay;
     for (const Particle& p : led.particles)

@@ -79,6 +79,57 @@ TEST(MarkerTracker, AnLedOutOfViewIsNotTakenForAWeakNoisePixel) {
   EXPECT_GE(observations_of_the_lone_pixel(without), 2);  // in the windows without the LED
 }
 
+TEST(MarkerTracker, ASlowLedMissingFromAWindowIsHeldNotTakenForClutterBornThere) {
+  // A one-pixel LED at 450 Hz changes every 1.11 ms, so about one window in nine has none of
+  // its transitions. In such a window a clutter pixel elsewhere has one interval of exactly
+  // the LED's period: the map's only candidate. The LED's particle is held; the clutter's,
+  // born in that window, is not reported for it.
+  MarkerModel model;
+  model.bodies.push_back(
+      {"rig",
+       {{0, 450.0, {0.1, 0.0, 0.0}}, {1, 1300.0, {0.0, 0.1, 0.0}}, {2, 1600.0, {-0.1, 0.0, 0.0}}}});
+  std::vector<Event> events{{0, 0, 0, kOn}};
+  blink_square(events, 20, 30, 1, 450.0, 0, 60000);
+  blink_square(events, 10, 10, 3, 1300.0, 0, 60000);
+  blink_square(events, 40, 10, 3, 1600.0, 0, 60000);
+  const double period_us = 1e6 / 450.0;
+  const auto led_changes_in = [&](std::int64_t window) {
+    for (int n = 0; n < 60; ++n) {
+      const auto t = static_cast<std::int64_t>(250.0 + n * period_us / 2.0);
+      if (t >= 1000 * window && t < 1000 * (window + 1)) return true;
+    }
+    return false;
+  };
+  std::vector<std::int64_t> clutter_windows;
+  for (std::int64_t window = 10; window < 58; ++window)
+    if (!led_changes_in(window)) clutter_windows.push_back(window);
+  ASSERT_GE(clutter_windows.size(), 4u);
+  for (const std::int64_t window : clutter_windows) {
+    const std::int64_t rise = 1000 * window + 500;
+    const auto earlier = rise - static_cast<std::int64_t>(std::lround(period_us));
+    events.push_back({earlier, 50, 40, kOn});
+    events.push_back({earlier + 10, 50, 40, kOff});
+    events.push_back({rise, 50, 40, kOn});
+    events.push_back({rise + 10, 50, 40, kOff});
+  }
+  std::stable_sort(events.begin(), events.end(),
+                   [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  MarkerTracker markers(SensorGeometry{64, 48}, model, MarkerTracker::Config{});
+  int at_the_clutter = 0;
+  int held = 0;
+  markers.add(events, [&](std::span<const MarkerObservation> observations) {
+    std::int64_t newest_us = 0;
+    for (const MarkerObservation& o : observations) newest_us = std::max(newest_us, o.t_us);
+    for (const MarkerObservation& o : observations) {
+      if (o.marker != 0) continue;
+      if (std::hypot(o.u_px - 50.0, o.v_px - 40.0) < 1.0) ++at_the_clutter;
+      if (std::hypot(o.u_px - 20.0, o.v_px - 30.0) < 0.5 && o.t_us < newest_us) ++held;
+    }
+  });
+  EXPECT_EQ(at_the_clutter, 0);
+  EXPECT_GE(held, 1);
+}
+
 TEST(MarkerTracker, RefusesBadSettings) {
   MarkerModel model;
   model.bodies.push_back({"rig", {{0, 1000.0, {0.1, 0.0, 0.0}}}});

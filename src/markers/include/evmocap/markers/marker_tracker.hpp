@@ -78,14 +78,19 @@ class MarkerTracker {
     std::int64_t hold_us;  // beyond the window: see TrackerConfig::hold_periods
     bool coded;            // identified by a blink code, not a frequency
     std::vector<Particle> particles;
-    bool seen{false};   // a particle of it is fresh
+    bool seen{false};   // a particle of it seen before is fresh
+    bool held{false};   // a particle of it not fresh is within the hold
     double level{0.0};  // its fresh particles' strongest weight lately (see min_weight_share)
   };
   /// Whether a particle is reported in the current window: seen in it, or held while its LED
-  /// is not seen.
+  /// is not seen. A particle born in this window waits while its LED is held: in a window a
+  /// slow LED is missing from, the strongest clutter of its map (a propeller's blade edges)
+  /// would otherwise be taken for it.
   [[nodiscard]] bool reportable(const Led& led, const Particle& p) const {
-    return (p.fresh || (!led.seen && newest_us_ - p.t_updated_us <= led.hold_us)) &&
-           p.weight >= config_.tracker.min_weight_share * led.level;
+    const bool born_now = p.t_created_us == p.t_updated_us;
+    const bool in_window = p.fresh && (!born_now || !led.held || led.seen);
+    const bool in_hold = !p.fresh && !led.seen && newest_us_ - p.t_updated_us <= led.hold_us;
+    return (in_window || in_hold) && p.weight >= config_.tracker.min_weight_share * led.level;
   }
 
   void update(std::span<const Candidate> candidates);
