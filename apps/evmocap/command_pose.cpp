@@ -89,7 +89,7 @@ void run_pose(const PoseArguments& args) {
       ++times[b];
       const auto estimate = tracker.update(b, held.gather(b, group));
       if (!estimate) continue;
-      trajectories[b]->write({t_s, estimate->camera_from_body});
+      trajectories[b]->write(estimate->t_us, estimate->camera_from_body);
       quality_csv.write(t_s, *estimate);
       if (last_pose_s[b] >= 0.0 && t_s - last_pose_s[b] > args.gap_s)
         gaps[b].emplace_back(last_pose_s[b], t_s);

@@ -111,7 +111,7 @@ void run_track(const TrackArguments& args) {
               .count());
       const double t_s = static_cast<double>(estimate->t_us) * 1e-6;
       const auto pose_write_start = std::chrono::steady_clock::now();
-      trajectories[b]->write({t_s, estimate->camera_from_body});
+      trajectories[b]->write(estimate->t_us, estimate->camera_from_body);
       quality_csv.write(t_s, *estimate);
       writing_s +=
           std::chrono::duration<double>(std::chrono::steady_clock::now() - pose_write_start)

@@ -70,12 +70,26 @@ TumWriter::TumWriter(const std::filesystem::path& path, const std::string& comme
 }
 
 void TumWriter::write(const StampedPose& pose) {
-  const Eigen::Vector3d& p = pose.pose.translation();
-  const Eigen::Quaterniond& q = pose.pose.rotation();
-  const double fields[] = {pose.t_s, p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w()};
-  for (std::size_t i = 0; i < std::size(fields); ++i) {
-    if (i > 0) out_.write(" ");
-    out_.write_fixed(fields[i], 9);
+  out_.write_fixed(pose.t_s, 9);
+  write_pose(pose.pose);
+}
+
+void TumWriter::write(std::int64_t t_us, const RigidTransform& pose) {
+  const std::uint64_t magnitude = t_us < 0 ? std::uint64_t{0} - static_cast<std::uint64_t>(t_us)
+                                           : static_cast<std::uint64_t>(t_us);
+  out_.printf("%s%llu.%06llu000", t_us < 0 ? "-" : "",
+              static_cast<unsigned long long>(magnitude / 1000000),
+              static_cast<unsigned long long>(magnitude % 1000000));
+  write_pose(pose);
+}
+
+void TumWriter::write_pose(const RigidTransform& pose) {
+  const Eigen::Vector3d& p = pose.translation();
+  const Eigen::Quaterniond& q = pose.rotation();
+  const double fields[] = {p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w()};
+  for (const double field : fields) {
+    out_.write(" ");
+    out_.write_fixed(field, 9);
   }
   out_.write("\n");
   ++poses_written_;

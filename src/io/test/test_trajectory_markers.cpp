@@ -35,6 +35,22 @@ TEST(Tum, RoundTripKeepsEveryPose) {
   std::filesystem::remove(path);
 }
 
+TEST(Tum, APoseAtAWholeMicrosecondKeepsItsTimeExactly) {
+  // An epoch time in seconds as a double is off by up to 0.24 us; written from the integer, the
+  // line says the event's own microsecond.
+  const auto path = temp_path("exact.tum");
+  TumWriter writer(path);
+  const RigidTransform pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.1, 0.2, 1.3));
+  writer.write(std::int64_t{1734567890001018}, pose);
+  writer.write(std::int64_t{-1500}, pose);
+  writer.close();
+  const std::string text = read_text_file(path);
+  EXPECT_EQ(text.substr(0, text.find(' ')), "1734567890.001018000");
+  const std::size_t second = text.find('\n') + 1;
+  EXPECT_EQ(text.substr(second, text.find(' ', second) - second), "-0.001500000");
+  std::filesystem::remove(path);
+}
+
 TEST(Tum, InterpolatesBetweenSamples) {
   const Trajectory trajectory(
       {{0.0, RigidTransform()},

@@ -1,9 +1,11 @@
 #pragma once
 
+#include <cstdint>
 /// @file
 /// @brief TUM trajectory files: one pose per line, `t tx ty tz qx qy qz qw` (seconds, metres,
 /// unit quaternion), `#` comments.
 
+#include <cstdint>
 #include <evmocap/core/trajectory.hpp>
 #include <evmocap/io/text_file.hpp>
 #include <filesystem>
@@ -25,11 +27,16 @@ class TumWriter {
   explicit TumWriter(const std::filesystem::path& path, const std::string& comment = {});
 
   void write(const StampedPose& pose);
+  /// A pose at a whole microsecond, its time written exactly (the seconds of an epoch time,
+  /// 1.7e9, would lose a fraction of a microsecond in a double).
+  void write(std::int64_t t_us, const RigidTransform& pose);
   /// @throws IoError.
   void close() { out_.close(); }
   [[nodiscard]] std::size_t poses_written() const { return poses_written_; }
 
  private:
+  void write_pose(const RigidTransform& pose);  // after the time: position, quaternion, newline
+
   TextFileWriter out_;
   std::size_t poses_written_{0};
 };
