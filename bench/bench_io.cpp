@@ -168,6 +168,15 @@ void BM_Evt3_Decode_CameraEvents(benchmark::State& s) {
 void BM_Evt3_Decode_SparklersScalar(benchmark::State& s) {
   decode(s, "sparklers.evt3", FileFormat::kEvt3, false);
 }
+void BM_Evt3_Decode_ScatteredScalar(benchmark::State& s) {
+  decode(s, "scattered.evt3", FileFormat::kEvt3, false);
+}
+void BM_Evt3_Decode_MovingEdgesScalar(benchmark::State& s) {
+  decode(s, "edges.evt3", FileFormat::kEvt3, false);
+}
+void BM_Evt3_Decode_CameraEventsScalar(benchmark::State& s) {
+  decode(s, "camera.evt3", FileFormat::kEvt3, false);
+}
 void BM_Evt2_Decode_SparklersReal(benchmark::State& s) {
   decode(s, "prophesee-gen3-sparklers.evt2.raw", FileFormat::kEvt2);
 }
@@ -257,6 +266,9 @@ BENCHMARK(BM_Evt3_Decode_Scattered)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt3_Decode_MovingEdges)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt3_Decode_CameraEvents)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt3_Decode_SparklersScalar)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Evt3_Decode_ScatteredScalar)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Evt3_Decode_MovingEdgesScalar)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Evt3_Decode_CameraEventsScalar)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt2_Decode_SparklersReal)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Evt2_Decode_Scattered)->Unit(benchmark::kMillisecond);
 // Wall-clock time: the AEDAT 4 reader decompresses on a helper thread, whose time the default

@@ -1,6 +1,6 @@
 // Differential libFuzzer target for a reader with a vectorised path, chosen at compile time
-// (EVMOCAP_FUZZ_FORMAT): EVT 3.0 (the AVX-512 block decoder) or text (the 32-byte line parser).
-// The input read with ReaderOptions::simd on and off must give the same events, triggers,
+// (EVMOCAP_FUZZ_FORMAT): EVT 3.0 (the AVX-512 or AVX2 block decoder) or text (the 32-byte line
+// parser). The input read with ReaderOptions::simd on and off must give the same events, triggers,
 // counts and errors. On a CPU without the instructions both runs take the plain path and the
 // target only checks determinism.
 

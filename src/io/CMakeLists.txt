@@ -22,7 +22,8 @@ evmocap_add_stage(io
     src/aedat_writers.cpp
     src/byte_writer.cpp
     src/event_writer.cpp
-    src/evt3_simd.cpp
+    src/evt3_avx2.cpp
+    src/evt3_avx512.cpp
     src/byte_reader.cpp
     src/camera_yaml.cpp
     src/compression.cpp

@@ -146,10 +146,11 @@ TEST(Evt3, TrailingPartialWordIsReported) {
 
 /// A random EVT 3.0 word stream with every word type, weighted like real streams but with the
 /// rare cases (reserved words, triggers, counter loops, steps back, pixels off the sensor)
-/// frequent enough to land in many 32-word blocks.
-/// Random EVT 3.0 words of every kind. `clean`: no reserved words, pixels off the sensor or
-/// steps back in time, so that nearly every block goes through the SIMD decoder.
-Bytes random_evt3_words(std::uint64_t seed, std::size_t count, bool clean = false) {
+/// frequent enough to land in many 32-word blocks. `clean`: no reserved words, pixels off the
+/// sensor or steps back in time, so that nearly every block goes through the SIMD decoder.
+/// `sparse`: no vector words, as cameras send sparse scenes (an ADDR_X in their place).
+Bytes random_evt3_words(std::uint64_t seed, std::size_t count, bool clean = false,
+                        bool sparse = false) {
   std::mt19937_64 rng(seed);
   std::uniform_int_distribution<int> pick(0, 999);
   std::uniform_int_distribution<std::uint32_t> any12(0, 0xFFF);
@@ -157,7 +158,8 @@ Bytes random_evt3_words(std::uint64_t seed, std::size_t count, bool clean = fals
   std::uint32_t high = 5, low = 0;
   b.u16(time_high(high));
   for (std::size_t i = 0; i < count; ++i) {
-    const int r = pick(rng);
+    int r = pick(rng);
+    if (sparse && r >= 760 && r < 920) r = 0;
     if (r < 300) {
       b.u16(addr_x(any12(rng) % (clean ? 640 : 700), any12(rng) & 1));  // sometimes beyond 640
     } else if (r < 520) {
@@ -215,7 +217,7 @@ Outcome decode_evt3(const Bytes& body, bool simd, std::size_t batch) {
 
 TEST(Evt3, SimdAndScalarDecodersAgreeOnEveryWordMix) {
   for (std::uint64_t seed = 1; seed <= 80; ++seed) {
-    const Bytes body = random_evt3_words(seed, 20000 + seed * 37, seed > 40);
+    const Bytes body = random_evt3_words(seed, 20000 + seed * 37, seed > 40, seed % 4 == 1);
     const std::size_t batch = seed % 3 == 0 ? 500 : 65536;  // small batches end blocks early
     const Outcome scalar = decode_evt3(body, false, batch);
     const Outcome simd = decode_evt3(body, true, batch);

@@ -16,8 +16,13 @@
 
 namespace evmocap::io::detail {
 
+/// The EVT 3.0 block decoders a CPU can run.
+enum class Evt3Simd : std::uint8_t { kNone, kAvx2, kAvx512 };
+
 /// True when this CPU runs the AVX-512 EVT 3.0 block decoder (checked once).
-bool evt3_simd_available();
+bool evt3_avx512_available();
+/// The best EVT 3.0 block decoder this CPU runs (checked once).
+Evt3Simd evt3_simd_level();
 
 /// Everything a decoder call needs besides its own state.
 struct DecodeContext {
@@ -36,12 +41,12 @@ class Evt3Decoder {
  public:
   /// @param limits pixels at or beyond these are dropped and counted.
   /// @param time_base_us added to every decoded time (0 for raw sensor time).
-  /// @param simd use the AVX-512 block decoder when the CPU has it (identical results).
+  /// @param simd use a block decoder (AVX-512, or AVX2) when the CPU has one (identical results).
   Evt3Decoder(SensorGeometry limits, std::int64_t time_base_us, bool simd = true)
       : width_(limits.width),
         height_(limits.height),
         time_base_us_(time_base_us),
-        simd_(simd && evt3_simd_available()) {}
+        simd_(simd ? evt3_simd_level() : Evt3Simd::kNone) {}
 
   static constexpr std::size_t kWordBytes = 2;
   static constexpr std::size_t kMaxEventsPerWord = 12;
@@ -55,7 +60,7 @@ class Evt3Decoder {
   /// SIMD decoder where possible; every block it declines (and the tail) through the scalar
   /// loop, which defines the behaviour.
   std::size_t decode(const std::uint8_t* bytes, std::size_t size, DecodeContext& ctx) {
-    if (!simd_) return decode_scalar(bytes, size, ctx);
+    if (simd_ == Evt3Simd::kNone) return decode_scalar(bytes, size, ctx);
     const std::size_t block_bytes = kBlockWords * kWordBytes;
     std::size_t done = 0;
     while (size - done >= block_bytes && ctx.output.room() >= kBlockRoom) {
@@ -316,15 +321,43 @@ class Evt3Decoder {
                             ctx.base_offset + word * kWordBytes);
   }
 
-  /// Up to `blocks` blocks of kBlockWords words through AVX-512 (evt3_simd.cpp), while the
-  /// output has kBlockRoom free. @return the blocks decoded: it stops, with nothing of that
-  /// block changed, at the first block holding anything it leaves to the scalar loop.
-  std::size_t decode_blocks_simd(const std::uint8_t* words, std::size_t blocks, DecodeContext& ctx);
+  /// Up to `blocks` blocks of kBlockWords words through a block decoder, while the output has
+  /// kBlockRoom free. @return the blocks decoded: it stops, with nothing of that block changed,
+  /// at the first block holding anything it leaves to the scalar loop.
+  std::size_t decode_blocks_simd(const std::uint8_t* words, std::size_t blocks,
+                                 DecodeContext& ctx) {
+    return simd_ == Evt3Simd::kAvx512 ? decode_blocks_avx512(words, blocks, ctx)
+                                      : decode_blocks_avx2(words, blocks, ctx);
+  }
+  /// The state in force after the last block a block decoder took.
+  struct BlockEnd {
+    std::uint32_t y, time_low, time_high, x, polarity;
+    unsigned time_high_words;  ///< in the blocks taken
+    Event* out;                ///< past their events
+  };
+  void commit_blocks(const BlockEnd& end, DecodeContext& ctx) {
+    ctx.counters.time_high_words += end.time_high_words;
+    y_ = end.y;
+    y_valid_ = y_ < height_;
+    time_low_ = end.time_low;
+    time_high_ = end.time_high;
+    high_part_us_ = time_base_us_ + loops_ + (std::int64_t{time_high_} << 12);
+    t_us_ = high_part_us_ + time_low_;
+    base_x_ = end.x;
+    base_polarity_ = static_cast<std::uint8_t>(end.polarity);
+    ctx.guard.set_last_t_us(std::max(ctx.guard.last_t_us(), t_us_));
+    ctx.output.out = end.out;
+  }
+  /// Every block type the scalar loop decodes (evt3_avx512.cpp).
+  std::size_t decode_blocks_avx512(const std::uint8_t* words, std::size_t blocks,
+                                   DecodeContext& ctx);
+  /// Blocks whose TIME_HIGH words repeat the one in force (evt3_avx2.cpp).
+  std::size_t decode_blocks_avx2(const std::uint8_t* words, std::size_t blocks, DecodeContext& ctx);
 
   std::uint32_t width_;
   std::uint32_t height_;
   std::int64_t time_base_us_;
-  bool simd_;
+  Evt3Simd simd_;
   std::uint32_t y_{0};
   bool y_valid_{false};
   std::uint32_t base_x_{0};

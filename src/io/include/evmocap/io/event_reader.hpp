@@ -71,8 +71,8 @@ struct ReaderOptions {
   std::optional<SensorGeometry> geometry{};
   /// Forces a format instead of detecting it.
   std::optional<FileFormat> format{};
-  /// Use vectorised decoders where the CPU has them (AVX-512 for EVT 3.0). The events are
-  /// the same either way; false is for comparison and debugging.
+  /// Use vectorised decoders where the CPU has them (AVX-512 or AVX2 for EVT 3.0, SSE2 for
+  /// text lines). The events are the same either way; false is for comparison and debugging.
   bool simd{true};
   /// AEDAT 4 (LZ4 or ZSTD): decompress the next few packets on a helper thread while the
   /// events of earlier ones are handed out, on machines with more than one core. The events,

@@ -34,7 +34,7 @@ namespace evmocap::io::detail {
 
 #if defined(__x86_64__)
 
-bool evt3_simd_available() {
+bool evt3_avx512_available() {
   static const bool available = [] {
     __builtin_cpu_init();
     return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
@@ -383,9 +383,9 @@ struct BlockLimits {
 
 }  // namespace
 
-EVMOCAP_SIMD_TARGET std::size_t Evt3Decoder::decode_blocks_simd(const std::uint8_t* words,
-                                                                std::size_t blocks,
-                                                                DecodeContext& ctx) {
+EVMOCAP_SIMD_TARGET std::size_t Evt3Decoder::decode_blocks_avx512(const std::uint8_t* words,
+                                                                  std::size_t blocks,
+                                                                  DecodeContext& ctx) {
   if (!have_time_ || t_us_ != high_part_us_ + time_low_) return 0;  // no time yet, or clamped
   const std::int64_t base = time_base_us_ + loops_;
   // Times as u32 low and high halves; a block whose times carry into the high half is left to
@@ -416,25 +416,15 @@ EVMOCAP_SIMD_TARGET std::size_t Evt3Decoder::decode_blocks_simd(const std::uint8
          decode_block(words + done * kBlockWords * kWordBytes, s, limits, constants, triggers)) {
     ++done;
   }
-  if (done == 0) return 0;
-  // Commit the state in force after the last block.
-  ctx.counters.time_high_words += s.time_high_words;
-  y_ = s.y;
-  y_valid_ = y_ < height_;
-  time_low_ = s.time_low;
-  time_high_ = s.time_high;
-  high_part_us_ = base + (std::int64_t{time_high_} << 12);
-  t_us_ = base + s.t24;
-  base_x_ = s.x;
-  base_polarity_ = static_cast<std::uint8_t>(s.polarity);
-  ctx.guard.set_last_t_us(std::max(ctx.guard.last_t_us(), t_us_));
-  ctx.output.out = s.out;
+  if (done != 0) {
+    commit_blocks({s.y, s.time_low, s.time_high, s.x, s.polarity, s.time_high_words, s.out}, ctx);
+  }
   return done;
 }
 
 #else  // not x86-64: the scalar loop only
 
-bool evt3_simd_available() {
+bool evt3_avx512_available() {
   return false;
 }
 std::size_t Evt3Decoder::decode_blocks_simd(const std::uint8_t*, std::size_t, DecodeContext&) {
