@@ -58,23 +58,52 @@ constexpr std::array<std::uint32_t, 256> make_compress_table() {
 }
 constexpr std::array<std::uint32_t, 256> kCompressTable = make_compress_table();
 
-/// Lane i gets lane i - kLanes (u16 lanes); the lowest kLanes get 0.
-template <int kLanes>
-EVMOCAP_AVX2_TARGET inline __m256i shift_lanes_up(__m256i x) {
-  const __m256i low_half_up = _mm256_permute2x128_si256(x, x, 0x08);  // [0, low half]
-  if constexpr (kLanes == 8) {
-    return low_half_up;
-  } else {
-    return _mm256_alignr_epi8(x, low_half_up, 16 - 2 * kLanes);
-  }
-}
+using ByteShuffle = std::array<std::uint8_t, 16>;
+constexpr std::uint8_t kZeroByte = 0x80;  // a pshufb index that gives 0
 
-/// Lane i gets the maximum of lanes 0 to i (u16 lanes).
+/// For every 8-bit mask of u16 lanes, the pshufb indices that move those lanes to the front,
+/// in order, and zero the rest.
+constexpr std::array<ByteShuffle, 256> make_u16_compress_table() {
+  std::array<ByteShuffle, 256> table{};
+  for (std::uint32_t mask = 0; mask < 256; ++mask) {
+    ByteShuffle& shuffle = table[mask];
+    shuffle.fill(kZeroByte);
+    std::uint32_t count = 0;
+    for (std::uint32_t lane = 0; lane < 8; ++lane) {
+      if ((mask >> lane & 1u) == 0) continue;
+      shuffle[2 * count] = static_cast<std::uint8_t>(2 * lane);
+      shuffle[2 * count + 1] = static_cast<std::uint8_t>(2 * lane + 1);
+      ++count;
+    }
+  }
+  return table;
+}
+alignas(64) constexpr std::array<ByteShuffle, 256> kU16CompressTable = make_u16_compress_table();
+
+/// For n = 0 to 8, the pshufb indices that move u16 lanes up by n (`up`: lane i to i + n) or
+/// down by 8 - n (`down`: lane i to i - (8 - n)), zeroing the lanes left empty.
+constexpr std::array<ByteShuffle, 9> make_u16_shift_table(bool up) {
+  std::array<ByteShuffle, 9> table{};
+  for (int n = 0; n <= 8; ++n) {
+    for (int byte = 0; byte < 16; ++byte) {
+      const int from = up ? byte - 2 * n : byte + 2 * (8 - n);
+      table[static_cast<std::size_t>(n)][static_cast<std::size_t>(byte)] =
+          from >= 0 && from < 16 ? static_cast<std::uint8_t>(from) : kZeroByte;
+    }
+  }
+  return table;
+}
+alignas(64) constexpr std::array<ByteShuffle, 9> kU16ShiftUp = make_u16_shift_table(true);
+alignas(64) constexpr std::array<ByteShuffle, 9> kU16ShiftDown = make_u16_shift_table(false);
+
+/// Lane i gets the maximum of lanes 0 to i (u16 lanes): within each 128-bit half in three
+/// shift-and-max steps, then the low half's last lane into the high half.
 EVMOCAP_AVX2_TARGET inline __m256i prefix_max_u16(__m256i x) {
-  x = _mm256_max_epu16(x, shift_lanes_up<1>(x));
-  x = _mm256_max_epu16(x, shift_lanes_up<2>(x));
-  x = _mm256_max_epu16(x, shift_lanes_up<4>(x));
-  return _mm256_max_epu16(x, shift_lanes_up<8>(x));
+  x = _mm256_max_epu16(x, _mm256_bslli_epi128(x, 2));
+  x = _mm256_max_epu16(x, _mm256_bslli_epi128(x, 4));
+  x = _mm256_max_epu16(x, _mm256_bslli_epi128(x, 8));
+  const __m256i last_lane = _mm256_shuffle_epi8(x, _mm256_set1_epi16(0x0F0E));
+  return _mm256_max_epu16(x, _mm256_permute2x128_si256(last_lane, last_lane, 0x08));
 }
 
 /// The lanes of 32 word types (bytes, in word order) equal to `type`, as a bit mask.
@@ -105,16 +134,6 @@ struct Lanes {
   __m256i y;         ///< the row in force
   __m256i time_low;  ///< the TIME_LOW in force
 };
-
-/// The low (0) or high (1) 128 bits.
-template <int kHalf>
-EVMOCAP_AVX2_TARGET inline __m128i half(__m256i x) {
-  if constexpr (kHalf == 0) {
-    return _mm256_castsi256_si128(x);
-  } else {
-    return _mm256_extracti128_si256(x, 1);
-  }
-}
 
 /// The vpermd indices that move the lanes of `mask` (8 bits) to the front, in lane order.
 EVMOCAP_AVX2_TARGET inline __m256i compress_index(std::uint32_t mask) {
@@ -154,35 +173,65 @@ EVMOCAP_AVX2_TARGET inline Event* store_events(Event* out, int count, __m256i ti
   return out + count;
 }
 
-/// Writes the events of the ADDR_X lanes in `mask` (8 bits) among lanes 8 kHalf to
-/// 8 kHalf + 7 of `lanes` at `out`, in lane order. @return the new end.
-template <int kHalf>
-EVMOCAP_AVX2_TARGET inline Event* emit_eight(Event* out, std::uint32_t mask, const Lanes& lanes,
-                                             const BlockLimits& limits) {
-  const __m256i index = compress_index(mask);
-  const __m256i time_low32 =
-      _mm256_add_epi32(_mm256_cvtepu16_epi32(half<kHalf>(lanes.time_low)),
-                       _mm256_set1_epi32(static_cast<int>(limits.time_high_low32)));
+/// Writes `count` (8 at most) events at `out` from the first lanes of three u16 vectors: the
+/// TIME_LOW in force, the word and the row in force. @return the new end.
+EVMOCAP_AVX2_TARGET inline Event* emit_eight(Event* out, int count, __m128i time_low, __m128i word,
+                                             __m128i y, const BlockLimits& limits) {
+  const __m256i time_low32 = _mm256_add_epi32(
+      _mm256_cvtepu16_epi32(time_low), _mm256_set1_epi32(static_cast<int>(limits.time_high_low32)));
   // word | row << 16: the column in bits 0-10, the polarity in bit 11.
-  const __m128i word = half<kHalf>(lanes.words), y = half<kHalf>(lanes.y);
-  const __m256i fields = _mm256_permutevar8x32_epi32(
-      _mm256_inserti128_si256(_mm256_castsi128_si256(_mm_unpacklo_epi16(word, y)),
-                              _mm_unpackhi_epi16(word, y), 1),
-      index);
-  return store_events(out, std::popcount(mask), _mm256_permutevar8x32_epi32(time_low32, index),
+  const __m256i fields = _mm256_inserti128_si256(
+      _mm256_castsi128_si256(_mm_unpacklo_epi16(word, y)), _mm_unpackhi_epi16(word, y), 1);
+  return store_events(out, count, time_low32,
                       _mm256_and_si256(fields, _mm256_set1_epi32(static_cast<int>(0xFFFF07FFu))),
                       _mm256_and_si256(_mm256_srli_epi32(fields, 11), _mm256_set1_epi32(1)),
                       limits);
+}
+
+EVMOCAP_AVX2_TARGET inline __m128i load_shuffle(const ByteShuffle& shuffle) {
+  return _mm_load_si128(reinterpret_cast<const __m128i*>(shuffle.data()));
+}
+
+/// The first eight lanes of a register whose halves were each compressed, the high half's
+/// moved up (`up`) past the low half's.
+EVMOCAP_AVX2_TARGET inline __m128i first_eight(__m256i compressed, __m128i up) {
+  return _mm_or_si128(_mm256_castsi256_si128(compressed),
+                      _mm_shuffle_epi8(_mm256_extracti128_si256(compressed, 1), up));
+}
+
+/// Writes the events of the ADDR_X lanes in `mask` (16 bits) of a register's `lanes` at `out`,
+/// in lane order. Each 128-bit half is compressed by a pshufb, and the high half's lanes are
+/// moved in after the low half's: eight events' work when there are 8 or fewer.
+/// @return the new end.
+EVMOCAP_AVX2_TARGET inline Event* emit_sixteen(Event* out, std::uint32_t mask, const Lanes& lanes,
+                                               const BlockLimits& limits) {
+  const std::uint32_t low_mask = mask & 0xFFu, high_mask = mask >> 8;
+  const auto low_count = static_cast<std::size_t>(std::popcount(low_mask));
+  const int count = std::popcount(mask);
+  const __m256i compress =
+      _mm256_inserti128_si256(_mm256_castsi128_si256(load_shuffle(kU16CompressTable[low_mask])),
+                              load_shuffle(kU16CompressTable[high_mask]), 1);
+  const __m256i time_low = _mm256_shuffle_epi8(lanes.time_low, compress);
+  const __m256i word = _mm256_shuffle_epi8(lanes.words, compress);
+  const __m256i y = _mm256_shuffle_epi8(lanes.y, compress);
+  const __m128i up = load_shuffle(kU16ShiftUp[low_count]);
+  out = emit_eight(out, std::min(count, 8), first_eight(time_low, up), first_eight(word, up),
+                   first_eight(y, up), limits);
+  if (count > 8) {
+    const __m128i down = load_shuffle(kU16ShiftDown[low_count]);
+    out = emit_eight(out, count - 8, _mm_shuffle_epi8(_mm256_extracti128_si256(time_low, 1), down),
+                     _mm_shuffle_epi8(_mm256_extracti128_si256(word, 1), down),
+                     _mm_shuffle_epi8(_mm256_extracti128_si256(y, 1), down), limits);
+  }
+  return out;
 }
 
 /// Writes the events of the ADDR_X lanes in `mask` (32 bits) at `out`, in lane order.
 /// @return the new end.
 EVMOCAP_AVX2_TARGET inline Event* emit_addr_x(Event* out, std::uint32_t mask, const Lanes& lanes0,
                                               const Lanes& lanes1, const BlockLimits& limits) {
-  if ((mask & 0xFFu) != 0) out = emit_eight<0>(out, mask & 0xFFu, lanes0, limits);
-  if ((mask & 0xFF00u) != 0) out = emit_eight<1>(out, (mask >> 8) & 0xFFu, lanes0, limits);
-  if ((mask & 0xFF0000u) != 0) out = emit_eight<0>(out, (mask >> 16) & 0xFFu, lanes1, limits);
-  if ((mask & 0xFF000000u) != 0) out = emit_eight<1>(out, mask >> 24, lanes1, limits);
+  if ((mask & 0xFFFFu) != 0) out = emit_sixteen(out, mask & 0xFFFFu, lanes0, limits);
+  if ((mask >> 16) != 0) out = emit_sixteen(out, mask >> 16, lanes1, limits);
   return out;
 }
 
