@@ -171,8 +171,14 @@ void run_track(const TrackArguments& args) {
   summary["poses"] = poses;
   summary["gaps"] = gap_json;
   summary["window_us"] = args.window_us;
+  summary["timestamp_resolution_us"] = tracker.timestamp_resolution_us();
   io::write_text_file(dir / "summary.json", summary.dump(2) + "\n");
   staging.commit();
+
+  if (tracker.timestamp_resolution_us() > 1.0)
+    std::cerr << "evmocap: note: " << args.events << ": event times tick in "
+              << tracker.timestamp_resolution_us()
+              << " us; the frequency tolerances allow for it\n";
 
   std::cout << "tracked " << with_separators(events) << " events ("
             << static_cast<double>(events) / std::max(processing_s, 1e-9) / 1e6 << " M events/s): ";

@@ -14,6 +14,7 @@ if(EVMOCAP_BUILD_TESTS)
       test/test_frequency_maps.cpp
       test/test_blink_codes.cpp
       test/test_marker_tracker.cpp
+      test/test_timestamp_resolution.cpp
     DEPS evmocap::sim)
   target_compile_definitions(evmocap_markers_tests PRIVATE
     EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")

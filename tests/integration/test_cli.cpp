@@ -304,7 +304,9 @@ TEST(CliTrack, TracksASimulatedFlightIntoTheContractFiles) {
     EXPECT_TRUE(summary.contains(key)) << key;
   EXPECT_TRUE(summary["latency_us"].contains("p50"));
   EXPECT_TRUE(summary["latency_us"].contains("p99"));
-  EXPECT_GT(summary["poses"]["ardrone"].get<int>(), 400);  // 0.5 s at about 1 kHz
+  EXPECT_GT(summary["poses"]["ardrone"].get<int>(), 400);            // 0.5 s at about 1 kHz
+  EXPECT_EQ(summary["timestamp_resolution_us"].get<double>(), 1.0);  // a sensor's clock
+  EXPECT_EQ(run.err.find("tick"), std::string::npos);
   const std::string observations = file_text(out / "observations.csv");
   EXPECT_EQ(observations.substr(0, observations.find('\n')), "t_s,body,marker,u_px,v_px,quality");
   const std::string tum = file_text(out / "ardrone.tum");

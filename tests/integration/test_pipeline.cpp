@@ -60,7 +60,10 @@ struct Score {
   double translation_max_m{0.0};
 };
 
-Score run_pipeline(const std::string& name, double duration_s, bool filtered) {
+/// `tick_us` > 0: every event's time rounded down to a multiple of it, as a generator that
+/// renders frames stamps them.
+Score run_pipeline(const std::string& name, double duration_s, bool filtered,
+                   std::int64_t tick_us = 0) {
   sim::Scenario scenario =
       sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/" + name + ".yaml");
   scenario.duration_s = duration_s;
@@ -70,8 +73,14 @@ Score run_pipeline(const std::string& name, double duration_s, bool filtered) {
   pose::PnpSolver solver(simulator.camera(), simulator.marker_model());
   pose::BodyTracker body_tracker(simulator.camera(), simulator.marker_model());
   std::vector<pose::PoseEstimate> poses;
+  std::vector<Event> ticked;
   simulator.run(
       [&](EventSpan events) {
+        if (tick_us > 0) {
+          ticked.assign(events.begin(), events.end());
+          for (Event& e : ticked) e.t_us = e.t_us / tick_us * tick_us;
+          events = ticked;
+        }
         tracker.add(events, [&](std::span<const MarkerObservation> observations) {
           const auto estimate =
               filtered ? body_tracker.update(0, observations) : solver.solve(0, observations);
@@ -143,6 +152,16 @@ TEST(Pipeline, ThesisHoverPosesMatchTheGroundTruth) {
 
 TEST(Pipeline, ThesisHoverFiltered) {
   const Score score = run_pipeline("thesis-hover", 1.0, true);
+  ASSERT_GT(score.poses, 900);
+  EXPECT_LT(score.translation_sum_m / score.poses, 0.015);
+  EXPECT_LT(score.rotation_sum_deg / score.poses, 10.0);
+}
+
+// A generator that renders 10,000 frames a second and stamps each event with its frame's time:
+// the 1610 Hz LED's intervals read 600 or 700 us against a period of 621 +- 12 us. The tracker
+// finds the 100 us tick and widens the tolerances.
+TEST(Pipeline, ThesisHoverWithTimesOfAFrameTick) {
+  const Score score = run_pipeline("thesis-hover", 1.0, true, 100);
   ASSERT_GT(score.poses, 900);
   EXPECT_LT(score.translation_sum_m / score.poses, 0.015);
   EXPECT_LT(score.rotation_sum_deg / score.poses, 10.0);

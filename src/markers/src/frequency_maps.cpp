@@ -35,6 +35,8 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
   if (pixel_count_ == 0) throw ConfigError("geometry", "the sensor has no pixels");
   if (targets_ == 0) throw ConfigError("frequencies_hz", "no target frequency or blink code");
   if (!(config_.sigma_hz > 0.0)) throw ConfigError("sigma_hz", "must be > 0");
+  if (!(config_.timestamp_resolution_us > 0.0))
+    throw ConfigError("timestamp_resolution_us", "must be > 0");
   if (window_us_ <= 0) throw ConfigError("window_us", "must be >= 1");
   if (config_.maxima_per_frequency < 1) throw ConfigError("maxima_per_frequency", "must be >= 1");
   if (!(config_.cell_support_peaks >= 1.0)) throw ConfigError("cell_support_peaks", "must be >= 1");
@@ -43,10 +45,7 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
     throw ConfigError("max_centroid_radius_px", "must be >= centroid_radius_px");
   for (const double f : frequencies_hz_) {
     if (!(f > 0.0) || !std::isfinite(f)) throw ConfigError("frequency_hz", "must be > 0");
-    const double period = 1e6 / f;
-    periods_us_.push_back(period);
-    // A Gaussian of sigma_hz in frequency is one of period * sigma_hz / f in period.
-    period_sigma_us_.push_back(period * config_.sigma_hz / f);
+    periods_us_.push_back(1e6 / f);
     // A pixel sees about 2 f window transitions (rises and falls) a window: an LED too slow to
     // reach min_weight on one pixel (a small or far one) needs only a transition or two, where
     // its band is narrow enough (f >= 10 sigma) that clutter's intervals rarely fall in it.
@@ -57,6 +56,7 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
                               : config_.min_weight);
   }
   min_weight_.resize(targets_, config_.min_weight);  // blink codes
+  set_period_tolerances();
   if (!codes.codes.empty()) {
     codes_.emplace(geometry, codes.carrier_hz, std::move(codes.codes), config_.code_tolerance);
     // A code's intervals are whole carrier periods; a frequency they would feed cannot be told
@@ -82,6 +82,25 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
   grid_pixel_.assign(grid_cells * row_stride_, 0);
   grid_sum_.assign(grid_cells * row_stride_, 0.0f);
   cell_touched_.assign(grid_cells, 0);
+  build_table();
+}
+
+void FrequencyMaps::set_period_tolerances() {
+  // sigma of the difference of two times each rounded to a tick: a triangular error.
+  const double rounding_sigma_us = config_.timestamp_resolution_us / std::sqrt(6.0);
+  period_sigma_us_.clear();
+  for (std::size_t k = 0; k < frequency_targets_; ++k) {
+    // A Gaussian of sigma_hz in frequency is one of period * sigma_hz / f in period.
+    const double period = periods_us_[k];
+    period_sigma_us_.push_back(
+        std::max(period * config_.sigma_hz / frequencies_hz_[k], rounding_sigma_us));
+  }
+}
+
+void FrequencyMaps::set_timestamp_resolution_us(double resolution_us) {
+  if (!(resolution_us > 0.0)) throw ConfigError("timestamp_resolution_us", "must be > 0");
+  config_.timestamp_resolution_us = resolution_us;
+  set_period_tolerances();
   build_table();
 }
 

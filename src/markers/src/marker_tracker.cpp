@@ -73,6 +73,13 @@ MarkerTracker::MarkerTracker(SensorGeometry geometry, MarkerModel model, Config 
 void MarkerTracker::add(
     EventSpan events,
     const std::function<void(std::span<const MarkerObservation>)>& on_observations) {
+  if (config_.detect_timestamp_resolution && !resolution_.done()) {
+    resolution_.add(events);
+    if (resolution_.done() &&
+        resolution_.resolution_us() > maps_.config().timestamp_resolution_us) {
+      maps_.set_timestamp_resolution_us(resolution_.resolution_us());
+    }
+  }
   maps_.add(events, [&](std::int64_t newest_us, std::span<const Candidate> candidates) {
     ++windows_;
     newest_us_ = newest_us;

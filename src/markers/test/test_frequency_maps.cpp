@@ -266,6 +266,38 @@ TEST(FrequencyMaps, AnLedTooSlowForTwoTransitionsAWindowIsFoundOnOnePixel) {
   EXPECT_EQ(windows_found_on_one_pixel(150.0, 1200.0), 0);
 }
 
+/// Windows of 300 ms of a pixel blinking at 1610 Hz (a far LED), its times rounded down to
+/// 100 us (as a generator rendering 10,000 frames a second stamps them), that give a candidate
+/// there.
+int windows_found_with_times_of_a_100_us_tick(double timestamp_resolution_us) {
+  std::vector<Event> events;
+  blink(events, 21, 13, 1610.0, 300000);
+  for (Event& e : events) e.t_us = e.t_us / 100 * 100;
+  std::stable_sort(events.begin(), events.end(),
+                   [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  FrequencyMaps maps(SensorGeometry{48, 32}, {740.0, 1030.0, 1320.0, 1610.0});
+  maps.set_timestamp_resolution_us(timestamp_resolution_us);
+  int found = 0;
+  maps.add(events, [&](std::int64_t, std::span<const Candidate> candidates) {
+    for (const Candidate& c : candidates)
+      if (c.target == 3 && c.u_px == 21.0 && c.v_px == 13.0) ++found;
+  });
+  return found;
+}
+
+TEST(FrequencyMaps, TimesOfACoarseTickWidenThePeriodTolerance) {
+  // 1610 Hz is a period of 621 us, 11.6 us of tolerance at 30 Hz; times rounded to 100 us make
+  // its intervals 600 or 700 us.
+  FrequencyMaps maps(SensorGeometry{8, 8}, {740.0, 1610.0});
+  EXPECT_NEAR(maps.period_sigma_us(1), 621.1 * 30.0 / 1610.0, 0.01);
+  maps.set_timestamp_resolution_us(100.0);
+  EXPECT_NEAR(maps.period_sigma_us(1), 100.0 / std::sqrt(6.0), 1e-9);
+  EXPECT_NEAR(maps.period_sigma_us(0), 1351.4 * 30.0 / 740.0, 0.01);  // already wider
+  EXPECT_THROW(maps.set_timestamp_resolution_us(0.0), ConfigError);
+  EXPECT_LT(windows_found_with_times_of_a_100_us_tick(1.0), 30);
+  EXPECT_GT(windows_found_with_times_of_a_100_us_tick(100.0), 200);
+}
+
 TEST(FrequencyMaps, AnLedOutOfViewDoesNotTakeItsNeighboursBlob) {
   // A 2200 Hz LED with 8 us of timing jitter weighs enough in the map of 2300 Hz (3.5 sigma
   // away) to be its candidate, when the 2300 Hz LED is out of view.

@@ -130,6 +130,55 @@ TEST(MarkerTracker, ASlowLedMissingFromAWindowIsHeldNotTakenForClutterBornThere)
   EXPECT_GE(held, 1);
 }
 
+/// Observations of each LED of four in 300 ms of events whose times are rounded down to 100 us,
+/// as a generator rendering 10,000 frames a second stamps them. The 1610 Hz LED lights one
+/// pixel (a far LED), the others 3x3.
+std::vector<int> observations_with_times_of_a_100_us_tick(bool detect, double& resolution_us) {
+  MarkerModel model;
+  const std::vector<double> frequencies{740.0, 1030.0, 1320.0, 1610.0};
+  model.bodies.push_back({"rig", {}});
+  for (int k = 0; k < 4; ++k)
+    model.bodies[0].leds.push_back(
+        {k, frequencies[static_cast<std::size_t>(k)], {0.1 * (k % 2), 0.1 * (k / 2), 0.0}});
+  std::vector<Event> events;
+  for (int k = 0; k < 4; ++k)
+    blink_square(events, 10 + 15 * k, 20, k == 3 ? 1 : 3, frequencies[static_cast<std::size_t>(k)],
+                 0, 300000);
+  for (Event& e : events) e.t_us = e.t_us / 100 * 100;
+  std::stable_sort(events.begin(), events.end(),
+                   [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  MarkerTracker::Config config;
+  config.detect_timestamp_resolution = detect;
+  MarkerTracker markers(SensorGeometry{80, 40}, model, config);
+  std::vector<int> per_led(4, 0);
+  for (std::size_t begin = 0; begin < events.size(); begin += 500) {  // a stream, in pieces
+    const EventSpan piece =
+        EventSpan(events).subspan(begin, std::min<std::size_t>(500, events.size() - begin));
+    markers.add(piece, [&](std::span<const MarkerObservation> observations) {
+      for (const MarkerObservation& o : observations)
+        if (std::hypot(o.u_px - (o.marker == 3 ? 55.0 : 11.0 + 15.0 * o.marker),
+                       o.v_px - (o.marker == 3 ? 20.0 : 21.0)) < 0.5)
+          ++per_led[static_cast<std::size_t>(o.marker)];
+    });
+  }
+  resolution_us = markers.timestamp_resolution_us();
+  return per_led;
+}
+
+TEST(MarkerTracker, TimesOfAFrameTickAreDetectedAndAllowedFor) {
+  double resolution_us = 0.0;
+  const std::vector<int> plain = observations_with_times_of_a_100_us_tick(false, resolution_us);
+  EXPECT_EQ(resolution_us, 1.0);
+  const std::vector<int> detected = observations_with_times_of_a_100_us_tick(true, resolution_us);
+  EXPECT_EQ(resolution_us, 100.0);
+  // At the default tolerance the rounded intervals miss the faster LEDs' periods (1320 Hz: 700
+  // and 800 us against 758 +- 17 us; 1610 Hz: 600 and 700 against 621 +- 12): too few LEDs
+  // for the body. Allowing for the tick, every LED is seen in most of the 300 windows, the
+  // one-pixel 1610 Hz LED too.
+  EXPECT_EQ(plain[2] + plain[3], 0);
+  for (int k = 0; k < 4; ++k) EXPECT_GT(detected[static_cast<std::size_t>(k)], 200) << k;
+}
+
 TEST(MarkerTracker, RefusesBadSettings) {
   MarkerModel model;
   model.bodies.push_back({"rig", {{0, 1000.0, {0.1, 0.0, 0.0}}}});

@@ -37,10 +37,14 @@ struct SlotPixel {
 
 /// @brief Settings of the frequency weighting and the maxima search.
 struct FrequencyMapConfig {
-  double sigma_hz{30.0};           ///< thesis: 30 Hz
-  double window_us{1000.0};        ///< weights accumulate over this window (thesis: 10 ms; the
-                                   ///< IROS 2013 paper about one blink period)
-  double alias_weight{0.5};        ///< weight of an interval of two periods (a missed edge)
+  double sigma_hz{30.0};     ///< thesis: 30 Hz
+  double window_us{1000.0};  ///< weights accumulate over this window (thesis: 10 ms; the
+                             ///< IROS 2013 paper about one blink period)
+  double alias_weight{0.5};  ///< weight of an interval of two periods (a missed edge)
+  /// The events' clock tick. An interval between two rounded times is off by up to a tick
+  /// either way (a triangular error, sigma tick / sqrt(6)): no target's period tolerance is
+  /// narrower than that. Sensors tick in 1 us; a generator that renders frames may not.
+  double timestamp_resolution_us{1.0};
   int maxima_per_frequency{3};     ///< thesis: 3
   double min_separation_px{15.0};  ///< between maxima of one map (thesis: 15 px)
   /// Support a maximum needs to be a candidate. For a target below 1.5 transitions a pixel a
@@ -97,6 +101,13 @@ class FrequencyMaps {
   [[nodiscard]] bool dense_table() const { return !dense_table_.empty(); }
 
   [[nodiscard]] const FrequencyMapConfig& config() const { return config_; }
+  /// Changes FrequencyMapConfig::timestamp_resolution_us between two add() calls: the weight
+  /// table is built again. @throws ConfigError unless > 0.
+  void set_timestamp_resolution_us(double resolution_us);
+  /// A target's period tolerance (one sigma), us.
+  [[nodiscard]] double period_sigma_us(std::size_t target) const {
+    return period_sigma_us_.at(target);
+  }
   [[nodiscard]] const std::vector<double>& frequencies_hz() const { return frequencies_hz_; }
 
   /// @brief Feeds time-ordered events; at each window end calls
@@ -261,6 +272,8 @@ class FrequencyMaps {
     const std::uint32_t slot = slot_of_pixel_[pixel];
     return slot == 0 ? 0.0f : slot_weights_[(slot - 1) * row_stride_ + target];
   }
+  /// Each frequency's period tolerance, from sigma_hz and the timestamp resolution.
+  void set_period_tolerances();
   void build_table();
   /// Finds each touched grid cell's strongest pixel in every map.
   void find_grid_bests();

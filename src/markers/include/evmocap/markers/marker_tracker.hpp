@@ -12,6 +12,7 @@
 #include <evmocap/core/event.hpp>
 #include <evmocap/core/marker_model.hpp>
 #include <evmocap/markers/frequency_maps.hpp>
+#include <evmocap/markers/timestamp_resolution.hpp>
 #include <functional>
 #include <span>
 #include <string>
@@ -46,6 +47,9 @@ class MarkerTracker {
   struct Config {
     FrequencyMapConfig maps{};
     TrackerConfig tracker{};
+    /// Estimate the stream's clock tick from its first 200 distinct timestamps
+    /// (TimestampResolution); a tick coarser than maps.timestamp_resolution_us replaces it.
+    bool detect_timestamp_resolution{true};
   };
 
   /// @throws ConfigError when the model has no LED, or two LEDs share a frequency.
@@ -60,6 +64,10 @@ class MarkerTracker {
 
   [[nodiscard]] const MarkerModel& model() const { return model_; }
   [[nodiscard]] std::uint64_t windows() const { return windows_; }
+  /// The timestamp resolution the weighting allows for, us (see Config).
+  [[nodiscard]] double timestamp_resolution_us() const {
+    return maps_.config().timestamp_resolution_us;
+  }
 
  private:
   struct Particle {
@@ -100,6 +108,7 @@ class MarkerTracker {
   MarkerModel model_;
   Config config_;
   FrequencyMaps maps_;
+  TimestampResolution resolution_;
   std::vector<Led> leds_;                            // in target (frequency) order
   std::vector<std::vector<std::size_t>> body_leds_;  // per body: indices into leds_
   std::vector<MarkerObservation> out_;
