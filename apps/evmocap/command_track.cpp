@@ -150,6 +150,7 @@ void run_track(const TrackArguments& args) {
     progress.update(reader->bytes_consumed(), reader->bytes_total());
   }
   progress.finish();
+  warn_skips(args.events, reader->counters(), reader->info());
   processing_s = std::max(processing_s - writing_s, 1e-9);
   for (auto& writer : trajectories) writer->close();
   observations_csv.close();

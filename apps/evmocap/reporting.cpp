@@ -34,8 +34,15 @@ std::string describe_skips(const io::ReadCounters& c, const io::FileInfo& info) 
                     " events before the first time word dropped");
   }
   if (c.time_clamped > 0) {
-    parts.push_back(with_separators(c.time_clamped) +
-                    " small backward time steps clamped to keep time in order");
+    std::string clamped = with_separators(c.time_clamped) +
+                          " small backward time steps clamped to keep time in order";
+    // A sensor steps back now and then; a file whose events step back by the thousand was
+    // written out of order, and clamping has moved those events' times.
+    if (c.time_clamped > kOutOfOrderClampedEvents)
+      clamped +=
+          ": the events are not in time order, and the clamped ones carry the wrong "
+          "times; sort the file by time";
+    parts.push_back(clamped);
   }
   if (c.timestamp_resets > 0) {
     parts.push_back(with_separators(c.timestamp_resets) + " sensor timestamp resets rebased");

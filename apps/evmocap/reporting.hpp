@@ -26,6 +26,8 @@ std::vector<std::unique_ptr<io::TumWriter>> open_body_trajectories(const std::fi
                                                                    const MarkerModel& model);
 /// @return the skips and repairs of a finished read, in words; empty when there were none.
 std::string describe_skips(const io::ReadCounters& counters, const io::FileInfo& info);
+/// More clamped backward steps than this: the file is out of order, not a sensor's hiccups.
+inline constexpr std::uint64_t kOutOfOrderClampedEvents = 1000;
 /// @brief Prints describe_skips() as "evmocap: warning: FILE: ..." on stderr, if not empty.
 void warn_skips(const std::string& file, const io::ReadCounters& counters,
                 const io::FileInfo& info);

@@ -382,6 +382,35 @@ TEST(CliTrack, BadInputGivesOneClearError) {
   std::filesystem::remove_all(sim);
 }
 
+TEST(CliTrack, EventsOutOfTimeOrderAreReported) {
+  const auto sim = fresh_folder("track-unordered");
+  ASSERT_EQ(
+      evmocap({"simulate", scenario("thesis-hover"), "--out", sim.string(), "--duration", "0.05"})
+          .exit_code,
+      0);
+  // Written frame by frame (500 us), each frame's events in pixel order: times (integer
+  // microseconds) step back within every frame.
+  {
+    std::ofstream text(sim / "unordered.txt");
+    for (int frame = 0; frame < 20; ++frame)
+      for (int pixel = 0; pixel < 200; ++pixel)
+        text << frame * 500 + (pixel * 37) % 500 << " " << pixel % 128 << " " << pixel / 128 << " "
+             << pixel % 2 << "\n";
+  }
+  const CommandResult run = evmocap(
+      {"track", (sim / "unordered.txt").string(), "--camera", (sim / "camera.yaml").string(),
+       "--markers", (sim / "markers.yaml").string(), "--out", (sim / "out").string()});
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.err.find("the events are not in time order"), std::string::npos) << run.err;
+  // The simulated stream, in order, gives no such warning.
+  const CommandResult ordered =
+      evmocap({"track", (sim / "events.aedat").string(), "--camera", (sim / "camera.yaml").string(),
+               "--markers", (sim / "markers.yaml").string(), "--out", (sim / "out2").string()});
+  EXPECT_EQ(ordered.exit_code, 0) << ordered.err;
+  EXPECT_EQ(ordered.err.find("time order"), std::string::npos) << ordered.err;
+  std::filesystem::remove_all(sim);
+}
+
 // ---- evmocap pose -----------------------------------------------------------------------
 
 namespace {
