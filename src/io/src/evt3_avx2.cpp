@@ -1,11 +1,12 @@
 // The AVX2 EVT 3.0 block decoder, for CPUs without AVX-512: 32 words per step.
 //
 // The words sit in two registers of 16 u16 lanes. The row and the TIME_LOW in force at every
-// lane come from a prefix maximum over the lanes (four shift-and-max steps): a row is keyed by
-// its lane above its value, so the latest row wins, and TIME_LOW needs no key, as it must not go
-// down within a block. The ADDR_X lanes are then compressed eight at a time through a permute
-// table and interleaved into events, four 16-byte events a store pair. Vector words between
-// them are taken one by one, their columns compressed the same way.
+// lane come from a prefix maximum over the lanes (three shift-and-max steps within each 128-bit
+// half, then the low half's last lane into the high half): a row is keyed by its lane above its
+// value, so the latest row wins, and TIME_LOW needs no key, as it must not go down within a
+// block. Each half's ADDR_X lanes are then compressed by a pshufb, the high half's moved in
+// after the low half's, and interleaved into events, two 16-byte events a store. Vector words
+// between them are taken one by one, their columns compressed through a vpermd table.
 //
 // A block that holds anything else (a TIME_HIGH that changes value, reserved words, time
 // stepping back, a pixel off the sensor, no time yet) is declined before anything is changed,
