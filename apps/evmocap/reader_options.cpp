@@ -27,6 +27,7 @@ io::ReaderOptions ReaderArguments::options() const {
   options.topic = topic;
   if (!geometry.empty()) options.geometry = parse_geometry(geometry, "--geometry");
   options.max_backward_step_us = max_backward_step_us;
+  options.reorder_us = reorder_us;
   return options;
 }
 
@@ -41,6 +42,11 @@ void add_reader_options(CLI::App& command, ReaderArguments& arguments) {
   command
       .add_option("--max-backward-step-us", arguments.max_backward_step_us,
                   "Backward time steps up to this are clamped, larger ones are errors")
+      ->check(CLI::NonNegativeNumber);
+  command
+      .add_option("--reorder-us", arguments.reorder_us,
+                  "Text files: events up to this many us out of order are put back in order "
+                  "(a file written frame by frame); default 0, clamped")
       ->check(CLI::NonNegativeNumber);
 }
 

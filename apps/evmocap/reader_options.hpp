@@ -13,6 +13,7 @@ struct ReaderArguments {
   std::string topic;     ///< ROS topic
   std::string geometry;  ///< "WxH" override
   std::int64_t max_backward_step_us{10000};
+  std::int64_t reorder_us{0};
 
   /// @throws ConfigError on an unknown format name or a malformed geometry.
   [[nodiscard]] io::ReaderOptions options() const;

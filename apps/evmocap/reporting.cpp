@@ -41,8 +41,11 @@ std::string describe_skips(const io::ReadCounters& c, const io::FileInfo& info) 
     if (c.time_clamped > kOutOfOrderClampedEvents)
       clamped +=
           ": the events are not in time order, and the clamped ones carry the wrong "
-          "times; sort the file by time";
+          "times; sort the file by time (text files: --reorder-us)";
     parts.push_back(clamped);
+  }
+  if (c.time_reordered > 0) {
+    parts.push_back(with_separators(c.time_reordered) + " events put back in time order");
   }
   if (c.timestamp_resets > 0) {
     parts.push_back(with_separators(c.timestamp_resets) + " sensor timestamp resets rebased");

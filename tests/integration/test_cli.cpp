@@ -402,6 +402,15 @@ TEST(CliTrack, EventsOutOfTimeOrderAreReported) {
        "--markers", (sim / "markers.yaml").string(), "--out", (sim / "out").string()});
   EXPECT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.err.find("the events are not in time order"), std::string::npos) << run.err;
+  // Put back in order as they are read, they are not clamped.
+  const CommandResult reordered =
+      evmocap({"track", (sim / "unordered.txt").string(), "--camera",
+               (sim / "camera.yaml").string(), "--markers", (sim / "markers.yaml").string(),
+               "--out", (sim / "out3").string(), "--reorder-us", "1000"});
+  EXPECT_EQ(reordered.exit_code, 0) << reordered.err;
+  EXPECT_EQ(reordered.err.find("clamped"), std::string::npos) << reordered.err;
+  EXPECT_NE(reordered.err.find("events put back in time order"), std::string::npos)
+      << reordered.err;
   // The simulated stream, in order, gives no such warning.
   const CommandResult ordered =
       evmocap({"track", (sim / "events.aedat").string(), "--camera", (sim / "camera.yaml").string(),

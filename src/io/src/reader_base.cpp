@@ -26,6 +26,9 @@ ReaderBase::ReaderBase(ByteReader bytes, const ReaderOptions& options, FileForma
   if (options.max_backward_step_us < 0) {
     throw ConfigError("max_backward_step_us", "must be >= 0");
   }
+  if (options.reorder_us < 0) throw ConfigError("reorder_us", "must be >= 0");
+  if (options.reorder_us > 0 && format != FileFormat::kText)
+    throw ConfigError("reorder_us", "events are put back in order in text files only");
   info_.format = format;
 }
 

@@ -102,6 +102,60 @@ TEST(TextReader, SmallBackwardStepsAreClampedAndCounted) {
   EXPECT_EQ(r.counters.time_clamped, 1u);
 }
 
+TEST(TextReader, EventsWrittenOutOfOrderArePutBackInOrderWithinTheHorizon) {
+  // Written frame by frame (500 us), each frame's events in pixel order.
+  std::vector<Event> written;
+  for (int frame = 0; frame < 40; ++frame)
+    for (int pixel = 0; pixel < 300; ++pixel)
+      written.push_back({frame * 500 + (pixel * 37) % 500, static_cast<std::uint16_t>(pixel % 64),
+                         static_cast<std::uint16_t>(pixel / 64),
+                         static_cast<std::uint8_t>(pixel % 2)});
+  std::string text;
+  for (const Event& e : written)
+    text += std::to_string(e.t_us) + " " + std::to_string(e.x) + " " + std::to_string(e.y) + " " +
+            std::to_string(e.polarity) + "\n";
+  std::vector<Event> sorted = written;
+  std::stable_sort(sorted.begin(), sorted.end(),
+                   [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  for (const std::size_t batch : {std::size_t{64}, std::size_t{1000}, std::size_t{65536}}) {
+    ReaderOptions options;
+    options.reorder_us = 600;
+    options.batch_events = batch;  // events kept back across batches, and more than one holds
+    const auto r = read_text(text, options);
+    EXPECT_EQ(r.events, sorted) << batch;
+    EXPECT_EQ(r.counters.time_clamped, 0u) << batch;
+    EXPECT_GT(r.counters.time_reordered, 5000u) << batch;
+  }
+  // Without it, every step back is clamped.
+  const auto clamped = read_text(text);
+  EXPECT_TRUE(std::is_sorted(clamped.events.begin(), clamped.events.end(),
+                             [](const Event& a, const Event& b) { return a.t_us < b.t_us; }));
+  EXPECT_NE(clamped.events, sorted);
+  EXPECT_GT(clamped.counters.time_clamped, 5000u);
+  // A step back beyond the horizon is clamped, beyond max_backward_step_us an error.
+  ReaderOptions options;
+  options.reorder_us = 100;
+  const auto beyond = read_text("1000 1 2 1\n950 1 2 1\n800 1 2 1\n1001 1 2 1\n", options);
+  ASSERT_EQ(beyond.events.size(), 4u);
+  EXPECT_EQ(beyond.events[0].t_us, 950);
+  EXPECT_EQ(beyond.events[1].t_us, 1000);
+  EXPECT_EQ(beyond.events[2].t_us, 1000);  // 800: 200 us back, clamped
+  EXPECT_EQ(beyond.counters.time_reordered, 1u);
+  EXPECT_EQ(beyond.counters.time_clamped, 1u);
+  options.max_backward_step_us = 150;
+  EXPECT_THROW(read_text("1000 1 2 1\n800 1 2 1\n", options), FormatError);
+}
+
+TEST(TextReader, PuttingBackInOrderIsForTextFilesOnly) {
+  ReaderOptions options;
+  options.reorder_us = 100;
+  EXPECT_THROW(static_cast<void>(
+                   read_all_events(test::real_file("prophesee-gen3-sparklers.evt2.raw"), options)),
+               ConfigError);
+  options.reorder_us = -1;
+  EXPECT_THROW(read_text("1 1 1 1\n", options), ConfigError);
+}
+
 /// Random lines of every shape the reader accepts: separators of spaces, tabs and commas,
 /// 1 to 9 fraction digits, leading zeros, signed polarities, CRLF, comments, trailing blanks.
 std::string varied_text(std::mt19937& rng, bool seconds, int lines) {

@@ -28,6 +28,20 @@ class TimeGuard {
     }
     return clamp_or_throw(t_us, counters, file, offset);
   }
+  /// As admit(), but a backward step of up to `horizon_us` keeps its time (and is counted):
+  /// the caller puts the event back in order.
+  std::int64_t admit_unordered(std::int64_t t_us, std::int64_t horizon_us, ReadCounters& counters,
+                               const std::string& file, std::uint64_t offset) {
+    if (t_us >= last_t_us_) [[likely]] {
+      last_t_us_ = t_us;
+      return t_us;
+    }
+    if (backward_step_us(t_us) <= static_cast<std::uint64_t>(horizon_us)) {
+      ++counters.time_reordered;
+      return t_us;
+    }
+    return clamp_or_throw(t_us, counters, file, offset);
+  }
   /// @return true when `t_us` would be a backward step larger than the tolerance.
   [[nodiscard]] bool is_large_backward_step(std::int64_t t_us) const {
     return last_t_us_ != kNoTime && t_us < last_t_us_ &&

@@ -36,13 +36,14 @@ struct ReadCounters {
   std::uint64_t invalid_words{0};            ///< reserved or undecodable words/records, skipped
   std::uint64_t events_before_time_base{0};  ///< EVT events before the first time word
   std::uint64_t time_clamped{0};             ///< events moved forward to keep time non-decreasing
-  std::uint64_t timestamp_resets{0};         ///< sensor timestamp resets rebased (AEDAT 2/3)
-  std::uint64_t time_high_words{0};          ///< EVT TIME_HIGH words seen
-  std::uint64_t packets{0};                  ///< event packets/messages read
-  std::uint64_t other_packets{0};            ///< packets/messages of other streams, skipped
-  std::uint64_t frame_packets{0};            ///< AEDAT 4 frame packets skipped
-  std::uint64_t imu_packets{0};              ///< AEDAT 4 IMU packets skipped
-  std::uint64_t trigger_packets{0};          ///< AEDAT 4 trigger packets read
+  std::uint64_t time_reordered{0};    ///< events put back in time order (ReaderOptions::reorder_us)
+  std::uint64_t timestamp_resets{0};  ///< sensor timestamp resets rebased (AEDAT 2/3)
+  std::uint64_t time_high_words{0};   ///< EVT TIME_HIGH words seen
+  std::uint64_t packets{0};           ///< event packets/messages read
+  std::uint64_t other_packets{0};     ///< packets/messages of other streams, skipped
+  std::uint64_t frame_packets{0};     ///< AEDAT 4 frame packets skipped
+  std::uint64_t imu_packets{0};       ///< AEDAT 4 IMU packets skipped
+  std::uint64_t trigger_packets{0};   ///< AEDAT 4 trigger packets read
   std::optional<std::uint64_t> first_problem_offset{};  ///< byte offset of the first skip
 
   /// @return total events and words dropped (not counting repairs).
@@ -65,6 +66,10 @@ struct ReaderOptions {
   /// FormatError (or, in AEDAT 2/3, a counted timestamp reset). The default covers an EVT 3
   /// TIME_HIGH stepping back by one unit (4096 µs), which real sensors do.
   std::int64_t max_backward_step_us{10000};
+  /// Text files: events up to this many µs behind the newest before them are put back in time
+  /// order (kept back that long, then sorted) instead of clamped: a file written out of order,
+  /// such as frame by frame. 0: clamped. Other formats: must be 0.
+  std::int64_t reorder_us{0};
   /// ROS bags: the topic to read; empty reads the first topic with an event message type.
   std::string topic{};
   /// Overrides the sensor geometry the file states (or supplies one it does not state).
