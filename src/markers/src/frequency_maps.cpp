@@ -78,9 +78,7 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
   const std::size_t cell_px = std::size_t{1} << grid_shift_;
   grid_width_ = (width_ + cell_px - 1) / cell_px;
   const std::size_t grid_cells = grid_width_ * ((height_ + cell_px - 1) / cell_px);
-  grid_weight_.assign(grid_cells * row_stride_, 0.0f);
-  grid_pixel_.assign(grid_cells * row_stride_, 0);
-  grid_sum_.assign(grid_cells * row_stride_, 0.0f);
+  grid_.assign(grid_cells * 3 * row_stride_, 0u);
   cell_touched_.assign(grid_cells, 0);
   build_table();
 }
@@ -162,8 +160,9 @@ void FrequencyMaps::close_window() {
   find_grid_bests();
   find_maxima();
   for (const std::uint32_t cell : touched_cells_) {
-    std::fill_n(grid_weight_.data() + std::size_t{cell} * row_stride_, row_stride_, 0.0f);
-    std::fill_n(grid_sum_.data() + std::size_t{cell} * row_stride_, row_stride_, 0.0f);
+    std::uint32_t* const peaks = grid_.data() + std::size_t{cell} * 3 * row_stride_;
+    std::fill_n(peaks, row_stride_, 0u);  // 0.0f's bits
+    std::fill_n(peaks + 2 * row_stride_, row_stride_, 0u);
     cell_touched_[cell] = 0;
   }
   touched_cells_.clear();
@@ -201,8 +200,8 @@ bool avx2_available() {
 /// One grid cell's strongest pixel and sum for the targets [k, k + width of W) of one row.
 template <class W, class P>
 [[gnu::always_inline]] inline void add_to_grid_cell(std::size_t k, std::uint32_t row_pixel,
-                                                    const float* row, float* best_weight,
-                                                    std::uint32_t* best_pixel, float* sum) {
+                                                    const float* row, std::uint32_t* best_weight,
+                                                    std::uint32_t* best_pixel, std::uint32_t* sum) {
   // Vectors are made here, not passed: a vector argument wider than the caller's target would
   // change the ABI (Clang's -Wpsabi).
   const P pixel = P{} + row_pixel;
@@ -231,15 +230,14 @@ template <class W, class P>
 template <class Weights, class Pixels>
 [[gnu::always_inline]] inline void grid_bests_pass(std::span<const detail::SlotPixel> slots,
                                                    const float* row, std::size_t stride,
-                                                   float* grid_weight, std::uint32_t* grid_pixel,
-                                                   float* grid_sum) {
+                                                   std::uint32_t* grid) {
   static_assert(sizeof(Weights) == sizeof(Pixels));
   constexpr std::size_t kWidth = sizeof(Weights) / sizeof(float);
   const std::size_t wide_end = stride / kWidth * kWidth;
   for (const detail::SlotPixel& slot : slots) {
-    float* const best_weight = grid_weight + std::size_t{slot.grid_cell} * stride;
-    std::uint32_t* const best_pixel = grid_pixel + std::size_t{slot.grid_cell} * stride;
-    float* const sum = grid_sum + std::size_t{slot.grid_cell} * stride;
+    std::uint32_t* const best_weight = grid + std::size_t{slot.grid_cell} * 3 * stride;
+    std::uint32_t* const best_pixel = best_weight + stride;
+    std::uint32_t* const sum = best_weight + 2 * stride;
     for (std::size_t k = 0; k < wide_end; k += kWidth)
       add_to_grid_cell<Weights, Pixels>(k, slot.pixel, row, best_weight, best_pixel, sum);
     for (std::size_t k = wide_end; k < stride; k += 4)
@@ -263,25 +261,21 @@ template <class L, class B>
 }
 
 void grid_bests_portable(std::span<const detail::SlotPixel> slots, const float* rows,
-                         std::size_t stride, float* grid_weight, std::uint32_t* grid_pixel,
-                         float* grid_sum) {
-  grid_bests_pass<Weights4, Pixels4>(slots, rows, stride, grid_weight, grid_pixel, grid_sum);
+                         std::size_t stride, std::uint32_t* grid) {
+  grid_bests_pass<Weights4, Pixels4>(slots, rows, stride, grid);
 }
 
 #if EVMOCAP_MAPS_SIMD
 __attribute__((target("avx2"))) void grid_bests_avx2(std::span<const detail::SlotPixel> slots,
                                                      const float* rows, std::size_t stride,
-                                                     float* grid_weight, std::uint32_t* grid_pixel,
-                                                     float* grid_sum) {
-  grid_bests_pass<Weights8, Pixels8>(slots, rows, stride, grid_weight, grid_pixel, grid_sum);
+                                                     std::uint32_t* grid) {
+  grid_bests_pass<Weights8, Pixels8>(slots, rows, stride, grid);
 }
 
 __attribute__((target("avx512f"))) void grid_bests_avx512(std::span<const detail::SlotPixel> slots,
                                                           const float* rows, std::size_t stride,
-                                                          float* grid_weight,
-                                                          std::uint32_t* grid_pixel,
-                                                          float* grid_sum) {
-  grid_bests_pass<Weights16, Pixels16>(slots, rows, stride, grid_weight, grid_pixel, grid_sum);
+                                                          std::uint32_t* grid) {
+  grid_bests_pass<Weights16, Pixels16>(slots, rows, stride, grid);
 }
 #else
 constexpr auto grid_bests_avx2 = grid_bests_portable;
@@ -397,8 +391,7 @@ void FrequencyMaps::find_grid_bests() {
   const auto pass = vector_ == Vector::kAvx512 ? grid_bests_avx512
                     : vector_ == Vector::kAvx2 ? grid_bests_avx2
                                                : grid_bests_portable;
-  pass(slots, slot_weights_.data(), row_stride_, grid_weight_.data(), grid_pixel_.data(),
-       grid_sum_.data());
+  pass(slots, slot_weights_.data(), row_stride_, grid_.data());
 }
 
 void FrequencyMaps::find_maxima() {
@@ -414,11 +407,12 @@ void FrequencyMaps::find_maxima() {
   strongest_count_.assign(targets_, 0);
   const auto peak_support = static_cast<float>(config_.cell_support_peaks);
   for (const std::uint32_t cell : touched_cells_) {
-    const float* const peaks = grid_weight_.data() + std::size_t{cell} * row_stride_;
-    const float* const sums = grid_sum_.data() + std::size_t{cell} * row_stride_;
-    const std::uint32_t* const pixels = grid_pixel_.data() + std::size_t{cell} * row_stride_;
+    const std::uint32_t* const peaks = grid_.data() + std::size_t{cell} * 3 * row_stride_;
+    const std::uint32_t* const pixels = peaks + row_stride_;
+    const std::uint32_t* const sums = peaks + 2 * row_stride_;
     for (std::size_t target = 0; target < targets_; ++target) {
-      const float support = std::min(sums[target], peak_support * peaks[target]);
+      const float support = std::min(std::bit_cast<float>(sums[target]),
+                                     peak_support * std::bit_cast<float>(peaks[target]));
       std::size_t& count = strongest_count_[target];
       strongest_[target * cells + count] =
           std::uint64_t{std::bit_cast<std::uint32_t>(support)} << 32 |

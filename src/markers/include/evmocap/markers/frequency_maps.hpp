@@ -367,11 +367,11 @@ class FrequencyMaps {
   }
   unsigned grid_shift_{0};  // cell side 2^shift: at most the separation / sqrt(2)
   std::size_t grid_width_{1};
-  // Per grid cell and target, at the window's end: its strongest pixel, that one's weight, and
-  // the weight of all its pixels.
-  std::vector<float> grid_weight_;
-  std::vector<std::uint32_t> grid_pixel_;
-  std::vector<float> grid_sum_;
+  // Per grid cell, at the window's end, three rows of row_stride_ words, one word per target:
+  // its strongest pixel's weight (float bits), that pixel, and the weight of all its pixels.
+  // One block per cell: three arrays, each a whole number of pages apart, made every load of the
+  // pass wait on the last store 4 KiB away (store-to-load aliasing).
+  std::vector<std::uint32_t> grid_;
   bool started_{false};
   std::int64_t window_end_us_{0};
   std::int64_t newest_us_{0};
