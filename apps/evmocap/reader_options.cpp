@@ -45,8 +45,8 @@ void add_reader_options(CLI::App& command, ReaderArguments& arguments) {
       ->check(CLI::NonNegativeNumber);
   command
       .add_option("--reorder-us", arguments.reorder_us,
-                  "Text files: events up to this many us out of order are put back in order "
-                  "(a file written frame by frame); default 0, clamped")
+                  "Events up to this many us out of order are put back in order (a file "
+                  "written frame by frame; not Prophesee RAW); default 0, clamped")
       ->check(CLI::NonNegativeNumber);
 }
 

@@ -41,7 +41,7 @@ std::string describe_skips(const io::ReadCounters& c, const io::FileInfo& info) 
     if (c.time_clamped > kOutOfOrderClampedEvents)
       clamped +=
           ": the events are not in time order, and the clamped ones carry the wrong "
-          "times; sort the file by time (text files: --reorder-us)";
+          "times; sort the file by time, or read it with --reorder-us";
     parts.push_back(clamped);
   }
   if (c.time_reordered > 0) {

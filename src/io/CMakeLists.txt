@@ -33,6 +33,7 @@ evmocap_add_stage(io
     src/file_format.cpp
     src/raw_reader.cpp
     src/reader_base.cpp
+    src/reorder_reader.cpp
     src/ros_messages.cpp
     src/ros_reader_base.cpp
     src/rosbag1_reader.cpp

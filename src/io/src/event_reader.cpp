@@ -53,12 +53,12 @@ std::unique_ptr<EventReader> open_event_reader(const std::filesystem::path& path
                                                const ReaderOptions& options) {
   ByteReader bytes = ByteReader::open_file(path);
   const FileFormat format = resolve_format(bytes, options);
-  return dispatch(std::move(bytes), options, format);
+  return detail::reorder_events(dispatch(std::move(bytes), options, format), options);
 }
 
 std::unique_ptr<EventReader> open_event_reader(ByteReader bytes, const ReaderOptions& options) {
   const FileFormat format = resolve_format(bytes, options);
-  return dispatch(std::move(bytes), options, format);
+  return detail::reorder_events(dispatch(std::move(bytes), options, format), options);
 }
 
 EventRecording read_all_events(const std::filesystem::path& path, const ReaderOptions& options) {

@@ -121,6 +121,10 @@ std::string_view describe(FileFormat format) {
   return "unknown";
 }
 
+bool can_reorder(FileFormat format) {
+  return format != FileFormat::kEvt2 && format != FileFormat::kEvt21 && format != FileFormat::kEvt3;
+}
+
 std::optional<FileFormat> format_from_name(std::string_view name) {
   const std::string n = lower(std::string(name));
   if (n == "text" || n == "txt" || n == "csv") return FileFormat::kText;

@@ -4,9 +4,13 @@
 
 namespace evmocap::io::detail {
 
-std::int64_t TimeGuard::clamp_or_throw(std::int64_t t_us, ReadCounters& counters,
-                                       const std::string& file, std::uint64_t offset) {
+std::int64_t TimeGuard::step_back(std::int64_t t_us, ReadCounters& counters,
+                                  const std::string& file, std::uint64_t offset) {
   const std::uint64_t step_us = backward_step_us(t_us);
+  if (step_us <= static_cast<std::uint64_t>(horizon_us_)) {
+    ++counters.time_reordered;
+    return t_us;
+  }
   if (step_us > static_cast<std::uint64_t>(tolerance_us_)) {
     throw FormatError("time goes backwards by " + std::to_string(step_us) + " us (from " +
                           std::to_string(last_t_us_) + " to " + std::to_string(t_us) + ")",
@@ -19,7 +23,7 @@ std::int64_t TimeGuard::clamp_or_throw(std::int64_t t_us, ReadCounters& counters
 ReaderBase::ReaderBase(ByteReader bytes, const ReaderOptions& options, FileFormat format)
     : bytes_(std::move(bytes)),
       options_(options),
-      guard_(options.max_backward_step_us),
+      guard_(options.max_backward_step_us, options.reorder_us),
       capacity_(options.batch_events),
       events_(std::make_unique_for_overwrite<Event[]>(options.batch_events)) {
   if (options.batch_events < 64) throw ConfigError("batch_events", "must be at least 64");
@@ -27,8 +31,10 @@ ReaderBase::ReaderBase(ByteReader bytes, const ReaderOptions& options, FileForma
     throw ConfigError("max_backward_step_us", "must be >= 0");
   }
   if (options.reorder_us < 0) throw ConfigError("reorder_us", "must be >= 0");
-  if (options.reorder_us > 0 && format != FileFormat::kText)
-    throw ConfigError("reorder_us", "events are put back in order in text files only");
+  if (options.reorder_us > 0 && !can_reorder(format)) {
+    throw ConfigError("reorder_us", "events cannot be put back in order in " +
+                                        std::string(describe(format)) + " files");
+  }
   info_.format = format;
 }
 

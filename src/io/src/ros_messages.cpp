@@ -221,6 +221,10 @@ bool RosEventDecoder::decode(DecodeOutput& output, ReadCounters& counters, TimeG
   bool done = false;
   switch (encoding_) {
     case Encoding::kEvt3: {
+      if (guard.reorders()) {
+        throw ConfigError("reorder_us",
+                          "events cannot be put back in order in EVT 3.0 messages (" + file + ")");
+      }
       DecodeContext ctx{output, counters, guard, file, payload_offset_ + position_};
       position_ += evt3_->decode(payload_.data() + position_, payload_.size() - position_, ctx);
       if (payload_.size() - position_ < Evt3Decoder::kWordBytes) {
@@ -258,7 +262,9 @@ bool RosEventDecoder::decode_libcaer(DecodeOutput& output, ReadCounters& counter
       continue;
     }
     const auto low = static_cast<std::uint64_t>(ts);
-    if (low < libcaer_last_low_) libcaer_high_ns_ += (std::uint64_t{1} << 31) * 1000u;  // rollover
+    // A rollover is a fall of more than half the 31-bit range: a small step back is disorder.
+    if (low + (std::uint64_t{1} << 30) < libcaer_last_low_)
+      libcaer_high_ns_ += (std::uint64_t{1} << 31) * 1000u;
     libcaer_last_low_ = low;
     const std::uint32_t x = (data >> 17) & 0x7FFFu;
     const std::uint32_t y = (data >> 2) & 0x7FFFu;

@@ -75,38 +75,6 @@ class TextReader final : public ReaderBase {
   }
 
   std::optional<EventBatchView> next() override {
-    if (options_.reorder_us == 0) return next_in_file_order();
-    // Events are kept back until nothing read later can still come before them.
-    while (true) {
-      const std::optional<EventBatchView> read = next_in_file_order();
-      const bool exhausted = !read;
-      if (read) held_.insert(held_.end(), read->events.begin(), read->events.end());
-      std::stable_sort(held_.begin(), held_.end(),
-                       [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
-      std::size_t ready = held_.size();
-      if (!exhausted) {
-        const std::int64_t settled_us = guard_.last_t_us() - options_.reorder_us;
-        ready = static_cast<std::size_t>(
-            std::upper_bound(held_.begin(), held_.end(), settled_us,
-                             [](std::int64_t t, const Event& e) { return t < e.t_us; }) -
-            held_.begin());
-      }
-      ready = std::min(ready, capacity_);
-      if (ready == 0 && !exhausted) continue;
-      if (ready == 0) return std::nullopt;
-      std::copy(held_.begin(), held_.begin() + static_cast<std::ptrdiff_t>(ready), events_.get());
-      held_.erase(held_.begin(), held_.begin() + static_cast<std::ptrdiff_t>(ready));
-      return EventBatchView{EventSpan(events_.get(), ready), {}};
-    }
-  }
-
- private:
-  std::int64_t admit(std::int64_t t_us, std::uint64_t offset) {
-    if (options_.reorder_us == 0) return guard_.admit(t_us, counters_, bytes_.name(), offset);
-    return guard_.admit_unordered(t_us, options_.reorder_us, counters_, bytes_.name(), offset);
-  }
-
-  std::optional<EventBatchView> next_in_file_order() {
     DecodeOutput output = begin_batch();
     while (output.room() > 0) {
       std::span<const std::uint8_t> window = bytes_.peek_some();
@@ -151,6 +119,11 @@ class TextReader final : public ReaderBase {
       bytes_.consume(static_cast<std::size_t>(p - begin));
     }
     return end_batch(output, bytes_.at_end());
+  }
+
+ private:
+  std::int64_t admit(std::int64_t t_us, std::uint64_t offset) {
+    return guard_.admit(t_us, counters_, bytes_.name(), offset);
   }
 
   static const char* find_last_newline(const char* begin, const char* end) {
@@ -402,7 +375,6 @@ class TextReader final : public ReaderBase {
   TimeUnit unit_{TimeUnit::kUnknown};
   bool seen_data_line_{false};
   std::uint64_t line_{0};
-  std::vector<Event> held_;  // read, sorted, not yet handed out (reorder_us)
 };
 
 }  // namespace

@@ -254,6 +254,37 @@ TEST(Aedat4, EveryDefectIsFoundAtEveryPositionOfAPacket) {
   }
 }
 
+TEST(Aedat4, EventsWrittenFrameByFrameArePutBackInOrder) {
+  // 500 us frames, each frame's events in pixel order: times go back within every frame.
+  std::vector<fb::Event> written;
+  std::vector<Event> sorted;
+  for (int frame = 0; frame < 30; ++frame)
+    for (int pixel = 0; pixel < 200; ++pixel) {
+      const std::int64_t t = 1000 + frame * 500 + (pixel * 37) % 500;
+      const auto x = static_cast<std::int16_t>(pixel % 64),
+                 y = static_cast<std::int16_t>(pixel / 64);
+      written.emplace_back(t, x, y, pixel % 2 == 0);
+      sorted.push_back({t, static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y),
+                        static_cast<std::uint8_t>(pixel % 2 == 0 ? kOn : kOff)});
+    }
+  std::stable_sort(sorted.begin(), sorted.end(),
+                   [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  for (const auto compression : {fb::CompressionType::None, fb::CompressionType::Zstd}) {
+    for (const std::size_t batch : {std::size_t{64}, std::size_t{1000}, std::size_t{65536}}) {
+      ReaderOptions options;
+      options.reorder_us = 500;
+      options.batch_events = batch;
+      const auto r = read_bytes(aedat4_file(compression, written), "frames.aedat4", options);
+      EXPECT_EQ(r.events, sorted) << batch;
+      EXPECT_EQ(r.counters.time_clamped, 0u) << batch;
+      EXPECT_GT(r.counters.time_reordered, 2000u) << batch;
+    }
+  }
+  const auto clamped = read_bytes(aedat4_file(fb::CompressionType::None, written), "f.aedat4");
+  EXPECT_NE(clamped.events, sorted);
+  EXPECT_GT(clamped.counters.time_clamped, 2000u);
+}
+
 /// What a reader hands out batch by batch until the end or an error.
 struct Reading {
   EventBuffer events;

@@ -16,10 +16,10 @@ void record(Bytes& b, std::uint32_t t, std::uint32_t x, std::uint32_t y, std::ui
   b.u32(t).u32(x | y << 14 | p << 28);
 }
 
-EventRecording read_dat(const Bytes& b) {
+EventRecording read_dat(const Bytes& b, const ReaderOptions& options = {}) {
   test::TempDir dir;
   test::write_file(dir / "f.dat", b.data);
-  return read_all_events(dir / "f.dat");
+  return read_all_events(dir / "f.dat", options);
 }
 
 TEST(Dat, NewStyleHeaderWithGeometry) {
@@ -88,6 +88,25 @@ TEST(Dat, UnsupportedEventTypesAndSizesAreErrors) {
   Bytes size;
   size.text("% Version 2\n").u8(0x0C).u8(16);
   EXPECT_THROW(static_cast<void>(read_dat(size)), FormatError);
+}
+
+TEST(Dat, EventsOutOfOrderWithinTheHorizonArePutBackInOrder) {
+  Bytes b;
+  b.text("% Data file containing CD events.\n% Version 2\n% Height 480\n% Width 640\n");
+  b.u8(0x0C).u8(8);
+  for (const std::uint32_t t : {100u, 300u, 200u, 250u, 400u, 390u, 50u, 500u})
+    record(b, t, t % 640, 1, 1);
+  ReaderOptions options;
+  options.reorder_us = 150;
+  const EventRecording r = read_dat(b, options);
+  std::vector<std::int64_t> times;
+  for (const Event& e : r.events) times.push_back(e.t_us);
+  ASSERT_EQ(times.size(), 8u);
+  // 50 is 350 us behind the newest (400): beyond the horizon, clamped to 400.
+  EXPECT_EQ(times, (std::vector<std::int64_t>{100, 200, 250, 300, 390, 400, 400, 500}));
+  EXPECT_EQ(r.events[3].x, 300u);
+  EXPECT_EQ(r.counters.time_reordered, 3u);
+  EXPECT_EQ(r.counters.time_clamped, 1u);
 }
 
 }  // namespace

@@ -146,12 +146,18 @@ TEST(TextReader, EventsWrittenOutOfOrderArePutBackInOrderWithinTheHorizon) {
   EXPECT_THROW(read_text("1000 1 2 1\n800 1 2 1\n", options), FormatError);
 }
 
-TEST(TextReader, PuttingBackInOrderIsForTextFilesOnly) {
+TEST(TextReader, PuttingBackInOrderIsNotForPropheseeRawFiles) {
   ReaderOptions options;
   options.reorder_us = 100;
   EXPECT_THROW(static_cast<void>(
                    read_all_events(test::real_file("prophesee-gen3-sparklers.evt2.raw"), options)),
                ConfigError);
+  // Nor for EVT 3.0 inside a ROS bag; its libcaer messages can.
+  EXPECT_THROW(
+      static_cast<void>(read_all_events(test::real_file("ros1-eventpacket-evt3.bag"), options)),
+      ConfigError);
+  EXPECT_GT(
+      read_all_events(test::real_file("ros2-eventpacket-libcaer.mcap"), options).events.size(), 0u);
   options.reorder_us = -1;
   EXPECT_THROW(read_text("1 1 1 1\n", options), ConfigError);
 }

@@ -14,10 +14,12 @@
 namespace evmocap::io::detail {
 
 /// Keeps decoded time non-decreasing: small backward steps are clamped and counted, large ones
-/// are reported by the caller's policy (an error by default).
+/// are reported by the caller's policy (an error by default). With a reorder horizon, a step
+/// back of up to that keeps its time (and is counted): the reader's caller puts it back in order.
 class TimeGuard {
  public:
-  explicit TimeGuard(std::int64_t max_backward_step_us) : tolerance_us_(max_backward_step_us) {}
+  explicit TimeGuard(std::int64_t max_backward_step_us, std::int64_t reorder_horizon_us = 0)
+      : tolerance_us_(max_backward_step_us), horizon_us_(reorder_horizon_us) {}
 
   /// @return the time to use for `t_us`; throws FormatError for a large backward step.
   std::int64_t admit(std::int64_t t_us, ReadCounters& counters, const std::string& file,
@@ -26,21 +28,7 @@ class TimeGuard {
       last_t_us_ = t_us;
       return t_us;
     }
-    return clamp_or_throw(t_us, counters, file, offset);
-  }
-  /// As admit(), but a backward step of up to `horizon_us` keeps its time (and is counted):
-  /// the caller puts the event back in order.
-  std::int64_t admit_unordered(std::int64_t t_us, std::int64_t horizon_us, ReadCounters& counters,
-                               const std::string& file, std::uint64_t offset) {
-    if (t_us >= last_t_us_) [[likely]] {
-      last_t_us_ = t_us;
-      return t_us;
-    }
-    if (backward_step_us(t_us) <= static_cast<std::uint64_t>(horizon_us)) {
-      ++counters.time_reordered;
-      return t_us;
-    }
-    return clamp_or_throw(t_us, counters, file, offset);
+    return step_back(t_us, counters, file, offset);
   }
   /// @return true when `t_us` would be a backward step larger than the tolerance.
   [[nodiscard]] bool is_large_backward_step(std::int64_t t_us) const {
@@ -56,13 +44,16 @@ class TimeGuard {
   /// Records a time a decoder already checked against last_t_us() in its own fast path.
   void set_last_t_us(std::int64_t t_us) { last_t_us_ = t_us; }
   [[nodiscard]] bool started() const { return last_t_us_ != kNoTime; }
+  /// @return whether steps back within a horizon keep their time (ReaderOptions::reorder_us).
+  [[nodiscard]] bool reorders() const { return horizon_us_ > 0; }
 
   static constexpr std::int64_t kNoTime = std::numeric_limits<std::int64_t>::min();
 
  private:
-  std::int64_t clamp_or_throw(std::int64_t t_us, ReadCounters& counters, const std::string& file,
-                              std::uint64_t offset);
+  std::int64_t step_back(std::int64_t t_us, ReadCounters& counters, const std::string& file,
+                         std::uint64_t offset);
   std::int64_t tolerance_us_;
+  std::int64_t horizon_us_;
   std::int64_t last_t_us_{kNoTime};
 };
 

@@ -19,5 +19,8 @@ std::unique_ptr<EventReader> open_rosbag1_reader(ByteReader bytes, const ReaderO
 std::unique_ptr<EventReader> open_mcap_reader(ByteReader bytes, const ReaderOptions& options);
 std::unique_ptr<EventReader> open_rosbag2_sqlite_reader(ByteReader bytes,
                                                         const ReaderOptions& options);
+/// `inner` itself, or with ReaderOptions::reorder_us its events put back in time order.
+std::unique_ptr<EventReader> reorder_events(std::unique_ptr<EventReader> inner,
+                                            const ReaderOptions& options);
 
 }  // namespace evmocap::io::detail

@@ -66,9 +66,11 @@ struct ReaderOptions {
   /// FormatError (or, in AEDAT 2/3, a counted timestamp reset). The default covers an EVT 3
   /// TIME_HIGH stepping back by one unit (4096 µs), which real sensors do.
   std::int64_t max_backward_step_us{10000};
-  /// Text files: events up to this many µs behind the newest before them are put back in time
-  /// order (kept back that long, then sorted) instead of clamped: a file written out of order,
-  /// such as frame by frame. 0: clamped. Other formats: must be 0.
+  /// Events up to this many µs behind the newest before them are put back in time order (kept
+  /// back that long, then sorted, stably) instead of clamped: a file written out of order, such
+  /// as frame by frame. 0: clamped. Not for Prophesee RAW files or EVT 3.0 messages in ROS bags
+  /// (ConfigError; see can_reorder), whose decoders keep time in order as they go. Triggers are
+  /// passed on as read.
   std::int64_t reorder_us{0};
   /// ROS bags: the topic to read; empty reads the first topic with an event message type.
   std::string topic{};

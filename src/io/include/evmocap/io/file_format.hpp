@@ -31,6 +31,9 @@ enum class FileFormat {
 [[nodiscard]] std::string_view to_string(FileFormat format);
 /// @return a human description, e.g. "Prophesee RAW, EVT 3.0".
 [[nodiscard]] std::string_view describe(FileFormat format);
+/// @return whether a reader of the format can put events back in time order
+/// (ReaderOptions::reorder_us): not Prophesee RAW, whose decoders keep time in order as they go.
+[[nodiscard]] bool can_reorder(FileFormat format);
 /// @return the format of a short name (as to_string, plus aliases like "raw", "aedat", "txt").
 [[nodiscard]] std::optional<FileFormat> format_from_name(std::string_view name);
 /// @return the format a file extension usually means (".raw" gives EVT 3.0), if any.
