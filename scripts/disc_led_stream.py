@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+# An event stream made unlike evmocap's simulator, to probe the tracker on data it was not built
+# around: five LEDs (1150-2820 Hz, not coplanar) as uniform discs, one event per lit pixel per
+# edge (97 % of them) after an exponential latency of 40 us mean, no body or background but
+# uniform noise events. The body circles 1.2 m in front of a pinhole camera, tilting up to 20 deg.
+# Writes OUTDIR/events.txt (t_us x y p), camera.yaml, markers.yaml, gt.tum (camera_from_body,
+# 1 kHz) and leds.csv (each LED's pixel, 1 kHz). Standard library only; 1.5 s of events.
+# Usage: disc_led_stream.py OUTDIR WIDTH HEIGHT FOCAL_PX DISC_RADIUS_PX NOISE_HZ_PER_PIXEL SEED
+#        [DUTY_CYCLE (0.5)] [K1 (radial distortion, 0)]
+# Then: evmocap track OUTDIR/events.txt --camera OUTDIR/camera.yaml --markers OUTDIR/markers.yaml
+#       --out T; evmocap eval --est T/quad.tum --ref OUTDIR/gt.tum --align none --out E
+import math, random, sys, os
+out, W, H, F, R, noise_hz, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5]), float(sys.argv[6]), int(sys.argv[7])
+duty = float(sys.argv[8]) if len(sys.argv) > 8 else 0.5
+k1 = float(sys.argv[9]) if len(sys.argv) > 9 else 0.0
+random.seed(seed)
+os.makedirs(out, exist_ok=True)
+cx, cy = (W - 1) / 2, (H - 1) / 2
+dur = 1.5
+leds = [(0, 1150, (0.12, 0.0, 0.0)), (1, 1475, (0.0, 0.12, 0.0)), (2, 1890, (-0.12, 0.0, 0.01)),
+        (3, 2330, (0.0, -0.12, 0.0)), (4, 2820, (0.05, 0.04, -0.06))]
+def rot(rx, ry, rz):
+    cx_, sx = math.cos(rx), math.sin(rx); cy_, sy = math.cos(ry), math.sin(ry); cz, sz = math.cos(rz), math.sin(rz)
+    Rx = [[1,0,0],[0,cx_,-sx],[0,sx,cx_]]; Ry = [[cy_,0,sy],[0,1,0],[-sy,0,cy_]]; Rz = [[cz,-sz,0],[sz,cz,0],[0,0,1]]
+    mul = lambda A,B: [[sum(A[i][k]*B[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+    return mul(Rz, mul(Ry, Rx))
+def pose(t):
+    # camera_from_body: body 1.2 m in front, circling, tilting up to 25 degrees
+    p = (0.15*math.sin(2*math.pi*0.5*t), 0.1*math.sin(2*math.pi*0.8*t), 1.2 + 0.15*math.sin(2*math.pi*0.3*t))
+    Rm = rot(math.pi + 0.35*math.sin(2*math.pi*0.6*t), 0.3*math.sin(2*math.pi*0.4*t+1), 0.5*t)
+    return p, Rm
+def project(P):
+    x, y = P[0]/P[2], P[1]/P[2]
+    r2 = x*x + y*y; d = 1 + k1*r2
+    return F*x*d + cx, F*y*d + cy
+def quat(Rm):
+    tr = Rm[0][0]+Rm[1][1]+Rm[2][2]
+    if tr > 0:
+        s = math.sqrt(tr+1)*2; return ((Rm[2][1]-Rm[1][2])/s, (Rm[0][2]-Rm[2][0])/s, (Rm[1][0]-Rm[0][1])/s, s/4)
+    i = max(range(3), key=lambda k: Rm[k][k]); j, k = (i+1)%3, (i+2)%3
+    s = math.sqrt(1 + Rm[i][i] - Rm[j][j] - Rm[k][k])*2
+    q = [0,0,0,0]; q[i] = s/4; q[j] = (Rm[j][i]+Rm[i][j])/s; q[k] = (Rm[k][i]+Rm[i][k])/s; q[3] = (Rm[k][j]-Rm[j][k])/s
+    return tuple(q)
+events = []
+for mid, f, pb in leds:
+    period = 1e6 / f; phase = random.uniform(0, period)
+    n = 0
+    while True:
+        for edge, pol in ((0.0, 1), (duty*period, 0)):
+            t = phase + n*period + edge
+            if t >= dur*1e6: break
+            p, Rm = pose(t*1e-6)
+            P = [sum(Rm[i][k]*pb[k] for k in range(3)) + p[i] for i in range(3)]
+            u, v = project(P)
+            for yy in range(int(v-R)-1, int(v+R)+2):
+                for xx in range(int(u-R)-1, int(u+R)+2):
+                    if 0 <= xx < W and 0 <= yy < H and (xx-u)**2 + (yy-v)**2 <= R*R:
+                        if random.random() < 0.97:
+                            events.append((int(t + random.expovariate(1/40.0)), xx, yy, pol))
+        else:
+            n += 1; continue
+        break
+nn = int(noise_hz * W * H * dur)
+for _ in range(nn):
+    events.append((random.randrange(int(dur*1e6)), random.randrange(W), random.randrange(H), random.randrange(2)))
+events.sort()
+with open(out + '/events.txt', 'w') as fo:
+    for e in events: fo.write('%d %d %d %d\n' % e)
+with open(out + '/gt.tum', 'w') as fo:
+    for i in range(int(dur*1000)):
+        t = i*1e-3; p, Rm = pose(t); q = quat(Rm)
+        fo.write('%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n' % (t, p[0], p[1], p[2], q[0], q[1], q[2], q[3]))
+with open(out + '/leds.csv', 'w') as fo:
+    fo.write('t_s,body,marker,u_px,v_px,visible\n')
+    for i in range(int(dur*1000)):
+        t = i*1e-3; p, Rm = pose(t)
+        for mid, f, pb in leds:
+            P = [sum(Rm[a][k]*pb[k] for k in range(3)) + p[a] for a in range(3)]
+            u, v = project(P); fo.write('%.6f,quad,%d,%.4f,%.4f,1\n' % (t, mid, u, v))
+with open(out + '/markers.yaml', 'w') as fo:
+    fo.write('bodies:\n  - name: quad\n    markers:\n')
+    for mid, f, pb in leds: fo.write('      - {id: %d, frequency_hz: %d, position_m: [%g, %g, %g]}\n' % (mid, f, *pb))
+with open(out + '/camera.yaml', 'w') as fo:
+    fo.write('image_width: %d\nimage_height: %d\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [%g, 0, %g, 0, %g, %g, 0, 0, 1]\n'
+             'distortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [%g, 0, 0, 0, 0]\n' % (W, H, F, cx, F, cy, k1))
+print(len(events), 'events')
