@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 # An event stream made unlike evmocap's simulator, to probe the tracker on data it was not built
 # around: five LEDs (1150-2820 Hz, not coplanar) as uniform discs, one event per lit pixel per
-# edge (97 % of them) after an exponential latency of 40 us mean, no body or background but
+# edge (97 % of them) after an exponential latency of 40 us mean (env LATENCY_US), no body or background but
 # uniform noise events. The body circles 1.2 m in front of a pinhole camera, tilting up to 20 deg.
 # Writes OUTDIR/events.txt (t_us x y p), camera.yaml, markers.yaml, gt.tum (camera_from_body,
 # 1 kHz) and leds.csv (each LED's pixel, 1 kHz). Standard library only; 1.5 s of events.
@@ -13,6 +13,7 @@ import math, random, sys, os
 out, W, H, F, R, noise_hz, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5]), float(sys.argv[6]), int(sys.argv[7])
 duty = float(sys.argv[8]) if len(sys.argv) > 8 else 0.5
 k1 = float(sys.argv[9]) if len(sys.argv) > 9 else 0.0
+latency_us = float(os.environ.get('LATENCY_US', '40'))  # mean of the exponential latency
 random.seed(seed)
 os.makedirs(out, exist_ok=True)
 cx, cy = (W - 1) / 2, (H - 1) / 2
@@ -56,7 +57,7 @@ for mid, f, pb in leds:
                 for xx in range(int(u-R)-1, int(u+R)+2):
                     if 0 <= xx < W and 0 <= yy < H and (xx-u)**2 + (yy-v)**2 <= R*R:
                         if random.random() < 0.97:
-                            events.append((int(t + random.expovariate(1/40.0)), xx, yy, pol))
+                            events.append((int(t + random.expovariate(1 / latency_us)), xx, yy, pol))
         else:
             n += 1; continue
         break

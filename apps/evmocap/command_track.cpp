@@ -36,6 +36,7 @@ struct TrackArguments {
   std::string out;
   double window_us{1000.0};
   double sigma_hz{30.0};
+  double min_period_sigma_us{20.0};
   double gap_s{0.01};
   bool force{false};
   ReaderArguments reader;
@@ -67,6 +68,7 @@ void run_track(const TrackArguments& args) {
   markers::MarkerTracker::Config config;
   config.maps.window_us = args.window_us;
   config.maps.sigma_hz = args.sigma_hz;
+  config.maps.min_period_sigma_us = args.min_period_sigma_us;
   markers::MarkerTracker tracker(sensor, model, config);
   pose::BodyTracker solver(camera, model);
 
@@ -204,6 +206,9 @@ void register_track(CLI::App& app) {
       ->required();
   command->add_option("--window-us", args->window_us, "Weight map window (default 1000 us)");
   command->add_option("--sigma-hz", args->sigma_hz, "Frequency tolerance (default 30 Hz)");
+  command->add_option("--min-period-sigma-us", args->min_period_sigma_us,
+                      "Least period tolerance, for event latency (default 20 us; 0: "
+                      "--sigma-hz alone)");
   command->add_option("--gap-s", args->gap_s, "A pause longer than this is a gap (default 0.01 s)");
   command->add_flag("--force", args->force, "Replace a non-empty output folder");
   add_reader_options(*command, args->reader);

@@ -37,6 +37,8 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
   if (!(config_.sigma_hz > 0.0)) throw ConfigError("sigma_hz", "must be > 0");
   if (!(config_.timestamp_resolution_us > 0.0))
     throw ConfigError("timestamp_resolution_us", "must be > 0");
+  if (!(config_.min_period_sigma_us >= 0.0) || !std::isfinite(config_.min_period_sigma_us))
+    throw ConfigError("min_period_sigma_us", "must be >= 0");
   if (window_us_ <= 0) throw ConfigError("window_us", "must be >= 1");
   if (config_.maxima_per_frequency < 1) throw ConfigError("maxima_per_frequency", "must be >= 1");
   if (!(config_.cell_support_peaks >= 1.0)) throw ConfigError("cell_support_peaks", "must be >= 1");
@@ -90,8 +92,13 @@ void FrequencyMaps::set_period_tolerances() {
   for (std::size_t k = 0; k < frequency_targets_; ++k) {
     // A Gaussian of sigma_hz in frequency is one of period * sigma_hz / f in period.
     const double period = periods_us_[k];
+    // The floor keeps neighbouring targets at least two tolerances apart.
+    double nearest_us = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < frequency_targets_; ++j)
+      if (j != k) nearest_us = std::min(nearest_us, std::abs(periods_us_[j] - period));
+    const double floor_us = std::min(config_.min_period_sigma_us, 0.5 * nearest_us);
     period_sigma_us_.push_back(
-        std::max(period * config_.sigma_hz / frequencies_hz_[k], rounding_sigma_us));
+        std::max({period * config_.sigma_hz / frequencies_hz_[k], floor_us, rounding_sigma_us}));
   }
 }
 

@@ -275,7 +275,9 @@ int windows_found_with_times_of_a_100_us_tick(double timestamp_resolution_us) {
   for (Event& e : events) e.t_us = e.t_us / 100 * 100;
   std::stable_sort(events.begin(), events.end(),
                    [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
-  FrequencyMaps maps(SensorGeometry{48, 32}, {740.0, 1030.0, 1320.0, 1610.0});
+  FrequencyMapConfig config;
+  config.min_period_sigma_us = 0.0;  // the thesis' tolerance alone, to see the tick's
+  FrequencyMaps maps(SensorGeometry{48, 32}, {740.0, 1030.0, 1320.0, 1610.0}, config);
   maps.set_timestamp_resolution_us(timestamp_resolution_us);
   int found = 0;
   maps.add(events, [&](std::int64_t, std::span<const Candidate> candidates) {
@@ -288,7 +290,9 @@ int windows_found_with_times_of_a_100_us_tick(double timestamp_resolution_us) {
 TEST(FrequencyMaps, TimesOfACoarseTickWidenThePeriodTolerance) {
   // 1610 Hz is a period of 621 us, 11.6 us of tolerance at 30 Hz; times rounded to 100 us make
   // its intervals 600 or 700 us.
-  FrequencyMaps maps(SensorGeometry{8, 8}, {740.0, 1610.0});
+  FrequencyMapConfig config;
+  config.min_period_sigma_us = 0.0;
+  FrequencyMaps maps(SensorGeometry{8, 8}, {740.0, 1610.0}, config);
   EXPECT_NEAR(maps.period_sigma_us(1), 621.1 * 30.0 / 1610.0, 0.01);
   maps.set_timestamp_resolution_us(100.0);
   EXPECT_NEAR(maps.period_sigma_us(1), 100.0 / std::sqrt(6.0), 1e-9);
@@ -296,6 +300,67 @@ TEST(FrequencyMaps, TimesOfACoarseTickWidenThePeriodTolerance) {
   EXPECT_THROW(maps.set_timestamp_resolution_us(0.0), ConfigError);
   EXPECT_LT(windows_found_with_times_of_a_100_us_tick(1.0), 30);
   EXPECT_GT(windows_found_with_times_of_a_100_us_tick(100.0), 200);
+}
+
+/// Mean distance of the candidates from the centroid of an LED disc whose pixels fire each edge
+/// after an exponential latency (mean `latency_us`): 2820 Hz, radius 3.5 px.
+double disc_offset_px(double latency_us, const FrequencyMapConfig& config) {
+  std::mt19937 random(11);
+  std::exponential_distribution<double> latency(1.0 / latency_us);
+  const double period_us = 1e6 / 2820.0;
+  std::vector<Event> events;
+  double sum_x = 0.0, sum_y = 0.0;
+  int pixels = 0;
+  for (int y = 10; y < 30; ++y)
+    for (int x = 20; x < 40; ++x) {
+      if (std::hypot(x - 30.4, y - 20.3) > 3.5) continue;
+      sum_x += x;
+      sum_y += y;
+      ++pixels;
+      for (int n = 0; n * period_us < 40000.0; ++n) {
+        const auto at = [&](double t, std::uint8_t polarity) {
+          events.push_back({static_cast<std::int64_t>(t + latency(random)),
+                            static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y),
+                            polarity});
+        };
+        at(n * period_us, kOn);
+        at((n + 0.5) * period_us, kOff);
+      }
+    }
+  double offset_px = 0.0;
+  int found = 0;
+  for (const Candidate& c : candidates_of(events, {1150.0, 2820.0}, config)) {
+    if (c.target != 1) continue;
+    offset_px += std::hypot(c.u_px - sum_x / pixels, c.v_px - sum_y / pixels);
+    ++found;
+  }
+  EXPECT_GE(found, 30);
+  return found > 0 ? offset_px / found : 100.0;
+}
+
+TEST(FrequencyMaps, LatencySpreadBeyondTheThesisToleranceIsAllowedFor) {
+  // At 2820 Hz 30 Hz is 3.8 us of period; 10 us of mean latency spreads intervals by 14 us.
+  FrequencyMapConfig thesis;
+  thesis.min_period_sigma_us = 0.0;
+  const FrequencyMapConfig floored;
+  EXPECT_NEAR(FrequencyMaps(SensorGeometry{8, 8}, {1150.0, 2820.0}, thesis).period_sigma_us(1),
+              354.6 * 30.0 / 2820.0, 0.01);
+  EXPECT_EQ(FrequencyMaps(SensorGeometry{8, 8}, {1150.0, 2820.0}).period_sigma_us(1), 20.0);
+  // A neighbour 3.7 us of period away keeps the two at least two tolerances apart.
+  EXPECT_NEAR(FrequencyMaps(SensorGeometry{8, 8}, {2820.0, 2850.0}).period_sigma_us(0),
+              354.6 * 30.0 / 2820.0, 0.01);
+  EXPECT_NEAR(FrequencyMaps(SensorGeometry{8, 8}, {2820.0, 2900.0}).period_sigma_us(0),
+              0.5 * (1e6 / 2820.0 - 1e6 / 2900.0), 1e-9);
+  FrequencyMapConfig negative;
+  negative.min_period_sigma_us = -1.0;
+  EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {2820.0}, negative), ConfigError);
+  // The disc's pixels weigh at random at the thesis' tolerance, and its blob stops inside it.
+  const double thesis_px = disc_offset_px(10.0, thesis);
+  const double floored_px = disc_offset_px(10.0, floored);
+  EXPECT_GT(thesis_px, 0.5);
+  EXPECT_LT(floored_px, 0.25);
+  std::printf("disc of 3.5 px at 2820 Hz, 10 us latency: %.2f px off, %.2f px with the floor\n",
+              thesis_px, floored_px);
 }
 
 TEST(FrequencyMaps, AnLedOutOfViewDoesNotTakeItsNeighboursBlob) {

@@ -149,6 +149,7 @@ std::vector<int> observations_with_times_of_a_100_us_tick(bool detect, double& r
                    [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
   MarkerTracker::Config config;
   config.detect_timestamp_resolution = detect;
+  config.maps.min_period_sigma_us = 0.0;  // the thesis' tolerance alone, to see the tick's
   MarkerTracker markers(SensorGeometry{80, 40}, model, config);
   std::vector<int> per_led(4, 0);
   for (std::size_t begin = 0; begin < events.size(); begin += 500) {  // a stream, in pieces

@@ -45,6 +45,11 @@ struct FrequencyMapConfig {
   /// either way (a triangular error, sigma tick / sqrt(6)): no target's period tolerance is
   /// narrower than that. Sensors tick in 1 us; a generator that renders frames may not.
   double timestamp_resolution_us{1.0};
+  /// The least period tolerance, where the nearest other target's period is at least twice
+  /// this far (half that distance otherwise). An event's latency spreads intervals by several
+  /// to tens of µs, where sigma_hz at kHz frequencies allows a few (30 Hz at 2.8 kHz: 3.8 µs),
+  /// and an LED's pixels then weigh at random. 0: sigma_hz alone.
+  double min_period_sigma_us{20.0};
   int maxima_per_frequency{3};     ///< thesis: 3
   double min_separation_px{15.0};  ///< between maxima of one map (thesis: 15 px)
   /// Support a maximum needs to be a candidate. For a target below 1.5 transitions a pixel a
@@ -272,7 +277,8 @@ class FrequencyMaps {
     const std::uint32_t slot = slot_of_pixel_[pixel];
     return slot == 0 ? 0.0f : slot_weights_[(slot - 1) * row_stride_ + target];
   }
-  /// Each frequency's period tolerance, from sigma_hz and the timestamp resolution.
+  /// Each frequency's period tolerance, from sigma_hz, min_period_sigma_us and the timestamp
+  /// resolution.
   void set_period_tolerances();
   void build_table();
   /// Finds each touched grid cell's strongest pixel in every map.
