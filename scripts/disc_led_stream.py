@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 # An event stream made unlike evmocap's simulator, to probe the tracker on data it was not built
 # around: five LEDs (1150-2820 Hz, not coplanar) as uniform discs, one event per lit pixel per
-# edge (97 % of them) after an exponential latency of 40 us mean (env LATENCY_US), no body or background but
-# uniform noise events. The body circles 1.2 m in front of a pinhole camera, tilting up to 20 deg.
+# edge (97 % of them) after an exponential latency of 40 us mean (env LATENCY_US), no body or
+# background but uniform noise events. Env FREQS=f0,f1,... sets the frequencies; LAYOUT=square
+# four coplanar LEDs 20 cm apart (with FREQS). The body circles 1.2 m in front of a pinhole camera, tilting up to 20 deg.
 # Writes OUTDIR/events.txt (t_us x y p), camera.yaml, markers.yaml, gt.tum (camera_from_body,
 # 1 kHz) and leds.csv (each LED's pixel, 1 kHz). Standard library only; 1.5 s of events.
 # Usage: disc_led_stream.py OUTDIR WIDTH HEIGHT FOCAL_PX DISC_RADIUS_PX NOISE_HZ_PER_PIXEL SEED
@@ -20,6 +21,14 @@ cx, cy = (W - 1) / 2, (H - 1) / 2
 dur = 1.5
 leds = [(0, 1150, (0.12, 0.0, 0.0)), (1, 1475, (0.0, 0.12, 0.0)), (2, 1890, (-0.12, 0.0, 0.01)),
         (3, 2330, (0.0, -0.12, 0.0)), (4, 2820, (0.05, 0.04, -0.06))]
+if os.environ.get('LAYOUT') == 'square':  # four coplanar LEDs, 20 cm apart
+    leds = [(0, 0, (0.1, 0.1, 0.0)), (1, 0, (-0.1, 0.1, 0.0)), (2, 0, (-0.1, -0.1, 0.0)),
+            (3, 0, (0.1, -0.1, 0.0))]
+freqs = os.environ.get('FREQS')  # comma-separated, one per LED
+if freqs:
+    leds = [(m, float(f), p) for (m, _, p), f in zip(leds, freqs.split(','))]
+if any(f <= 0 for _, f, _ in leds):
+    sys.exit('LAYOUT=square needs FREQS')
 def rot(rx, ry, rz):
     cx_, sx = math.cos(rx), math.sin(rx); cy_, sy = math.cos(ry), math.sin(ry); cz, sz = math.cos(rz), math.sin(rz)
     Rx = [[1,0,0],[0,cx_,-sx],[0,sx,cx_]]; Ry = [[cy_,0,sy],[0,1,0],[-sy,0,cy_]]; Rz = [[cz,-sz,0],[sz,cz,0],[0,0,1]]
@@ -80,7 +89,7 @@ with open(out + '/leds.csv', 'w') as fo:
             u, v = project(P); fo.write('%.6f,quad,%d,%.4f,%.4f,1\n' % (t, mid, u, v))
 with open(out + '/markers.yaml', 'w') as fo:
     fo.write('bodies:\n  - name: quad\n    markers:\n')
-    for mid, f, pb in leds: fo.write('      - {id: %d, frequency_hz: %d, position_m: [%g, %g, %g]}\n' % (mid, f, *pb))
+    for mid, f, pb in leds: fo.write('      - {id: %d, frequency_hz: %g, position_m: [%g, %g, %g]}\n' % (mid, f, *pb))
 with open(out + '/camera.yaml', 'w') as fo:
     fo.write('image_width: %d\nimage_height: %d\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [%g, 0, %g, 0, %g, %g, 0, 0, 1]\n'
              'distortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [%g, 0, 0, 0, 0]\n' % (W, H, F, cx, F, cy, k1))
