@@ -37,6 +37,7 @@ struct TrackArguments {
   double window_us{1000.0};
   double sigma_hz{30.0};
   double min_period_sigma_us{20.0};
+  double max_period_sigma_us{80.0};
   double gap_s{0.01};
   bool force{false};
   ReaderArguments reader;
@@ -69,6 +70,8 @@ void run_track(const TrackArguments& args) {
   config.maps.window_us = args.window_us;
   config.maps.sigma_hz = args.sigma_hz;
   config.maps.min_period_sigma_us = args.min_period_sigma_us;
+  config.maps.max_period_sigma_us = std::max(args.max_period_sigma_us, args.min_period_sigma_us);
+  config.maps.measure_interval_spread = args.max_period_sigma_us > args.min_period_sigma_us;
   markers::MarkerTracker tracker(sensor, model, config);
   pose::BodyTracker solver(camera, model);
 
@@ -175,6 +178,8 @@ void run_track(const TrackArguments& args) {
   summary["gaps"] = gap_json;
   summary["window_us"] = args.window_us;
   summary["timestamp_resolution_us"] = tracker.timestamp_resolution_us();
+  summary["interval_spread_us"] = tracker.interval_spread_us();
+  summary["period_floor_us"] = tracker.period_floor_us();
   io::write_text_file(dir / "summary.json", summary.dump(2) + "\n");
   staging.commit();
 
@@ -209,6 +214,9 @@ void register_track(CLI::App& app) {
   command->add_option("--min-period-sigma-us", args->min_period_sigma_us,
                       "Least period tolerance, for event latency (default 20 us; 0: "
                       "--sigma-hz alone)");
+  command->add_option("--max-period-sigma-us", args->max_period_sigma_us,
+                      "Most the period tolerance widens to, for the latency spread measured at "
+                      "the LEDs (default 80 us; at or below --min-period-sigma-us: not measured)");
   command->add_option("--gap-s", args->gap_s, "A pause longer than this is a gap (default 0.01 s)");
   command->add_flag("--force", args->force, "Replace a non-empty output folder");
   add_reader_options(*command, args->reader);

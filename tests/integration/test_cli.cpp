@@ -307,6 +307,11 @@ TEST(CliTrack, TracksASimulatedFlightIntoTheContractFiles) {
   EXPECT_GT(summary["poses"]["ardrone"].get<int>(), 400);            // 0.5 s at about 1 kHz
   EXPECT_EQ(summary["timestamp_resolution_us"].get<double>(), 1.0);  // a sensor's clock
   EXPECT_EQ(run.err.find("tick"), std::string::npos);
+  // The simulator's latency jitter (6 us an event) spreads intervals by about 8.5 us: measured
+  // at the LEDs, below the floor, which stays.
+  EXPECT_GT(summary["interval_spread_us"].get<double>(), 4.0);
+  EXPECT_LT(summary["interval_spread_us"].get<double>(), 16.0);
+  EXPECT_EQ(summary["period_floor_us"].get<double>(), 20.0);
   const std::string observations = file_text(out / "observations.csv");
   EXPECT_EQ(observations.substr(0, observations.find('\n')), "t_s,body,marker,u_px,v_px,quality");
   const std::string tum = file_text(out / "ardrone.tum");

@@ -39,6 +39,9 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
     throw ConfigError("timestamp_resolution_us", "must be > 0");
   if (!(config_.min_period_sigma_us >= 0.0) || !std::isfinite(config_.min_period_sigma_us))
     throw ConfigError("min_period_sigma_us", "must be >= 0");
+  if (!(config_.max_period_sigma_us >= config_.min_period_sigma_us) ||
+      !std::isfinite(config_.max_period_sigma_us))
+    throw ConfigError("max_period_sigma_us", "must be >= min_period_sigma_us");
   if (window_us_ <= 0) throw ConfigError("window_us", "must be >= 1");
   if (config_.maxima_per_frequency < 1) throw ConfigError("maxima_per_frequency", "must be >= 1");
   if (!(config_.cell_support_peaks >= 1.0)) throw ConfigError("cell_support_peaks", "must be >= 1");
@@ -58,6 +61,8 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
                               : config_.min_weight);
   }
   min_weight_.resize(targets_, config_.min_weight);  // blink codes
+  period_floor_us_ = config_.min_period_sigma_us;
+  if (config_.measure_interval_spread) spread_sums_.resize(frequency_targets_);
   set_period_tolerances();
   if (!codes.codes.empty()) {
     codes_.emplace(geometry, codes.carrier_hz, std::move(codes.codes), config_.code_tolerance);
@@ -71,6 +76,7 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
                                                 std::to_string(n) + " carrier periods (" +
                                                 std::to_string(codes_->carrier_hz() / n) + " Hz)");
   }
+  if (config_.measure_interval_spread) watch_target_.assign(pixel_count_, 0);
   slot_of_pixel_.assign(pixel_count_, 0);
   slot_weights_.assign(1024 * row_stride_, 0.0f);
   while (std::ldexp(1.0, static_cast<int>(grid_shift_) + 1) * std::sqrt(2.0) <
@@ -96,10 +102,113 @@ void FrequencyMaps::set_period_tolerances() {
     double nearest_us = std::numeric_limits<double>::infinity();
     for (std::size_t j = 0; j < frequency_targets_; ++j)
       if (j != k) nearest_us = std::min(nearest_us, std::abs(periods_us_[j] - period));
-    const double floor_us = std::min(config_.min_period_sigma_us, 0.5 * nearest_us);
-    period_sigma_us_.push_back(
-        std::max({period * config_.sigma_hz / frequencies_hz_[k], floor_us, rounding_sigma_us}));
+    const double floor_us = std::min(period_floor_us_, 0.5 * nearest_us);
+    const double sigma_us =
+        std::max({period * config_.sigma_hz / frequencies_hz_[k], floor_us, rounding_sigma_us});
+    period_sigma_us_.push_back(sigma_us);
+    // A watched interval counts up to half the way to another target's period, within the
+    // weighed band (intervals beyond it are not kept), a quarter of the period, and 4 floors
+    // (past which clutter's intervals, spread evenly, outweigh an LED's tail).
+    if (k < spread_sums_.size())
+      spread_sums_[k].reach_us =
+          std::min({0.5 * nearest_us, 3.5 * sigma_us, 0.25 * period,
+                    4.0 * std::max(period_floor_us_, 2.0 * rounding_sigma_us)});
   }
+}
+
+void FrequencyMaps::watch_leds(std::span<const WatchedLed> leds) {
+  if (!config_.measure_interval_spread) return;
+  for (const std::uint32_t pixel : watched_pixels_) watch_target_[pixel] = 0;
+  watched_pixels_.clear();
+  // Watching costs a look-up per near transition: every window at first, then one in 32 (the
+  // spread is the sensor's, and changes slowly if at all).
+  constexpr std::uint64_t kFirstWindows = 64;
+  constexpr std::uint64_t kLaterOneIn = 32;
+  if (windows_closed_ >= kFirstWindows && windows_closed_ % kLaterOneIn != 0) return;
+  for (const WatchedLed& led : leds) {
+    if (led.target >= frequency_targets_ || led.target >= 255) continue;
+    if (!(led.u_px >= 0.0 && led.v_px >= 0.0)) continue;  // also NaN
+    const auto x = static_cast<long>(std::lround(led.u_px));
+    const auto y = static_cast<long>(std::lround(led.v_px));
+    for (long yy = std::max(0L, y - 1); yy <= std::min(y + 1, long(height_) - 1); ++yy)
+      for (long xx = std::max(0L, x - 1); xx <= std::min(x + 1, long(width_) - 1); ++xx) {
+        const auto pixel = static_cast<std::uint32_t>(static_cast<std::size_t>(yy) * width_ +
+                                                      static_cast<std::size_t>(xx));
+        if (watch_target_[pixel] == 0) watched_pixels_.push_back(pixel);
+        watch_target_[pixel] = static_cast<std::uint8_t>(led.target + 1);
+      }
+  }
+}
+
+void FrequencyMaps::watch_intervals(
+    std::span<const TransitionDetector::PixelInterval> transitions) {
+  for (const TransitionDetector::PixelInterval& t : transitions) {
+    const std::uint8_t watched = watch_target_[std::size_t{t.y} * width_ + t.x];
+    if (watched == 0 || t.interval_us == 0) continue;
+    SpreadSums& sums = spread_sums_[watched - 1u];
+    const double distance_us =
+        std::abs(static_cast<double>(t.interval_us) - periods_us_[watched - 1u]);
+    if (distance_us > sums.reach_us) continue;
+    sums.count += 1.0;
+    sums.distance_us += distance_us;
+  }
+}
+
+void FrequencyMaps::update_spread() {
+  // The difference of two latencies: a Laplace distribution of scale b, here cut at each
+  // target's reach R. Its log-likelihood, -n ln(b (1 - exp(-R / b))) - (summed distance) / b
+  // summed over the targets, is concave in 1 / b: a golden-section search finds its maximum.
+  // Only a target whose reach is well past the scale sees the tails that tell the scale: one
+  // cut short of it looks even, whatever the scale. So: fit, leave out the targets reaching
+  // less than 1.5 b, and fit again.
+  constexpr double kLeastCount = 500.0;
+  constexpr double kLeastReachScales = 1.5;
+  double scale_us = 0.0;  // 0: every target
+  for (int round = 0; round < 3; ++round) {
+    const auto counted = [&](const SpreadSums& sums) {
+      return sums.count > 0.0 && sums.reach_us >= kLeastReachScales * scale_us;
+    };
+    double count = 0.0;
+    for (const SpreadSums& sums : spread_sums_) count += counted(sums) ? sums.count : 0.0;
+    if (count < kLeastCount) {
+      scale_us = 0.0;
+      break;
+    }
+    const auto log_likelihood = [&](double inverse_b) {
+      double sum = 0.0;
+      for (const SpreadSums& sums : spread_sums_)
+        if (counted(sums))
+          sum += sums.count * std::log(inverse_b / -std::expm1(-sums.reach_us * inverse_b)) -
+                 sums.distance_us * inverse_b;
+      return sum;
+    };
+    double low = 1.0 / 1000.0;
+    double high = 2.0;
+    const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
+    for (int step = 0; step < 60; ++step) {
+      const double a = high - golden * (high - low);
+      const double b = low + golden * (high - low);
+      if (log_likelihood(a) < log_likelihood(b))
+        low = a;
+      else
+        high = b;
+    }
+    const double fitted_us = 2.0 / (low + high);
+    const bool settled = scale_us > 0.0 && std::abs(fitted_us - scale_us) <= 0.02 * scale_us;
+    scale_us = fitted_us;
+    if (settled) break;
+  }
+  if (scale_us > 0.0) interval_spread_us_ = std::sqrt(2.0) * scale_us;  // a Laplace's sigma
+  for (SpreadSums& sums : spread_sums_) {                               // older windows count less
+    sums.count *= 0.75;
+    sums.distance_us *= 0.75;
+  }
+  const double floor_us =
+      std::clamp(interval_spread_us_, config_.min_period_sigma_us, config_.max_period_sigma_us);
+  if (std::abs(floor_us - period_floor_us_) <= 0.1 * period_floor_us_) return;
+  period_floor_us_ = floor_us;
+  set_period_tolerances();
+  build_table();
 }
 
 void FrequencyMaps::set_timestamp_resolution_us(double resolution_us) {
@@ -166,6 +275,9 @@ void FrequencyMaps::close_window() {
   candidates_.clear();
   find_grid_bests();
   find_maxima();
+  ++windows_closed_;
+  constexpr std::uint32_t kWatchedWindowsPerFit = 32;
+  if (!watched_pixels_.empty() && ++watched_windows_ % kWatchedWindowsPerFit == 0) update_spread();
   for (const std::uint32_t cell : touched_cells_) {
     std::uint32_t* const peaks = grid_.data() + std::size_t{cell} * 3 * row_stride_;
     std::fill_n(peaks, row_stride_, 0u);  // 0.0f's bits

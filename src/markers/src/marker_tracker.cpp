@@ -85,7 +85,9 @@ void MarkerTracker::add(
     newest_us_ = newest_us;
     update(candidates);
     out_.clear();
+    watched_.clear();
     for (std::size_t b = 0; b < body_leds_.size(); ++b) combine(b, newest_us);
+    maps_.watch_leds(watched_);
     if (!out_.empty() && on_observations) on_observations(out_);
   });
 }
@@ -189,6 +191,7 @@ void MarkerTracker::combine(std::size_t body, std::int64_t t_us) {
     if (chosen[d] < 0) continue;
     const Led& led = leds_[search_leds_[d]];
     const Particle& p = led.particles[static_cast<std::size_t>(chosen[d])];
+    if (p.fresh) watched_.push_back({search_leds_[d], p.measured_u_px, p.measured_v_px});
     out_.push_back({p.fresh ? t_us : p.t_updated_us, body, led.id, p.measured_u_px, p.measured_v_px,
                     p.weight});
   }

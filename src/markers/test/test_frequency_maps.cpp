@@ -363,6 +363,54 @@ TEST(FrequencyMaps, LatencySpreadBeyondTheThesisToleranceIsAllowedFor) {
               thesis_px, floored_px);
 }
 
+/// A 3x3 LED from (x, y) whose pixels fire each edge after an exponential latency of mean
+/// `latency_us`.
+void latent_blob(std::vector<Event>& events, std::uint16_t x, std::uint16_t y, double frequency_hz,
+                 double latency_us, std::int64_t until_us, std::mt19937& random) {
+  std::exponential_distribution<double> latency(1.0 / latency_us);
+  const double period_us = 1e6 / frequency_hz;
+  for (int n = 0; n * period_us < static_cast<double>(until_us); ++n)
+    for (std::uint16_t dy = 0; dy < 3; ++dy)
+      for (std::uint16_t dx = 0; dx < 3; ++dx)
+        for (const auto& [at_us, polarity] :
+             {std::pair{n * period_us, kOn}, std::pair{(n + 0.5) * period_us, kOff}})
+          events.push_back({static_cast<std::int64_t>(at_us + latency(random)),
+                            std::uint16_t(x + dx), std::uint16_t(y + dy), polarity});
+}
+
+/// FrequencyMaps over two 3x3 LEDs at (10, 10) and (40, 30), each edge 20 us late on average,
+/// watching both LEDs every window.
+FrequencyMaps watched_maps(double frequency_a_hz, double frequency_b_hz) {
+  std::mt19937 random(3);
+  std::vector<Event> events;
+  latent_blob(events, 10, 10, frequency_a_hz, 20.0, 200000, random);
+  latent_blob(events, 40, 30, frequency_b_hz, 20.0, 200000, random);
+  std::sort(events.begin(), events.end(),
+            [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  FrequencyMaps maps(SensorGeometry{64, 48}, {frequency_a_hz, frequency_b_hz});
+  const std::vector<FrequencyMaps::WatchedLed> leds{{0, 11.0, 11.0}, {1, 41.0, 31.0}};
+  maps.add(events, [&](std::int64_t, std::span<const Candidate>) { maps.watch_leds(leds); });
+  return maps;
+}
+
+TEST(FrequencyMaps, WatchedLedsMeasureTheSpreadOfTheirIntervals) {
+  // The difference of two exponential latencies of mean 20 us: a Laplace distribution of
+  // standard deviation 20 sqrt(2) = 28.3 us.
+  const FrequencyMaps apart = watched_maps(1150.0, 2820.0);
+  EXPECT_NEAR(apart.interval_spread_us(), 28.3, 4.0);
+  EXPECT_NEAR(apart.period_floor_us(), apart.interval_spread_us(),
+              0.1 * apart.interval_spread_us());
+  EXPECT_EQ(apart.period_sigma_us(1), apart.period_floor_us());
+  // 60 Hz apart at 2.1 kHz, the periods are 13 us apart: intervals count only 6.6 us either
+  // side, where a spread of 28 us looks even. No spread is measured, and the floor stays.
+  const FrequencyMaps near = watched_maps(2100.0, 2160.0);
+  EXPECT_EQ(near.interval_spread_us(), 0.0);
+  EXPECT_EQ(near.period_floor_us(), 20.0);
+  FrequencyMapConfig below;
+  below.max_period_sigma_us = 10.0;
+  EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {2820.0}, below), ConfigError);
+}
+
 TEST(FrequencyMaps, AnLedOutOfViewDoesNotTakeItsNeighboursBlob) {
   // A 2200 Hz LED with 8 us of timing jitter weighs enough in the map of 2300 Hz (3.5 sigma
   // away) to be its candidate, when the 2300 Hz LED is out of view.

@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <evmocap/core/error.hpp>
 #include <evmocap/markers/marker_tracker.hpp>
+#include <random>
 #include <vector>
 
 namespace evmocap::markers {
@@ -178,6 +180,98 @@ TEST(MarkerTracker, TimesOfAFrameTickAreDetectedAndAllowedFor) {
   // one-pixel 1610 Hz LED too.
   EXPECT_EQ(plain[2] + plain[3], 0);
   for (int k = 0; k < 4; ++k) EXPECT_GT(detected[static_cast<std::size_t>(k)], 200) << k;
+}
+
+/// A uniform disc of `radius_px` about (x, y) blinking at `frequency_hz` for `duration_us`,
+/// each pixel firing each edge once, after an exponential latency of mean `latency_us`.
+void latent_disc(std::vector<Event>& events, double x, double y, double radius_px,
+                 double frequency_hz, double latency_us, double duration_us, std::mt19937& random) {
+  std::exponential_distribution<double> latency(1.0 / latency_us);
+  const double period_us = 1e6 / frequency_hz;
+  for (int py = static_cast<int>(y - radius_px); py <= static_cast<int>(y + radius_px) + 1; ++py)
+    for (int px = static_cast<int>(x - radius_px); px <= static_cast<int>(x + radius_px) + 1;
+         ++px) {
+      if (std::hypot(px - x, py - y) > radius_px) continue;
+      for (int n = 0; n * period_us < duration_us; ++n)
+        for (const auto& [at_us, polarity] :
+             {std::pair{n * period_us, kOn}, std::pair{(n + 0.5) * period_us, kOff}})
+          events.push_back({static_cast<std::int64_t>(100.0 + at_us + latency(random)),
+                            static_cast<std::uint16_t>(px), static_cast<std::uint16_t>(py),
+                            polarity});
+    }
+}
+
+struct SpreadRun {
+  double spread_us;
+  double floor_us;
+  double late_offset_px;  // the 2820 Hz LED's mean distance from its disc's centre, last 100 ms
+};
+
+/// Four LEDs, the 2820 Hz one a disc of 3.5 px, each edge after `latency_us` on average.
+SpreadRun track_latent_discs(double latency_us, double max_period_sigma_us) {
+  const std::vector<double> frequencies_hz{1150.0, 1475.0, 1890.0, 2820.0};
+  const std::vector<std::pair<double, double>> centres{
+      {20.0, 20.0}, {60.0, 20.0}, {20.0, 50.0}, {60.3, 50.4}};
+  std::mt19937 random(5);
+  std::vector<Event> events;
+  MarkerModel model;
+  model.bodies.push_back({"rig", {}});
+  for (std::size_t k = 0; k < frequencies_hz.size(); ++k) {
+    latent_disc(events, centres[k].first, centres[k].second, k == 3 ? 3.5 : 1.5, frequencies_hz[k],
+                latency_us, 300000.0, random);
+    model.bodies[0].leds.push_back(
+        {static_cast<int>(k), frequencies_hz[k], {0.1 * static_cast<double>(k), 0.0, 0.0}});
+  }
+  std::sort(events.begin(), events.end(),
+            [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  // The disc's centre as its pixels have it.
+  double sum_x = 0.0, sum_y = 0.0;
+  int pixels = 0;
+  for (int py = 40; py < 60; ++py)
+    for (int px = 50; px < 70; ++px)
+      if (std::hypot(px - 60.3, py - 50.4) <= 3.5) {
+        sum_x += px;
+        sum_y += py;
+        ++pixels;
+      }
+  MarkerTracker::Config config;
+  config.maps.max_period_sigma_us = max_period_sigma_us;
+  config.maps.measure_interval_spread = max_period_sigma_us > config.maps.min_period_sigma_us;
+  MarkerTracker tracker(SensorGeometry{80, 64}, model, config);
+  double offset_px = 0.0;
+  int late = 0;
+  tracker.add(events, [&](std::span<const MarkerObservation> observations) {
+    for (const MarkerObservation& o : observations) {
+      if (o.marker != 3 || o.t_us < 200000) continue;
+      offset_px += std::hypot(o.u_px - sum_x / pixels, o.v_px - sum_y / pixels);
+      ++late;
+    }
+  });
+  EXPECT_GT(late, 80);
+  return {tracker.interval_spread_us(), tracker.period_floor_us(),
+          late > 0 ? offset_px / late : 100.0};
+}
+
+TEST(MarkerTracker, TheStreamsOwnLatencySpreadWidensThePeriodTolerance) {
+  // Two exponential latencies of mean 40 us apart: a Laplace distribution of standard deviation
+  // 40 sqrt(2) = 56.6 us, where the floor allows 20: the large disc's pixels weigh at random,
+  // and its blob stops inside it.
+  const SpreadRun fixed = track_latent_discs(40.0, 20.0);
+  EXPECT_EQ(fixed.spread_us, 0.0);
+  EXPECT_EQ(fixed.floor_us, 20.0);
+  const SpreadRun measured = track_latent_discs(40.0, 80.0);
+  EXPECT_NEAR(measured.spread_us, 56.6, 8.0);
+  EXPECT_NEAR(measured.floor_us, measured.spread_us, 0.1 * measured.spread_us);
+  EXPECT_LT(measured.late_offset_px, 0.6 * fixed.late_offset_px);
+  // Latency of 3 us on average spreads intervals by 4.2 us: measured, and the floor stays.
+  const SpreadRun narrow = track_latent_discs(3.0, 80.0);
+  EXPECT_NEAR(narrow.spread_us, 4.24, 1.5);
+  EXPECT_EQ(narrow.floor_us, 20.0);
+  std::printf(
+      "spread %.1f us (floor %.1f), the disc %.2f px off; %.2f px off at a floor of 20; "
+      "3 us latency: spread %.1f us\n",
+      measured.spread_us, measured.floor_us, measured.late_offset_px, fixed.late_offset_px,
+      narrow.spread_us);
 }
 
 TEST(MarkerTracker, RefusesBadSettings) {

@@ -50,8 +50,13 @@ struct FrequencyMapConfig {
   /// to tens of µs, where sigma_hz at kHz frequencies allows a few (30 Hz at 2.8 kHz: 3.8 µs),
   /// and an LED's pixels then weigh at random. 0: sigma_hz alone.
   double min_period_sigma_us{20.0};
-  int maxima_per_frequency{3};     ///< thesis: 3
-  double min_separation_px{15.0};  ///< between maxima of one map (thesis: 15 px)
+  /// Measure how widely the stream's own latency spreads an LED's intervals (at the pixels of
+  /// the LEDs the tracker reports, see FrequencyMaps::watch_leds), and widen the floor to it,
+  /// up to max_period_sigma_us: a sensor's latency spread is not known in advance.
+  bool measure_interval_spread{true};
+  double max_period_sigma_us{80.0};  ///< the most the measured spread widens the floor to
+  int maxima_per_frequency{3};       ///< thesis: 3
+  double min_separation_px{15.0};    ///< between maxima of one map (thesis: 15 px)
   /// Support a maximum needs to be a candidate. For a target below 1.5 transitions a pixel a
   /// window (2 f window_us), that many instead, at least 0.9, where f >= 10 sigma_hz.
   double min_weight{1.5};
@@ -115,6 +120,22 @@ class FrequencyMaps {
   }
   [[nodiscard]] const std::vector<double>& frequencies_hz() const { return frequencies_hz_; }
 
+  /// @brief An LED the tracker reports, whose pixels' intervals measure the stream's spread.
+  struct WatchedLed {
+    std::size_t target;
+    double u_px;
+    double v_px;
+  };
+  /// Watches the 3x3 pixels around each of `leds` (replacing those watched before) for the
+  /// intervals of their targets, while measure_interval_spread is on. Between two add() calls,
+  /// or from add()'s on_window.
+  void watch_leds(std::span<const WatchedLed> leds);
+  /// The spread measured so far (the standard deviation of an LED's intervals about its
+  /// period), us; 0 before enough intervals were watched.
+  [[nodiscard]] double interval_spread_us() const { return interval_spread_us_; }
+  /// The floor in use: min_period_sigma_us, widened to the measured spread.
+  [[nodiscard]] double period_floor_us() const { return period_floor_us_; }
+
   /// @brief Feeds time-ordered events; at each window end calls
   /// on_window(std::int64_t newest_event_us, std::span<const Candidate>) with the time of the
   /// window's newest event and its candidates (maybe none).
@@ -143,6 +164,8 @@ class FrequencyMaps {
         std::size_t count = 0;
         std::tie(consumed, count) =
             transitions_.detect_kept_before(events, window_end_us_, interval_weighed_, near_);
+        if (!watched_pixels_.empty()) [[unlikely]]
+          watch_intervals(std::span(near_).first(count));
         reserve_rows(count + 1);  // row_of() writes one past
         weigh_near(count);
       }
@@ -164,6 +187,8 @@ class FrequencyMaps {
     for (std::size_t k = 0; k < count; ++k) weigh_code(found_[k]);
     for (std::size_t k = 0; k < count; ++k)
       near_[k] = {found_[k].x, found_[k].y, static_cast<std::uint32_t>(found_[k].interval_us)};
+    if (!watched_pixels_.empty()) [[unlikely]]
+      watch_intervals(std::span(near_).first(count));
     weigh_intervals(count);
   }
 
@@ -309,6 +334,11 @@ class FrequencyMaps {
   /// Adds to `blob` the ring of `radius` around (x, y), which becomes its outermost.
   void add_ring(std::size_t target, long x, long y, long radius, BlobSum& blob) const;
   void close_window();
+  /// Adds the intervals of watched pixels to their targets' spread sums (out of line: the
+  /// loop it is called from stays small).
+  void watch_intervals(std::span<const TransitionDetector::PixelInterval> transitions);
+  /// Fits the spread to the sums so far, and sets the tolerances again if it moved the floor.
+  void update_spread();
 
   FrequencyMapConfig config_;
   std::vector<double> frequencies_hz_;
@@ -378,6 +408,20 @@ class FrequencyMaps {
   // One block per cell: three arrays, each a whole number of pages apart, made every load of the
   // pass wait on the last store 4 KiB away (store-to-load aliasing).
   std::vector<std::uint32_t> grid_;
+  // The interval spread: per frequency target, how far its watched intervals may be from its
+  // period to count (half the way to another's), and their count and summed distance.
+  std::vector<std::uint8_t> watch_target_;     // per pixel: watched for this target + 1, 0: not
+  std::vector<std::uint32_t> watched_pixels_;  // those set in watch_target_
+  struct SpreadSums {
+    double reach_us{0.0};
+    double count{0.0};
+    double distance_us{0.0};
+  };
+  std::vector<SpreadSums> spread_sums_;
+  std::uint64_t windows_closed_{0};
+  std::uint64_t watched_windows_{0};
+  double interval_spread_us_{0.0};
+  double period_floor_us_{0.0};
   bool started_{false};
   std::int64_t window_end_us_{0};
   std::int64_t newest_us_{0};

@@ -68,6 +68,10 @@ class MarkerTracker {
   [[nodiscard]] double timestamp_resolution_us() const {
     return maps_.config().timestamp_resolution_us;
   }
+  /// The interval spread measured at the reported LEDs, us (FrequencyMaps::interval_spread_us).
+  [[nodiscard]] double interval_spread_us() const { return maps_.interval_spread_us(); }
+  /// The period tolerance's floor in use, us (FrequencyMaps::period_floor_us).
+  [[nodiscard]] double period_floor_us() const { return maps_.period_floor_us(); }
 
  private:
   struct Particle {
@@ -112,6 +116,7 @@ class MarkerTracker {
   std::vector<Led> leds_;                            // in target (frequency) order
   std::vector<std::vector<std::size_t>> body_leds_;  // per body: indices into leds_
   std::vector<MarkerObservation> out_;
+  std::vector<FrequencyMaps::WatchedLed> watched_;  // the fresh LEDs of out_, by target
   std::uint64_t windows_{0};
   // Combination search state.
   std::vector<std::size_t> search_leds_;
