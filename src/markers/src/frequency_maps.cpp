@@ -589,7 +589,11 @@ void FrequencyMaps::add_blob_shape(std::size_t target, long x, long y, long radi
     const double w = slot_weights_[p.row + target];
     const bool on_ring = std::max(std::abs(p.x_px - fx), std::abs(p.y_px - fy)) == edge;
     blob.ring += on_ring ? w : 0.0;
-    blob.peak = std::max(blob.peak, w);
+    if (w > blob.peak) {
+      blob.peak = w;
+      blob.peak_x = static_cast<long>(p.x_px);
+      blob.peak_y = static_cast<long>(p.y_px);
+    }
   }
 }
 
@@ -605,7 +609,11 @@ void FrequencyMaps::add_ring(std::size_t target, long x, long y, long radius, Bl
     blob.sum_x += w * static_cast<double>(xx);
     blob.sum_y += w * static_cast<double>(yy);
     blob.ring += w;
-    blob.peak = std::max(blob.peak, w);
+    if (w > blob.peak) {
+      blob.peak = w;
+      blob.peak_x = xx;
+      blob.peak_y = yy;
+    }
   };
   for (long xx = x - radius; xx <= x + radius; ++xx) {
     add(xx, y - radius);
@@ -627,9 +635,17 @@ FrequencyMaps::BlobSum FrequencyMaps::refined_blob(std::size_t target, long x, l
   add_blob_shape(target, x, y, radius, blob);
   for (int move = 0; blob.sum > 0.0; ++move) {
     // Grown ring by ring while the outermost is lit, then centred on the centroid again.
-    while (radius > 0 && radius < max_radius &&
-           blob.ring > kLitRingShare * blob.peak * 8.0 * static_cast<double>(radius))
+    while (radius > 0 && radius < max_radius) {
+      // Intervals spread wider than the floor weigh an LED's pixels unevenly (one can gather
+      // twice its neighbours' weight), and a ring inside a large spot then falls short of
+      // half the strongest: the 3x3 around it is the spot's level instead. Not otherwise: a
+      // small LED's halo (a propeller disc its map weighs through the missed-edge alias)
+      // would pass half of that mean, and the blob would grow into it.
+      const bool uneven = period_floor_us_ > config_.min_period_sigma_us;
+      const double level = uneven ? mean_around(target, blob.peak_x, blob.peak_y) : blob.peak;
+      if (!(blob.ring > kLitRingShare * level * 8.0 * static_cast<double>(radius))) break;
       add_ring(target, x, y, ++radius, blob);
+    }
     const long cx = std::lround(blob.sum_x / blob.sum);
     const long cy = std::lround(blob.sum_y / blob.sum);
     if ((cx == x && cy == y) || move == kMaxMoves) break;
@@ -640,6 +656,15 @@ FrequencyMaps::BlobSum FrequencyMaps::refined_blob(std::size_t target, long x, l
     add_blob_shape(target, x, y, radius, blob);
   }
   return blob;
+}
+
+double FrequencyMaps::mean_around(std::size_t target, long x, long y) const {
+  double sum = 0.0;
+  for (long yy = std::max(0L, y - 1); yy <= std::min(y + 1, long(height_) - 1); ++yy)
+    for (long xx = std::max(0L, x - 1); xx <= std::min(x + 1, long(width_) - 1); ++xx)
+      sum +=
+          weight_at(static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx), target);
+  return sum / 9.0;
 }
 
 bool FrequencyMaps::is_rivals_led(std::size_t target, double weight) const {

@@ -262,7 +262,10 @@ TEST(MarkerTracker, TheStreamsOwnLatencySpreadWidensThePeriodTolerance) {
   const SpreadRun measured = track_latent_discs(40.0, 80.0);
   EXPECT_NEAR(measured.spread_us, 56.6, 8.0);
   EXPECT_NEAR(measured.floor_us, measured.spread_us, 0.1 * measured.spread_us);
-  EXPECT_LT(measured.late_offset_px, 0.6 * fixed.late_offset_px);
+  EXPECT_GT(fixed.late_offset_px, 0.6);
+  // Widened, and its ring lit against the 3x3 around the strongest pixel (0.30 px against the
+  // strongest pixel alone).
+  EXPECT_LT(measured.late_offset_px, 0.2);
   // Latency of 3 us on average spreads intervals by 4.2 us: measured, and the floor stays.
   const SpreadRun narrow = track_latent_discs(3.0, 80.0);
   EXPECT_NEAR(narrow.spread_us, 4.24, 1.5);

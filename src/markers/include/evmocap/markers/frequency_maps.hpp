@@ -322,14 +322,20 @@ class FrequencyMaps {
     double sum;
     double sum_x;
     double sum_y;
-    double ring;  // over its outermost ring: see add_blob_shape
-    double peak;  // the strongest pixel's weight: see add_blob_shape
+    double ring;     // over its outermost ring: see add_blob_shape
+    double peak;     // the strongest pixel's weight: see add_blob_shape
+    long peak_x{0};  // the strongest pixel
+    long peak_y{0};
   };
+  /// The mean weight of the 3x3 pixels around (x, y) in one target's map.
+  [[nodiscard]] double mean_around(std::size_t target, long x, long y) const;
   [[nodiscard]] BlobSum blob_sum(std::size_t target) const;
   /// Sets the ring and peak of the blob gathered as the square of `radius` around (x, y).
   void add_blob_shape(std::size_t target, long x, long y, long radius, BlobSum& blob) const;
   /// The blob of a maximum at (x, y) in the target's map (`blob`, of centroid_radius_px,
-  /// gathered), grown and centred again while its outermost ring is lit.
+  /// gathered), grown and centred again while its outermost ring is lit: on average at least
+  /// half its strongest pixel's weight, or where the measured latency spread has widened the
+  /// floor, half the mean of the 3x3 around that pixel.
   [[nodiscard]] BlobSum refined_blob(std::size_t target, long x, long y, BlobSum blob);
   /// Adds to `blob` the ring of `radius` around (x, y), which becomes its outermost.
   void add_ring(std::size_t target, long x, long y, long radius, BlobSum& blob) const;
