@@ -4,6 +4,9 @@
 # edge (97 % of them) after an exponential latency of 40 us mean (env LATENCY_US), no body or
 # background but uniform noise events. Env FREQS=f0,f1,... sets the frequencies; LAYOUT=square
 # four coplanar LEDs 20 cm apart (with FREQS). The body circles 1.2 m in front of a pinhole camera, tilting up to 20 deg.
+# PROFILE=gauss makes each LED a Gaussian spot of sigma DISC_RADIUS_PX / 2 instead: a pixel of
+# relative intensity I >= 0.05 fires 1 + int(4 I) events an edge, 20 us apart, after a latency
+# whose mean grows towards the spot's rim (LATENCY_US times 1.5 - I), as a dim pixel is slower.
 # Writes OUTDIR/events.txt (t_us x y p), camera.yaml, markers.yaml, gt.tum (camera_from_body,
 # 1 kHz) and leds.csv (each LED's pixel, 1 kHz). Standard library only; 1.5 s of events.
 # Usage: disc_led_stream.py OUTDIR WIDTH HEIGHT FOCAL_PX DISC_RADIUS_PX NOISE_HZ_PER_PIXEL SEED
@@ -15,6 +18,8 @@ out, W, H, F, R, noise_hz, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]
 duty = float(sys.argv[8]) if len(sys.argv) > 8 else 0.5
 k1 = float(sys.argv[9]) if len(sys.argv) > 9 else 0.0
 latency_us = float(os.environ.get('LATENCY_US', '40'))  # mean of the exponential latency
+gauss = os.environ.get('PROFILE') == 'gauss'
+reach_px = 2.45 * R / 2 if gauss else R  # intensity 0.05 at 2.45 sigma
 random.seed(seed)
 os.makedirs(out, exist_ok=True)
 cx, cy = (W - 1) / 2, (H - 1) / 2
@@ -62,11 +67,18 @@ for mid, f, pb in leds:
             p, Rm = pose(t*1e-6)
             P = [sum(Rm[i][k]*pb[k] for k in range(3)) + p[i] for i in range(3)]
             u, v = project(P)
-            for yy in range(int(v-R)-1, int(v+R)+2):
-                for xx in range(int(u-R)-1, int(u+R)+2):
-                    if 0 <= xx < W and 0 <= yy < H and (xx-u)**2 + (yy-v)**2 <= R*R:
-                        if random.random() < 0.97:
-                            events.append((int(t + random.expovariate(1 / latency_us)), xx, yy, pol))
+            for yy in range(int(v-reach_px)-1, int(v+reach_px)+2):
+                for xx in range(int(u-reach_px)-1, int(u+reach_px)+2):
+                    d2 = (xx-u)**2 + (yy-v)**2
+                    if not (0 <= xx < W and 0 <= yy < H and d2 <= reach_px*reach_px): continue
+                    if random.random() >= 0.97: continue
+                    if not gauss:
+                        events.append((int(t + random.expovariate(1 / latency_us)), xx, yy, pol))
+                        continue
+                    I = math.exp(-d2 / (2 * (R / 2) ** 2))
+                    t0 = t + random.expovariate(1 / (latency_us * (1.5 - I)))
+                    for k in range(1 + int(4 * I)):
+                        events.append((int(t0 + 20.0 * k + random.uniform(0, 3)), xx, yy, pol))
         else:
             n += 1; continue
         break
