@@ -7,6 +7,7 @@
 # PROFILE=gauss makes each LED a Gaussian spot of sigma DISC_RADIUS_PX / 2 instead: a pixel of
 # relative intensity I >= 0.05 fires 1 + int(4 I) events an edge, 20 us apart, after a latency
 # whose mean grows towards the spot's rim (LATENCY_US times 1.5 - I), as a dim pixel is slower.
+# HOT=N adds N hot pixels, each firing at random (Poisson, 200-5000 Hz, either polarity).
 # Writes OUTDIR/events.txt (t_us x y p), camera.yaml, markers.yaml, gt.tum (camera_from_body,
 # 1 kHz) and leds.csv (each LED's pixel, 1 kHz). Standard library only; 1.5 s of events.
 # Usage: disc_led_stream.py OUTDIR WIDTH HEIGHT FOCAL_PX DISC_RADIUS_PX NOISE_HZ_PER_PIXEL SEED
@@ -85,6 +86,12 @@ for mid, f, pb in leds:
 nn = int(noise_hz * W * H * dur)
 for _ in range(nn):
     events.append((random.randrange(int(dur*1e6)), random.randrange(W), random.randrange(H), random.randrange(2)))
+for _ in range(int(os.environ.get('HOT', '0'))):
+    hx, hy, rate_hz, t = random.randrange(W), random.randrange(H), random.uniform(200, 5000), 0.0
+    while True:
+        t += random.expovariate(rate_hz / 1e6)
+        if t >= dur*1e6: break
+        events.append((int(t), hx, hy, random.randrange(2)))
 events.sort()
 with open(out + '/events.txt', 'w') as fo:
     for e in events: fo.write('%d %d %d %d\n' % e)
