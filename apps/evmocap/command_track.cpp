@@ -187,6 +187,11 @@ void run_track(const TrackArguments& args) {
     std::cerr << "evmocap: note: " << args.events << ": event times tick in "
               << tracker.timestamp_resolution_us()
               << " us; the frequency tolerances allow for it\n";
+  if (tracker.period_floor_us() > args.min_period_sigma_us)
+    std::cerr << "evmocap: note: " << args.events << ": the events' latency spreads an LED's "
+              << "intervals by " << std::lround(tracker.interval_spread_us())
+              << " us; the period tolerances are at least "
+              << std::lround(tracker.period_floor_us()) << " us\n";
 
   std::cout << "tracked " << with_separators(events) << " events ("
             << static_cast<double>(events) / std::max(processing_s, 1e-9) / 1e6 << " M events/s): ";

@@ -312,6 +312,7 @@ TEST(CliTrack, TracksASimulatedFlightIntoTheContractFiles) {
   EXPECT_GT(summary["interval_spread_us"].get<double>(), 4.0);
   EXPECT_LT(summary["interval_spread_us"].get<double>(), 16.0);
   EXPECT_EQ(summary["period_floor_us"].get<double>(), 20.0);
+  EXPECT_EQ(run.err.find("latency"), std::string::npos);
   const std::string observations = file_text(out / "observations.csv");
   EXPECT_EQ(observations.substr(0, observations.find('\n')), "t_s,body,marker,u_px,v_px,quality");
   const std::string tum = file_text(out / "ardrone.tum");
