@@ -277,6 +277,50 @@ TEST(MarkerTracker, TheStreamsOwnLatencySpreadWidensThePeriodTolerance) {
       narrow.spread_us);
 }
 
+TEST(MarkerTracker, BatchesOfAnySizeGiveTheSameObservations) {
+  // The windows, the weights and the measured spread depend on the events alone, not on how
+  // they are handed over.
+  std::mt19937 random(9);
+  std::vector<Event> events;
+  MarkerModel model;
+  model.bodies.push_back({"rig", {}});
+  const std::vector<double> frequencies_hz{1150.0, 1475.0, 1890.0, 2820.0};
+  for (std::size_t k = 0; k < frequencies_hz.size(); ++k) {
+    latent_disc(events, 15.0 + 20.0 * static_cast<double>(k), 20.0 + 7.0 * static_cast<double>(k),
+                2.5, frequencies_hz[k], 40.0, 150000.0, random);
+    model.bodies[0].leds.push_back(
+        {static_cast<int>(k), frequencies_hz[k], {0.1 * static_cast<double>(k), 0.0, 0.0}});
+  }
+  std::sort(events.begin(), events.end(),
+            [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  const auto observe = [&](bool whole) {
+    MarkerTracker tracker(SensorGeometry{96, 64}, model, MarkerTracker::Config{});
+    std::vector<MarkerObservation> seen;
+    const auto keep = [&](std::span<const MarkerObservation> o) {
+      seen.insert(seen.end(), o.begin(), o.end());
+    };
+    std::uniform_int_distribution<std::size_t> size(1, 3000);
+    for (std::size_t at = 0; at < events.size();) {
+      const std::size_t n = whole ? events.size() : std::min(size(random), events.size() - at);
+      tracker.add(EventSpan(events).subspan(at, n), keep);
+      at += n;
+    }
+    EXPECT_GT(tracker.interval_spread_us(), 30.0);
+    return seen;
+  };
+  const std::vector<MarkerObservation> whole = observe(true);
+  const std::vector<MarkerObservation> pieces = observe(false);
+  ASSERT_GT(whole.size(), 400u);
+  ASSERT_EQ(whole.size(), pieces.size());
+  for (std::size_t i = 0; i < whole.size(); ++i) {
+    EXPECT_EQ(whole[i].t_us, pieces[i].t_us) << i;
+    EXPECT_EQ(whole[i].marker, pieces[i].marker) << i;
+    EXPECT_EQ(whole[i].u_px, pieces[i].u_px) << i;
+    EXPECT_EQ(whole[i].v_px, pieces[i].v_px) << i;
+    EXPECT_EQ(whole[i].quality, pieces[i].quality) << i;
+  }
+}
+
 TEST(MarkerTracker, RefusesBadSettings) {
   MarkerModel model;
   model.bodies.push_back({"rig", {{0, 1000.0, {0.1, 0.0, 0.0}}}});
