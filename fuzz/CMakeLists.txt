@@ -1,5 +1,5 @@
-# libFuzzer targets (clang only): one per reader, differential ones for the vectorised paths, the
-# ROS message layer, and calibration files.
+# libFuzzer targets (clang only): one per reader, differential ones for the vectorised paths and
+# the LED pipeline's batching, the ROS message layer, and calibration files.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "EVMOCAP_BUILD_FUZZERS needs clang (libFuzzer); use the 'asan' preset")
 endif()
@@ -33,8 +33,10 @@ add_executable(fuzz_camera_yaml fuzz_camera_yaml.cpp)
 target_link_libraries(fuzz_camera_yaml PRIVATE evmocap::io)
 add_executable(fuzz_scenario fuzz_scenario.cpp)
 target_link_libraries(fuzz_scenario PRIVATE evmocap::sim)
+add_executable(fuzz_tracker fuzz_tracker.cpp)
+target_link_libraries(fuzz_tracker PRIVATE evmocap::markers)
 list(APPEND EVMOCAP_FUZZ_TARGETS fuzz_ros_messages fuzz_camera_yaml fuzz_evt3_simd
-  fuzz_text_simd fuzz_scenario)
+  fuzz_text_simd fuzz_scenario fuzz_tracker)
 
 foreach(target ${EVMOCAP_FUZZ_TARGETS})
   evmocap_target_flags(${target})

@@ -3,6 +3,8 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
+#include <cmath>
 #include <evmocap/io/event_writer.hpp>
 #include <iostream>
 
@@ -113,6 +115,21 @@ int main(int argc, char** argv) {
           "image_width: 640\nimage_height: 480\ncamera_matrix:\n  rows: 3\n  cols: 3\n"
           "  data: [500, 0, 320, 0, 500, 240, 0, 0, 1]\ndistortion_model: plumb_bob\n"
           "distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [-0.2, 0.05, 0, 0, 0]\n"));
+  // fuzz_tracker: the LEDs' latencies (a byte each, cycled) and then noise events. Small and
+  // even latencies; then latencies spread as an exponential of mean 40 us would.
+  {
+    std::vector<std::uint8_t> even(3000);
+    for (std::size_t i = 0; i < even.size(); ++i) even[i] = static_cast<std::uint8_t>(i * 37 % 20);
+    test::write_file(seed_dir("fuzz_tracker") / "even.bin", even);
+    std::vector<std::uint8_t> spread(24000);
+    std::uint32_t state = 12345;
+    for (std::uint8_t& b : spread) {
+      state = state * 1664525u + 1013904223u;
+      const double uniform = (static_cast<double>(state >> 8) + 0.5) / 16777216.0;
+      b = static_cast<std::uint8_t>(std::min(255.0, -40.0 * std::log(uniform)));
+    }
+    test::write_file(seed_dir("fuzz_tracker") / "spread.bin", spread);
+  }
   for (const auto& entry : std::filesystem::directory_iterator(EVMOCAP_SCENARIO_DIR))
     if (entry.path().extension() == ".yaml")
       std::filesystem::copy_file(entry.path(), seed_dir("fuzz_scenario") / entry.path().filename(),
