@@ -92,8 +92,7 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
 }
 
 void FrequencyMaps::set_period_tolerances() {
-  // sigma of the difference of two times each rounded to a tick: a triangular error.
-  const double rounding_sigma_us = config_.timestamp_resolution_us / std::sqrt(6.0);
+  const double rounding_sigma_us = this->rounding_sigma_us();
   period_sigma_us_.clear();
   for (std::size_t k = 0; k < frequency_targets_; ++k) {
     // A Gaussian of sigma_hz in frequency is one of period * sigma_hz / f in period.
@@ -159,27 +158,30 @@ void FrequencyMaps::update_spread() {
   // target's reach R. Its log-likelihood, -n ln(b (1 - exp(-R / b))) - (summed distance) / b
   // summed over the targets, is concave in 1 / b: a golden-section search finds its maximum.
   // Only a target whose reach is well past the scale sees the tails that tell the scale: one
-  // cut short of it looks even, whatever the scale. So: fit, leave out the targets reaching
-  // less than 1.5 b, and fit again.
+  // cut short of it looks even, whatever the scale, and would pull a pooled fit wide. So the
+  // targets are taken by reach, farthest first, and the fit of the most of them that all reach
+  // 1.5 b is kept.
   constexpr double kLeastCount = 500.0;
   constexpr double kLeastReachScales = 1.5;
-  double scale_us = 0.0;  // 0: every target
-  for (int round = 0; round < 3; ++round) {
-    const auto counted = [&](const SpreadSums& sums) {
-      return sums.count > 0.0 && sums.reach_us >= kLeastReachScales * scale_us;
-    };
-    double count = 0.0;
-    for (const SpreadSums& sums : spread_sums_) count += counted(sums) ? sums.count : 0.0;
-    if (count < kLeastCount) {
-      scale_us = 0.0;
-      break;
-    }
+  by_reach_.clear();
+  for (std::size_t k = 0; k < spread_sums_.size(); ++k)
+    if (spread_sums_[k].count > 0.0) by_reach_.push_back(k);
+  std::sort(by_reach_.begin(), by_reach_.end(), [&](std::size_t a, std::size_t b) {
+    return spread_sums_[a].reach_us > spread_sums_[b].reach_us;
+  });
+  double scale_us = 0.0;  // 0: no fit holds
+  double count = 0.0;
+  for (std::size_t taken = 1; taken <= by_reach_.size(); ++taken) {
+    const std::span<const std::size_t> fitted(by_reach_.data(), taken);
+    count += spread_sums_[by_reach_[taken - 1]].count;
+    if (count < kLeastCount) continue;
     const auto log_likelihood = [&](double inverse_b) {
       double sum = 0.0;
-      for (const SpreadSums& sums : spread_sums_)
-        if (counted(sums))
-          sum += sums.count * std::log(inverse_b / -std::expm1(-sums.reach_us * inverse_b)) -
-                 sums.distance_us * inverse_b;
+      for (const std::size_t k : fitted) {
+        const SpreadSums& sums = spread_sums_[k];
+        sum += sums.count * std::log(inverse_b / -std::expm1(-sums.reach_us * inverse_b)) -
+               sums.distance_us * inverse_b;
+      }
       return sum;
     };
     double low = 1.0 / 1000.0;
@@ -194,17 +196,25 @@ void FrequencyMaps::update_spread() {
         high = b;
     }
     const double fitted_us = 2.0 / (low + high);
-    const bool settled = scale_us > 0.0 && std::abs(fitted_us - scale_us) <= 0.02 * scale_us;
-    scale_us = fitted_us;
-    if (settled) break;
+    // The shortest reach taken is the last one's.
+    if (spread_sums_[by_reach_[taken - 1]].reach_us >= kLeastReachScales * fitted_us)
+      scale_us = fitted_us;
   }
   if (scale_us > 0.0) interval_spread_us_ = std::sqrt(2.0) * scale_us;  // a Laplace's sigma
   for (SpreadSums& sums : spread_sums_) {                               // older windows count less
     sums.count *= 0.75;
     sums.distance_us *= 0.75;
   }
+  // A clock tick coarser than 1 us spreads the intervals too, and is allowed for on its own
+  // (set_period_tolerances): the floor takes the rest. Rounded times make intervals a tick
+  // apart and nothing between, which the fit reads as 2.1 times their sigma (a 100 us tick:
+  // 87 us); that much is taken off.
+  constexpr double kTickAsRead = 2.5;
+  const double tick_us = kTickAsRead * rounding_sigma_us();
+  const double latency_spread_us =
+      std::sqrt(std::max(0.0, interval_spread_us_ * interval_spread_us_ - tick_us * tick_us));
   const double floor_us =
-      std::clamp(interval_spread_us_, config_.min_period_sigma_us, config_.max_period_sigma_us);
+      std::clamp(latency_spread_us, config_.min_period_sigma_us, config_.max_period_sigma_us);
   if (std::abs(floor_us - period_floor_us_) <= 0.1 * period_floor_us_) return;
   period_floor_us_ = floor_us;
   set_period_tolerances();
@@ -641,7 +651,8 @@ FrequencyMaps::BlobSum FrequencyMaps::refined_blob(std::size_t target, long x, l
       // half the strongest: the 3x3 around it is the spot's level instead. Not otherwise: a
       // small LED's halo (a propeller disc its map weighs through the missed-edge alias)
       // would pass half of that mean, and the blob would grow into it.
-      const bool uneven = period_floor_us_ > config_.min_period_sigma_us;
+      const bool uneven =
+          period_floor_us_ > std::max(config_.min_period_sigma_us, rounding_sigma_us());
       const double level = uneven ? mean_around(target, blob.peak_x, blob.peak_y) : blob.peak;
       if (!(blob.ring > kLitRingShare * level * 8.0 * static_cast<double>(radius))) break;
       add_ring(target, x, y, ++radius, blob);

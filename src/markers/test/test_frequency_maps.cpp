@@ -378,17 +378,21 @@ void latent_blob(std::vector<Event>& events, std::uint16_t x, std::uint16_t y, d
                             std::uint16_t(x + dx), std::uint16_t(y + dy), polarity});
 }
 
-/// FrequencyMaps over two 3x3 LEDs at (10, 10) and (40, 30), each edge 20 us late on average,
-/// watching both LEDs every window.
-FrequencyMaps watched_maps(double frequency_a_hz, double frequency_b_hz) {
+/// FrequencyMaps over 3x3 LEDs at (4 + 12 k, 4 + 8 k), one per frequency, each edge 20 us late
+/// on average, watching the LEDs every window.
+FrequencyMaps watched_maps(const std::vector<double>& frequencies_hz) {
   std::mt19937 random(3);
   std::vector<Event> events;
-  latent_blob(events, 10, 10, frequency_a_hz, 20.0, 200000, random);
-  latent_blob(events, 40, 30, frequency_b_hz, 20.0, 200000, random);
+  std::vector<FrequencyMaps::WatchedLed> leds;
+  for (std::size_t k = 0; k < frequencies_hz.size(); ++k) {
+    const auto x = static_cast<std::uint16_t>(4 + 12 * k);
+    const auto y = static_cast<std::uint16_t>(4 + 8 * k);
+    latent_blob(events, x, y, frequencies_hz[k], 20.0, 200000, random);
+    leds.push_back({k, x + 1.0, y + 1.0});
+  }
   std::sort(events.begin(), events.end(),
             [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
-  FrequencyMaps maps(SensorGeometry{64, 48}, {frequency_a_hz, frequency_b_hz});
-  const std::vector<FrequencyMaps::WatchedLed> leds{{0, 11.0, 11.0}, {1, 41.0, 31.0}};
+  FrequencyMaps maps(SensorGeometry{64, 48}, frequencies_hz);
   maps.add(events, [&](std::int64_t, std::span<const Candidate>) { maps.watch_leds(leds); });
   return maps;
 }
@@ -396,16 +400,20 @@ FrequencyMaps watched_maps(double frequency_a_hz, double frequency_b_hz) {
 TEST(FrequencyMaps, WatchedLedsMeasureTheSpreadOfTheirIntervals) {
   // The difference of two exponential latencies of mean 20 us: a Laplace distribution of
   // standard deviation 20 sqrt(2) = 28.3 us.
-  const FrequencyMaps apart = watched_maps(1150.0, 2820.0);
+  const FrequencyMaps apart = watched_maps({1150.0, 2820.0});
   EXPECT_NEAR(apart.interval_spread_us(), 28.3, 4.0);
   EXPECT_NEAR(apart.period_floor_us(), apart.interval_spread_us(),
               0.1 * apart.interval_spread_us());
   EXPECT_EQ(apart.period_sigma_us(1), apart.period_floor_us());
   // 60 Hz apart at 2.1 kHz, the periods are 13 us apart: intervals count only 6.6 us either
   // side, where a spread of 28 us looks even. No spread is measured, and the floor stays.
-  const FrequencyMaps near = watched_maps(2100.0, 2160.0);
+  const FrequencyMaps near = watched_maps({2100.0, 2160.0});
   EXPECT_EQ(near.interval_spread_us(), 0.0);
   EXPECT_EQ(near.period_floor_us(), 20.0);
+  // With those beside an LED far from them, the spread is the far one's: the near ones reach
+  // too little to take part.
+  const FrequencyMaps mixed = watched_maps({1150.0, 2100.0, 2130.0, 2160.0, 2190.0});
+  EXPECT_NEAR(mixed.interval_spread_us(), 28.3, 4.0);
   FrequencyMapConfig below;
   below.max_period_sigma_us = 10.0;
   EXPECT_THROW(FrequencyMaps(SensorGeometry{8, 8}, {2820.0}, below), ConfigError);

@@ -305,6 +305,11 @@ class FrequencyMaps {
   /// Each frequency's period tolerance, from sigma_hz, min_period_sigma_us and the timestamp
   /// resolution.
   void set_period_tolerances();
+  /// The sigma of the difference of two times each rounded to the clock's tick (a triangular
+  /// error).
+  [[nodiscard]] double rounding_sigma_us() const {
+    return config_.timestamp_resolution_us / std::sqrt(6.0);
+  }
   void build_table();
   /// Finds each touched grid cell's strongest pixel in every map.
   void find_grid_bests();
@@ -424,6 +429,7 @@ class FrequencyMaps {
     double distance_us{0.0};
   };
   std::vector<SpreadSums> spread_sums_;
+  std::vector<std::size_t> by_reach_;  // update_spread()'s order of the targets
   std::uint64_t windows_closed_{0};
   std::uint64_t watched_windows_{0};
   double interval_spread_us_{0.0};
