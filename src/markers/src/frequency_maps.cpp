@@ -599,11 +599,7 @@ void FrequencyMaps::add_blob_shape(std::size_t target, long x, long y, long radi
     const double w = slot_weights_[p.row + target];
     const bool on_ring = std::max(std::abs(p.x_px - fx), std::abs(p.y_px - fy)) == edge;
     blob.ring += on_ring ? w : 0.0;
-    if (w > blob.peak) {
-      blob.peak = w;
-      blob.peak_x = static_cast<long>(p.x_px);
-      blob.peak_y = static_cast<long>(p.y_px);
-    }
+    blob.peak = std::max(blob.peak, w);
   }
 }
 
@@ -619,11 +615,7 @@ void FrequencyMaps::add_ring(std::size_t target, long x, long y, long radius, Bl
     blob.sum_x += w * static_cast<double>(xx);
     blob.sum_y += w * static_cast<double>(yy);
     blob.ring += w;
-    if (w > blob.peak) {
-      blob.peak = w;
-      blob.peak_x = xx;
-      blob.peak_y = yy;
-    }
+    blob.peak = std::max(blob.peak, w);
   };
   for (long xx = x - radius; xx <= x + radius; ++xx) {
     add(xx, y - radius);
@@ -653,7 +645,7 @@ FrequencyMaps::BlobSum FrequencyMaps::refined_blob(std::size_t target, long x, l
       // would pass half of that mean, and the blob would grow into it.
       const bool uneven =
           period_floor_us_ > std::max(config_.min_period_sigma_us, rounding_sigma_us());
-      const double level = uneven ? mean_around(target, blob.peak_x, blob.peak_y) : blob.peak;
+      const double level = uneven ? level_around_peak(target, x, y, radius) : blob.peak;
       if (!(blob.ring > kLitRingShare * level * 8.0 * static_cast<double>(radius))) break;
       add_ring(target, x, y, ++radius, blob);
     }
@@ -669,12 +661,27 @@ FrequencyMaps::BlobSum FrequencyMaps::refined_blob(std::size_t target, long x, l
   return blob;
 }
 
-double FrequencyMaps::mean_around(std::size_t target, long x, long y) const {
+double FrequencyMaps::level_around_peak(std::size_t target, long x, long y, long radius) const {
+  const auto weight = [&](long xx, long yy) {
+    const bool inside = xx >= 0 && yy >= 0 && xx < long(width_) && yy < long(height_);
+    return inside
+               ? static_cast<double>(weight_at(
+                     static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx), target))
+               : 0.0;
+  };
+  long peak_x = x;
+  long peak_y = y;
+  double peak = -1.0;
+  for (long yy = y - radius; yy <= y + radius; ++yy)
+    for (long xx = x - radius; xx <= x + radius; ++xx)
+      if (weight(xx, yy) > peak) {
+        peak = weight(xx, yy);
+        peak_x = xx;
+        peak_y = yy;
+      }
   double sum = 0.0;
-  for (long yy = std::max(0L, y - 1); yy <= std::min(y + 1, long(height_) - 1); ++yy)
-    for (long xx = std::max(0L, x - 1); xx <= std::min(x + 1, long(width_) - 1); ++xx)
-      sum +=
-          weight_at(static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(xx), target);
+  for (long yy = peak_y - 1; yy <= peak_y + 1; ++yy)
+    for (long xx = peak_x - 1; xx <= peak_x + 1; ++xx) sum += weight(xx, yy);
   return sum / 9.0;
 }
 

@@ -327,13 +327,12 @@ class FrequencyMaps {
     double sum;
     double sum_x;
     double sum_y;
-    double ring;     // over its outermost ring: see add_blob_shape
-    double peak;     // the strongest pixel's weight: see add_blob_shape
-    long peak_x{0};  // the strongest pixel
-    long peak_y{0};
+    double ring;  // over its outermost ring: see add_blob_shape
+    double peak;  // the strongest pixel's weight: see add_blob_shape
   };
-  /// The mean weight of the 3x3 pixels around (x, y) in one target's map.
-  [[nodiscard]] double mean_around(std::size_t target, long x, long y) const;
+  /// The mean weight, in one target's map, of the 3x3 pixels around the strongest pixel of the
+  /// square of `radius` about (x, y).
+  [[nodiscard]] double level_around_peak(std::size_t target, long x, long y, long radius) const;
   [[nodiscard]] BlobSum blob_sum(std::size_t target) const;
   /// Sets the ring and peak of the blob gathered as the square of `radius` around (x, y).
   void add_blob_shape(std::size_t target, long x, long y, long radius, BlobSum& blob) const;
