@@ -7,7 +7,12 @@
 # PROFILE=gauss makes each LED a Gaussian spot of sigma DISC_RADIUS_PX / 2 instead: a pixel of
 # relative intensity I >= 0.05 fires 1 + int(4 I) events an edge, 20 us apart, after a latency
 # whose mean grows towards the spot's rim (LATENCY_US times 1.5 - I), as a dim pixel is slower.
+# BODIES=N flies N such bodies side by side (quad0, quad1, ...; their own gt_<name>.tum), each on
+# its own phase of the motion; their LEDs blink at 700 Hz and up in steps of 100 Hz unless FREQS
+# gives one frequency per LED of every body.
 # HOT=N adds N hot pixels, each firing at random (Poisson, 200-5000 Hz, either polarity).
+# CAMERA=fy_ratio,cx_offset_px,cy_offset_px,k2,p1,p2,k3 sets the rest of the plumb_bob model
+# (fy = FOCAL_PX * fy_ratio, the principal point off the centre, the other distortion terms).
 # Writes OUTDIR/events.txt (t_us x y p), camera.yaml, markers.yaml, gt.tum (camera_from_body,
 # 1 kHz) and leds.csv (each LED's pixel, 1 kHz). Standard library only; 1.5 s of events.
 # Usage: disc_led_stream.py OUTDIR WIDTH HEIGHT FOCAL_PX DISC_RADIUS_PX NOISE_HZ_PER_PIXEL SEED
@@ -24,31 +29,49 @@ reach_px = 2.45 * R / 2 if gauss else R  # intensity 0.05 at 2.45 sigma
 random.seed(seed)
 os.makedirs(out, exist_ok=True)
 cx, cy = (W - 1) / 2, (H - 1) / 2
+fy_ratio, k2, p1, p2, k3 = 1.0, 0.0, 0.0, 0.0, 0.0
+if os.environ.get('CAMERA'):
+    fy_ratio, cx_off, cy_off, k2, p1, p2, k3 = (float(v) for v in os.environ['CAMERA'].split(','))
+    cx, cy = cx + cx_off, cy + cy_off
 dur = 1.5
 leds = [(0, 1150, (0.12, 0.0, 0.0)), (1, 1475, (0.0, 0.12, 0.0)), (2, 1890, (-0.12, 0.0, 0.01)),
         (3, 2330, (0.0, -0.12, 0.0)), (4, 2820, (0.05, 0.04, -0.06))]
 if os.environ.get('LAYOUT') == 'square':  # four coplanar LEDs, 20 cm apart
     leds = [(0, 0, (0.1, 0.1, 0.0)), (1, 0, (-0.1, 0.1, 0.0)), (2, 0, (-0.1, -0.1, 0.0)),
             (3, 0, (0.1, -0.1, 0.0))]
+body_count = int(os.environ.get('BODIES', '1'))
 freqs = os.environ.get('FREQS')  # comma-separated, one per LED
 if freqs:
-    leds = [(m, float(f), p) for (m, _, p), f in zip(leds, freqs.split(','))]
-if any(f <= 0 for _, f, _ in leds):
+    freqs = [float(f) for f in freqs.split(',')]
+elif body_count > 1:
+    freqs = [700.0 + 100.0 * k for k in range(body_count * len(leds))]
+if freqs and len(freqs) < body_count * len(leds):
+    sys.exit('FREQS needs one frequency per LED of every body')
+# Per body: its name, LEDs, and its offset from the single body's path (metres) and in time (s).
+bodies = []
+for b in range(body_count):
+    body_leds = [(m, freqs[b * len(leds) + m] if freqs else f, pb) for m, f, pb in leds]
+    offset = ((b - (body_count - 1) / 2) * 0.35, 0.12 * (b % 2) - 0.06 if body_count > 1 else 0.0)
+    bodies.append(('quad' if body_count == 1 else 'quad%d' % b, body_leds, offset, 0.37 * b))
+if any(f <= 0 for _, body_leds, _, _ in bodies for _, f, _ in body_leds):
     sys.exit('LAYOUT=square needs FREQS')
 def rot(rx, ry, rz):
     cx_, sx = math.cos(rx), math.sin(rx); cy_, sy = math.cos(ry), math.sin(ry); cz, sz = math.cos(rz), math.sin(rz)
     Rx = [[1,0,0],[0,cx_,-sx],[0,sx,cx_]]; Ry = [[cy_,0,sy],[0,1,0],[-sy,0,cy_]]; Rz = [[cz,-sz,0],[sz,cz,0],[0,0,1]]
     mul = lambda A,B: [[sum(A[i][k]*B[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
     return mul(Rz, mul(Ry, Rx))
-def pose(t):
+def pose(t, offset=(0.0, 0.0), delay=0.0):
     # camera_from_body: body 1.2 m in front, circling, tilting up to 25 degrees
-    p = (0.15*math.sin(2*math.pi*0.5*t), 0.1*math.sin(2*math.pi*0.8*t), 1.2 + 0.15*math.sin(2*math.pi*0.3*t))
+    t += delay
+    p = (offset[0] + 0.15*math.sin(2*math.pi*0.5*t), offset[1] + 0.1*math.sin(2*math.pi*0.8*t), 1.2 + 0.15*math.sin(2*math.pi*0.3*t))
     Rm = rot(math.pi + 0.35*math.sin(2*math.pi*0.6*t), 0.3*math.sin(2*math.pi*0.4*t+1), 0.5*t)
     return p, Rm
 def project(P):
     x, y = P[0]/P[2], P[1]/P[2]
-    r2 = x*x + y*y; d = 1 + k1*r2
-    return F*x*d + cx, F*y*d + cy
+    r2 = x*x + y*y; d = 1 + k1*r2 + k2*r2*r2 + k3*r2*r2*r2
+    xd = x*d + 2*p1*x*y + p2*(r2 + 2*x*x)
+    yd = y*d + p1*(r2 + 2*y*y) + 2*p2*x*y
+    return F*xd + cx, F*fy_ratio*yd + cy
 def quat(Rm):
     tr = Rm[0][0]+Rm[1][1]+Rm[2][2]
     if tr > 0:
@@ -58,14 +81,14 @@ def quat(Rm):
     q = [0,0,0,0]; q[i] = s/4; q[j] = (Rm[j][i]+Rm[i][j])/s; q[k] = (Rm[k][i]+Rm[i][k])/s; q[3] = (Rm[k][j]-Rm[j][k])/s
     return tuple(q)
 events = []
-for mid, f, pb in leds:
+for mid, f, pb, offset, delay in ((m, f, pb, o, d) for _, body_leds, o, d in bodies for m, f, pb in body_leds):
     period = 1e6 / f; phase = random.uniform(0, period)
     n = 0
     while True:
         for edge, pol in ((0.0, 1), (duty*period, 0)):
             t = phase + n*period + edge
             if t >= dur*1e6: break
-            p, Rm = pose(t*1e-6)
+            p, Rm = pose(t*1e-6, offset, delay)
             P = [sum(Rm[i][k]*pb[k] for k in range(3)) + p[i] for i in range(3)]
             u, v = project(P)
             for yy in range(int(v-reach_px)-1, int(v+reach_px)+2):
@@ -95,21 +118,27 @@ for _ in range(int(os.environ.get('HOT', '0'))):
 events.sort()
 with open(out + '/events.txt', 'w') as fo:
     for e in events: fo.write('%d %d %d %d\n' % e)
-with open(out + '/gt.tum', 'w') as fo:
-    for i in range(int(dur*1000)):
-        t = i*1e-3; p, Rm = pose(t); q = quat(Rm)
-        fo.write('%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n' % (t, p[0], p[1], p[2], q[0], q[1], q[2], q[3]))
+for name, _, offset, delay in bodies:
+    with open(out + ('/gt.tum' if body_count == 1 else '/gt_%s.tum' % name), 'w') as fo:
+        for i in range(int(dur*1000)):
+            t = i*1e-3; p, Rm = pose(t, offset, delay); q = quat(Rm)
+            fo.write('%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n' % (t, p[0], p[1], p[2], q[0], q[1], q[2], q[3]))
 with open(out + '/leds.csv', 'w') as fo:
     fo.write('t_s,body,marker,u_px,v_px,visible\n')
     for i in range(int(dur*1000)):
-        t = i*1e-3; p, Rm = pose(t)
-        for mid, f, pb in leds:
-            P = [sum(Rm[a][k]*pb[k] for k in range(3)) + p[a] for a in range(3)]
-            u, v = project(P); fo.write('%.6f,quad,%d,%.4f,%.4f,1\n' % (t, mid, u, v))
+        t = i*1e-3
+        for name, body_leds, offset, delay in bodies:
+            p, Rm = pose(t, offset, delay)
+            for mid, f, pb in body_leds:
+                P = [sum(Rm[a][k]*pb[k] for k in range(3)) + p[a] for a in range(3)]
+                u, v = project(P); fo.write('%.6f,%s,%d,%.4f,%.4f,1\n' % (t, name, mid, u, v))
 with open(out + '/markers.yaml', 'w') as fo:
-    fo.write('bodies:\n  - name: quad\n    markers:\n')
-    for mid, f, pb in leds: fo.write('      - {id: %d, frequency_hz: %g, position_m: [%g, %g, %g]}\n' % (mid, f, *pb))
+    fo.write('bodies:\n')
+    for name, body_leds, _, _ in bodies:
+        fo.write('  - name: %s\n    markers:\n' % name)
+        for mid, f, pb in body_leds: fo.write('      - {id: %d, frequency_hz: %g, position_m: [%g, %g, %g]}\n' % (mid, f, *pb))
 with open(out + '/camera.yaml', 'w') as fo:
     fo.write('image_width: %d\nimage_height: %d\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: [%g, 0, %g, 0, %g, %g, 0, 0, 1]\n'
-             'distortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [%g, 0, 0, 0, 0]\n' % (W, H, F, cx, F, cy, k1))
+             'distortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [%g, %g, %g, %g, %g]\n'
+             % (W, H, F, cx, F * fy_ratio, cy, k1, k2, p1, p2, k3))
 print(len(events), 'events')
