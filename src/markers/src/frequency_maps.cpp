@@ -48,6 +48,10 @@ FrequencyMaps::FrequencyMaps(SensorGeometry geometry, std::vector<double> freque
   if (config_.centroid_radius_px < 0) throw ConfigError("centroid_radius_px", "must be >= 0");
   if (config_.max_centroid_radius_px < config_.centroid_radius_px)
     throw ConfigError("max_centroid_radius_px", "must be >= centroid_radius_px");
+  if (!(config_.lit_ring_share > 0.0 && config_.lit_ring_share <= 1.0))
+    throw ConfigError("lit_ring_share", "must be in (0, 1]");
+  if (config_.subpixel_centring_steps < 0)
+    throw ConfigError("subpixel_centring_steps", "must be >= 0");
   for (const double f : frequencies_hz_) {
     if (!(f > 0.0) || !std::isfinite(f)) throw ConfigError("frequency_hz", "must be > 0");
     periods_us_.push_back(1e6 / f);
@@ -627,12 +631,12 @@ void FrequencyMaps::add_ring(std::size_t target, long x, long y, long radius, Bl
   }
 }
 
-FrequencyMaps::BlobSum FrequencyMaps::refined_blob(std::size_t target, long x, long y,
-                                                   BlobSum blob) {
-  // The ring is lit when its pixels weigh on average at least this share of the strongest.
-  constexpr double kLitRingShare = 0.5;
+FrequencyMaps::BlobSum FrequencyMaps::refined_blob(std::size_t target, long& x, long& y,
+                                                   long& radius, BlobSum blob) {
+  // Where the floor was widened, a ring is lit at half the 3x3 mean around the strongest pixel.
+  constexpr double kLitRingShareOfLevel = 0.5;
   constexpr int kMaxMoves = 6;
-  long radius = config_.centroid_radius_px;
+  radius = config_.centroid_radius_px;
   const long max_radius = config_.max_centroid_radius_px;
   add_blob_shape(target, x, y, radius, blob);
   for (int move = 0; blob.sum > 0.0; ++move) {
@@ -645,8 +649,10 @@ FrequencyMaps::BlobSum FrequencyMaps::refined_blob(std::size_t target, long x, l
       // would pass half of that mean, and the blob would grow into it.
       const bool uneven =
           period_floor_us_ > std::max(config_.min_period_sigma_us, rounding_sigma_us());
-      const double level = uneven ? level_around_peak(target, x, y, radius) : blob.peak;
-      if (!(blob.ring > kLitRingShare * level * 8.0 * static_cast<double>(radius))) break;
+      const double threshold = uneven
+                                   ? kLitRingShareOfLevel * level_around_peak(target, x, y, radius)
+                                   : config_.lit_ring_share * blob.peak;
+      if (!(blob.ring > threshold * 8.0 * static_cast<double>(radius))) break;
       add_ring(target, x, y, ++radius, blob);
     }
     const long cx = std::lround(blob.sum_x / blob.sum);
@@ -659,6 +665,38 @@ FrequencyMaps::BlobSum FrequencyMaps::refined_blob(std::size_t target, long x, l
     add_blob_shape(target, x, y, radius, blob);
   }
   return blob;
+}
+
+std::pair<double, double> FrequencyMaps::subpixel_centroid(std::size_t target, long x, long y,
+                                                           long radius, const BlobSum& blob) {
+  double u = blob.sum_x / blob.sum;
+  double v = blob.sum_y / blob.sum;
+  // A blob that did not grow holds the whole of a small LED's spot: nothing to move.
+  if (config_.subpixel_centring_steps == 0 || radius == config_.centroid_radius_px) return {u, v};
+  // The window moved by less than a pixel covers at most one more pixel each side.
+  gather_blob(x, y, radius + 1);
+  const double half = static_cast<double>(radius) + 0.5;
+  // The share of pixel [c - 0.5, c + 0.5] inside the window [centre - half, centre + half].
+  const auto covered = [half](double c, double centre) {
+    return std::clamp(std::min(c + 0.5, centre + half) - std::max(c - 0.5, centre - half), 0.0,
+                      1.0);
+  };
+  for (int step = 0; step < config_.subpixel_centring_steps; ++step) {
+    double sum = 0.0;
+    double sum_x = 0.0;
+    double sum_y = 0.0;
+    for (const BlobPixel& p : gathered_blob()) {
+      const double w = static_cast<double>(slot_weights_[p.row + target]) * covered(p.x_px, u) *
+                       covered(p.y_px, v);
+      sum += w;
+      sum_x += w * p.x_px;
+      sum_y += w * p.y_px;
+    }
+    if (!(sum > 0.0)) break;
+    u = sum_x / sum;
+    v = sum_y / sum;
+  }
+  return {u, v};
 }
 
 double FrequencyMaps::level_around_peak(std::size_t target, long x, long y, long radius) const {
@@ -734,9 +772,13 @@ void FrequencyMaps::take_candidates(std::size_t target, std::span<std::uint64_t>
       rival_blobs_.emplace_back(blob.sum_x / blob.sum, blob.sum_y / blob.sum);
       continue;
     }
-    const BlobSum refined = refined_blob(target, x, y, blob);
-    candidates_.push_back(
-        {newest_us_, target, refined.sum_x / refined.sum, refined.sum_y / refined.sum, blob.sum});
+    long centre_x = x;
+    long centre_y = y;
+    long refined_radius = radius;
+    const BlobSum refined = refined_blob(target, centre_x, centre_y, refined_radius, blob);
+    const auto [u_px, v_px] =
+        subpixel_centroid(target, centre_x, centre_y, refined_radius, refined);
+    candidates_.push_back({newest_us_, target, u_px, v_px, blob.sum});
   }
 }
 

@@ -201,14 +201,34 @@ void latent_disc(std::vector<Event>& events, double x, double y, double radius_p
     }
 }
 
-struct SpreadRun {
+/// The spread and floor a tracker of `config` measures on `events` (sorted here) over an 80x64
+/// sensor, and marker 3's mean distance from (x, y) over its observations after 200 ms.
+struct LateRun {
   double spread_us;
   double floor_us;
-  double late_offset_px;  // the 2820 Hz LED's mean distance from its disc's centre, last 100 ms
+  double late_offset_px;
 };
+LateRun track_late_offset(std::vector<Event>& events, const MarkerModel& model,
+                          const MarkerTracker::Config& config, double x, double y) {
+  std::sort(events.begin(), events.end(),
+            [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  MarkerTracker tracker(SensorGeometry{80, 64}, model, config);
+  double offset_px = 0.0;
+  int late = 0;
+  tracker.add(events, [&](std::span<const MarkerObservation> observations) {
+    for (const MarkerObservation& o : observations) {
+      if (o.marker != 3 || o.t_us < 200000) continue;
+      offset_px += std::hypot(o.u_px - x, o.v_px - y);
+      ++late;
+    }
+  });
+  EXPECT_GT(late, 80);
+  return {tracker.interval_spread_us(), tracker.period_floor_us(),
+          late > 0 ? offset_px / late : 100.0};
+}
 
 /// Four LEDs, the 2820 Hz one a disc of 3.5 px, each edge after `latency_us` on average.
-SpreadRun track_latent_discs(double latency_us, double max_period_sigma_us) {
+LateRun track_latent_discs(double latency_us, double max_period_sigma_us) {
   const std::vector<double> frequencies_hz{1150.0, 1475.0, 1890.0, 2820.0};
   const std::vector<std::pair<double, double>> centres{
       {20.0, 20.0}, {60.0, 20.0}, {20.0, 50.0}, {60.3, 50.4}};
@@ -222,8 +242,6 @@ SpreadRun track_latent_discs(double latency_us, double max_period_sigma_us) {
     model.bodies[0].leds.push_back(
         {static_cast<int>(k), frequencies_hz[k], {0.1 * static_cast<double>(k), 0.0, 0.0}});
   }
-  std::sort(events.begin(), events.end(),
-            [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
   // The disc's centre as its pixels have it.
   double sum_x = 0.0, sum_y = 0.0;
   int pixels = 0;
@@ -237,37 +255,26 @@ SpreadRun track_latent_discs(double latency_us, double max_period_sigma_us) {
   MarkerTracker::Config config;
   config.maps.max_period_sigma_us = max_period_sigma_us;
   config.maps.measure_interval_spread = max_period_sigma_us > config.maps.min_period_sigma_us;
-  MarkerTracker tracker(SensorGeometry{80, 64}, model, config);
-  double offset_px = 0.0;
-  int late = 0;
-  tracker.add(events, [&](std::span<const MarkerObservation> observations) {
-    for (const MarkerObservation& o : observations) {
-      if (o.marker != 3 || o.t_us < 200000) continue;
-      offset_px += std::hypot(o.u_px - sum_x / pixels, o.v_px - sum_y / pixels);
-      ++late;
-    }
-  });
-  EXPECT_GT(late, 80);
-  return {tracker.interval_spread_us(), tracker.period_floor_us(),
-          late > 0 ? offset_px / late : 100.0};
+  return track_late_offset(events, model, config, sum_x / pixels, sum_y / pixels);
 }
 
 TEST(MarkerTracker, TheStreamsOwnLatencySpreadWidensThePeriodTolerance) {
   // Two exponential latencies of mean 40 us apart: a Laplace distribution of standard deviation
   // 40 sqrt(2) = 56.6 us, where the floor allows 20: the large disc's pixels weigh at random,
   // and its blob stops inside it.
-  const SpreadRun fixed = track_latent_discs(40.0, 20.0);
+  const LateRun fixed = track_latent_discs(40.0, 20.0);
   EXPECT_EQ(fixed.spread_us, 0.0);
   EXPECT_EQ(fixed.floor_us, 20.0);
-  const SpreadRun measured = track_latent_discs(40.0, 80.0);
+  const LateRun measured = track_latent_discs(40.0, 80.0);
   EXPECT_NEAR(measured.spread_us, 56.6, 8.0);
   EXPECT_NEAR(measured.floor_us, measured.spread_us, 0.1 * measured.spread_us);
-  EXPECT_GT(fixed.late_offset_px, 0.6);
+  EXPECT_GT(fixed.late_offset_px, 0.4);
   // Widened, and its ring lit against the 3x3 around the strongest pixel (0.30 px against the
   // strongest pixel alone).
   EXPECT_LT(measured.late_offset_px, 0.2);
+  EXPECT_LT(measured.late_offset_px, 0.5 * fixed.late_offset_px);
   // Latency of 3 us on average spreads intervals by 4.2 us: measured, and the floor stays.
-  const SpreadRun narrow = track_latent_discs(3.0, 80.0);
+  const LateRun narrow = track_latent_discs(3.0, 80.0);
   EXPECT_NEAR(narrow.spread_us, 4.24, 1.5);
   EXPECT_EQ(narrow.floor_us, 20.0);
   std::printf(
@@ -275,6 +282,88 @@ TEST(MarkerTracker, TheStreamsOwnLatencySpreadWidensThePeriodTolerance) {
       "3 us latency: spread %.1f us\n",
       measured.spread_us, measured.floor_us, measured.late_offset_px, fixed.late_offset_px,
       narrow.spread_us);
+}
+
+/// A Gaussian spot of `sigma_px` about (x, y) blinking at `frequency_hz`: each pixel of relative
+/// intensity I >= 0.05 fires 1 + 4 I events an edge, 20 us apart, after an exponential latency
+/// of mean `latency_us` (1.5 - I), slower towards the rim; if `dim_fires_less`, only at a share
+/// I of the edges (a dim pixel's contrast is less often enough).
+void latent_gaussian_spot(std::vector<Event>& events, double x, double y, double sigma_px,
+                          double frequency_hz, double latency_us, double duration_us,
+                          bool dim_fires_less, std::mt19937& random) {
+  const double reach_px = 2.45 * sigma_px;
+  const double period_us = 1e6 / frequency_hz;
+  for (int py = static_cast<int>(y - reach_px); py <= static_cast<int>(y + reach_px) + 1; ++py)
+    for (int px = static_cast<int>(x - reach_px); px <= static_cast<int>(x + reach_px) + 1; ++px) {
+      const double d = std::hypot(px - x, py - y);
+      if (d > reach_px) continue;
+      const double intensity = std::exp(-d * d / (2.0 * sigma_px * sigma_px));
+      std::exponential_distribution<double> latency(1.0 / (latency_us * (1.5 - intensity)));
+      const int burst = 1 + static_cast<int>(4.0 * intensity);
+      for (int n = 0; n * period_us < duration_us; ++n)
+        for (const auto& [at_us, polarity] :
+             {std::pair{n * period_us, kOn}, std::pair{(n + 0.5) * period_us, kOff}}) {
+          if (dim_fires_less &&
+              std::uniform_real_distribution<double>(0.0, 1.0)(random) >= intensity)
+            continue;
+          const double first_us = 100.0 + at_us + latency(random);
+          for (int k = 0; k < burst; ++k)
+            events.push_back({static_cast<std::int64_t>(first_us + 20.0 * k),
+                              static_cast<std::uint16_t>(px), static_cast<std::uint16_t>(py),
+                              polarity});
+        }
+    }
+}
+
+/// The mean distance of a Gaussian spot's LED (2820 Hz, 10 us of latency: a spread below the
+/// floor) from its centre over the last 100 ms of 300, beside three small ones.
+double gaussian_spot_offset_px(const FrequencyMapConfig& maps, bool dim_fires_less,
+                               double sigma_px = 2.0) {
+  const std::vector<double> frequencies_hz{1150.0, 1475.0, 1890.0, 2820.0};
+  std::mt19937 random(11);
+  std::vector<Event> events;
+  MarkerModel model;
+  model.bodies.push_back({"rig", {}});
+  for (std::size_t k = 0; k < 3; ++k)
+    latent_disc(events, 20.0 + 40.0 * static_cast<double>(k % 2), 20.0 + 30.0 * (k == 2 ? 1 : 0),
+                1.5, frequencies_hz[k], 10.0, 300000.0, random);
+  latent_gaussian_spot(events, 60.3, 50.4, sigma_px, frequencies_hz[3], 10.0, 300000.0,
+                       dim_fires_less, random);
+  for (std::size_t k = 0; k < frequencies_hz.size(); ++k)
+    model.bodies[0].leds.push_back(
+        {static_cast<int>(k), frequencies_hz[k], {0.1 * static_cast<double>(k), 0.0, 0.0}});
+  MarkerTracker::Config config;
+  config.maps = maps;
+  const LateRun run = track_late_offset(events, model, config, 60.3, 50.4);
+  EXPECT_EQ(run.floor_us, maps.min_period_sigma_us);
+  return run.late_offset_px;
+}
+
+TEST(MarkerTracker, AGaussianSpotIsCentredBeyondHalfItsPeak) {
+  // Each of its pixels makes one transition an edge, however bright: its weights are nearly
+  // even, and uneven at random. Grown ring by ring while a ring averages 0.4 of the strongest
+  // pixel, the blob takes the spot; at half of it, it stopped well inside.
+  const double offset_px = gaussian_spot_offset_px({}, false);
+  FrequencyMapConfig half_peak;
+  half_peak.lit_ring_share = 0.5;
+  half_peak.subpixel_centring_steps = 0;
+  const double half_peak_offset_px = gaussian_spot_offset_px(half_peak, false);
+  std::printf("Gaussian spot %.3f px off, %.3f at half the peak\n", offset_px, half_peak_offset_px);
+  EXPECT_LT(offset_px, 0.15);
+  EXPECT_LT(offset_px, 0.5 * half_peak_offset_px);
+}
+
+TEST(MarkerTracker, AWindowSmallerThanItsSpotMovesByFractionsOfAPixel) {
+  // Dim pixels firing less often weigh a spot of sigma 3.5 px as a Gaussian: its blob grows, but
+  // stops inside it. A window on whole pixels, up to half a pixel off the spot's centre, pulls
+  // the centroid towards itself; moved onto the centroid by fractions of a pixel, less.
+  const double offset_px = gaussian_spot_offset_px({}, true, 3.5);
+  FrequencyMapConfig whole_pixels;
+  whole_pixels.subpixel_centring_steps = 0;
+  const double whole_pixels_offset_px = gaussian_spot_offset_px(whole_pixels, true, 3.5);
+  std::printf("Gaussian weights: %.3f px off, %.3f on whole pixels\n", offset_px,
+              whole_pixels_offset_px);
+  EXPECT_LT(offset_px, 0.92 * whole_pixels_offset_px);
 }
 
 TEST(MarkerTracker, BatchesOfAnySizeGiveTheSameObservations) {

@@ -69,6 +69,15 @@ struct FrequencyMapConfig {
   /// A blob whose outermost ring is still lit (a large or defocused LED spot) grows, and is
   /// centred again on its centroid, up to this radius.
   int max_centroid_radius_px{6};
+  /// The ring is lit when it weighs on average at least this share of the blob's strongest
+  /// pixel (or, where the measured spread widened the floor, half the 3x3 mean around it). Below
+  /// half: a Gaussian spot's ring at half its peak is still well inside it.
+  double lit_ring_share{0.4};
+  /// A blob that grew (a large spot) then moves its window this many times onto its own
+  /// centroid by fractions of a pixel, the edge pixels weighed by how much of each it covers: a
+  /// window centred on a whole pixel, up to half a pixel off the spot's centre, pulls the
+  /// centroid towards itself. 0: the centroid of the window on whole pixels.
+  int subpixel_centring_steps{1};
   /// A blob that a rival frequency's map weighs more is the rival's LED, no candidate of this
   /// map (an LED out of view would otherwise take its neighbour's). Rivals are frequencies
   /// whose LEDs' intervals both maps weigh: a neighbour within a few sigma, or the half
@@ -338,9 +347,16 @@ class FrequencyMaps {
   void add_blob_shape(std::size_t target, long x, long y, long radius, BlobSum& blob) const;
   /// The blob of a maximum at (x, y) in the target's map (`blob`, of centroid_radius_px,
   /// gathered), grown and centred again while its outermost ring is lit: on average at least
-  /// half its strongest pixel's weight, or where the measured latency spread has widened the
-  /// floor, half the mean of the 3x3 around that pixel.
-  [[nodiscard]] BlobSum refined_blob(std::size_t target, long x, long y, BlobSum blob);
+  /// lit_ring_share of its strongest pixel's weight, or where the measured latency spread has
+  /// widened the floor, half the mean of the 3x3 around that pixel. Leaves (x, y) at its centre
+  /// and `radius` at its size.
+  [[nodiscard]] BlobSum refined_blob(std::size_t target, long& x, long& y, long& radius,
+                                     BlobSum blob);
+  /// The blob's centroid after moving its window of `radius` (centred on the whole pixel (x, y),
+  /// `blob` its sums) by fractions of a pixel onto it
+  /// (FrequencyMapConfig::subpixel_centring_steps).
+  [[nodiscard]] std::pair<double, double> subpixel_centroid(std::size_t target, long x, long y,
+                                                            long radius, const BlobSum& blob);
   /// Adds to `blob` the ring of `radius` around (x, y), which becomes its outermost.
   void add_ring(std::size_t target, long x, long y, long radius, BlobSum& blob) const;
   void close_window();
