@@ -11,10 +11,12 @@
 #include <evmocap/io/tum.hpp>
 #include <evmocap/markers/marker_tracker.hpp>
 #include <evmocap/pose/body_tracker.hpp>
+#include <evmocap/pose/pnp.hpp>
 #include <iostream>
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +41,7 @@ struct TrackArguments {
   double min_period_sigma_us{20.0};
   double max_period_sigma_us{80.0};
   double gap_s{0.01};
+  double reject_px{5.0};
   bool force{false};
   ReaderArguments reader;
 };
@@ -51,6 +54,7 @@ double percentile(std::vector<double> values, double fraction) {
 }
 
 void run_track(const TrackArguments& args) {
+  if (!(args.reject_px > 0.0)) throw ConfigError("--reject-px", "must be > 0");
   const CameraModel camera = io::read_camera_yaml(args.camera);
   const MarkerModel model = io::read_marker_yaml(args.markers);
   warn_ambiguous_bodies(args.markers, model);
@@ -79,7 +83,11 @@ void run_track(const TrackArguments& args) {
   const std::filesystem::path dir = staging.path();
   std::vector<std::unique_ptr<io::TumWriter>> trajectories = open_body_trajectories(dir, model);
   io::TextFileWriter observations_csv(dir / "observations.csv");
-  observations_csv.write("t_s,body,marker,u_px,v_px,quality\n");
+  observations_csv.write("t_s,body,marker,u_px,v_px,quality,distance_px\n");
+  io::TextFileWriter rejected_csv(dir / "rejected_observations.csv");
+  rejected_csv.write("t_s,body,marker,u_px,v_px,quality,distance_px\n");
+  std::uint64_t kept_count = 0;
+  std::uint64_t rejected_count = 0;
   PoseQualityCsv quality_csv(dir / "pose_quality.csv", model);
 
   std::vector<std::size_t> pose_counts(model.bodies.size(), 0);
@@ -91,26 +99,13 @@ void run_track(const TrackArguments& args) {
   double processing_s = 0.0;
   std::chrono::steady_clock::time_point chunk_start;
   double writing_s = 0.0;  // output formatting inside the callback: not processing
+  std::vector<std::optional<RigidTransform>> window_poses(model.bodies.size());
   const auto on_observations = [&](std::span<const MarkerObservation> observations) {
-    const auto write_start = std::chrono::steady_clock::now();
-    // LEDs held from an earlier window (older than its newest) were written then.
-    std::int64_t newest_us = std::numeric_limits<std::int64_t>::min();
-    for (const MarkerObservation& o : observations) newest_us = std::max(newest_us, o.t_us);
-    for (const MarkerObservation& o : observations)
-      if (o.t_us == newest_us)
-        CsvLine(observations_csv)
-            .fixed(static_cast<double>(o.t_us) * 1e-6, 6)
-            .text(model.bodies[o.body].name)
-            .integer(o.marker)
-            .fixed(o.u_px, 4)
-            .fixed(o.v_px, 4)
-            .fixed(o.quality, 3)
-            .end();
-    writing_s +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
     for (std::size_t b = 0; b < model.bodies.size(); ++b) {
       const auto estimate = solver.update(b, observations);
+      window_poses[b].reset();
       if (!estimate) continue;
+      window_poses[b] = estimate->camera_from_body;
       latencies_us.push_back(
           std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - chunk_start)
               .count());
@@ -127,6 +122,33 @@ void run_track(const TrackArguments& args) {
       last_pose_s[b] = t_s;
       ++pose_counts[b];
     }
+    const auto write_start = std::chrono::steady_clock::now();
+    // LEDs held from an earlier window (older than its newest) were written then. One that the
+    // body's pose puts far from where it sees its LED is another LED read for it.
+    std::int64_t newest_us = std::numeric_limits<std::int64_t>::min();
+    for (const MarkerObservation& o : observations) newest_us = std::max(newest_us, o.t_us);
+    for (const MarkerObservation& o : observations) {
+      if (o.t_us != newest_us) continue;
+      const std::optional<RigidTransform>& pose = window_poses[o.body];
+      const double distance_px =
+          pose ? pose::reprojection_distance_px(camera, model.bodies[o.body], *pose, o) : 0.0;
+      const bool rejected = pose && !(distance_px <= args.reject_px);
+      CsvLine line(rejected ? rejected_csv : observations_csv);
+      line.fixed(static_cast<double>(o.t_us) * 1e-6, 6)
+          .text(model.bodies[o.body].name)
+          .integer(o.marker)
+          .fixed(o.u_px, 4)
+          .fixed(o.v_px, 4)
+          .fixed(o.quality, 3);
+      if (pose)
+        line.fixed(std::min(distance_px, 1e6), 3);
+      else
+        line.text("");
+      line.end();
+      ++(rejected ? rejected_count : kept_count);
+    }
+    writing_s +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
   };
   ProgressBar progress("tracking");
   // Events are handed over in small chunks, as a live sensor delivers them, so that the
@@ -159,6 +181,7 @@ void run_track(const TrackArguments& args) {
   processing_s = std::max(processing_s - writing_s, 1e-9);
   for (auto& writer : trajectories) writer->close();
   observations_csv.close();
+  rejected_csv.close();
   quality_csv.close();
 
   nlohmann::ordered_json summary;
@@ -174,6 +197,8 @@ void run_track(const TrackArguments& args) {
     for (const auto& [start, end] : gaps[b]) list.push_back({start, end});
     gap_json[model.bodies[b].name] = list;
   }
+  summary["observations"] = kept_count;
+  summary["rejected_observations"] = rejected_count;
   summary["poses"] = poses;
   summary["gaps"] = gap_json;
   summary["window_us"] = args.window_us;
@@ -223,6 +248,9 @@ void register_track(CLI::App& app) {
                       "Most the period tolerance widens to, for the latency spread measured at "
                       "the LEDs (default 80 us; at or below --min-period-sigma-us: not measured)");
   command->add_option("--gap-s", args->gap_s, "A pause longer than this is a gap (default 0.01 s)");
+  command->add_option("--reject-px", args->reject_px,
+                      "An observation this far from where its body's pose puts the LED goes to "
+                      "rejected_observations.csv (default 5 px)");
   command->add_flag("--force", args->force, "Replace a non-empty output folder");
   add_reader_options(*command, args->reader);
   command->callback([args] { run_track(*args); });

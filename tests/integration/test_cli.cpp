@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -314,7 +315,16 @@ TEST(CliTrack, TracksASimulatedFlightIntoTheContractFiles) {
   EXPECT_EQ(summary["period_floor_us"].get<double>(), 20.0);
   EXPECT_EQ(run.err.find("latency"), std::string::npos);
   const std::string observations = file_text(out / "observations.csv");
-  EXPECT_EQ(observations.substr(0, observations.find('\n')), "t_s,body,marker,u_px,v_px,quality");
+  EXPECT_EQ(observations.substr(0, observations.find('\n')),
+            "t_s,body,marker,u_px,v_px,quality,distance_px");
+  EXPECT_EQ(std::count(observations.begin(), observations.end(), '\n') - 1,
+            summary["observations"].get<int>());
+  const std::string rejected = file_text(out / "rejected_observations.csv");
+  EXPECT_EQ(rejected.substr(0, rejected.find('\n')),
+            "t_s,body,marker,u_px,v_px,quality,distance_px");
+  EXPECT_EQ(std::count(rejected.begin(), rejected.end(), '\n') - 1,
+            summary["rejected_observations"].get<int>());
+  EXPECT_EQ(summary["rejected_observations"].get<int>(), 0);
   const std::string tum = file_text(out / "ardrone.tum");
   EXPECT_GT(std::count(tum.begin(), tum.end(), '\n'), 400);
   // One quality row per pose: LEDs used, reprojection error, uncertainty, hypotheses.
@@ -339,6 +349,81 @@ TEST(CliTrack, TracksASimulatedFlightIntoTheContractFiles) {
   EXPECT_GT(std::stod(fields[6]), 0.0);
   std::filesystem::remove_all(sim);
   std::filesystem::remove_all(out);
+}
+
+TEST(CliTrack, AnLedReadWhereItsBodysPoseCannotPutItIsRejected) {
+  // A square of four LEDs 1 m in front of the camera, still. LED 3 goes dark at 150 ms, and at
+  // 200 ms a lamp blinking at its frequency lights 40 px away: the marker stage takes it for
+  // LED 3, while the other three keep the pose, which puts LED 3 where it was.
+  const auto dir = fresh_folder("track-decoy");
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream camera(dir / "camera.yaml");
+    camera << "image_width: 346\nimage_height: 260\ncamera_matrix:\n  rows: 3\n  cols: 3\n"
+              "  data: [250, 0, 172.5, 0, 250, 129.5, 0, 0, 1]\ndistortion_model: plumb_bob\n"
+              "distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [0, 0, 0, 0, 0]\n";
+    std::ofstream markers(dir / "markers.yaml");
+    markers << "bodies:\n  - name: square\n    markers:\n"
+               "      - {id: 0, frequency_hz: 900, position_m: [0.1, 0.1, 0.0]}\n"
+               "      - {id: 1, frequency_hz: 1300, position_m: [-0.1, 0.1, 0.0]}\n"
+               "      - {id: 2, frequency_hz: 1700, position_m: [-0.1, -0.1, 0.0]}\n"
+               "      - {id: 3, frequency_hz: 2100, position_m: [0.1, -0.1, 0.0]}\n";
+  }
+  struct Lamp {
+    int x, y;
+    double frequency_hz;
+    double from_us, to_us;
+  };
+  const std::vector<Lamp> lamps{{198, 155, 900.0, 0.0, 500000.0},
+                                {148, 155, 1300.0, 0.0, 500000.0},
+                                {148, 105, 1700.0, 0.0, 500000.0},
+                                {198, 105, 2100.0, 0.0, 150000.0},
+                                {238, 105, 2100.0, 200000.0, 500000.0}};  // the decoy
+  std::vector<std::array<long, 4>> events;                                // t_us, x, y, polarity
+  for (const Lamp& lamp : lamps) {
+    const double period_us = 1e6 / lamp.frequency_hz;
+    for (double t_us = lamp.from_us; t_us < lamp.to_us; t_us += period_us)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          events.push_back({std::lround(t_us), lamp.x + dx, lamp.y + dy, 1});
+          events.push_back({std::lround(t_us + 0.5 * period_us), lamp.x + dx, lamp.y + dy, 0});
+        }
+  }
+  std::sort(events.begin(), events.end());
+  {
+    std::ofstream text(dir / "events.txt");
+    for (const auto& e : events) text << e[0] << ' ' << e[1] << ' ' << e[2] << ' ' << e[3] << '\n';
+  }
+  const auto out = dir / "out";
+  const CommandResult run =
+      evmocap({"track", (dir / "events.txt").string(), "--camera", (dir / "camera.yaml").string(),
+               "--markers", (dir / "markers.yaml").string(), "--out", out.string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  // Rows of LED 3 at the decoy, after it lit, in each file.
+  const auto at_the_decoy = [](const std::string& text) {
+    int rows = 0;
+    std::istringstream lines(text.substr(text.find('\n') + 1));
+    std::string line;
+    while (std::getline(lines, line)) {
+      std::vector<std::string> fields;
+      for (std::size_t begin = 0, comma = 0; comma != std::string::npos; begin = comma + 1) {
+        comma = line.find(',', begin);
+        fields.push_back(line.substr(begin, comma - begin));
+      }
+      if (fields.size() >= 5 && fields[2] == "3" && std::stod(fields[0]) > 0.21 &&
+          std::abs(std::stod(fields[3]) - 238.0) < 2.0)
+        ++rows;
+    }
+    return rows;
+  };
+  const int kept = at_the_decoy(file_text(out / "observations.csv"));
+  const int rejected = at_the_decoy(file_text(out / "rejected_observations.csv"));
+  std::printf("LED 3 at the decoy: %d rows rejected, %d kept\n", rejected, kept);
+  EXPECT_GT(rejected, 100);
+  EXPECT_LE(kept, 2);
+  const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
+  EXPECT_GT(summary["poses"]["square"].get<int>(), 450);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(CliTrack, BadInputGivesOneClearError) {

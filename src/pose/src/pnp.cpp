@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <evmocap/core/error.hpp>
 #include <evmocap/pose/ippe.hpp>
@@ -276,6 +277,17 @@ std::optional<PoseEstimate> PnpSolver::solve(std::size_t body,
     return std::nullopt;
   previous = chosen->camera_from_body;
   return *chosen;
+}
+
+double reprojection_distance_px(const CameraModel& camera, const MarkerBody& body,
+                                const RigidTransform& camera_from_body,
+                                const MarkerObservation& observation) {
+  const auto led = std::find_if(body.leds.begin(), body.leds.end(),
+                                [&](const MarkerLed& l) { return l.id == observation.marker; });
+  if (led == body.leds.end()) return std::numeric_limits<double>::infinity();
+  const auto pixel = camera.project(camera_from_body * led->position_m);
+  if (!pixel) return std::numeric_limits<double>::infinity();
+  return std::hypot(pixel->x() - observation.u_px, pixel->y() - observation.v_px);
 }
 
 }  // namespace evmocap::pose

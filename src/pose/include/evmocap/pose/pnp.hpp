@@ -38,6 +38,13 @@ struct PnpConfig {
   double max_rotation_step_deg{45.0};
 };
 
+/// @brief How far an observation lies in the image from where `camera_from_body` puts its LED
+/// (through the camera's distortion), pixels; infinity for an LED the body does not have or one
+/// behind the camera.
+[[nodiscard]] double reprojection_distance_px(const CameraModel& camera, const MarkerBody& body,
+                                              const RigidTransform& camera_from_body,
+                                              const MarkerObservation& observation);
+
 /// @brief Solves poses body by body, remembering each body's last pose for continuity.
 class PnpSolver {
  public:
