@@ -286,11 +286,10 @@ TEST(MarkerTracker, TheStreamsOwnLatencySpreadWidensThePeriodTolerance) {
 
 /// A Gaussian spot of `sigma_px` about (x, y) blinking at `frequency_hz`: each pixel of relative
 /// intensity I >= 0.05 fires 1 + 4 I events an edge, 20 us apart, after an exponential latency
-/// of mean `latency_us` (1.5 - I), slower towards the rim; if `dim_fires_less`, only at a share
-/// I of the edges (a dim pixel's contrast is less often enough).
+/// of mean `latency_us` (1.5 - I), slower towards the rim.
 void latent_gaussian_spot(std::vector<Event>& events, double x, double y, double sigma_px,
                           double frequency_hz, double latency_us, double duration_us,
-                          bool dim_fires_less, std::mt19937& random) {
+                          std::mt19937& random) {
   const double reach_px = 2.45 * sigma_px;
   const double period_us = 1e6 / frequency_hz;
   for (int py = static_cast<int>(y - reach_px); py <= static_cast<int>(y + reach_px) + 1; ++py)
@@ -303,9 +302,6 @@ void latent_gaussian_spot(std::vector<Event>& events, double x, double y, double
       for (int n = 0; n * period_us < duration_us; ++n)
         for (const auto& [at_us, polarity] :
              {std::pair{n * period_us, kOn}, std::pair{(n + 0.5) * period_us, kOff}}) {
-          if (dim_fires_less &&
-              std::uniform_real_distribution<double>(0.0, 1.0)(random) >= intensity)
-            continue;
           const double first_us = 100.0 + at_us + latency(random);
           for (int k = 0; k < burst; ++k)
             events.push_back({static_cast<std::int64_t>(first_us + 20.0 * k),
@@ -317,8 +313,7 @@ void latent_gaussian_spot(std::vector<Event>& events, double x, double y, double
 
 /// The mean distance of a Gaussian spot's LED (2820 Hz, 10 us of latency: a spread below the
 /// floor) from its centre over the last 100 ms of 300, beside three small ones.
-double gaussian_spot_offset_px(const FrequencyMapConfig& maps, bool dim_fires_less,
-                               double sigma_px = 2.0) {
+double gaussian_spot_offset_px(const FrequencyMapConfig& maps, double sigma_px) {
   const std::vector<double> frequencies_hz{1150.0, 1475.0, 1890.0, 2820.0};
   std::mt19937 random(11);
   std::vector<Event> events;
@@ -327,8 +322,7 @@ double gaussian_spot_offset_px(const FrequencyMapConfig& maps, bool dim_fires_le
   for (std::size_t k = 0; k < 3; ++k)
     latent_disc(events, 20.0 + 40.0 * static_cast<double>(k % 2), 20.0 + 30.0 * (k == 2 ? 1 : 0),
                 1.5, frequencies_hz[k], 10.0, 300000.0, random);
-  latent_gaussian_spot(events, 60.3, 50.4, sigma_px, frequencies_hz[3], 10.0, 300000.0,
-                       dim_fires_less, random);
+  latent_gaussian_spot(events, 60.3, 50.4, sigma_px, frequencies_hz[3], 10.0, 300000.0, random);
   for (std::size_t k = 0; k < frequencies_hz.size(); ++k)
     model.bodies[0].leds.push_back(
         {static_cast<int>(k), frequencies_hz[k], {0.1 * static_cast<double>(k), 0.0, 0.0}});
@@ -341,29 +335,28 @@ double gaussian_spot_offset_px(const FrequencyMapConfig& maps, bool dim_fires_le
 
 TEST(MarkerTracker, AGaussianSpotIsCentredBeyondHalfItsPeak) {
   // Each of its pixels makes one transition an edge, however bright: its weights are nearly
-  // even, and uneven at random. Grown ring by ring while a ring averages 0.4 of the strongest
+  // even, and uneven at random. Grown ring by ring while a ring averages 0.45 of the strongest
   // pixel, the blob takes the spot; at half of it, it stopped well inside.
-  const double offset_px = gaussian_spot_offset_px({}, false);
+  const double offset_px = gaussian_spot_offset_px({}, 2.0);
   FrequencyMapConfig half_peak;
   half_peak.lit_ring_share = 0.5;
   half_peak.subpixel_centring_steps = 0;
-  const double half_peak_offset_px = gaussian_spot_offset_px(half_peak, false);
+  const double half_peak_offset_px = gaussian_spot_offset_px(half_peak, 2.0);
   std::printf("Gaussian spot %.3f px off, %.3f at half the peak\n", offset_px, half_peak_offset_px);
   EXPECT_LT(offset_px, 0.15);
   EXPECT_LT(offset_px, 0.5 * half_peak_offset_px);
 }
 
 TEST(MarkerTracker, AWindowSmallerThanItsSpotMovesByFractionsOfAPixel) {
-  // Dim pixels firing less often weigh a spot of sigma 3.5 px as a Gaussian: its blob grows, but
-  // stops inside it. A window on whole pixels, up to half a pixel off the spot's centre, pulls
-  // the centroid towards itself; moved onto the centroid by fractions of a pixel, less.
-  const double offset_px = gaussian_spot_offset_px({}, true, 3.5);
+  // A spot of sigma 3 px reaches 7.3 px, past the largest blob (13x13): the grown window ends
+  // inside it. Centred on a whole pixel, 0.3 and 0.4 px off the spot's middle, it pulls the
+  // centroid towards that pixel; moved onto the centroid by a fraction of a pixel, much less.
+  const double offset_px = gaussian_spot_offset_px({}, 3.0);
   FrequencyMapConfig whole_pixels;
   whole_pixels.subpixel_centring_steps = 0;
-  const double whole_pixels_offset_px = gaussian_spot_offset_px(whole_pixels, true, 3.5);
-  std::printf("Gaussian weights: %.3f px off, %.3f on whole pixels\n", offset_px,
-              whole_pixels_offset_px);
-  EXPECT_LT(offset_px, 0.92 * whole_pixels_offset_px);
+  const double whole_pixels_offset_px = gaussian_spot_offset_px(whole_pixels, 3.0);
+  std::printf("sigma 3 px: %.3f px off, %.3f on whole pixels\n", offset_px, whole_pixels_offset_px);
+  EXPECT_LT(offset_px, 0.75 * whole_pixels_offset_px);
 }
 
 TEST(MarkerTracker, BatchesOfAnySizeGiveTheSameObservations) {

@@ -72,7 +72,7 @@ struct FrequencyMapConfig {
   /// The ring is lit when it weighs on average at least this share of the blob's strongest
   /// pixel (or, where the measured spread widened the floor, half the 3x3 mean around it). Below
   /// half: a Gaussian spot's ring at half its peak is still well inside it.
-  double lit_ring_share{0.4};
+  double lit_ring_share{0.45};
   /// A blob that grew (a large spot) then moves its window this many times onto its own
   /// centroid by fractions of a pixel, the edge pixels weighed by how much of each it covers: a
   /// window centred on a whole pixel, up to half a pixel off the spot's centre, pulls the
