@@ -1,12 +1,13 @@
-// The LED pipeline, events to poses, on one core, fed in 4096-event chunks as a sensor delivers
-// them: the simulated thesis-flip stream (DVS128, background noise on) and arena-4 (VGA, four
-// drones with 16 LED frequencies, propellers and noise).
+// The LED pipeline, events to poses, on one core, fed as a sensor delivers events (at most 4096
+// or 1 ms at a time): the simulated thesis-flip stream (DVS128, background noise on) and arena-4
+// (VGA, four drones with 16 LED frequencies, propellers and noise).
 
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <evmocap/core/event_slicing.hpp>
 #include <evmocap/markers/marker_tracker.hpp>
 #include <evmocap/pose/body_tracker.hpp>
 #include <evmocap/sim/scenario_yaml.hpp>
@@ -41,7 +42,19 @@ Stream simulate(const std::string& scenario_name, double duration_s) {
   return s;
 }
 
-constexpr std::size_t kChunk = 4096;
+constexpr std::size_t kDeliveryEvents = 4096;
+constexpr std::int64_t kDeliverySpanUs = 1000;
+
+// Calls `take` with each delivery of `events`, in order.
+template <class Take>
+void deliver(const evmocap::EventBuffer& events, Take&& take) {
+  for (evmocap::EventSpan rest(events); !rest.empty();) {
+    const evmocap::EventSpan delivery =
+        evmocap::next_delivery(rest, kDeliveryEvents, kDeliverySpanUs);
+    rest = rest.subspan(delivery.size());
+    take(delivery);
+  }
+}
 
 std::vector<double> frequencies_of(const evmocap::MarkerModel& model) {
   std::vector<double> frequencies;
@@ -50,7 +63,7 @@ std::vector<double> frequencies_of(const evmocap::MarkerModel& model) {
   return frequencies;
 }
 
-// Events to poses for every body, in 4096-event chunks; latency from a chunk's hand-over to
+// Events to poses for every body, delivery by delivery; latency from a delivery's hand-over to
 // each pose it yields.
 void events_to_poses(benchmark::State& state, const Stream& stream) {
   std::vector<double> latencies_us;
@@ -60,11 +73,9 @@ void events_to_poses(benchmark::State& state, const Stream& stream) {
     evmocap::pose::BodyTracker bodies(*stream.camera, stream.model);
     latencies_us.clear();
     poses = 0;
-    for (std::size_t begin = 0; begin < stream.events.size(); begin += kChunk) {
-      const evmocap::EventSpan chunk(stream.events.data() + begin,
-                                     std::min(kChunk, stream.events.size() - begin));
+    deliver(stream.events, [&](evmocap::EventSpan delivery) {
       const auto start = std::chrono::steady_clock::now();
-      tracker.add(chunk, [&](std::span<const evmocap::MarkerObservation> observations) {
+      tracker.add(delivery, [&](std::span<const evmocap::MarkerObservation> observations) {
         for (std::size_t b = 0; b < stream.model.bodies.size(); ++b) {
           if (!bodies.update(b, observations)) continue;
           ++poses;
@@ -73,7 +84,7 @@ void events_to_poses(benchmark::State& state, const Stream& stream) {
                   .count());
         }
       });
-    }
+    });
     benchmark::DoNotOptimize(poses);
   }
   std::sort(latencies_us.begin(), latencies_us.end());
@@ -138,13 +149,11 @@ void events_to_candidates(benchmark::State& state, const Stream& stream) {
   for (auto _ : state) {
     evmocap::markers::FrequencyMaps maps(stream.geometry, frequencies_of(stream.model));
     candidates = 0;
-    for (std::size_t begin = 0; begin < stream.events.size(); begin += kChunk) {
-      maps.add(evmocap::EventSpan(stream.events.data() + begin,
-                                  std::min(kChunk, stream.events.size() - begin)),
-               [&](std::int64_t, std::span<const evmocap::markers::Candidate> found) {
-                 candidates += found.size();
-               });
-    }
+    deliver(stream.events, [&](evmocap::EventSpan delivery) {
+      maps.add(delivery, [&](std::int64_t, std::span<const evmocap::markers::Candidate> found) {
+        candidates += found.size();
+      });
+    });
     benchmark::DoNotOptimize(candidates);
   }
   state.counters["events_per_s"] = benchmark::Counter(
@@ -158,12 +167,11 @@ void events_to_observations(benchmark::State& state, const Stream& stream) {
   for (auto _ : state) {
     evmocap::markers::MarkerTracker tracker(stream.geometry, stream.model, {});
     observations = 0;
-    for (std::size_t begin = 0; begin < stream.events.size(); begin += kChunk) {
-      tracker.add(
-          evmocap::EventSpan(stream.events.data() + begin,
-                             std::min(kChunk, stream.events.size() - begin)),
-          [&](std::span<const evmocap::MarkerObservation> found) { observations += found.size(); });
-    }
+    deliver(stream.events, [&](evmocap::EventSpan delivery) {
+      tracker.add(delivery, [&](std::span<const evmocap::MarkerObservation> found) {
+        observations += found.size();
+      });
+    });
     benchmark::DoNotOptimize(observations);
   }
   state.counters["events_per_s"] = benchmark::Counter(

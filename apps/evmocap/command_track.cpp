@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <evmocap/core/error.hpp>
+#include <evmocap/core/event_slicing.hpp>
 #include <evmocap/io/camera_yaml.hpp>
 #include <evmocap/io/event_reader.hpp>
 #include <evmocap/io/marker_yaml.hpp>
@@ -97,7 +98,7 @@ void run_track(const TrackArguments& args) {
   std::vector<double> latencies_us;
   std::uint64_t events = 0;
   double processing_s = 0.0;
-  std::chrono::steady_clock::time_point chunk_start;
+  std::chrono::steady_clock::time_point delivery_start;
   double writing_s = 0.0;  // output formatting inside the callback: not processing
   std::vector<std::optional<RigidTransform>> window_poses(model.bodies.size());
   const auto on_observations = [&](std::span<const MarkerObservation> observations) {
@@ -106,9 +107,9 @@ void run_track(const TrackArguments& args) {
       window_poses[b].reset();
       if (!estimate) continue;
       window_poses[b] = estimate->camera_from_body;
-      latencies_us.push_back(
-          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - chunk_start)
-              .count());
+      latencies_us.push_back(std::chrono::duration<double, std::micro>(
+                                 std::chrono::steady_clock::now() - delivery_start)
+                                 .count());
       const double t_s = static_cast<double>(estimate->t_us) * 1e-6;
       const auto pose_write_start = std::chrono::steady_clock::now();
       trajectories[b]->write(estimate->t_us, estimate->camera_from_body);
@@ -151,9 +152,10 @@ void run_track(const TrackArguments& args) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
   };
   ProgressBar progress("tracking");
-  // Events are handed over in small chunks, as a live sensor delivers them, so that the
-  // latency measured is that of a stream, not of a whole file read at once.
-  constexpr std::size_t kChunk = 4096;
+  // Events are handed over as a live sensor delivers them (at most 4096 events or 1 ms at a
+  // time), so that the latency measured is that of a stream, not of a whole file read at once.
+  constexpr std::size_t kDeliveryEvents = 4096;
+  constexpr std::int64_t kDeliverySpanUs = 1000;
   for (; batch; batch = reader->next()) {
     const EventSpan all = batch->events;
     // A file that does not state its sensor size may hold events the camera cannot have seen.
@@ -166,12 +168,13 @@ void run_track(const TrackArguments& args) {
                             std::to_string(sensor.width) + "x" + std::to_string(sensor.height) +
                             " sensor of " + args.camera,
                         args.events, reader->bytes_consumed());
-    for (std::size_t begin = 0; begin < all.size(); begin += kChunk) {
-      const EventSpan chunk = all.subspan(begin, std::min(kChunk, all.size() - begin));
-      chunk_start = std::chrono::steady_clock::now();
-      tracker.add(chunk, on_observations);
+    for (EventSpan rest = all; !rest.empty();) {
+      const EventSpan delivery = next_delivery(rest, kDeliveryEvents, kDeliverySpanUs);
+      rest = rest.subspan(delivery.size());
+      delivery_start = std::chrono::steady_clock::now();
+      tracker.add(delivery, on_observations);
       processing_s +=
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - chunk_start).count();
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - delivery_start).count();
     }
     events += all.size();
     progress.update(reader->bytes_consumed(), reader->bytes_total());

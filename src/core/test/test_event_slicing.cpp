@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <evmocap/core/event_slicing.hpp>
+#include <limits>
 #include <random>
 
 namespace evmocap {
@@ -47,6 +48,39 @@ TEST(SliceTime, MatchesBruteForceOnRandomStreams) {
       }
     }
   }
+}
+
+TEST(NextDelivery, EndsAtTheEventCountOrTheTimeSpanWhicheverComesFirst) {
+  const EventBuffer events{{100, 0, 0, kOn},  {100, 1, 0, kOn},  {600, 2, 0, kOn},
+                           {1099, 3, 0, kOn}, {1100, 4, 0, kOn}, {5000, 5, 0, kOn}};
+  EXPECT_EQ(next_delivery(events, 4096, 1000).size(), 4u);  // 1100 is 1 ms after the first
+  EXPECT_EQ(next_delivery(events, 3, 1000).size(), 3u);
+  EXPECT_EQ(next_delivery(EventSpan(events).subspan(4), 4096, 1000).size(), 1u);
+  EXPECT_EQ(next_delivery(events, 0, 0).size(), 1u);  // always progress
+  EXPECT_EQ(next_delivery(EventSpan{}, 4096, 1000).size(), 0u);
+  const EventBuffer late{{std::numeric_limits<std::int64_t>::max() - 1, 0, 0, kOn},
+                         {std::numeric_limits<std::int64_t>::max(), 1, 0, kOn}};
+  EXPECT_EQ(next_delivery(late, 4096, 1000).size(), 1u);
+}
+
+TEST(NextDelivery, CoversAStreamInOrderWithoutLosingAnEvent) {
+  std::mt19937_64 rng(11);
+  const EventBuffer events = random_ordered_events(rng, 20000);
+  std::size_t covered = 0;
+  std::size_t deliveries = 0;
+  for (EventSpan rest(events); !rest.empty(); ++deliveries) {
+    const EventSpan delivery = next_delivery(rest, 500, 300);
+    ASSERT_FALSE(delivery.empty());
+    ASSERT_LE(delivery.size(), 500u);
+    ASSERT_LT(delivery.back().t_us - delivery.front().t_us, 300);
+    if (delivery.size() < rest.size() && delivery.size() < 500u) {
+      ASSERT_GE(rest[delivery.size()].t_us - delivery.front().t_us, 300);
+    }
+    covered += delivery.size();
+    rest = rest.subspan(delivery.size());
+  }
+  EXPECT_EQ(covered, events.size());
+  EXPECT_GT(deliveries, events.size() / 500);  // the span ended some before the count
 }
 
 TEST(IsTimeOrdered, DetectsDisorder) {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <evmocap/core/event.hpp>
+#include <limits>
 
 namespace evmocap {
 
@@ -20,6 +21,25 @@ namespace evmocap {
   const auto last = std::lower_bound(first, events.end(), t1_us, by_time);
   return events.subspan(static_cast<std::size_t>(first - events.begin()),
                         static_cast<std::size_t>(last - first));
+}
+
+/// @brief The events a live sensor would hand over first: at most `max_events`, and none
+/// `max_span_us` or more after the first. Feeding a file in such deliveries makes a latency
+/// measured from each hand-over that of a stream, however sparse its events.
+/// @param events events in non-decreasing time order (others still give at least one event).
+/// @return a prefix of `events`, non-empty unless `events` is.
+[[nodiscard]] inline EventSpan next_delivery(EventSpan events, std::size_t max_events,
+                                             std::int64_t max_span_us) {
+  if (events.empty()) return {};
+  const EventSpan head = events.first(std::clamp<std::size_t>(max_events, 1, events.size()));
+  const std::int64_t span_us = std::max<std::int64_t>(max_span_us, 1);
+  const std::int64_t first_us = head.front().t_us;
+  const std::int64_t end_us = first_us > std::numeric_limits<std::int64_t>::max() - span_us
+                                  ? std::numeric_limits<std::int64_t>::max()
+                                  : first_us + span_us;
+  const auto last = std::lower_bound(head.begin() + 1, head.end(), end_us,
+                                     [](const Event& e, std::int64_t t) { return e.t_us < t; });
+  return head.first(static_cast<std::size_t>(last - head.begin()));
 }
 
 /// @return true when `events` are in non-decreasing time order.
