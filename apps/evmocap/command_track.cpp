@@ -102,10 +102,18 @@ void run_track(const TrackArguments& args) {
   double writing_s = 0.0;  // output formatting inside the callback: not processing
   std::vector<std::optional<RigidTransform>> window_poses(model.bodies.size());
   const auto on_observations = [&](std::span<const MarkerObservation> observations) {
+    // LEDs held from an earlier window (older than its newest) were written then.
+    std::int64_t newest_us = std::numeric_limits<std::int64_t>::min();
+    for (const MarkerObservation& o : observations) newest_us = std::max(newest_us, o.t_us);
     for (std::size_t b = 0; b < model.bodies.size(); ++b) {
       const auto estimate = solver.update(b, observations);
       window_poses[b].reset();
-      if (!estimate) continue;
+      if (!estimate) {
+        // Its LEDs are judged by where the filter still holds it: most such windows are of
+        // LEDs the gate refused.
+        window_poses[b] = solver.gated_pose(b, newest_us);
+        continue;
+      }
       window_poses[b] = estimate->camera_from_body;
       latencies_us.push_back(std::chrono::duration<double, std::micro>(
                                  std::chrono::steady_clock::now() - delivery_start)
@@ -124,10 +132,7 @@ void run_track(const TrackArguments& args) {
       ++pose_counts[b];
     }
     const auto write_start = std::chrono::steady_clock::now();
-    // LEDs held from an earlier window (older than its newest) were written then. One that the
-    // body's pose puts far from where it sees its LED is another LED read for it.
-    std::int64_t newest_us = std::numeric_limits<std::int64_t>::min();
-    for (const MarkerObservation& o : observations) newest_us = std::max(newest_us, o.t_us);
+    // An LED that the body's pose puts far from where it is seen is another LED read for it.
     for (const MarkerObservation& o : observations) {
       if (o.t_us != newest_us) continue;
       const std::optional<RigidTransform>& pose = window_poses[o.body];

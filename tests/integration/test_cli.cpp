@@ -351,35 +351,28 @@ TEST(CliTrack, TracksASimulatedFlightIntoTheContractFiles) {
   std::filesystem::remove_all(out);
 }
 
-TEST(CliTrack, AnLedReadWhereItsBodysPoseCannotPutItIsRejected) {
-  // A square of four LEDs 1 m in front of the camera, still. LED 3 goes dark at 150 ms, and at
-  // 200 ms a lamp blinking at its frequency lights 40 px away: the marker stage takes it for
-  // LED 3, while the other three keep the pose, which puts LED 3 where it was.
-  const auto dir = fresh_folder("track-decoy");
+// A square of four LEDs 1 m in front of a 346x260 camera, still (LED 0 at (198, 155), 1 at
+// (148, 155), 2 at (148, 105), 3 at (198, 105)), drawn as lamps of 3x3 pixels, each blinking
+// at its frequency from from_us to to_us.
+struct Lamp {
+  int x, y;
+  double frequency_hz;
+  double from_us, to_us;
+};
+
+void write_lamp_scene(const std::filesystem::path& dir, const std::vector<Lamp>& lamps) {
   std::filesystem::create_directories(dir);
-  {
-    std::ofstream camera(dir / "camera.yaml");
-    camera << "image_width: 346\nimage_height: 260\ncamera_matrix:\n  rows: 3\n  cols: 3\n"
-              "  data: [250, 0, 172.5, 0, 250, 129.5, 0, 0, 1]\ndistortion_model: plumb_bob\n"
-              "distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [0, 0, 0, 0, 0]\n";
-    std::ofstream markers(dir / "markers.yaml");
-    markers << "bodies:\n  - name: square\n    markers:\n"
-               "      - {id: 0, frequency_hz: 900, position_m: [0.1, 0.1, 0.0]}\n"
-               "      - {id: 1, frequency_hz: 1300, position_m: [-0.1, 0.1, 0.0]}\n"
-               "      - {id: 2, frequency_hz: 1700, position_m: [-0.1, -0.1, 0.0]}\n"
-               "      - {id: 3, frequency_hz: 2100, position_m: [0.1, -0.1, 0.0]}\n";
-  }
-  struct Lamp {
-    int x, y;
-    double frequency_hz;
-    double from_us, to_us;
-  };
-  const std::vector<Lamp> lamps{{198, 155, 900.0, 0.0, 500000.0},
-                                {148, 155, 1300.0, 0.0, 500000.0},
-                                {148, 105, 1700.0, 0.0, 500000.0},
-                                {198, 105, 2100.0, 0.0, 150000.0},
-                                {238, 105, 2100.0, 200000.0, 500000.0}};  // the decoy
-  std::vector<std::array<long, 4>> events;                                // t_us, x, y, polarity
+  std::ofstream camera(dir / "camera.yaml");
+  camera << "image_width: 346\nimage_height: 260\ncamera_matrix:\n  rows: 3\n  cols: 3\n"
+            "  data: [250, 0, 172.5, 0, 250, 129.5, 0, 0, 1]\ndistortion_model: plumb_bob\n"
+            "distortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [0, 0, 0, 0, 0]\n";
+  std::ofstream markers(dir / "markers.yaml");
+  markers << "bodies:\n  - name: square\n    markers:\n"
+             "      - {id: 0, frequency_hz: 900, position_m: [0.1, 0.1, 0.0]}\n"
+             "      - {id: 1, frequency_hz: 1300, position_m: [-0.1, 0.1, 0.0]}\n"
+             "      - {id: 2, frequency_hz: 1700, position_m: [-0.1, -0.1, 0.0]}\n"
+             "      - {id: 3, frequency_hz: 2100, position_m: [0.1, -0.1, 0.0]}\n";
+  std::vector<std::array<long, 4>> events;  // t_us, x, y, polarity
   for (const Lamp& lamp : lamps) {
     const double period_us = 1e6 / lamp.frequency_hz;
     for (double t_us = lamp.from_us; t_us < lamp.to_us; t_us += period_us)
@@ -390,39 +383,86 @@ TEST(CliTrack, AnLedReadWhereItsBodysPoseCannotPutItIsRejected) {
         }
   }
   std::sort(events.begin(), events.end());
-  {
-    std::ofstream text(dir / "events.txt");
-    for (const auto& e : events) text << e[0] << ' ' << e[1] << ' ' << e[2] << ' ' << e[3] << '\n';
-  }
-  const auto out = dir / "out";
-  const CommandResult run =
-      evmocap({"track", (dir / "events.txt").string(), "--camera", (dir / "camera.yaml").string(),
-               "--markers", (dir / "markers.yaml").string(), "--out", out.string()});
-  ASSERT_EQ(run.exit_code, 0) << run.err;
-  // Rows of LED 3 at the decoy, after it lit, in each file.
-  const auto at_the_decoy = [](const std::string& text) {
-    int rows = 0;
-    std::istringstream lines(text.substr(text.find('\n') + 1));
-    std::string line;
-    while (std::getline(lines, line)) {
-      std::vector<std::string> fields;
-      for (std::size_t begin = 0, comma = 0; comma != std::string::npos; begin = comma + 1) {
-        comma = line.find(',', begin);
-        fields.push_back(line.substr(begin, comma - begin));
-      }
-      if (fields.size() >= 5 && fields[2] == "3" && std::stod(fields[0]) > 0.21 &&
-          std::abs(std::stod(fields[3]) - 238.0) < 2.0)
-        ++rows;
+  std::ofstream text(dir / "events.txt");
+  for (const auto& e : events) text << e[0] << ' ' << e[1] << ' ' << e[2] << ' ' << e[3] << '\n';
+}
+
+CommandResult track_lamp_scene(const std::filesystem::path& dir) {
+  return evmocap({"track", (dir / "events.txt").string(), "--camera",
+                  (dir / "camera.yaml").string(), "--markers", (dir / "markers.yaml").string(),
+                  "--out", (dir / "out").string()});
+}
+
+// Rows of an observations file for `marker` after `after_s`, within 2 px of column u_px.
+int rows_at(const std::string& text, int marker, double after_s, double u_px) {
+  int rows = 0;
+  std::istringstream lines(text.substr(text.find('\n') + 1));
+  std::string line;
+  while (std::getline(lines, line)) {
+    std::vector<std::string> fields;
+    for (std::size_t begin = 0, comma = 0; comma != std::string::npos; begin = comma + 1) {
+      comma = line.find(',', begin);
+      fields.push_back(line.substr(begin, comma - begin));
     }
-    return rows;
-  };
-  const int kept = at_the_decoy(file_text(out / "observations.csv"));
-  const int rejected = at_the_decoy(file_text(out / "rejected_observations.csv"));
+    if (fields.size() >= 5 && std::stoi(fields[2]) == marker && std::stod(fields[0]) > after_s &&
+        std::abs(std::stod(fields[3]) - u_px) < 2.0)
+      ++rows;
+  }
+  return rows;
+}
+
+TEST(CliTrack, AnLedReadWhereItsBodysPoseCannotPutItIsRejected) {
+  // LED 3 goes dark at 150 ms, and at 200 ms a lamp blinking at its frequency lights 40 px
+  // away: the marker stage takes it for LED 3, while the other three keep the pose, which puts
+  // LED 3 where it was.
+  const auto dir = fresh_folder("track-decoy");
+  write_lamp_scene(dir, {{198, 155, 900.0, 0.0, 500000.0},
+                         {148, 155, 1300.0, 0.0, 500000.0},
+                         {148, 105, 1700.0, 0.0, 500000.0},
+                         {198, 105, 2100.0, 0.0, 150000.0},
+                         {238, 105, 2100.0, 200000.0, 500000.0}});  // the decoy
+  const CommandResult run = track_lamp_scene(dir);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const int kept = rows_at(file_text(dir / "out" / "observations.csv"), 3, 0.21, 238.0);
+  const int rejected =
+      rows_at(file_text(dir / "out" / "rejected_observations.csv"), 3, 0.21, 238.0);
   std::printf("LED 3 at the decoy: %d rows rejected, %d kept\n", rejected, kept);
   EXPECT_GT(rejected, 100);
   EXPECT_LE(kept, 2);
-  const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
+  const auto summary = nlohmann::json::parse(file_text(dir / "out" / "summary.json"));
   EXPECT_GT(summary["poses"]["square"].get<int>(), 450);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliTrack, LedsTheGateRefusesAreRejectedInAWindowWithoutAPose) {
+  // From 200 to 215 ms only LED 0 is lit, and lamps at LED 1's and LED 2's frequencies light
+  // 40 px from them: the marker stage reads them as LEDs 1 and 2, the pose filter's gate
+  // refuses both, and one LED gives no pose. Those windows' LEDs are judged by the pose the
+  // filter holds, predicted from the last.
+  const auto dir = fresh_folder("track-gated");
+  write_lamp_scene(dir, {{198, 155, 900.0, 0.0, 400000.0},
+                         {148, 155, 1300.0, 0.0, 200000.0},
+                         {148, 155, 1300.0, 215000.0, 400000.0},
+                         {148, 105, 1700.0, 0.0, 200000.0},
+                         {148, 105, 1700.0, 215000.0, 400000.0},
+                         {198, 105, 2100.0, 0.0, 200000.0},
+                         {198, 105, 2100.0, 215000.0, 400000.0},
+                         {108, 155, 1300.0, 200000.0, 215000.0},  // decoys
+                         {108, 105, 1700.0, 200000.0, 215000.0}});
+  const CommandResult run = track_lamp_scene(dir);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::string observations = file_text(dir / "out" / "observations.csv");
+  const std::string rejected = file_text(dir / "out" / "rejected_observations.csv");
+  const int kept_decoys =
+      rows_at(observations, 1, 0.2, 108.0) + rows_at(observations, 2, 0.2, 108.0);
+  const int rejected_decoys = rows_at(rejected, 1, 0.2, 108.0) + rows_at(rejected, 2, 0.2, 108.0);
+  std::printf("decoys: %d rows rejected, %d kept\n", rejected_decoys, kept_decoys);
+  EXPECT_GT(rejected_decoys, 15);
+  EXPECT_EQ(kept_decoys, 0);
+  // The real LEDs are kept, before and after.
+  EXPECT_GT(rows_at(observations, 0, 0.0, 198.0), 380);
+  EXPECT_EQ(rows_at(rejected, 0, 0.0, 198.0), 0);
+  EXPECT_GT(rows_at(observations, 1, 0.22, 148.0), 150);
   std::filesystem::remove_all(dir);
 }
 

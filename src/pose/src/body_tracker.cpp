@@ -307,4 +307,14 @@ std::optional<PoseEstimate> BodyTracker::update(std::size_t body,
   return estimate;
 }
 
+std::optional<RigidTransform> BodyTracker::gated_pose(std::size_t body, std::int64_t t_us) const {
+  const Race& race = races_.at(body);
+  if (race.hypotheses.empty()) return std::nullopt;
+  const PoseFilter& filter = race.hypotheses.front().filter;
+  const double t_s = static_cast<double>(t_us) * 1e-6;
+  if (filter.time_s() != t_s || t_s - last_accepted_s_[body] > config_.restart_after_s)
+    return std::nullopt;
+  return filter.pose();
+}
+
 }  // namespace evmocap::pose

@@ -602,6 +602,48 @@ TEST(BodyTracker, AFilterThatKeepsOnlyOneLedRestartsFromPnp) {
   EXPECT_LT(error_deg, 1.0);
 }
 
+TEST(BodyTracker, AnUpdateWhoseLedsTheGateRefusesLeavesTheFiltersPoseToJudgeThemBy) {
+  // The square flies; from window 100 three of its LEDs are read 30 px off. The gate refuses
+  // them and one LED gives no pose, but the filter still holds the body where it is.
+  const CameraModel camera = vga();
+  const MarkerModel model = small_square();
+  BodyTracker tracker(camera, model);
+  const auto observe = [&](int k, double misread_px) {
+    const RigidTransform truth = flight(0.001 * k, 0.3, 0.2, 0.5);
+    std::vector<MarkerObservation> observations;
+    for (const MarkerLed& led : model.bodies[0].leds) {
+      const Eigen::Vector2d pixel = *camera.project(truth * led.position_m);
+      const double shift_px = led.id == 0 ? 0.0 : misread_px;
+      observations.push_back({1000 * k, 0, led.id, pixel.x() + shift_px, pixel.y(), 1.0});
+    }
+    return observations;
+  };
+  // The most the pose puts any LED from its true image.
+  const auto worst_led_px = [&](const RigidTransform& pose, int k) {
+    const RigidTransform truth = flight(0.001 * k, 0.3, 0.2, 0.5);
+    double worst = 0.0;
+    for (const MarkerLed& led : model.bodies[0].leds)
+      worst = std::max(
+          worst, (*camera.project(pose * led.position_m) - *camera.project(truth * led.position_m))
+                     .norm());
+    return worst;
+  };
+  int poses = 0;
+  for (int k = 0; k < 100; ++k) poses += tracker.update(0, observe(k, 0.0)).has_value();
+  EXPECT_GE(poses, 95);
+  EXPECT_FALSE(tracker.gated_pose(0, 1000 * 98));  // not its last update's time
+  for (int k = 100; k < 110; ++k) {
+    EXPECT_FALSE(tracker.update(0, observe(k, 30.0)));
+    const auto held = tracker.gated_pose(0, 1000 * k);
+    ASSERT_TRUE(held) << k;
+    EXPECT_LT(worst_led_px(*held, k), 1.0) << k;
+    EXPECT_FALSE(tracker.gated_pose(0, 1000 * k + 1));
+  }
+  // Past restart_after_s (20 ms) without a pose, the body is no longer tracked.
+  EXPECT_FALSE(tracker.update(0, observe(135, 30.0)));
+  EXPECT_FALSE(tracker.gated_pose(0, 1000 * 135));
+}
+
 TEST(BodyTracker, RefusesBadSettings) {
   BodyTrackerConfig bad;
   bad.observation_sigma_px = 0.0;

@@ -71,6 +71,12 @@ class BodyTracker {
   std::optional<PoseEstimate> update(std::size_t body,
                                      std::span<const MarkerObservation> observations);
 
+  /// @brief Where the filter holds `body` after its update at `t_us`, also one that gave no
+  /// pose (fewer than min_markers of its LEDs passed the gate; the pose is then mostly the
+  /// prediction from the last one): the pose to judge that update's LEDs by. nullopt unless
+  /// the body was tracked within restart_after_s and its last update was at `t_us`.
+  [[nodiscard]] std::optional<RigidTransform> gated_pose(std::size_t body, std::int64_t t_us) const;
+
  private:
   struct Hypothesis {
     PoseFilter filter;
