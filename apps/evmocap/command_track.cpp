@@ -59,7 +59,12 @@ void run_track(const TrackArguments& args) {
   const CameraModel camera = io::read_camera_yaml(args.camera);
   const MarkerModel model = io::read_marker_yaml(args.markers);
   warn_ambiguous_bodies(args.markers, model);
-  const auto reader = io::open_event_reader(args.events, args.reader.options());
+  std::int64_t reorder_us = 0;
+  const auto reader = open_in_time_order(args.events, args.reader, reorder_us);
+  if (reorder_us > 0 && !args.reader.reorder_given())
+    std::cerr << "evmocap: note: " << args.events
+              << ": the events are not in time order; they are put back in order within "
+              << reorder_us << " us (--reorder-us)\n";
   auto batch = reader->next();
   const auto geometry = reader->info().geometry;
   const SensorGeometry sensor{static_cast<std::uint16_t>(camera.width_px()),
@@ -213,6 +218,7 @@ void run_track(const TrackArguments& args) {
   summary["timestamp_resolution_us"] = tracker.timestamp_resolution_us();
   summary["interval_spread_us"] = tracker.interval_spread_us();
   summary["period_floor_us"] = tracker.period_floor_us();
+  summary["reorder_us"] = reorder_us;
   io::write_text_file(dir / "summary.json", summary.dump(2) + "\n");
   staging.commit();
 

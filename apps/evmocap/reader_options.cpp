@@ -1,5 +1,6 @@
 #include "reader_options.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <evmocap/core/error.hpp>
 
@@ -31,6 +32,40 @@ io::ReaderOptions ReaderArguments::options() const {
   return options;
 }
 
+std::unique_ptr<io::EventReader> open_in_time_order(const std::string& path,
+                                                    const ReaderArguments& arguments,
+                                                    std::int64_t& reorder_us) {
+  io::ReaderOptions options = arguments.options();
+  reorder_us = options.reorder_us;
+  if (arguments.reorder_given()) return io::open_event_reader(path, options);
+  auto reader = io::open_event_reader(path, options);
+  if (!io::can_reorder(reader->info().format)) return reader;
+  constexpr std::uint64_t kScannedEvents = 1'000'000;
+  std::uint64_t scanned = 0;
+  while (scanned < kScannedEvents) {
+    const auto batch = reader->next();
+    if (!batch) break;
+    scanned += batch->events.size();
+  }
+  const io::ReadCounters& seen = reader->counters();
+  if (seen.time_clamped >= 10 && seen.time_clamped * 1000 >= scanned) {
+    constexpr std::int64_t kLeastHorizonUs = 1000;
+    const auto largest_us = static_cast<std::int64_t>(
+        std::min<std::uint64_t>(seen.largest_backward_step_us, 1ull << 40));
+    options.reorder_us =
+        std::clamp(2 * largest_us, std::min(kLeastHorizonUs, options.max_backward_step_us),
+                   std::max<std::int64_t>(options.max_backward_step_us, 1));
+    try {
+      reader = io::open_event_reader(path, options);
+      reorder_us = options.reorder_us;
+      return reader;
+    } catch (const ConfigError&) {  // a container whose payload keeps its own order
+      options.reorder_us = 0;
+    }
+  }
+  return io::open_event_reader(path, options);
+}
+
 void add_reader_options(CLI::App& command, ReaderArguments& arguments) {
   command.add_option("--format", arguments.format,
                      "Input format instead of detecting it: text, aedat2, aedat3, aedat4, evt2, "
@@ -43,11 +78,13 @@ void add_reader_options(CLI::App& command, ReaderArguments& arguments) {
       .add_option("--max-backward-step-us", arguments.max_backward_step_us,
                   "Backward time steps up to this are clamped, larger ones are errors")
       ->check(CLI::NonNegativeNumber);
-  command
-      .add_option("--reorder-us", arguments.reorder_us,
-                  "Events up to this many us out of order are put back in order (a file "
-                  "written frame by frame; not Prophesee RAW); default 0, clamped")
-      ->check(CLI::NonNegativeNumber);
+  arguments.reorder_option =
+      command
+          .add_option("--reorder-us", arguments.reorder_us,
+                      "Events up to this many us out of order are put back in order (a file "
+                      "written frame by frame; not Prophesee RAW); default 0, clamped (track: "
+                      "found from the file's first events; 0 turns that off)")
+          ->check(CLI::NonNegativeNumber);
 }
 
 }  // namespace evmocap::cli

@@ -14,10 +14,24 @@ struct ReaderArguments {
   std::string geometry;  ///< "WxH" override
   std::int64_t max_backward_step_us{10000};
   std::int64_t reorder_us{0};
+  const CLI::Option* reorder_option{nullptr};  ///< to tell a given --reorder-us 0 from none
 
   /// @throws ConfigError on an unknown format name or a malformed geometry.
   [[nodiscard]] io::ReaderOptions options() const;
+  [[nodiscard]] bool reorder_given() const {
+    return reorder_option != nullptr && reorder_option->count() > 0;
+  }
 };
+
+/// @brief A reader of `path` that hands its events out in time order. Unless --reorder-us was
+/// given, the first million events are read once to see whether the file was written out of
+/// order (at least 10 events, and one in a thousand, behind the newest before them); if so it
+/// is opened again to put them back in order within twice the largest step back seen (at least
+/// 1 ms, at most --max-backward-step-us). A file that is in order is read once more from its
+/// start. @param reorder_us set to the horizon used (0: none).
+std::unique_ptr<io::EventReader> open_in_time_order(const std::string& path,
+                                                    const ReaderArguments& arguments,
+                                                    std::int64_t& reorder_us);
 
 void add_reader_options(CLI::App& command, ReaderArguments& arguments);
 

@@ -466,6 +466,54 @@ TEST(CliTrack, LedsTheGateRefusesAreRejectedInAWindowWithoutAPose) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(CliTrack, EventsWrittenOutOfOrderArePutBackInOrderFirst) {
+  // The square, still, written as a frame-based generator would: the events of each 250 us in
+  // reverse time order. Its LEDs' intervals are only measured once the events are in order.
+  const auto dir = fresh_folder("track-disorder");
+  write_lamp_scene(dir, {{198, 155, 900.0, 0.0, 300000.0},
+                         {148, 155, 1300.0, 0.0, 300000.0},
+                         {148, 105, 1700.0, 0.0, 300000.0},
+                         {198, 105, 2100.0, 0.0, 300000.0}});
+  const CommandResult in_order = track_lamp_scene(dir);
+  ASSERT_EQ(in_order.exit_code, 0) << in_order.err;
+  EXPECT_EQ(in_order.err.find("not in time order"), std::string::npos) << in_order.err;
+  const auto ordered_summary = nlohmann::json::parse(file_text(dir / "out" / "summary.json"));
+  EXPECT_EQ(ordered_summary["reorder_us"].get<int>(), 0);
+  const int ordered_poses = ordered_summary["poses"]["square"].get<int>();
+  EXPECT_GT(ordered_poses, 280);
+  {
+    std::vector<std::pair<long, std::string>> lines;
+    std::istringstream text(file_text(dir / "events.txt"));
+    for (std::string line; std::getline(text, line);) lines.emplace_back(std::stol(line), line);
+    std::stable_sort(lines.begin(), lines.end(), [](const auto& a, const auto& b) {
+      return a.first / 250 != b.first / 250 ? a.first < b.first : a.first > b.first;
+    });
+    std::ofstream out(dir / "events.txt");
+    for (const auto& [t_us, line] : lines) out << line << '\n';
+  }
+  std::filesystem::remove_all(dir / "out");
+  const CommandResult reordered = track_lamp_scene(dir);
+  ASSERT_EQ(reordered.exit_code, 0) << reordered.err;
+  EXPECT_NE(reordered.err.find("not in time order"), std::string::npos) << reordered.err;
+  const auto summary = nlohmann::json::parse(file_text(dir / "out" / "summary.json"));
+  EXPECT_GE(summary["reorder_us"].get<int>(), 1000);
+  EXPECT_GE(summary["poses"]["square"].get<int>(), ordered_poses - 2);
+  // Asked not to, it clamps them, and says so; the square then has few poses, if any.
+  const CommandResult clamped =
+      evmocap({"track", (dir / "events.txt").string(), "--camera", (dir / "camera.yaml").string(),
+               "--markers", (dir / "markers.yaml").string(), "--out", (dir / "clamped").string(),
+               "--reorder-us", "0"});
+  ASSERT_EQ(clamped.exit_code, 0) << clamped.err;
+  EXPECT_NE(clamped.err.find("clamped"), std::string::npos) << clamped.err;
+  const auto clamped_summary = nlohmann::json::parse(file_text(dir / "clamped" / "summary.json"));
+  EXPECT_EQ(clamped_summary["reorder_us"].get<int>(), 0);
+  std::printf("poses: %d in order, %d put back in order within %d us, %d clamped\n", ordered_poses,
+              summary["poses"]["square"].get<int>(), summary["reorder_us"].get<int>(),
+              clamped_summary["poses"]["square"].get<int>());
+  EXPECT_LT(clamped_summary["poses"]["square"].get<int>(), ordered_poses / 2);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CliTrack, BadInputGivesOneClearError) {
   const auto sim = fresh_folder("track-bad");
   ASSERT_EQ(

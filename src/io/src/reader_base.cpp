@@ -1,5 +1,6 @@
 #include "detail/reader_base.hpp"
 
+#include <algorithm>
 #include <evmocap/core/error.hpp>
 
 namespace evmocap::io::detail {
@@ -9,6 +10,7 @@ std::int64_t TimeGuard::step_back(std::int64_t t_us, ReadCounters& counters,
   const std::uint64_t step_us = backward_step_us(t_us);
   if (step_us <= static_cast<std::uint64_t>(horizon_us_)) {
     ++counters.time_reordered;
+    counters.largest_backward_step_us = std::max(counters.largest_backward_step_us, step_us);
     return t_us;
   }
   if (step_us > static_cast<std::uint64_t>(tolerance_us_)) {
@@ -17,6 +19,7 @@ std::int64_t TimeGuard::step_back(std::int64_t t_us, ReadCounters& counters,
                       file, offset);
   }
   ++counters.time_clamped;
+  counters.largest_backward_step_us = std::max(counters.largest_backward_step_us, step_us);
   return last_t_us_;
 }
 

@@ -100,6 +100,7 @@ TEST(TextReader, SmallBackwardStepsAreClampedAndCounted) {
   ASSERT_EQ(r.events.size(), 3u);
   EXPECT_EQ(r.events[1].t_us, 1000);
   EXPECT_EQ(r.counters.time_clamped, 1u);
+  EXPECT_EQ(r.counters.largest_backward_step_us, 1u);
 }
 
 TEST(TextReader, EventsWrittenOutOfOrderArePutBackInOrderWithinTheHorizon) {
@@ -114,6 +115,12 @@ TEST(TextReader, EventsWrittenOutOfOrderArePutBackInOrderWithinTheHorizon) {
   for (const Event& e : written)
     text += std::to_string(e.t_us) + " " + std::to_string(e.x) + " " + std::to_string(e.y) + " " +
             std::to_string(e.polarity) + "\n";
+  std::int64_t newest_us = 0;
+  std::uint64_t largest_step_us = 0;  // the most an event lies behind the newest before it
+  for (const Event& e : written) {
+    newest_us = std::max(newest_us, e.t_us);
+    largest_step_us = std::max(largest_step_us, static_cast<std::uint64_t>(newest_us - e.t_us));
+  }
   std::vector<Event> sorted = written;
   std::stable_sort(sorted.begin(), sorted.end(),
                    [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
@@ -125,6 +132,7 @@ TEST(TextReader, EventsWrittenOutOfOrderArePutBackInOrderWithinTheHorizon) {
     EXPECT_EQ(r.events, sorted) << batch;
     EXPECT_EQ(r.counters.time_clamped, 0u) << batch;
     EXPECT_GT(r.counters.time_reordered, 5000u) << batch;
+    EXPECT_EQ(r.counters.largest_backward_step_us, largest_step_us) << batch;
   }
   // Without it, every step back is clamped.
   const auto clamped = read_text(text);
@@ -142,6 +150,7 @@ TEST(TextReader, EventsWrittenOutOfOrderArePutBackInOrderWithinTheHorizon) {
   EXPECT_EQ(beyond.events[2].t_us, 1000);  // 800: 200 us back, clamped
   EXPECT_EQ(beyond.counters.time_reordered, 1u);
   EXPECT_EQ(beyond.counters.time_clamped, 1u);
+  EXPECT_EQ(beyond.counters.largest_backward_step_us, 200u);
   options.max_backward_step_us = 150;
   EXPECT_THROW(read_text("1000 1 2 1\n800 1 2 1\n", options), FormatError);
 }
@@ -232,6 +241,8 @@ void expect_same_reading(const std::string& text, const std::string& what) {
   }
   EXPECT_EQ(fast.counters.events_outside_sensor, reference.counters.events_outside_sensor) << what;
   EXPECT_EQ(fast.counters.time_clamped, reference.counters.time_clamped) << what;
+  EXPECT_EQ(fast.counters.largest_backward_step_us, reference.counters.largest_backward_step_us)
+      << what;
   EXPECT_EQ(fast.counters.first_problem_offset, reference.counters.first_problem_offset) << what;
 }
 

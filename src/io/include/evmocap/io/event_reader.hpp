@@ -36,7 +36,10 @@ struct ReadCounters {
   std::uint64_t invalid_words{0};            ///< reserved or undecodable words/records, skipped
   std::uint64_t events_before_time_base{0};  ///< EVT events before the first time word
   std::uint64_t time_clamped{0};             ///< events moved forward to keep time non-decreasing
-  std::uint64_t time_reordered{0};    ///< events put back in time order (ReaderOptions::reorder_us)
+  std::uint64_t time_reordered{0};  ///< events put back in time order (ReaderOptions::reorder_us)
+  /// The most an event lay behind the newest before it, us, of those clamped or put back in
+  /// order: how far out of order the file is.
+  std::uint64_t largest_backward_step_us{0};
   std::uint64_t timestamp_resets{0};  ///< sensor timestamp resets rebased (AEDAT 2/3)
   std::uint64_t time_high_words{0};   ///< EVT TIME_HIGH words seen
   std::uint64_t packets{0};           ///< event packets/messages read
