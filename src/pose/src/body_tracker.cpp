@@ -60,9 +60,17 @@ double BodyTracker::squared_error_px2(const RigidTransform& pose,
 }
 
 void BodyTracker::add_hypothesis(Race& race, const RigidTransform& pose, double t_s,
-                                 bool challenger) const {
+                                 bool challenger, bool alone) {
   Hypothesis h{PoseFilter(config_.filter), 0.0, 0, challenger};
-  h.filter.reset(pose, t_s);
+  if (alone) {
+    // No rival: what the update's LEDs, which it was solved from, leave uncertain of it is its
+    // uncertainty (a face-on start's tilt). Racing ones start tight, each in its own basin.
+    start_observations_.clear();
+    for (const Observation& o : seen_) start_observations_.push_back(o.filter);
+    h.filter.reset(pose, t_s, start_observations_);
+  } else {
+    h.filter.reset(pose, t_s);
+  }
   if (!race.hypotheses.empty()) {  // joins level with the best
     const Hypothesis& front = race.hypotheses.front();
     h.negative_log_likelihood = front.negative_log_likelihood;
@@ -100,9 +108,16 @@ bool BodyTracker::restart(std::size_t body, std::span<const MarkerObservation> o
   // Two for a pose and its mirror; a three-LED layout's solutions may all race.
   const int limit = model_.bodies[body].leds.size() == 3 ? config_.max_hypotheses
                                                          : std::min(config_.max_hypotheses, 2);
+  // Alone: no other solution apart from the first (two solvers may find the same minimum).
+  const bool alone =
+      limit == 1 || std::none_of(solutions.begin() + 1, solutions.end(), [&](const auto& s) {
+        return rotation_angle_between(s.camera_from_body.rotation(),
+                                      solutions.front().camera_from_body.rotation()) >=
+               config_.merge_angle_deg * kDegree;
+      });
   for (const PoseEstimate& s : solutions) {
     if (race.hypotheses.size() == static_cast<std::size_t>(limit)) break;
-    add_hypothesis(race, s.camera_from_body, t_s);
+    add_hypothesis(race, s.camera_from_body, t_s, false, alone);
   }
   race.last_challenge_s = t_s;
   race.challenge_interval_s = config_.challenge_interval_s;

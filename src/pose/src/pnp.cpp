@@ -27,6 +27,19 @@ void to_opencv(const RigidTransform& pose, cv::Mat& rvec, cv::Mat& tvec) {
           pose.translation().z());
 }
 
+/// Whether `points` lie within `thickness` of their extent from one plane (the square root of
+/// the scatter's smallest to largest singular value).
+bool is_thin(const std::vector<Eigen::Vector3d>& points, double thickness) {
+  if (points.size() < 4) return true;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& p : points) scatter += (p - mean) * (p - mean).transpose();
+  const Eigen::Vector3d singular = Eigen::JacobiSVD<Eigen::Matrix3d>(scatter).singularValues();
+  return singular[2] <= thickness * thickness * singular[0];
+}
+
 bool is_coplanar(const std::vector<MarkerLed>& leds) {
   if (leds.size() < 4) return true;
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -183,26 +196,29 @@ std::vector<PoseEstimate> PnpSolver::all_solutions(std::size_t body, const Corre
   const cv::Mat identity = cv::Mat::eye(3, 3, CV_64F);
   const cv::Mat no_distortion;
   std::vector<RigidTransform> candidates;
+  const auto add_sqpnp_minima = [&] {
+    std::vector<cv::Mat> rvecs;
+    std::vector<cv::Mat> tvecs;
+    cv::solvePnPGeneric(c.object, c.image, identity, no_distortion, rvecs, tvecs, false,
+                        cv::SOLVEPNP_SQPNP);
+    for (std::size_t i = 0; i < rvecs.size(); ++i)
+      candidates.push_back(from_opencv(rvecs[i], tvecs[i]));
+  };
   try {
-    if (n >= 4 && coplanar_[body]) {
-      if (const auto both = ippe(c.points, c.normalized))
-        candidates.assign(both->begin(), both->end());
-    } else if (n >= 4) {
-      std::vector<cv::Mat> rvecs;
-      std::vector<cv::Mat> tvecs;
-      cv::solvePnPGeneric(c.object, c.image, identity, no_distortion, rvecs, tvecs, false,
-                          cv::SOLVEPNP_SQPNP);
-      for (std::size_t i = 0; i < rvecs.size(); ++i)
-        candidates.push_back(from_opencv(rvecs[i], tvecs[i]));
+    // LEDs seen that lie nearly in one plane (four of a body whose fifth is out of view) have a
+    // mirror pose that fits almost as well, which a general solver's single minimum hides:
+    // IPPE gives both, on the plane that fits them best, and refining moves them off it.
+    constexpr double kThinLayout = 0.1;
+    if (n >= 4) {
+      if (coplanar_[body] || is_thin(c.points, kThinLayout)) {
+        if (const auto both = ippe(c.points, c.normalized))
+          candidates.assign(both->begin(), both->end());
+      }
+      if (!coplanar_[body]) add_sqpnp_minima();
     } else if (!seed && model_.bodies[body].leds.size() == 3) {
       // A three-LED layout: SQPnP (OpenCV takes three points only there), its minima for the
       // caller to choose among.
-      std::vector<cv::Mat> rvecs;
-      std::vector<cv::Mat> tvecs;
-      cv::solvePnPGeneric(c.object, c.image, identity, no_distortion, rvecs, tvecs, false,
-                          cv::SOLVEPNP_SQPNP);
-      for (std::size_t i = 0; i < rvecs.size(); ++i)
-        candidates.push_back(from_opencv(rvecs[i], tvecs[i]));
+      add_sqpnp_minima();
     } else if (seed) {
       cv::Mat rvec;
       cv::Mat tvec;

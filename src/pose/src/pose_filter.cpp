@@ -4,6 +4,20 @@
 #include <limits>
 
 namespace evmocap::pose {
+namespace {
+
+/// How the normalized image of camera point `q` moves with a left perturbation of the pose.
+Eigen::Matrix<double, 2, 6> image_jacobian(const Eigen::Vector3d& q) {
+  const double inv_z = 1.0 / q.z();
+  Eigen::Matrix<double, 2, 3> projection;
+  projection << inv_z, 0.0, -q.x() * inv_z * inv_z, 0.0, inv_z, -q.y() * inv_z * inv_z;
+  Eigen::Matrix<double, 3, 6> motion;
+  motion.leftCols<3>() = Eigen::Matrix3d::Identity();
+  motion.rightCols<3>() = -skew(q);
+  return projection * motion;
+}
+
+}  // namespace
 
 void PoseFilter::reset(const RigidTransform& camera_from_body, double t_s) {
   pose_ = camera_from_body;
@@ -15,6 +29,24 @@ void PoseFilter::reset(const RigidTransform& camera_from_body, double t_s) {
       4.0, 4.0, 4.0;                                                // 2 rad/s
   t_s_ = t_s;
   initialised_ = true;
+}
+
+void PoseFilter::reset(const RigidTransform& camera_from_body, double t_s,
+                       const std::vector<FilterObservation>& observations) {
+  reset(camera_from_body, t_s);
+  // What the observations leave uncertain: the inverse of their information, bounded by a
+  // prior of 20 cm and 30 degrees (which also keeps it invertible with three LEDs or fewer).
+  Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
+  information.diagonal() << 25.0, 25.0, 25.0, 3.65, 3.65, 3.65;
+  const double r_inverse = 1.0 / (config_.observation_sigma * config_.observation_sigma);
+  for (const FilterObservation& o : observations) {
+    const Eigen::Vector3d q = pose_ * o.point_body;
+    if (q.z() <= 1e-6) continue;
+    const Eigen::Matrix<double, 2, 6> h_pose = image_jacobian(q);
+    information.noalias() += r_inverse * h_pose.transpose() * h_pose;
+  }
+  const Eigen::Matrix<double, 6, 6> left = information.inverse();
+  covariance_.topLeftCorner<6, 6>() += 0.5 * (left + left.transpose());
 }
 
 void PoseFilter::predict(double t_s) {
@@ -80,15 +112,9 @@ int PoseFilter::update(double t_s, const std::vector<FilterObservation>& observa
     const double age_s = std::max(o.age_s, 0.0);
     const Eigen::Vector3d q = camera_point(o);
     if (q.z() <= 1e-6) continue;
-    const double inv_z = 1.0 / q.z();
-    const Eigen::Vector2d innovation = o.normalized - q.head<2>() * inv_z;
-    Eigen::Matrix<double, 2, 3> projection;
-    projection << inv_z, 0.0, -q.x() * inv_z * inv_z, 0.0, inv_z, -q.y() * inv_z * inv_z;
-    Eigen::Matrix<double, 3, 6> motion;
-    motion.leftCols<3>() = Eigen::Matrix3d::Identity();
-    motion.rightCols<3>() = -skew(q);
+    const Eigen::Vector2d innovation = o.normalized - q.head<2>() / q.z();
     // h = [h_pose, -age h_pose], so every product is 2x6 or 6x12.
-    const Eigen::Matrix<double, 2, 6> h_pose = projection * motion;
+    const Eigen::Matrix<double, 2, 6> h_pose = image_jacobian(q);
     // lazyProduct: for these sizes Eigen would otherwise call its large-matrix kernel.
     Eigen::Matrix<double, 2, 12> h_covariance = h_pose.lazyProduct(covariance_.topRows<6>());
     Eigen::Matrix2d s = h_covariance.leftCols<6>() * h_pose.transpose();

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <evmocap/core/error.hpp>
 #include <evmocap/pose/pnp.hpp>
 #include <limits>
@@ -105,6 +107,43 @@ TEST(Pnp, OneMisreadLedOfFiveIsLeftOut) {
         EXPECT_GT((spoilt->camera_from_body.translation() - truth.translation()).norm(), 1e-3);
       }
     }
+}
+
+TEST(Pnp, FourLedsNearlyInOnePlaneGiveTheirMirrorPoseToo) {
+  // Five LEDs, the fifth 6 cm off the others' plane (which is 1 cm thick), at 2.5 m and 12
+  // degrees off the optical axis, the fifth out of view: the four left fit a pose and its mirror
+  // about the line of sight almost equally, and both must be among the solutions.
+  CameraModel::Config c;
+  c.width_px = 346;
+  c.height_px = 260;
+  c.fx_px = c.fy_px = 250.0;
+  c.cx_px = 172.5;
+  c.cy_px = 129.5;
+  const CameraModel camera(c);
+  MarkerModel model;
+  model.bodies.push_back({"quad",
+                          {{0, 1150.0, {0.12, 0.0, 0.0}},
+                           {1, 1475.0, {0.0, 0.12, 0.0}},
+                           {2, 1890.0, {-0.12, 0.0, 0.01}},
+                           {3, 2330.0, {0.0, -0.12, 0.0}},
+                           {4, 2820.0, {0.05, 0.04, -0.06}}}});
+  std::mt19937_64 random(5);
+  const RigidTransform truth = pose(185, 4, 20, {0.5, 0.2, 2.5});
+  PnpSolver solver(camera, model);
+  const std::vector<PoseEstimate> solutions =
+      solver.solutions(0, observe(camera, model, truth, 0.0, random, 4));
+  ASSERT_GE(solutions.size(), 2u);
+  constexpr double kDegree = 3.14159265358979323846 / 180.0;
+  const auto off_deg = [&](const PoseEstimate& s) {
+    return rotation_angle_between(s.camera_from_body.rotation(), truth.rotation()) / kDegree;
+  };
+  EXPECT_LT(off_deg(solutions.front()), 0.01);
+  const bool mirror = std::any_of(solutions.begin() + 1, solutions.end(), [&](const auto& s) {
+    return off_deg(s) > 5.0 && s.reprojection_rms_px < 0.5;
+  });
+  EXPECT_TRUE(mirror);
+  for (const PoseEstimate& s : solutions)
+    std::printf("solution %.2f deg off, %.3f px\n", off_deg(s), s.reprojection_rms_px);
 }
 
 TEST(Pnp, ThreeMarkersFollowFromThePreviousPose) {

@@ -57,6 +57,49 @@ MisreadRun misread_first(double misread_px, int windows, double blank_ms = 0.0) 
   return {error_px, accepted};
 }
 
+/// Rotation error after `windows` ms of a filter started 15 degrees off a face-on layout (four
+/// LEDs nearly in one plane, a fifth 6 cm off it, as the disc generator's), fed all five well
+/// read; with `informed`, its start knows what the four LEDs it was solved from leave
+/// uncertain.
+double face_on_start_error_deg(bool informed, int windows) {
+  const std::vector<Eigen::Vector3d> leds = {{0.12, 0.0, 0.0},
+                                             {0.0, 0.12, 0.0},
+                                             {-0.12, 0.0, 0.01},
+                                             {0.0, -0.12, 0.0},
+                                             {0.05, 0.04, -0.06}};
+  constexpr double kFocal = 250.0;
+  const RigidTransform truth(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.0, 0.0, 1.2));
+  const RigidTransform start(Eigen::Quaterniond(Eigen::AngleAxisd(
+                                 15.0 * 3.14159265358979323846 / 180.0, Eigen::Vector3d::UnitX())),
+                             Eigen::Vector3d(0.0, 0.0, 1.2));
+  PoseFilterConfig config;
+  config.observation_sigma = 0.5 / kFocal;
+  PoseFilter filter(config);
+  const auto observe = [&](const Eigen::Vector3d& led_m) {
+    const Eigen::Vector3d q = truth * led_m;
+    return FilterObservation{led_m, q.head<2>() / q.z(), 0.0};
+  };
+  std::vector<FilterObservation> observations;
+  for (std::size_t l = 0; l < 4; ++l) observations.push_back(observe(leds[l]));
+  if (informed)
+    filter.reset(start, 0.0, observations);
+  else
+    filter.reset(start, 0.0);
+  observations.push_back(observe(leds[4]));
+  for (int k = 1; k <= windows; ++k) filter.update(1e-3 * k, observations);
+  return rotation_angle_between(filter.pose().rotation(), truth.rotation()) * 180.0 /
+         3.14159265358979323846;
+}
+
+TEST(PoseFilter, AStartsUncertaintyIsWhatItsLedsLeaveOfIt) {
+  const double informed_deg = face_on_start_error_deg(true, 20);
+  const double fixed_deg = face_on_start_error_deg(false, 20);
+  std::printf("15 degrees off a face-on start, after 20 ms: %.2f deg (%.2f with a fixed start)\n",
+              informed_deg, fixed_deg);
+  EXPECT_LT(informed_deg, 1.0);
+  EXPECT_GT(fixed_deg, 5.0);
+}
+
 TEST(PoseFilter, AMisreadLedFirstInTheListDoesNotPushOutTheWellReadOnes) {
   // After 3 ms without an LED the prediction is uncertain enough that an LED misread 8 px off
   // passes the gate. Weighed first, it pulled the pose 7.6 px off and the four well-read LEDs

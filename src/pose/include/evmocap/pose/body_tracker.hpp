@@ -107,8 +107,10 @@ class BodyTracker {
 
   bool restart(std::size_t body, std::span<const MarkerObservation> observations, double t_s);
   void challenge(std::size_t body, std::span<const MarkerObservation> observations, double t_s);
-  void add_hypothesis(Race& race, const RigidTransform& pose, double t_s,
-                      bool challenger = false) const;
+  /// Starts a filter at `pose`, solved from the LEDs of the update in progress (seen_); `alone`:
+  /// no other hypothesis starts beside it.
+  void add_hypothesis(Race& race, const RigidTransform& pose, double t_s, bool challenger = false,
+                      bool alone = false);
   double squared_error_px2(const RigidTransform& pose, const std::vector<Observation>& seen) const;
   void settle(Race& race) const;
   void back_off_challenges(Race& race) const;
@@ -127,7 +129,9 @@ class BodyTracker {
   std::vector<MarkerObservation> newest_;
   std::vector<MarkerObservation> recent_;
   std::vector<FilterObservation> filter_observations_;
-  std::vector<std::size_t> fusing_;  // the index in seen_ of each of filter_observations_
+  std::vector<std::size_t> fusing_;
+  std::vector<FilterObservation> start_observations_;  // add_hypothesis()'s  // the index in seen_
+                                                       // of each of filter_observations_
 };
 
 }  // namespace evmocap::pose

@@ -43,6 +43,12 @@ class PoseFilter {
 
   /// @brief Starts (or restarts) at a pose with zero velocity and a broad uncertainty.
   void reset(const RigidTransform& camera_from_body, double t_s);
+  /// @brief Starts at a pose solved from `observations`, whose uncertainty adds to the broad
+  /// default what they leave of it (their information at the pose, within a bound): four LEDs
+  /// nearly in one plane, seen face on, hardly tell its tilt, and the LEDs that do (one off
+  /// that plane, seen a window later) must then be free to correct it.
+  void reset(const RigidTransform& camera_from_body, double t_s,
+             const std::vector<FilterObservation>& observations);
   [[nodiscard]] bool initialised() const { return initialised_; }
 
   /// @brief Predicts to t_s, then updates with the observations; with `weigh_evidence`, also
