@@ -42,8 +42,13 @@ void run_pose(const PoseArguments& args) {
   const CameraModel given_camera = io::read_camera_yaml(args.camera);
   const MarkerModel model = io::read_marker_yaml(args.markers);
   warn_ambiguous_bodies(args.markers, model);
+  std::size_t out_of_order = 0;
   const std::vector<MarkerObservation> observations =
-      io::read_observations_csv(args.observations, model);
+      io::read_observations_csv(args.observations, model, &out_of_order);
+  if (out_of_order > 0)
+    std::cerr << "evmocap: note: " << args.observations << ": " << out_of_order
+              << " observations were earlier than a line before them; all are taken in time "
+                 "order\n";
   // The LED layout is a calibration target seen in many poses: on request, an approximate
   // focal length and principal point are refined from the observations.
   pose::IntrinsicsRefinement intrinsics{given_camera, false, 0, 0.0, 0.0, "not asked to refine"};

@@ -899,6 +899,30 @@ TEST(CliPose, GroundTruthLedPixelsGiveTheGroundTruthPose) {
   EXPECT_LT(async_worst_m, 0.005) << async_worst_m;
   const auto async_summary = nlohmann::json::parse(file_text(async_out / "summary.json"));
   EXPECT_GT(async_summary["coverage"]["ardrone"].get<double>(), 0.99);
+  // Written LED by LED (each LED's track, one after the other), as a dataset may hold its
+  // tracks: the observations are taken in time order, and give the same poses.
+  {
+    std::istringstream lines(file_text(sim / "gt/leds.csv"));
+    std::string header;
+    std::getline(lines, header);
+    std::vector<std::pair<int, std::string>> by_led;
+    for (std::string line; std::getline(lines, line);) {
+      const std::size_t second = line.find(',', line.find(',') + 1);
+      by_led.emplace_back(std::stoi(line.substr(second + 1)), line);
+    }
+    std::stable_sort(by_led.begin(), by_led.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::ofstream csv(sim / "by_led.csv");
+    csv << header << "\n";
+    for (const auto& [led, line] : by_led) csv << line << "\n";
+  }
+  const CommandResult by_led =
+      evmocap({"pose", "--observations", (sim / "by_led.csv").string(), "--camera",
+               (sim / "camera.yaml").string(), "--markers", (sim / "markers.yaml").string(),
+               "--out", (sim / "by-led-out").string()});
+  ASSERT_EQ(by_led.exit_code, 0) << by_led.err;
+  EXPECT_NE(by_led.err.find("taken in time order"), std::string::npos) << by_led.err;
+  EXPECT_EQ(file_text(sim / "by-led-out" / "ardrone.tum"), file_text(out / "ardrone.tum"));
   // An unknown body is a clear error naming the line.
   std::string csv = file_text(sim / "gt/leds.csv");
   csv.replace(csv.find(",ardrone,"), 9, ",nobody,");

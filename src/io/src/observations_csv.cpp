@@ -37,12 +37,14 @@ bool number(std::string_view text, double& value) {
 
 std::vector<MarkerObservation> parse_observations_csv(const std::string& text,
                                                       const std::string& file,
-                                                      const MarkerModel& model) {
+                                                      const MarkerModel& model,
+                                                      std::size_t* out_of_order) {
   std::vector<MarkerObservation> observations;
   std::size_t line_start = 0;
   std::size_t line_number = 0;
   bool header = true;
-  double last_t = -std::numeric_limits<double>::infinity();
+  double newest_t = -std::numeric_limits<double>::infinity();
+  std::size_t earlier = 0;  // lines earlier than a line before them
   while (line_start < text.size()) {
     std::size_t line_end = text.find('\n', line_start);
     if (line_end == std::string::npos) line_end = text.size();
@@ -69,8 +71,10 @@ std::vector<MarkerObservation> parse_observations_csv(const std::string& text,
     double t_s = 0.0;
     double marker = 0.0;
     if (!number(fields[0], t_s)) throw fail("t_s is not a number");
-    if (t_s < last_t) throw fail("time goes backwards");
-    last_t = t_s;
+    if (t_s < newest_t)
+      ++earlier;
+    else
+      newest_t = t_s;
     o.t_us = static_cast<std::int64_t>(std::llround(t_s * 1e6));
     const auto body = std::find_if(model.bodies.begin(), model.bodies.end(),
                                    [&](const MarkerBody& b) { return b.name == fields[1]; });
@@ -89,12 +93,18 @@ std::vector<MarkerObservation> parse_observations_csv(const std::string& text,
     observations.push_back(o);
   }
   if (header) throw FormatError("empty: no header line", file, 0);
+  if (earlier > 0)
+    std::stable_sort(
+        observations.begin(), observations.end(),
+        [](const MarkerObservation& a, const MarkerObservation& b) { return a.t_us < b.t_us; });
+  if (out_of_order) *out_of_order = earlier;
   return observations;
 }
 
 std::vector<MarkerObservation> read_observations_csv(const std::filesystem::path& path,
-                                                     const MarkerModel& model) {
-  return parse_observations_csv(read_text_file(path), path.string(), model);
+                                                     const MarkerModel& model,
+                                                     std::size_t* out_of_order) {
+  return parse_observations_csv(read_text_file(path), path.string(), model, out_of_order);
 }
 
 }  // namespace evmocap::io

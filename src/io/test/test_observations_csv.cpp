@@ -26,6 +26,26 @@ TEST(ObservationsCsv, ReadsTheContractAndIgnoresExtraColumns) {
   EXPECT_EQ(observations[2].t_us, 2000);
 }
 
+TEST(ObservationsCsv, LinesOutOfTimeOrderAreSortedAndCounted) {
+  // Written LED by LED: each LED's track, one after the other.
+  std::size_t out_of_order = 99;
+  const auto observations = parse_observations_csv(
+      "t_s,body,marker,u_px,v_px\n0.001,a,0,1,1\n0.002,a,0,2,2\n0.003,a,0,3,3\n"
+      "0.001,a,1,4,4\n0.002,a,1,5,5\n0.002,b,5,6,6\n",
+      "o.csv", model(), &out_of_order);
+  EXPECT_EQ(out_of_order, 3u);
+  ASSERT_EQ(observations.size(), 6u);
+  const std::vector<std::pair<std::int64_t, double>> expected{
+      {1000, 1}, {1000, 4}, {2000, 2}, {2000, 5}, {2000, 6}, {3000, 3}};  // stable within a time
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(observations[i].t_us, expected[i].first) << i;
+    EXPECT_EQ(observations[i].u_px, expected[i].second) << i;
+  }
+  (void)parse_observations_csv("t_s,body,marker,u_px,v_px\n0.001,a,0,1,1\n0.001,a,1,1,1\n", "o.csv",
+                               model(), &out_of_order);
+  EXPECT_EQ(out_of_order, 0u);
+}
+
 TEST(ObservationsCsv, ErrorsNameTheLine) {
   const auto line_of = [](const std::string& text) {
     try {
@@ -39,8 +59,6 @@ TEST(ObservationsCsv, ErrorsNameTheLine) {
   EXPECT_NE(line_of("t_s,body,marker,u_px,v_px\n0.1,z,0,1,1\n").find("line 2: body 'z'"),
             std::string::npos);
   EXPECT_NE(line_of("t_s,body,marker,u_px,v_px\n0.1,a,7,1,1\n").find("no marker 7"),
-            std::string::npos);
-  EXPECT_NE(line_of("t_s,body,marker,u_px,v_px\n0.2,a,0,1,1\n0.1,a,0,1,1\n").find("line 3: time"),
             std::string::npos);
   EXPECT_NE(line_of("t_s,body,marker,u_px,v_px\n0.1,a,0,x,1\n").find("line 2"), std::string::npos);
   EXPECT_NE(line_of("").find("empty"), std::string::npos);
