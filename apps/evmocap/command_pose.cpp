@@ -42,11 +42,14 @@ void run_pose(const PoseArguments& args) {
   const CameraModel given_camera = io::read_camera_yaml(args.camera);
   const MarkerModel model = io::read_marker_yaml(args.markers);
   warn_ambiguous_bodies(args.markers, model);
-  std::size_t out_of_order = 0;
+  io::ObservationsCsvCounts counts;
   const std::vector<MarkerObservation> observations =
-      io::read_observations_csv(args.observations, model, &out_of_order);
-  if (out_of_order > 0)
-    std::cerr << "evmocap: note: " << args.observations << ": " << out_of_order
+      io::read_observations_csv(args.observations, model, &counts);
+  if (counts.unseen > 0)
+    std::cerr << "evmocap: note: " << args.observations << ": left out " << counts.unseen
+              << " of the lines: without a position (NaN or empty: an LED not seen)\n";
+  if (counts.out_of_order > 0)
+    std::cerr << "evmocap: note: " << args.observations << ": " << counts.out_of_order
               << " observations were earlier than a line before them; all are taken in time "
                  "order\n";
   // The LED layout is a calibration target seen in many poses: on request, an approximate

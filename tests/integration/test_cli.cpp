@@ -914,6 +914,7 @@ TEST(CliPose, GroundTruthLedPixelsGiveTheGroundTruthPose) {
                      [](const auto& a, const auto& b) { return a.first < b.first; });
     std::ofstream csv(sim / "by_led.csv");
     csv << header << "\n";
+    csv << "0.0001,ardrone,0,nan,nan,0\n";  // an LED a tracker did not see
     for (const auto& [led, line] : by_led) csv << line << "\n";
   }
   const CommandResult by_led =
@@ -922,6 +923,7 @@ TEST(CliPose, GroundTruthLedPixelsGiveTheGroundTruthPose) {
                "--out", (sim / "by-led-out").string()});
   ASSERT_EQ(by_led.exit_code, 0) << by_led.err;
   EXPECT_NE(by_led.err.find("taken in time order"), std::string::npos) << by_led.err;
+  EXPECT_NE(by_led.err.find("left out 1 of the lines"), std::string::npos) << by_led.err;
   EXPECT_EQ(file_text(sim / "by-led-out" / "ardrone.tum"), file_text(out / "ardrone.tum"));
   // An unknown body is a clear error naming the line.
   std::string csv = file_text(sim / "gt/leds.csv");

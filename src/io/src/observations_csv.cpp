@@ -33,18 +33,26 @@ bool number(std::string_view text, double& value) {
   return error == std::errc() && end == text.data() + text.size() && std::isfinite(value);
 }
 
+/// An LED a tracker did not see this time: its position written as NaN, or left empty.
+bool unseen(std::string_view text) {
+  double value = 0.0;
+  if (text.empty()) return true;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  return error == std::errc() && end == text.data() + text.size() && std::isnan(value);
+}
+
 }  // namespace
 
 std::vector<MarkerObservation> parse_observations_csv(const std::string& text,
                                                       const std::string& file,
                                                       const MarkerModel& model,
-                                                      std::size_t* out_of_order) {
+                                                      ObservationsCsvCounts* counts) {
   std::vector<MarkerObservation> observations;
   std::size_t line_start = 0;
   std::size_t line_number = 0;
   bool header = true;
   double newest_t = -std::numeric_limits<double>::infinity();
-  std::size_t earlier = 0;  // lines earlier than a line before them
+  ObservationsCsvCounts counted;
   while (line_start < text.size()) {
     std::size_t line_end = text.find('\n', line_start);
     if (line_end == std::string::npos) line_end = text.size();
@@ -72,7 +80,7 @@ std::vector<MarkerObservation> parse_observations_csv(const std::string& text,
     double marker = 0.0;
     if (!number(fields[0], t_s)) throw fail("t_s is not a number");
     if (t_s < newest_t)
-      ++earlier;
+      ++counted.out_of_order;
     else
       newest_t = t_s;
     o.t_us = static_cast<std::int64_t>(std::llround(t_s * 1e6));
@@ -87,24 +95,28 @@ std::vector<MarkerObservation> parse_observations_csv(const std::string& text,
     if (std::none_of(body->leds.begin(), body->leds.end(),
                      [&](const MarkerLed& led) { return led.id == o.marker; }))
       throw fail("body '" + body->name + "' has no marker " + std::to_string(o.marker));
+    if (unseen(fields[3]) || unseen(fields[4])) {
+      ++counted.unseen;
+      continue;
+    }
     if (!number(fields[3], o.u_px) || !number(fields[4], o.v_px))
       throw fail("u_px and v_px must be numbers");
     o.quality = 1.0;
     observations.push_back(o);
   }
   if (header) throw FormatError("empty: no header line", file, 0);
-  if (earlier > 0)
+  if (counted.out_of_order > 0)
     std::stable_sort(
         observations.begin(), observations.end(),
         [](const MarkerObservation& a, const MarkerObservation& b) { return a.t_us < b.t_us; });
-  if (out_of_order) *out_of_order = earlier;
+  if (counts) *counts = counted;
   return observations;
 }
 
 std::vector<MarkerObservation> read_observations_csv(const std::filesystem::path& path,
                                                      const MarkerModel& model,
-                                                     std::size_t* out_of_order) {
-  return parse_observations_csv(read_text_file(path), path.string(), model, out_of_order);
+                                                     ObservationsCsvCounts* counts) {
+  return parse_observations_csv(read_text_file(path), path.string(), model, counts);
 }
 
 }  // namespace evmocap::io

@@ -28,12 +28,13 @@ TEST(ObservationsCsv, ReadsTheContractAndIgnoresExtraColumns) {
 
 TEST(ObservationsCsv, LinesOutOfTimeOrderAreSortedAndCounted) {
   // Written LED by LED: each LED's track, one after the other.
-  std::size_t out_of_order = 99;
+  ObservationsCsvCounts counts;
   const auto observations = parse_observations_csv(
       "t_s,body,marker,u_px,v_px\n0.001,a,0,1,1\n0.002,a,0,2,2\n0.003,a,0,3,3\n"
       "0.001,a,1,4,4\n0.002,a,1,5,5\n0.002,b,5,6,6\n",
-      "o.csv", model(), &out_of_order);
-  EXPECT_EQ(out_of_order, 3u);
+      "o.csv", model(), &counts);
+  EXPECT_EQ(counts.out_of_order, 3u);
+  EXPECT_EQ(counts.unseen, 0u);
   ASSERT_EQ(observations.size(), 6u);
   const std::vector<std::pair<std::int64_t, double>> expected{
       {1000, 1}, {1000, 4}, {2000, 2}, {2000, 5}, {2000, 6}, {3000, 3}};  // stable within a time
@@ -42,8 +43,27 @@ TEST(ObservationsCsv, LinesOutOfTimeOrderAreSortedAndCounted) {
     EXPECT_EQ(observations[i].u_px, expected[i].second) << i;
   }
   (void)parse_observations_csv("t_s,body,marker,u_px,v_px\n0.001,a,0,1,1\n0.001,a,1,1,1\n", "o.csv",
-                               model(), &out_of_order);
-  EXPECT_EQ(out_of_order, 0u);
+                               model(), &counts);
+  EXPECT_EQ(counts.out_of_order, 0u);
+}
+
+TEST(ObservationsCsv, AnLedNotSeenIsLeftOutNotAnError) {
+  ObservationsCsvCounts counts;
+  const auto observations = parse_observations_csv(
+      "t_s,body,marker,u_px,v_px\n0.001,a,0,nan,nan\n0.001,a,1,4,4\n0.002,a,0,NaN,3\n"
+      "0.002,a,1,,\n0.003,a,0,5,5\n",
+      "o.csv", model(), &counts);
+  EXPECT_EQ(counts.unseen, 3u);
+  ASSERT_EQ(observations.size(), 2u);
+  EXPECT_EQ(observations[0].u_px, 4.0);
+  EXPECT_EQ(observations[1].t_us, 3000);
+  // Other text, or an infinite position, is still an error.
+  EXPECT_THROW(
+      (void)parse_observations_csv("t_s,body,marker,u_px,v_px\n0.001,a,0,x,1\n", "o.csv", model()),
+      FormatError);
+  EXPECT_THROW((void)parse_observations_csv("t_s,body,marker,u_px,v_px\n0.001,a,0,inf,1\n", "o.csv",
+                                            model()),
+               FormatError);
 }
 
 TEST(ObservationsCsv, ErrorsNameTheLine) {
