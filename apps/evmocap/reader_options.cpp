@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <evmocap/core/error.hpp>
+#include <filesystem>
 
 namespace evmocap::cli {
 
@@ -37,7 +38,10 @@ std::unique_ptr<io::EventReader> open_in_time_order(const std::string& path,
                                                     std::int64_t& reorder_us) {
   io::ReaderOptions options = arguments.options();
   reorder_us = options.reorder_us;
-  if (arguments.reorder_given()) return io::open_event_reader(path, options);
+  // A pipe cannot be read twice: only a regular file is looked at first.
+  std::error_code error;
+  if (arguments.reorder_given() || !std::filesystem::is_regular_file(path, error))
+    return io::open_event_reader(path, options);
   auto reader = io::open_event_reader(path, options);
   if (!io::can_reorder(reader->info().format)) return reader;
   constexpr std::uint64_t kScannedEvents = 1'000'000;

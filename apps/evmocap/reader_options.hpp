@@ -28,7 +28,7 @@ struct ReaderArguments {
 /// order (at least 10 events, and one in a thousand, behind the newest before them); if so it
 /// is opened again to put them back in order within twice the largest step back seen (at least
 /// 1 ms, at most --max-backward-step-us). A file that is in order is read once more from its
-/// start. @param reorder_us set to the horizon used (0: none).
+/// start; a pipe is read once, as given. @param reorder_us set to the horizon used (0: none).
 std::unique_ptr<io::EventReader> open_in_time_order(const std::string& path,
                                                     const ReaderArguments& arguments,
                                                     std::int64_t& reorder_us);
