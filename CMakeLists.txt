@@ -37,6 +37,7 @@ pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
 find_program(EVMOCAP_FLATC flatc REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d)
+find_package(Ceres 2.1 REQUIRED)
 find_package(PNG REQUIRED)
 
 if(EVMOCAP_BUILD_TESTS)

@@ -11,6 +11,7 @@ packages=(
   libsqlite3-dev libpugixml-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-dev                       # drawing (imgproc) and pose (calib3d)
+  libceres-dev                        # the pose smoother
   libpng-dev                          # PNG pictures
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev   # MP4 videos
 )

@@ -3,6 +3,7 @@ add_executable(evmocap
   command_info.cpp
   command_convert.cpp
   command_simulate.cpp
+  command_simulate_tracker.cpp
   command_render.cpp
   command_track.cpp
   command_pose.cpp

@@ -10,6 +10,7 @@ namespace evmocap::cli {
 void register_info(CLI::App& app);
 void register_convert(CLI::App& app);
 void register_simulate(CLI::App& app);
+void register_simulate_tracker(CLI::App& app);
 void register_render(CLI::App& app);
 void register_track(CLI::App& app);
 void register_pose(CLI::App& app);

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   evmocap::cli::register_info(app);
   evmocap::cli::register_convert(app);
   evmocap::cli::register_simulate(app);
+  evmocap::cli::register_simulate_tracker(app);
   evmocap::cli::register_render(app);
   evmocap::cli::register_track(app);
   evmocap::cli::register_pose(app);

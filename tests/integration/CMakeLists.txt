@@ -26,3 +26,12 @@ target_compile_definitions(evmocap_pipeline_tests PRIVATE
   EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 evmocap_target_flags(evmocap_pipeline_tests)
 gtest_discover_tests(evmocap_pipeline_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS pipeline)
+
+# The pose stage on a real tracker's kind of observations (generator and faults from sim).
+add_executable(evmocap_real_tracker_tests test_real_tracker.cpp)
+target_link_libraries(evmocap_real_tracker_tests PRIVATE evmocap::sim evmocap::pose
+  GTest::gtest GTest::gtest_main)
+target_compile_definitions(evmocap_real_tracker_tests PRIVATE
+  EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+evmocap_target_flags(evmocap_real_tracker_tests)
+gtest_discover_tests(evmocap_real_tracker_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS pose_accuracy)

@@ -51,6 +51,7 @@ std::vector<MarkerObservation> parse_observations_csv(const std::string& text,
   std::size_t line_start = 0;
   std::size_t line_number = 0;
   bool header = true;
+  std::size_t visible_column = 0;  // 0: none (the simulator's gt/leds.csv has one)
   double newest_t = -std::numeric_limits<double>::infinity();
   ObservationsCsvCounts counted;
   while (line_start < text.size()) {
@@ -71,6 +72,8 @@ std::vector<MarkerObservation> parse_observations_csv(const std::string& text,
       for (std::size_t i = 0; i < 5; ++i)
         if (fields[i] != kColumns[i])
           throw fail("the header must start with t_s,body,marker,u_px,v_px");
+      for (std::size_t i = 5; i < fields.size(); ++i)
+        if (fields[i] == "visible") visible_column = i;
       header = false;
       continue;
     }
@@ -95,7 +98,8 @@ std::vector<MarkerObservation> parse_observations_csv(const std::string& text,
     if (std::none_of(body->leds.begin(), body->leds.end(),
                      [&](const MarkerLed& led) { return led.id == o.marker; }))
       throw fail("body '" + body->name + "' has no marker " + std::to_string(o.marker));
-    if (unseen(fields[3]) || unseen(fields[4])) {
+    if (unseen(fields[3]) || unseen(fields[4]) ||
+        (visible_column > 0 && visible_column < fields.size() && fields[visible_column] == "0")) {
       ++counted.unseen;
       continue;
     }

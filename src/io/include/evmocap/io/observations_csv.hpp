@@ -2,7 +2,8 @@
 
 /// @file
 /// @brief 2D marker observations as CSV with a header: `t_s,body,marker,u_px,v_px` first, in
-/// that order; more columns may follow (and are ignored on reading).
+/// that order; more columns may follow (and are ignored on reading, but for a `visible` column,
+/// as the simulator's `gt/leds.csv` has: a line whose `visible` is 0 is an LED not seen).
 
 #include <evmocap/core/marker_model.hpp>
 #include <filesystem>
@@ -14,7 +15,7 @@ namespace evmocap::io {
 /// @brief What reading an observations file set right or left out.
 struct ObservationsCsvCounts {
   std::size_t out_of_order{0};  ///< lines earlier than a line before them (sorted into place)
-  std::size_t unseen{0};        ///< lines whose u_px or v_px is NaN or empty: an LED not seen
+  std::size_t unseen{0};  ///< lines whose u_px or v_px is NaN or empty, or visible 0: not seen
 };
 
 /// @brief Reads observations in time order; `body` names are looked up in `model`. Lines in

@@ -1,0 +1,190 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <evmocap/core/error.hpp>
+#include <evmocap/pose/pose_smoother.hpp>
+#include <numbers>
+#include <random>
+
+namespace evmocap::pose {
+namespace {
+
+constexpr double kDegree = std::numbers::pi / 180.0;
+
+CameraModel dvs128() {
+  CameraModel::Config c;
+  c.width_px = 128;
+  c.height_px = 128;
+  c.fx_px = c.fy_px = 90.0;
+  c.cx_px = 64.5;
+  c.cy_px = 63.0;
+  c.distortion = DistortionModel::kPlumbBob;
+  c.coefficients = {-0.3, 0.1, 0.0, 0.0, 0.0};
+  return CameraModel(c);
+}
+
+MarkerModel square() {
+  MarkerModel model;
+  model.bodies.push_back({"quad",
+                          {{0, 740.0, {0.1, 0.1, -0.02}},
+                           {1, 1030.0, {-0.1, 0.1, -0.02}},
+                           {2, 1320.0, {-0.1, -0.1, -0.02}},
+                           {3, 1610.0, {0.1, -0.1, -0.02}}}});
+  return model;
+}
+
+/// A quadrotor circling 1.2 m above a camera that looks up: its tilt is the one its
+/// acceleration asks for (thrust along body z against gravity), as the smoother's prior has it.
+RigidTransform circling(double t_s) {
+  const double w = 2.0 * std::numbers::pi / 4.0;
+  const double r = 0.25;
+  const Eigen::Vector3d p(r * std::cos(w * t_s), r * std::sin(w * t_s), 1.2);
+  const Eigen::Vector3d a(-r * w * w * std::cos(w * t_s), -r * w * w * std::sin(w * t_s), 0.0);
+  const Eigen::Vector3d thrust = (a + Eigen::Vector3d(0.0, 0.0, 9.81)).normalized();
+  const Eigen::Quaterniond yaw(Eigen::AngleAxisd(0.3 * t_s, Eigen::Vector3d::UnitZ()));
+  const Eigen::Quaterniond tilt =
+      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), thrust);
+  return RigidTransform(tilt * yaw, p);  // the camera frame is the world's: z up
+}
+
+/// Rows of exact projections every 10 ms, plus white noise of `sigma_px`.
+std::vector<MarkerObservation> rows(double duration_s, double sigma_px, std::uint64_t seed = 1) {
+  const CameraModel camera = dvs128();
+  const MarkerModel model = square();
+  std::mt19937_64 random(seed);
+  std::normal_distribution<double> noise(0.0, sigma_px);
+  std::vector<MarkerObservation> out;
+  for (int k = 1; k * 0.01 < duration_s; ++k) {
+    const double t_s = k * 0.01;
+    const RigidTransform pose = circling(t_s);
+    for (const MarkerLed& led : model.bodies[0].leds) {
+      const auto pixel = camera.project(pose * led.position_m);
+      out.push_back({static_cast<std::int64_t>(std::llround(t_s * 1e6)), 0, led.id,
+                     pixel->x() + noise(random), pixel->y() + noise(random), 1.0});
+    }
+  }
+  return out;
+}
+
+double tilt_error_deg(const RigidTransform& estimate, const RigidTransform& truth) {
+  const Eigen::Vector3d a = estimate.rotation() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d b = truth.rotation() * Eigen::Vector3d::UnitZ();
+  return std::acos(std::clamp(a.dot(b), -1.0, 1.0)) / kDegree;
+}
+
+TEST(PoseSmoother, ExactObservationsGiveExactPosesAndGravity) {
+  const PoseSmoother smoother(dvs128(), square());
+  const std::vector<MarkerObservation> observations = rows(4.0, 0.0);
+  const SmootherResult result = smoother.smooth(observations);
+  ASSERT_EQ(result.poses.size(), observations.size() / 4);
+  double worst_m = 0.0;
+  double worst_deg = 0.0;
+  for (const PoseEstimate& p : result.poses) {
+    const RigidTransform truth = circling(static_cast<double>(p.t_us) * 1e-6);
+    worst_m = std::max(worst_m, (p.camera_from_body.translation() - truth.translation()).norm());
+    worst_deg =
+        std::max(worst_deg,
+                 rotation_angle_between(p.camera_from_body.rotation(), truth.rotation()) / kDegree);
+  }
+  EXPECT_LT(worst_m, 0.002);
+  EXPECT_LT(worst_deg, 0.5);
+  const SmoothedBody& body = result.bodies[0];
+  EXPECT_LT(std::acos(-body.gravity_camera.z()) / kDegree, 0.5);
+  EXPECT_LT(body.pixel_sigma_px, 0.05);  // read off the residuals: the pixels are exact
+  EXPECT_EQ(body.abstained, 0u);
+  for (const ObservationVerdict v : result.verdicts) EXPECT_EQ(v, ObservationVerdict::kUsed);
+}
+
+TEST(PoseSmoother, TheTiltComesFromTheMotionWhereOneImageHardlyShowsIt) {
+  // 1 px of noise on a 15 px square: one image's tilt is tens of degrees off; the path's
+  // acceleration, through the quadrotor's physics, gives it to a few.
+  PoseSmootherConfig quadrotor;
+  PoseSmootherConfig smooth;
+  smooth.motion_prior = MotionPrior::kSmooth;
+  const std::vector<MarkerObservation> observations = rows(8.0, 1.0, 3);
+  double mean_deg[2] = {0.0, 0.0};
+  for (int i = 0; i < 2; ++i) {
+    const PoseSmoother smoother(dvs128(), square(), i == 0 ? quadrotor : smooth);
+    const SmootherResult result = smoother.smooth(observations);
+    ASSERT_GT(result.poses.size(), 700u);
+    for (const PoseEstimate& p : result.poses)
+      mean_deg[i] +=
+          tilt_error_deg(p.camera_from_body, circling(static_cast<double>(p.t_us) * 1e-6));
+    mean_deg[i] /= static_cast<double>(result.poses.size());
+  }
+  EXPECT_LT(mean_deg[0], 2.5);
+  EXPECT_GT(mean_deg[1], 2.0 * mean_deg[0]);
+}
+
+TEST(PoseSmoother, StaleRepeatsSwapsAndJumpsAreLeftOut) {
+  std::vector<MarkerObservation> observations = rows(3.0, 0.3, 5);
+  const auto at = [&](int row, int led) -> MarkerObservation& {
+    return observations[static_cast<std::size_t>(4 * row + led)];
+  };
+  // LED 1 repeats its value for three rows; LEDs 0 and 3 swap labels for two rows (a diagonal
+  // pair mirrors the square); LED 2 jumps 30 px for four rows.
+  for (int row = 101; row <= 103; ++row) {
+    at(row, 1).u_px = at(100, 1).u_px;
+    at(row, 1).v_px = at(100, 1).v_px;
+  }
+  for (int row = 150; row <= 151; ++row)
+    std::swap(at(row, 0).u_px, at(row, 2).u_px), std::swap(at(row, 0).v_px, at(row, 2).v_px);
+  for (int row = 200; row <= 203; ++row) at(row, 2).u_px += 30.0;
+  const PoseSmoother smoother(dvs128(), square());
+  const SmootherResult result = smoother.smooth(observations);
+  const auto verdict = [&](int row, int led) {
+    return result.verdicts[static_cast<std::size_t>(4 * row + led)];
+  };
+  for (int row = 101; row <= 103; ++row) EXPECT_EQ(verdict(row, 1), ObservationVerdict::kStale);
+  for (int row = 150; row <= 151; ++row) {
+    EXPECT_EQ(verdict(row, 0), ObservationVerdict::kSwapped);
+    EXPECT_EQ(verdict(row, 2), ObservationVerdict::kSwapped);
+  }
+  for (int row = 200; row <= 203; ++row) EXPECT_EQ(verdict(row, 2), ObservationVerdict::kOutlier);
+  std::size_t left_out = 0;
+  for (const ObservationVerdict v : result.verdicts) left_out += v != ObservationVerdict::kUsed;
+  EXPECT_EQ(left_out, 3u + 4u + 4u);
+  // The poses of those rows are as good as the others'.
+  for (const PoseEstimate& p : result.poses) {
+    const RigidTransform truth = circling(static_cast<double>(p.t_us) * 1e-6);
+    EXPECT_LT((p.camera_from_body.translation() - truth.translation()).norm(), 0.02) << p.t_us;
+  }
+}
+
+TEST(PoseSmoother, AbstainsWhereTheWindowCannotDecide) {
+  // A lone row of two LEDs, far from any other: no pose can be decided from it.
+  std::vector<MarkerObservation> observations = rows(2.0, 0.3, 7);
+  const RigidTransform pose = circling(3.0);
+  const CameraModel camera = dvs128();
+  for (int id = 0; id < 2; ++id) {
+    const auto pixel =
+        camera.project(pose * square().bodies[0].leds[static_cast<std::size_t>(id)].position_m);
+    observations.push_back({3000000, 0, id, pixel->x(), pixel->y(), 1.0});
+  }
+  const PoseSmoother smoother(dvs128(), square());
+  const SmootherResult result = smoother.smooth(observations);
+  EXPECT_EQ(result.bodies[0].abstained, 1u);
+  EXPECT_LT(result.poses.back().t_us, 3000000);
+  // Every pose given carries its covariance.
+  for (const PoseEstimate& p : result.poses) {
+    EXPECT_GT(p.covariance(0, 0), 0.0);
+    EXPECT_LT(std::sqrt(p.covariance(5, 5)), 8.0 * kDegree);
+  }
+}
+
+TEST(PoseSmoother, RefusesBadSettingsAndObservationsOutOfOrder) {
+  PoseSmootherConfig bad;
+  bad.pixel_sigma_px = 0.0;
+  EXPECT_THROW(PoseSmoother(dvs128(), square(), bad), ConfigError);
+  bad = {};
+  bad.knot_s = 1.0;
+  EXPECT_THROW(PoseSmoother(dvs128(), square(), bad), ConfigError);
+  std::vector<MarkerObservation> observations = rows(0.5, 0.0);
+  std::swap(observations.front(), observations.back());
+  const PoseSmoother smoother(dvs128(), square());
+  EXPECT_THROW((void)smoother.smooth(observations), ConfigError);
+  EXPECT_TRUE(smoother.smooth({}).poses.empty());
+}
+
+}  // namespace
+}  // namespace evmocap::pose
