@@ -86,6 +86,38 @@ TEST(Evt3, TimeLowGoingBackIsNeverALoop) {
   EXPECT_EQ(r.counters.time_clamped, 1u);
 }
 
+TEST(Evt3, ATimeLowSteppingBackWithNoEventBetweenKeepsTheRawTimes) {
+  // As a real Gen4.1 file does: TIME_LOW runs ahead by up to 11 us, then steps back, with no
+  // event in between. The events' own times are in order: none is clamped (OpenEB's decoder
+  // gives the same times). An event that would lie before the one before it is clamped and
+  // counted, each one.
+  Bytes words;
+  words.u16(time_high(7)).u16(time_low(100)).u16(addr_y(3)).u16(addr_x(1, 1));
+  words.u16(time_low(111)).u16(time_low(102)).u16(addr_x(2, 1));  // no event at 111
+  words.u16(time_low(103)).u16(vect_base_x(10, 0)).u16(vect_12(0x5));
+  words.u16(time_low(104)).u16(addr_x(4, 0)).u16(time_low(99)).u16(addr_x(5, 0)).u16(addr_x(6, 0));
+  // Long enough for the block decoders: 40 more words past the step back, in order.
+  for (std::uint32_t i = 0; i < 40; ++i) words.u16(time_low(120 + i)).u16(addr_x(i, 1));
+  for (const bool simd : {false, true}) {
+    ReaderOptions options;
+    options.simd = simd;
+    const auto r = read_raw(kEvt3Vga, words, options);
+    ASSERT_EQ(r.events.size(), 2u + 2u + 3u + 40u) << simd;
+    const std::int64_t high = 7 << 12;
+    EXPECT_EQ(r.events[0].t_us, high + 100);
+    EXPECT_EQ(r.events[1].t_us, high + 102) << "not 111";
+    EXPECT_EQ(r.events[2].t_us, high + 103);
+    EXPECT_EQ(r.events[3].t_us, high + 103);
+    EXPECT_EQ(r.events[4].t_us, high + 104);
+    EXPECT_EQ(r.events[5].t_us, high + 104) << "99 would go back: clamped";
+    EXPECT_EQ(r.events[6].t_us, high + 104);
+    EXPECT_EQ(r.events[7].t_us, high + 120);
+    EXPECT_EQ(r.counters.time_clamped, 2u) << simd;
+    EXPECT_EQ(r.counters.largest_backward_step_us, 5u);
+    EXPECT_TRUE(is_time_ordered(r.events));
+  }
+}
+
 TEST(Evt3, AStepOfOneTimeHighBackIsClampedNotLooped) {
   Bytes b;
   b.u16(time_high(100)).u16(time_low(0)).u16(addr_y(0)).u16(addr_x(1, 1));

@@ -64,7 +64,10 @@ class Evt3Decoder {
     const std::size_t block_bytes = kBlockWords * kWordBytes;
     std::size_t done = 0;
     while (size - done >= block_bytes && ctx.output.room() >= kBlockRoom) {
-      done += block_bytes * decode_blocks_simd(bytes + done, (size - done) / block_bytes, ctx);
+      // Behind the last event (a TIME_LOW stepped back with no event since), events are
+      // clamped to it: the scalar loop's work, until time catches up.
+      if (!have_time_ || t_us_ >= ctx.guard.last_t_us())
+        done += block_bytes * decode_blocks_simd(bytes + done, (size - done) / block_bytes, ctx);
       if (size - done < block_bytes || ctx.output.room() < kBlockRoom) break;
       // The SIMD decoder declined the block at `done`.
       const std::uint64_t base = ctx.base_offset;
@@ -102,7 +105,10 @@ class Evt3Decoder {
     }
     std::uint32_t y = y_;
     std::uint32_t time_low = time_low_;
-    std::int64_t last_t = t_us_;
+    // The time the words say (it may step back) and the last event's: only an event that would
+    // lie before the one before it is clamped (and counted).
+    std::int64_t t_state = t_us_;
+    std::int64_t last_event = ctx.guard.last_t_us();
     std::int64_t high_part = high_part_us_;  // a local: event stores could alias the member
     const std::uint32_t width = width_, height = height_;
     while (i < words) {
@@ -135,8 +141,15 @@ class Evt3Decoder {
             }
             bits &= fits >= 32 ? ~0u : (1u << fits) - 1u;
           }
+          if (bits == 0) continue;
+          if (t_state < last_event) [[unlikely]]
+            last_event = clamp_events(t_state, last_event, std::popcount(bits), ctx,
+                                      ctx.base_offset + static_cast<std::uint64_t>(p - bytes));
+          else
+            last_event = t_state;
           while (bits != 0) {
-            store_event(out++, last_t, base + static_cast<std::uint32_t>(std::countr_zero(bits)), y,
+            store_event(out++, last_event,
+                        base + static_cast<std::uint32_t>(std::countr_zero(bits)), y,
                         base_polarity_);
             bits &= bits - 1;
           }
@@ -146,12 +159,13 @@ class Evt3Decoder {
           y_ = y;
           y_valid_ = y < height;
           time_low_ = time_low;
-          t_us_ = last_t;
-          ctx.guard.set_last_t_us(last_t);  // a TIME_HIGH stepping back is clamped to this
+          t_us_ = t_state;
+          ctx.guard.set_last_t_us(last_event);
           out = decode_rare(w, out, ctx, static_cast<std::size_t>(p - bytes) / kWordBytes);
           y = y_;
           time_low = time_low_;
-          last_t = t_us_;
+          t_state = t_us_;
+          last_event = ctx.guard.last_t_us();
           high_part = high_part_us_;
           continue;
         }
@@ -160,23 +174,20 @@ class Evt3Decoder {
         const std::uint32_t low_mask = 0u - static_cast<std::uint32_t>(type == 0x6);
         y = (payload & y_mask) | (y & ~y_mask);
         time_low = ((w & 0xFFFu) & low_mask) | (time_low & ~low_mask);
-        std::int64_t t = high_part + time_low;
-        if (t < last_t) [[unlikely]] {
-          // Behind the last time (a TIME_LOW stepped back): the guard clamps, counting each
-          // such TIME_LOW once, or rejects a large step.
-          if (low_mask != 0) {
-            ctx.guard.set_last_t_us(last_t);
-            ctx.guard.admit(t, ctx.counters, ctx.file,
-                            ctx.base_offset + static_cast<std::uint64_t>(p - bytes));
-          }
-          t = last_t;
-        }
-        last_t = t;
-        store_event(out, t, payload, y, (w >> 11) & 1u);
+        t_state = high_part + time_low;
         const std::uint32_t is_x = type == 0x2;
         const std::uint32_t inside =
             static_cast<std::uint32_t>(payload < width) & static_cast<std::uint32_t>(y < height);
-        out += is_x & inside;
+        const std::uint32_t emits = is_x & inside;
+        std::int64_t t = t_state;
+        if (t < last_event) [[unlikely]] {
+          t = emits != 0 ? clamp_events(t, last_event, 1, ctx,
+                                        ctx.base_offset + static_cast<std::uint64_t>(p - bytes))
+                         : last_event;
+        }
+        store_event(out, t, payload, y, (w >> 11) & 1u);
+        last_event = emits != 0 ? t : last_event;
+        out += emits;
         if ((is_x & (inside ^ 1u)) != 0) [[unlikely]] {
           ++ctx.counters.events_outside_sensor;
           ctx.note_problem(ctx.base_offset + static_cast<std::uint64_t>(p - bytes));
@@ -188,8 +199,8 @@ class Evt3Decoder {
     y_valid_ = y_ < height_;
     time_low_ = time_low;
     if (have_time_) {  // before the first TIME_HIGH there is no time to record
-      t_us_ = last_t;
-      ctx.guard.set_last_t_us(std::max(ctx.guard.last_t_us(), last_t));
+      t_us_ = t_state;
+      ctx.guard.set_last_t_us(last_event);
     }
     ctx.output.out = out;
     return i * kWordBytes;
@@ -197,6 +208,27 @@ class Evt3Decoder {
 
  private:
   static constexpr std::uint32_t kCommonTypes = 1u << 0x0 | 1u << 0x2 | 1u << 0x6;
+
+  /// `events` events at `t_us`, before the last event at `last_us`: they take its time and are
+  /// counted, or a step back beyond the tolerance is an error. @return the time they take.
+  [[gnu::noinline]] static std::int64_t clamp_events(std::int64_t t_us, std::int64_t last_us,
+                                                     int events, DecodeContext& ctx,
+                                                     std::uint64_t offset) {
+    ctx.guard.set_last_t_us(last_us);
+    const std::int64_t t = ctx.guard.admit(t_us, ctx.counters, ctx.file, offset);
+    ctx.counters.time_clamped += static_cast<std::uint64_t>(events - 1);
+    return t;
+  }
+  /// The time of `events` events the rare path emits now (the time state, or the last
+  /// event's when the state lies before it).
+  std::int64_t event_time(int events, DecodeContext& ctx, std::size_t word) const {
+    const std::int64_t last = ctx.guard.last_t_us();
+    const std::int64_t t =
+        t_us_ < last ? clamp_events(t_us_, last, events, ctx, ctx.base_offset + word * kWordBytes)
+                     : t_us_;
+    ctx.guard.set_last_t_us(t);
+    return t;
+  }
 
   /// Writes an event as two 64-bit stores (field by field would be four, and stores are what
   /// limits this loop).
@@ -223,8 +255,8 @@ class Evt3Decoder {
         if (!have_time_) {
           ++ctx.counters.events_before_time_base;
         } else if (y_valid_ && x < width_) {
-          *out++ = Event{t_us_, static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y_),
-                         static_cast<std::uint8_t>((w >> 11) & 1u)};
+          *out++ = Event{event_time(1, ctx, i), static_cast<std::uint16_t>(x),
+                         static_cast<std::uint16_t>(y_), static_cast<std::uint8_t>((w >> 11) & 1u)};
         } else {
           ++ctx.counters.events_outside_sensor;
           ctx.note_problem(ctx.base_offset + i * kWordBytes);
@@ -236,17 +268,17 @@ class Evt3Decoder {
         base_polarity_ = static_cast<std::uint8_t>((w >> 11) & 1u);
         break;
       case 0x4:  // VECT_12
-        out = emit_vector(w & 0xFFFu, 12, out, ctx);
+        out = emit_vector(w & 0xFFFu, 12, out, ctx, i);
         break;
       case 0x5:  // VECT_8
-        out = emit_vector(w & 0xFFu, 8, out, ctx);
+        out = emit_vector(w & 0xFFu, 8, out, ctx, i);
         break;
       case 0x6:  // EVT_TIME_LOW
         time_low_ = w & 0xFFFu;
-        if (have_time_) update_time(ctx, i);
+        if (have_time_) update_time();
         break;
       case 0x8:  // EVT_TIME_HIGH
-        on_time_high(w & 0xFFFu, ctx, i);
+        on_time_high(w & 0xFFFu, ctx);
         break;
       case 0xA:  // EXT_TRIGGER
         if (have_time_) {
@@ -268,7 +300,8 @@ class Evt3Decoder {
     return out;
   }
 
-  Event* emit_vector(std::uint32_t mask, std::uint32_t width_bits, Event* out, DecodeContext& ctx) {
+  Event* emit_vector(std::uint32_t mask, std::uint32_t width_bits, Event* out, DecodeContext& ctx,
+                     std::size_t word) {
     const std::uint32_t base = base_x_;
     base_x_ += width_bits;
     if (!have_time_) [[unlikely]] {
@@ -280,27 +313,21 @@ class Evt3Decoder {
       return out;
     }
     const auto y = static_cast<std::uint16_t>(y_);
-    if (base + width_bits <= width_) [[likely]] {
-      while (mask != 0) {
-        const auto bit = static_cast<std::uint32_t>(std::countr_zero(mask));
-        *out++ = Event{t_us_, static_cast<std::uint16_t>(base + bit), y, base_polarity_};
-        mask &= mask - 1;
-      }
-      return out;
-    }
-    while (mask != 0) {
-      const auto bit = static_cast<std::uint32_t>(std::countr_zero(mask));
-      if (base + bit < width_) {
-        *out++ = Event{t_us_, static_cast<std::uint16_t>(base + bit), y, base_polarity_};
-      } else {
-        ++ctx.counters.events_outside_sensor;
-      }
-      mask &= mask - 1;
+    const std::uint32_t inside = base >= width_ ? 0u
+                                 : base + width_bits <= width_
+                                     ? mask
+                                     : mask & ((1u << (width_ - base)) - 1u);
+    ctx.counters.events_outside_sensor += static_cast<unsigned>(std::popcount(mask & ~inside));
+    if (inside == 0) return out;
+    const std::int64_t t = event_time(std::popcount(inside), ctx, word);
+    for (std::uint32_t bits = inside; bits != 0; bits &= bits - 1) {
+      const auto bit = static_cast<std::uint32_t>(std::countr_zero(bits));
+      *out++ = Event{t, static_cast<std::uint16_t>(base + bit), y, base_polarity_};
     }
     return out;
   }
 
-  void on_time_high(std::uint32_t high, DecodeContext& ctx, std::size_t word) {
+  void on_time_high(std::uint32_t high, DecodeContext& ctx) {
     ++ctx.counters.time_high_words;
     if (have_time_) {
       // OpenEB's wrap rule: a TIME_HIGH far below the previous one is the 24-bit counter looping.
@@ -312,13 +339,13 @@ class Evt3Decoder {
     }
     time_high_ = high;
     have_time_ = true;
-    update_time(ctx, word);
+    update_time();
   }
 
-  void update_time(DecodeContext& ctx, std::size_t word) {
+  /// The time the words say: it may step back (events after it are clamped, not the time).
+  void update_time() {
     high_part_us_ = time_base_us_ + loops_ + (std::int64_t{time_high_} << 12);
-    t_us_ = ctx.guard.admit(high_part_us_ + time_low_, ctx.counters, ctx.file,
-                            ctx.base_offset + word * kWordBytes);
+    t_us_ = high_part_us_ + time_low_;
   }
 
   /// Up to `blocks` blocks of kBlockWords words through a block decoder, while the output has
@@ -345,7 +372,9 @@ class Evt3Decoder {
     t_us_ = high_part_us_ + time_low_;
     base_x_ = end.x;
     base_polarity_ = static_cast<std::uint8_t>(end.polarity);
-    ctx.guard.set_last_t_us(std::max(ctx.guard.last_t_us(), t_us_));
+    // Blocks never step back and start at or after the last event: their last event is the
+    // last one now.
+    if (end.out != ctx.output.out) ctx.guard.set_last_t_us((end.out - 1)->t_us);
     ctx.output.out = end.out;
   }
   /// Every block type the scalar loop decodes (evt3_avx512.cpp).
