@@ -283,6 +283,62 @@ BENCHMARK(BM_Text_Decode_SparklersPlainLines)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dat_Decode_Sparklers)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Rosbag1Evt3_Decode_Real)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_McapLibcaerCmp_Decode_Real)->Unit(benchmark::kMillisecond);
+/// A file on disk (the page cache warm) of the first `events` events of the sparklers
+/// recording in `format`: what a dataset loader opens thousands of (N-Cars: 24,000 DAT files
+/// of a few thousand events; a 618 KB Gen4.1 EVT 3.0 clip).
+const std::filesystem::path& small_file(FileFormat format, std::size_t events) {
+  static std::map<std::pair<int, std::size_t>, std::filesystem::path> files;
+  const auto key = std::make_pair(static_cast<int>(format), events);
+  const auto it = files.find(key);
+  if (it != files.end()) return it->second;
+  EventRecording part;
+  part.info.geometry = sparklers().info.geometry;
+  part.events.assign(sparklers().events.begin(),
+                     sparklers().events.begin() + static_cast<std::ptrdiff_t>(events));
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("evmocap-bench-small-" + std::to_string(::getpid()) + "-" +
+                     std::to_string(events) + "." + std::string(to_string(format)));
+  const std::vector<std::uint8_t> bytes = encode(part, format);
+  std::ofstream(path, std::ios::binary)
+      .write(reinterpret_cast<const char*>(bytes.data()),
+             static_cast<std::streamsize>(bytes.size()));
+  std::atexit([] {
+    for (const auto& [k, file] : files) std::filesystem::remove(file);
+  });
+  return files.emplace(key, path).first->second;
+}
+
+/// Opening a small file by its path (format detection included) and decoding all of it: the
+/// cost per file of a dataset loader.
+void open_and_decode(benchmark::State& state, FileFormat format, std::size_t events) {
+  const std::filesystem::path& path = small_file(format, events);
+  std::uint64_t decoded = 0;
+  for (auto _ : state) {
+    auto reader = open_event_reader(path);
+    while (const auto batch = reader->next()) {
+      decoded += batch->events.size();
+      benchmark::DoNotOptimize(batch->events.data());
+    }
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(decoded));
+  state.counters["file_bytes"] = static_cast<double>(std::filesystem::file_size(path));
+}
+void BM_OpenDecode_Evt3_618KB(benchmark::State& s) {
+  open_and_decode(s, FileFormat::kEvt3, 150'000);
+}
+void BM_OpenDecode_Evt3_4kEvents(benchmark::State& s) {
+  open_and_decode(s, FileFormat::kEvt3, 4'000);
+}
+void BM_OpenDecode_Evt2_4kEvents(benchmark::State& s) {
+  open_and_decode(s, FileFormat::kEvt2, 4'000);
+}
+void BM_OpenDecode_Dat_4kEvents(benchmark::State& s) {
+  open_and_decode(s, FileFormat::kDat, 4'000);
+}
+BENCHMARK(BM_OpenDecode_Evt3_618KB)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_OpenDecode_Evt3_4kEvents)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_OpenDecode_Evt2_4kEvents)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_OpenDecode_Dat_4kEvents)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 // Writers, for scale.
 void encode_bench(benchmark::State& state, FileFormat format) {

@@ -1,12 +1,15 @@
-// evmocap info FILE [--json]: what an event file holds.
+// evmocap info FILE... [--json]: what event files hold, one after another.
 
 #include <cstdio>
+#include <evmocap/core/error.hpp>
 #include <evmocap/core/event_statistics.hpp>
 #include <evmocap/io/event_reader.hpp>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "progress.hpp"
@@ -17,7 +20,7 @@ namespace evmocap::cli {
 namespace {
 
 struct InfoArguments {
-  std::string file;
+  std::vector<std::string> files;
   bool json{false};
   ReaderArguments reader;
 };
@@ -88,24 +91,59 @@ void print_text(const std::string& file, const io::FileInfo& info, const io::Rea
   row("skipped", skips.empty() ? std::string("nothing") : skips);
 }
 
-void run_info(const InfoArguments& args) {
+/// One file: its JSON object (with its name first when `named`) or its text block.
+void describe(const std::string& file, const InfoArguments& args, bool named, bool progress_bar) {
   const std::unique_ptr<io::EventReader> reader =
-      io::open_event_reader(args.file, args.reader.options());
+      io::open_event_reader(file, args.reader.options());
   EventStatistics stats;
   std::uint64_t triggers = 0;
-  ProgressBar progress("reading");
+  std::optional<ProgressBar> progress;
+  if (progress_bar) progress.emplace("reading");
   while (const auto batch = reader->next()) {
     stats.add(batch->events);
     triggers += batch->triggers.size();
-    progress.update(reader->bytes_consumed(), reader->bytes_total());
+    if (progress) progress->update(reader->bytes_consumed(), reader->bytes_total());
+  }
+  if (progress) progress->finish();
+  if (args.json) {
+    nlohmann::ordered_json j;
+    if (named) j["file"] = file;
+    j.update(info_json(reader->info(), stats, triggers));
+    std::cout << j.dump() << '\n';
+    warn_skips(file, reader->counters(), reader->info());
+  } else {
+    print_text(file, reader->info(), reader->counters(), stats, triggers);
+  }
+}
+
+void run_info(const InfoArguments& args) {
+  if (args.files.size() == 1) {
+    describe(args.files.front(), args, false, true);
+    return;
+  }
+  // A survey of many files: each in the order given (JSON: one object a line, its file first),
+  // a file that cannot be read is an error line and, with --json, {"file", "error"}; the others
+  // go on, and the exit code says whether any failed.
+  std::size_t failed = 0;
+  ProgressBar progress("files");
+  for (std::size_t i = 0; i < args.files.size(); ++i) {
+    const std::string& file = args.files[i];
+    try {
+      if (!args.json && i > 0) std::cout << '\n';
+      describe(file, args, true, false);
+    } catch (const Error& e) {
+      ++failed;
+      std::cout.flush();
+      std::cerr << "evmocap: error: " << e.what() << '\n';
+      if (args.json)
+        std::cout << nlohmann::ordered_json{{"file", file}, {"error", e.what()}}.dump() << '\n';
+    }
+    progress.update(i + 1, args.files.size());
   }
   progress.finish();
-  if (args.json) {
-    std::cout << info_json(reader->info(), stats, triggers).dump() << '\n';
-    warn_skips(args.file, reader->counters(), reader->info());
-  } else {
-    print_text(args.file, reader->info(), reader->counters(), stats, triggers);
-  }
+  if (failed > 0)
+    throw Error(std::to_string(failed) + " of " + std::to_string(args.files.size()) +
+                " files could not be read");
 }
 
 }  // namespace
@@ -114,10 +152,12 @@ void register_info(CLI::App& app) {
   auto args = std::make_shared<InfoArguments>();
   CLI::App* command = app.add_subcommand(
       "info", "Describe an event file: format, sensor, counts, time and pixel ranges");
-  command->add_option("file", args->file, "Event file (any supported format)")->required();
+  command->add_option("files", args->files, "Event files (any supported format), one or more")
+      ->required();
   command->add_flag("--json", args->json,
                     "Print one JSON object: format, width, height, events, on, off, t_first_us, "
-                    "t_last_us, x_min, x_max, y_min, y_max, triggers");
+                    "t_last_us, x_min, x_max, y_min, y_max, triggers (several files: one a "
+                    "line, each with its file first)");
   add_reader_options(*command, args->reader);
   command->callback([args] { run_info(*args); });
 }

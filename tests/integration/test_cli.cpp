@@ -100,6 +100,50 @@ TEST(Cli, InfoJsonIsExactlyTheContractObject) {
   EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 1);
 }
 
+TEST(Cli, InfoSurveysManyFilesOneLineEachInTheOrderGiven) {
+  // A dataset survey: every file in the order given, one JSON object a line, its file first;
+  // a file that cannot be read is an error line (and an object saying so), the rest go on.
+  TempDir dir;
+  std::ofstream(dir / "empty.raw").close();
+  const std::vector<std::string> files = {real("davis346-multistream.aedat4"), dir / "empty.raw",
+                                          real("prophesee-gen3-sparklers.evt2.raw"),
+                                          real("davis346-multistream.aedat4")};
+  std::vector<std::string> args = {"info", "--json"};
+  args.insert(args.end(), files.begin(), files.end());
+  const CommandResult run = evmocap(args);
+  EXPECT_EQ(run.exit_code, 1);
+  std::istringstream lines(run.out);
+  std::vector<nlohmann::ordered_json> objects;
+  for (std::string line; std::getline(lines, line);)
+    objects.push_back(nlohmann::ordered_json::parse(line));
+  ASSERT_EQ(objects.size(), files.size());
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    EXPECT_EQ(objects[i].begin().key(), "file");
+    EXPECT_EQ(objects[i]["file"], files[i]);
+  }
+  EXPECT_EQ(objects[0]["events"], 117667);
+  EXPECT_TRUE(objects[1].contains("error"));
+  EXPECT_FALSE(objects[1].contains("events"));
+  EXPECT_EQ(objects[2]["events"], 521252);
+  EXPECT_EQ(objects[2]["on"], 185861);
+  EXPECT_EQ(objects[3], objects[0]);
+  EXPECT_NE(run.err.find("evmocap: error: " + (dir / "empty.raw")), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("1 of 4 files could not be read"), std::string::npos) << run.err;
+  // One file: exactly the single object of the contract, as before.
+  const CommandResult one = evmocap({"info", "--json", real("davis346-multistream.aedat4")});
+  EXPECT_EQ(one.out.find("\"file\""), std::string::npos);
+  EXPECT_EQ(nlohmann::ordered_json::parse(one.out).dump(), [&] {
+    auto j = objects[0];
+    j.erase("file");
+    return j.dump();
+  }());
+  // Text: one block a file.
+  const CommandResult text = evmocap({"info", files[0], files[2]});
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_NE(text.out.find("117,667"), std::string::npos);
+  EXPECT_NE(text.out.find("521,252"), std::string::npos);
+}
+
 TEST(Cli, InfoTextDescribesTheFile) {
   const CommandResult run = evmocap({"info", real("davis346-multistream.aedat4")});
   ASSERT_EQ(run.exit_code, 0) << run.err;

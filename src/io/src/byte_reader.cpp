@@ -59,9 +59,10 @@ ByteReader& ByteReader::operator=(ByteReader&& other) noexcept {
   fd_ = std::exchange(other.fd_, -1);
   size_ = other.size_;
   memory_ = other.memory_;
-  const bool window_in_buffer = !other.buffer_.empty() && other.window_ == other.buffer_.data();
+  const bool window_in_buffer = other.buffer_ != nullptr && other.window_ == other.buffer_.get();
   buffer_ = std::move(other.buffer_);
-  window_ = window_in_buffer ? buffer_.data() : other.window_;
+  buffer_capacity_ = std::exchange(other.buffer_capacity_, 0);
+  window_ = window_in_buffer ? buffer_.get() : other.window_;
   window_size_ = other.window_size_;
   window_offset_ = other.window_offset_;
   position_ = other.position_;
@@ -80,20 +81,27 @@ void ByteReader::refill(std::size_t wanted) {
   if (memory_ != nullptr) return;  // memory mode has everything in its window
   if (wanted > kMaxWindow) fail("record of " + std::to_string(wanted) + " bytes is too large");
   const std::size_t unread = window_size_ - position_;
-  const std::size_t capacity = std::max({kDefaultWindow, wanted, buffer_.size()});
-  if (buffer_.size() < capacity) {
-    std::vector<std::uint8_t> grown(capacity);
-    if (unread > 0) std::memcpy(grown.data(), window_ + position_, unread);
+  // No larger than what is left of the file (a small file costs no 1 MiB window), and not
+  // zeroed: what pread does not fill is never read.
+  const std::uint64_t left = size_ - std::min(size_, window_offset_ + position_);
+  const std::size_t capacity = std::max(
+      {std::min<std::size_t>(
+           kDefaultWindow, static_cast<std::size_t>(std::min<std::uint64_t>(left, kDefaultWindow))),
+       wanted, buffer_capacity_, std::size_t{1}});
+  if (buffer_capacity_ < capacity) {
+    auto grown = std::make_unique_for_overwrite<std::uint8_t[]>(capacity);
+    if (unread > 0) std::memcpy(grown.get(), window_ + position_, unread);
     buffer_ = std::move(grown);
+    buffer_capacity_ = capacity;
   } else if (unread > 0 && position_ > 0) {
-    std::memmove(buffer_.data(), window_ + position_, unread);
+    std::memmove(buffer_.get(), window_ + position_, unread);
   }
   window_offset_ += position_;
   position_ = 0;
-  window_ = buffer_.data();
+  window_ = buffer_.get();
   window_size_ = unread;
-  while (window_size_ < buffer_.size() && window_offset_ + window_size_ < size_) {
-    const ssize_t got = ::pread(fd_, buffer_.data() + window_size_, buffer_.size() - window_size_,
+  while (window_size_ < buffer_capacity_ && window_offset_ + window_size_ < size_) {
+    const ssize_t got = ::pread(fd_, buffer_.get() + window_size_, buffer_capacity_ - window_size_,
                                 static_cast<off_t>(window_offset_ + window_size_));
     if (got < 0) {
       if (errno == EINTR) continue;

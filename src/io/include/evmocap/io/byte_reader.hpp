@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
@@ -92,8 +93,9 @@ class ByteReader {
   std::filesystem::path path_;
   int fd_{-1};
   std::uint64_t size_{0};
-  const std::uint8_t* memory_{nullptr};  // memory mode: the whole data
-  std::vector<std::uint8_t> buffer_;     // file mode: the window
+  const std::uint8_t* memory_{nullptr};     // memory mode: the whole data
+  std::unique_ptr<std::uint8_t[]> buffer_;  // file mode: the window (not zeroed)
+  std::size_t buffer_capacity_{0};
   const std::uint8_t* window_{nullptr};  // start of the current window
   std::size_t window_size_{0};
   std::uint64_t window_offset_{0};  // file offset of window_[0]
