@@ -7,6 +7,7 @@ add_executable(evmocap
   command_render.cpp
   command_track.cpp
   command_pose.cpp
+  command_calibrate.cpp
   command_eval.cpp
   command_demo.cpp
   eval_report.cpp
@@ -15,7 +16,7 @@ add_executable(evmocap
   progress.cpp
   reader_options.cpp
   reporting.cpp)
-target_link_libraries(evmocap PRIVATE evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::pose evmocap::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(evmocap PRIVATE glog::glog evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::pose evmocap::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
 evmocap_target_flags(evmocap)
 install(TARGETS evmocap)
 

@@ -99,6 +99,7 @@ void run_pose(const PoseArguments& args) {
   if (args.refine_intrinsics)
     intrinsics = pose::refine_intrinsics(given_camera, model, observations);
   const CameraModel& camera = intrinsics.camera;
+  pose::CameraFit camera_fit;
   if (!(args.pixel_sigma > 0.0)) throw ConfigError("--pixel-sigma", "must be > 0");
   if (!(args.max_reprojection_px > 0.0)) throw ConfigError("--max-reprojection-px", "must be > 0");
   if (!(args.hold_s >= 0.0)) throw ConfigError("--hold-s", "must be >= 0");
@@ -128,7 +129,10 @@ void run_pose(const PoseArguments& args) {
     if (times[o.body].observed_us.empty() || times[o.body].observed_us.back() != o.t_us)
       times[o.body].observed_us.push_back(o.t_us);
   nlohmann::ordered_json smoother_json;
+  const std::string camera_name =
+      intrinsics.adopted ? std::string("the refined camera") : args.camera;
   if (args.estimator == "filter") {
+    camera_fit = check_camera_file(camera_name, camera, model, observations);
     // Frame by frame: the forward filter alone, one update per body and observation time.
     pose::HeldObservations held(model, args.hold_s);
     pose::BodyTracker tracker(camera, model, config);
@@ -169,6 +173,7 @@ void run_pose(const PoseArguments& args) {
       progress.update(static_cast<std::uint64_t>(share * 1000.0), 1000);
     });
     progress.finish();
+    camera_fit = check_camera_file(camera_name, camera, model, observations);
     for (const pose::PoseEstimate& estimate : result.poses) {
       trajectories[estimate.body]->write(estimate.t_us, estimate.camera_from_body);
       quality_csv.write(static_cast<double>(estimate.t_us) * 1e-6, estimate);
@@ -221,6 +226,7 @@ void run_pose(const PoseArguments& args) {
   summary["coverage"] = coverage;
   summary["gaps"] = gap_json;
   if (!smoother_json.is_null()) summary["smoother"] = smoother_json;
+  summary["camera_fit"] = camera_fit_json(camera_fit);
   summary["intrinsics"] = {{"refined", intrinsics.adopted},
                            {"views", intrinsics.views},
                            {"rms_before_px", intrinsics.rms_before_px},

@@ -106,6 +106,9 @@ void run_track(const TrackArguments& args) {
   std::chrono::steady_clock::time_point delivery_start;
   double writing_s = 0.0;  // output formatting inside the callback: not processing
   std::vector<std::optional<RigidTransform>> window_poses(model.bodies.size());
+  std::vector<MarkerObservation> camera_sample;
+  constexpr std::size_t kCameraSampleMax = 100000;
+  std::uint64_t windows_seen = 0;
   const auto on_observations = [&](std::span<const MarkerObservation> observations) {
     // LEDs held from an earlier window (older than its newest) were written then.
     std::int64_t newest_us = std::numeric_limits<std::int64_t>::min();
@@ -138,6 +141,8 @@ void run_track(const TrackArguments& args) {
     }
     const auto write_start = std::chrono::steady_clock::now();
     // An LED that the body's pose puts far from where it is seen is another LED read for it.
+    // Every 20th window's well-read LEDs are kept to check the camera file by, at the end.
+    const bool sample = ++windows_seen % 20 == 0 && camera_sample.size() < kCameraSampleMax;
     for (const MarkerObservation& o : observations) {
       if (o.t_us != newest_us) continue;
       const std::optional<RigidTransform>& pose = window_poses[o.body];
@@ -157,6 +162,7 @@ void run_track(const TrackArguments& args) {
         line.text("");
       line.end();
       ++(rejected ? rejected_count : kept_count);
+      if (sample && pose && !rejected) camera_sample.push_back(o);
     }
     writing_s +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
@@ -219,6 +225,8 @@ void run_track(const TrackArguments& args) {
   summary["interval_spread_us"] = tracker.interval_spread_us();
   summary["period_floor_us"] = tracker.period_floor_us();
   summary["reorder_us"] = reorder_us;
+  summary["camera_fit"] =
+      camera_fit_json(check_camera_file(args.camera, camera, model, camera_sample));
   io::write_text_file(dir / "summary.json", summary.dump(2) + "\n");
   staging.commit();
 

@@ -14,6 +14,7 @@ void register_simulate_tracker(CLI::App& app);
 void register_render(CLI::App& app);
 void register_track(CLI::App& app);
 void register_pose(CLI::App& app);
+void register_calibrate(CLI::App& app);
 void register_eval(CLI::App& app);
 void register_demo(CLI::App& app);
 

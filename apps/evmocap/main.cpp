@@ -1,5 +1,7 @@
 // evmocap: motion capture for quadrotors with event cameras. Parsing and wiring only.
 
+#include <glog/logging.h>
+
 #include <CLI/CLI.hpp>
 #include <evmocap/core/error.hpp>
 #include <evmocap/core/version.hpp>
@@ -9,6 +11,9 @@
 #include "commands.hpp"
 
 int main(int argc, char** argv) {
+  // Ceres logs through glog; a library's notes (a rank-deficient covariance) are not the
+  // user's errors, which come as exceptions.
+  FLAGS_minloglevel = google::GLOG_ERROR;
   CLI::App app{"evmocap: motion capture for quadrotors with event cameras", "evmocap"};
   app.set_version_flag("--version", evmocap::kVersionString);
   app.require_subcommand(1);
@@ -19,6 +24,7 @@ int main(int argc, char** argv) {
   evmocap::cli::register_render(app);
   evmocap::cli::register_track(app);
   evmocap::cli::register_pose(app);
+  evmocap::cli::register_calibrate(app);
   evmocap::cli::register_eval(app);
   evmocap::cli::register_demo(app);
   try {

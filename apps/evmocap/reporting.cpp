@@ -1,6 +1,7 @@
 #include "reporting.hpp"
 
 #include <cctype>
+#include <cstdio>
 #include <iostream>
 #include <vector>
 
@@ -87,6 +88,44 @@ std::vector<std::unique_ptr<io::TumWriter>> open_body_trajectories(const std::fi
         dir / (file_safe(body.name) + ".tum"),
         "camera_from_body of " + body.name + ": t tx ty tz qx qy qz qw"));
   return trajectories;
+}
+
+pose::CameraFit check_camera_file(const std::string& file, const CameraModel& camera,
+                                  const MarkerModel& model,
+                                  std::span<const MarkerObservation> observations) {
+  const pose::CameraFit fit = pose::check_camera_fit(camera, model, observations);
+  if (fit.checked && !fit.fits) {
+    char text[512];
+    std::snprintf(text, sizeof text,
+                  "evmocap: warning: %s does not fit the observations: their RMS reprojection "
+                  "error is %.2f px over %d views, with a camera calibrated from them %.2f px "
+                  "(f %.1f -> %.1f px, k1 %.3f -> %.3f); run evmocap calibrate\n",
+                  file.c_str(), fit.rms_px, fit.views, fit.refined_rms_px, camera.config().fx_px,
+                  fit.refined.fx_px,
+                  camera.config().coefficients.empty() ? 0.0 : camera.config().coefficients[0],
+                  fit.refined.coefficients.empty() ? 0.0 : fit.refined.coefficients[0]);
+    std::cerr << text;
+  }
+  return fit;
+}
+
+nlohmann::ordered_json camera_fit_json(const pose::CameraFit& fit) {
+  nlohmann::ordered_json j;
+  j["checked"] = fit.checked;
+  j["fits"] = fit.fits;
+  j["views"] = fit.views;
+  j["rms_px"] = fit.rms_px;
+  j["calibrated_rms_px"] = fit.refined_rms_px;
+  if (fit.checked) {
+    j["calibrated"] = {
+        {"fx_px", fit.refined.fx_px},
+        {"fy_px", fit.refined.fy_px},
+        {"cx_px", fit.refined.cx_px},
+        {"cy_px", fit.refined.cy_px},
+        {"k1", fit.refined.coefficients.size() > 0 ? fit.refined.coefficients[0] : 0.0},
+        {"k2", fit.refined.coefficients.size() > 1 ? fit.refined.coefficients[1] : 0.0}};
+  }
+  return j;
 }
 
 }  // namespace evmocap::cli

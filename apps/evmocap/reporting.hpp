@@ -7,8 +7,11 @@
 #include <evmocap/core/marker_model.hpp>
 #include <evmocap/io/event_reader.hpp>
 #include <evmocap/io/tum.hpp>
+#include <evmocap/pose/intrinsics.hpp>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -36,5 +39,12 @@ void warn_skips(const std::string& file, const io::ReadCounters& counters,
 /// exactly, and nothing in the image tells them apart, so its pose may be tracked on the wrong
 /// one (fewer than three is an error of the pose stage).
 void warn_ambiguous_bodies(const std::string& file, const MarkerModel& model);
+
+/// @brief Checks that a camera file fits the observations (pose::check_camera_fit); warns on
+/// stderr when it does not. @return the check, for summary.json (camera_fit_json).
+pose::CameraFit check_camera_file(const std::string& file, const CameraModel& camera,
+                                  const MarkerModel& model,
+                                  std::span<const MarkerObservation> observations);
+nlohmann::ordered_json camera_fit_json(const pose::CameraFit& fit);
 
 }  // namespace evmocap::cli

@@ -20,6 +20,7 @@ if(EVMOCAP_BUILD_TESTS)
       test/test_held_observations.cpp
       test/test_pose_filter.cpp
       test/test_pose_smoother.cpp
+      test/test_calibration.cpp
     DEPS opencv_core opencv_calib3d)
   target_include_directories(evmocap_pose_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()

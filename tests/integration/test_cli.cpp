@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iomanip>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -840,6 +841,95 @@ TEST(CliRender, DrawsFramesWithOverlaysAndAnMp4) {
 }
 
 }  // namespace
+
+/// A 3 x 3 board of LEDs 8 cm apart waved 0.5 to 1 m before a VGA camera (f 520 px, barrel
+/// distortion k1 -0.21, k2 0.06), 300 views a second apart with 0.3 px of noise: its
+/// observations and model.
+void write_waved_board(const TempDir& dir) {
+  std::ofstream markers(dir / "board.yaml");
+  markers << "bodies:\n  - name: board\n    markers:\n";
+  for (int i = 0; i < 9; ++i)
+    markers << "      - {id: " << i << ", frequency_hz: " << 600 + 100 * i << ", position_m: ["
+            << 0.08 * (i / 3 - 1) << ", " << 0.08 * (i % 3 - 1) << ", 0.0]}\n";
+  std::ofstream csv(dir / "board.csv");
+  csv << "t_s,body,marker,u_px,v_px\n";
+  std::mt19937_64 random(17);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  for (int view = 1; view <= 300; ++view) {
+    const double z = 0.75 + 0.25 * uniform(random);
+    const double px = 0.55 * z * uniform(random), py = 0.4 * z * uniform(random);
+    const double a = 0.7 * uniform(random), b = 0.7 * uniform(random);  // tilts about x and y
+    std::ostringstream rows;
+    bool inside = true;
+    for (int i = 0; i < 9; ++i) {
+      const double x = 0.08 * (i / 3 - 1), y = 0.08 * (i % 3 - 1);
+      // Rotate about x by a, then about y by b.
+      const double y1 = y * std::cos(a), z1 = y * std::sin(a);
+      const double x2 = x * std::cos(b) + z1 * std::sin(b),
+                   z2 = -x * std::sin(b) + z1 * std::cos(b);
+      const double xn = (x2 + px) / (z2 + z), yn = (y1 + py) / (z2 + z);
+      const double r2 = xn * xn + yn * yn, radial = 1.0 - 0.21 * r2 + 0.06 * r2 * r2;
+      const double u = 520.0 * xn * radial + 320.0 + noise(random);
+      const double v = 520.0 * yn * radial + 240.0 + noise(random);
+      inside = inside && u >= 0 && v >= 0 && u <= 639 && v <= 479;
+      rows << view << ",board," << i << "," << u << "," << v << "\n";  // a view a second
+    }
+    if (inside) csv << rows.str();
+  }
+}
+
+TEST(CliCalibrate, AWavedBoardGivesTheCameraAndAWrongCameraFileIsWarnedOf) {
+  TempDir dir;
+  write_waved_board(dir);
+  const CommandResult run =
+      evmocap({"calibrate", "--observations", dir / "board.csv", "--markers", dir / "board.yaml",
+               "--geometry", "640x480", "--out", dir / "cal"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("calibrated from"), std::string::npos) << run.out;
+  const auto summary =
+      nlohmann::json::parse(file_text(std::filesystem::path(dir / "cal") / "calibration.json"));
+  EXPECT_GT(summary["views"].get<int>(), 150);
+  EXPECT_LT(summary["rms_px"].get<double>(), 0.6);
+  EXPECT_NEAR(summary["parameters"]["fx_px"]["value"].get<double>(), 520.0, 5.0);
+  EXPECT_NEAR(summary["parameters"]["k1"]["value"].get<double>(), -0.21, 0.02);
+  EXPECT_GT(summary["parameters"]["fx_px"]["sigma"].get<double>(), 0.0);
+  EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(dir / "cal") / "camera.yaml"));
+  // The calibrated camera fits; the sensor's nominal one (f 600 px, no distortion) does not,
+  // and pose says so.
+  {
+    std::ofstream wrong(dir / "wrong.yaml");
+    wrong << "image_width: 640\nimage_height: 480\ncamera_matrix: {rows: 3, cols: 3, data: [600, "
+             "0, 319.5, 0, 600, 239.5, 0, 0, 1]}\ndistortion_model: plumb_bob\n"
+             "distortion_coefficients: {rows: 1, cols: 5, data: [0, 0, 0, 0, 0]}\n";
+  }
+  const CommandResult good =
+      evmocap({"pose", "--observations", dir / "board.csv", "--camera",
+               (std::filesystem::path(dir / "cal") / "camera.yaml").string(), "--markers",
+               dir / "board.yaml", "--motion-prior", "smooth", "--out", dir / "pose-good"});
+  ASSERT_EQ(good.exit_code, 0) << good.err;
+  EXPECT_EQ(good.err.find("does not fit"), std::string::npos) << good.err;
+  const CommandResult bad = evmocap({"pose", "--observations", dir / "board.csv", "--camera",
+                                     dir / "wrong.yaml", "--markers", dir / "board.yaml",
+                                     "--motion-prior", "smooth", "--out", dir / "pose-bad"});
+  ASSERT_EQ(bad.exit_code, 0) << bad.err;
+  EXPECT_NE(bad.err.find("wrong.yaml does not fit the observations"), std::string::npos) << bad.err;
+  const auto bad_summary =
+      nlohmann::json::parse(file_text(std::filesystem::path(dir / "pose-bad") / "summary.json"));
+  EXPECT_FALSE(bad_summary["camera_fit"]["fits"].get<bool>());
+  // Bad input: one clear error each.
+  const CommandResult neither =
+      evmocap({"calibrate", "--markers", dir / "board.yaml", "--out", dir / "x"});
+  EXPECT_EQ(neither.exit_code, 1);
+  EXPECT_NE(neither.err.find("give either an event file or --observations"), std::string::npos);
+  std::ofstream(dir / "few.csv") << "t_s,body,marker,u_px,v_px\n0.1,board,0,1,1\n";
+  const CommandResult few =
+      evmocap({"calibrate", "--observations", dir / "few.csv", "--markers", dir / "board.yaml",
+               "--geometry", "640x480", "--out", dir / "y"});
+  EXPECT_EQ(few.exit_code, 1);
+  EXPECT_NE(few.err.find("times show every LED of the target"), std::string::npos) << few.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "y"));
+}
 
 TEST(CliPose, ABodyOfThreeMarkersIsWarnedOfAsAmbiguous) {
   const auto dir = fresh_folder("pose-three");
