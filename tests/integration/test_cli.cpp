@@ -931,6 +931,29 @@ TEST(CliCalibrate, AWavedBoardGivesTheCameraAndAWrongCameraFileIsWarnedOf) {
   EXPECT_FALSE(std::filesystem::exists(dir / "y"));
 }
 
+TEST(CliCalibrate, FromTheEventsOfAWavedBoard) {
+  // The shipped scenario: nine LEDs on a board waved before a DAVIS346 (f 243 px, k1 -0.12),
+  // through the LED pipeline to the calibration.
+  TempDir dir;
+  ASSERT_EQ(evmocap({"simulate", scenario("calibration-board"), "--out", dir / "sim"}).exit_code,
+            0);
+  const CommandResult run = evmocap({"calibrate", dir / "sim/events.aedat4", "--markers",
+                                     dir / "sim/markers.yaml", "--out", dir / "cal"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto summary =
+      nlohmann::json::parse(file_text(std::filesystem::path(dir / "cal") / "calibration.json"));
+  const auto value = [&](const char* name) {
+    return summary["parameters"][name]["value"].get<double>();
+  };
+  EXPECT_NEAR(value("fx_px"), 243.0, 0.015 * 243.0);
+  EXPECT_NEAR(value("fy_px"), 243.0, 0.015 * 243.0);
+  EXPECT_NEAR(value("cx_px"), 172.5, 3.0);
+  EXPECT_NEAR(value("cy_px"), 129.5, 3.0);
+  EXPECT_NEAR(value("k1"), -0.12, 0.01);
+  EXPECT_LT(summary["rms_px"].get<double>(), 0.3);
+  EXPECT_GT(summary["coverage"].get<double>(), 0.5);
+}
+
 TEST(CliPose, ABodyOfThreeMarkersIsWarnedOfAsAmbiguous) {
   const auto dir = fresh_folder("pose-three");
   std::filesystem::create_directories(dir);
