@@ -151,7 +151,7 @@ void run_info(const InfoArguments& args) {
 void register_info(CLI::App& app) {
   auto args = std::make_shared<InfoArguments>();
   CLI::App* command = app.add_subcommand(
-      "info", "Describe an event file: format, sensor, counts, time and pixel ranges");
+      "info", "Describe event files: format, sensor, counts, time and pixel ranges");
   command->add_option("files", args->files, "Event files (any supported format), one or more")
       ->required();
   command->add_flag("--json", args->json,

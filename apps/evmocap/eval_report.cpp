@@ -132,6 +132,8 @@ nlohmann::ordered_json eval_summary(const eval::EvalResult& result, const eval::
   j["roll_deg"] = stats_json(result.roll_deg);
   j["pitch_deg"] = stats_json(result.pitch_deg);
   j["yaw_deg"] = stats_json(result.yaw_deg);
+  j["tilt_deg"] = stats_json(result.tilt_deg);
+  j["twist_deg"] = stats_json(result.twist_deg);
   j["coverage"] = result.coverage;
   nlohmann::ordered_json gaps = nlohmann::ordered_json::array();
   for (const eval::Gap& g : result.gaps) gaps.push_back({g.start_s, g.end_s});
@@ -195,6 +197,8 @@ std::string format_eval_table(const eval::EvalResult& result, const eval::EvalCo
   out << row("roll", result.roll_deg, 1.0, "deg");
   out << row("pitch", result.pitch_deg, 1.0, "deg");
   out << row("yaw", result.yaw_deg, 1.0, "deg");
+  out << row("tilt", result.tilt_deg, 1.0, "deg");
+  out << row("twist", result.twist_deg, 1.0, "deg");
   if (result.rpe_translation_m) {
     out << row("RPE transl.", *result.rpe_translation_m, 100.0, "cm");
     out << row("RPE rot.", *result.rpe_rotation_deg, 1.0, "deg");
@@ -219,13 +223,14 @@ void write_eval_outputs(const std::filesystem::path& dir, const eval::EvalResult
   std::ostringstream csv;
   csv.precision(9);
   csv << "t_s,pair,est_x_m,est_y_m,est_z_m,ref_x_m,ref_y_m,ref_z_m,translation_m,rotation_deg,"
-         "roll_deg,pitch_deg,yaw_deg\n";
+         "roll_deg,pitch_deg,yaw_deg,tilt_deg,twist_deg\n";
   for (const eval::PoseError& e : result.errors)
     csv << e.t_s << ',' << e.pair + 1 << ',' << e.estimate_m.x() << ',' << e.estimate_m.y() << ','
         << e.estimate_m.z() << ',' << e.reference_m.x() << ',' << e.reference_m.y() << ','
         << e.reference_m.z() << ',' << e.translation_m << ',' << e.rotation_rad * kDegPerRad << ','
         << e.rpy_error_rad.x() * kDegPerRad << ',' << e.rpy_error_rad.y() * kDegPerRad << ','
-        << e.rpy_error_rad.z() * kDegPerRad << '\n';
+        << e.rpy_error_rad.z() * kDegPerRad << ',' << e.tilt_rad * kDegPerRad << ','
+        << e.twist_rad * kDegPerRad << '\n';
   io::write_text_file(dir / "errors.csv", csv.str());
 
   std::vector<std::pair<std::string, eval::Chart>> charts;
@@ -260,7 +265,9 @@ void write_eval_outputs(const std::filesystem::path& dir, const eval::EvalResult
        << html_row("rotation", result.rotation_deg, 1.0, "deg")
        << html_row("roll", result.roll_deg, 1.0, "deg")
        << html_row("pitch", result.pitch_deg, 1.0, "deg")
-       << html_row("yaw", result.yaw_deg, 1.0, "deg");
+       << html_row("yaw", result.yaw_deg, 1.0, "deg")
+       << html_row("tilt", result.tilt_deg, 1.0, "deg")
+       << html_row("twist", result.twist_deg, 1.0, "deg");
   if (result.rpe_translation_m)
     html << html_row("RPE translation", *result.rpe_translation_m, 100.0, "cm")
          << html_row("RPE rotation", *result.rpe_rotation_deg, 1.0, "deg");

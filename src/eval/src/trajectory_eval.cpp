@@ -286,7 +286,7 @@ double estimate_time_offset(const Trajectory& estimate, const Trajectory& refere
 EvalResult evaluate(const std::vector<TrajectoryPair>& pairs, const EvalConfig& config) {
   if (pairs.empty()) throw ConfigError("--est", "nothing to evaluate");
   EvalResult result;
-  std::vector<double> translations, rotations, rolls, pitches, yaws, rpe_t, rpe_r;
+  std::vector<double> translations, rotations, rolls, pitches, yaws, tilts, twists, rpe_t, rpe_r;
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     const std::string which = pairs.size() > 1 ? "pair " + std::to_string(p + 1) + ": " : "";
     if (pairs[p].estimate.empty() || pairs[p].reference.empty())
@@ -378,11 +378,21 @@ EvalResult evaluate(const std::vector<TrajectoryPair>& pairs, const EvalConfig& 
                                          ref_rotations[i])
                            .angle();
       e.rpy_error_rad = rpy_differences[i];
+      // Swing-twist of the error about the reference's body z: the swing is the angle between
+      // the z axes (tilt), the twist the turn about it (heading).
+      const Eigen::Quaterniond error(ref_rotations[i].transpose() *
+                                     est_poses[i].rotation().toRotationMatrix());
+      const Eigen::Vector3d z_ref = ref_rotations[i].col(2);
+      const Eigen::Vector3d z_est = est_poses[i].rotation().toRotationMatrix().col(2);
+      e.tilt_rad = std::acos(std::clamp(z_ref.dot(z_est), -1.0, 1.0));
+      e.twist_rad = std::abs(wrap_angle(2.0 * std::atan2(error.z(), error.w())));
       translations.push_back(e.translation_m);
       rotations.push_back(e.rotation_rad * kDegPerRad);
       rolls.push_back(std::abs(e.rpy_error_rad.x()) * kDegPerRad);
       pitches.push_back(std::abs(e.rpy_error_rad.y()) * kDegPerRad);
       yaws.push_back(std::abs(e.rpy_error_rad.z()) * kDegPerRad);
+      tilts.push_back(e.tilt_rad * kDegPerRad);
+      twists.push_back(e.twist_rad * kDegPerRad);
       result.errors.push_back(e);
     }
     // Relative pose error over delta: est and aligned ref motions between the same times.
@@ -445,6 +455,8 @@ EvalResult evaluate(const std::vector<TrajectoryPair>& pairs, const EvalConfig& 
   result.roll_deg = statistics(std::move(rolls));
   result.pitch_deg = statistics(std::move(pitches));
   result.yaw_deg = statistics(std::move(yaws));
+  result.tilt_deg = statistics(std::move(tilts));
+  result.twist_deg = statistics(std::move(twists));
   if (config.rpe_delta_s > 0.0) {
     result.rpe_translation_m = statistics(std::move(rpe_t));
     result.rpe_rotation_deg = statistics(std::move(rpe_r));

@@ -114,6 +114,26 @@ TEST(Eval, AlignedErrorsOfAPerfectEstimateAreZero) {
   EXPECT_GT(evaluate({{estimate, reference, 0.0}}, none).translation_m.mean, 0.5);
 }
 
+TEST(Eval, TiltAndTwistSplitARotationErrorAboutTheBodysZAxis) {
+  // An estimate turned 3 degrees about its body z (a heading error) and then tilted 5 degrees
+  // about its body x: the tilt is the angle between the z axes, the twist the turn about z.
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  const Trajectory reference = sampled(0.0, 4.0, 100.0, motion);
+  const Eigen::Quaterniond error =
+      Eigen::Quaterniond(Eigen::AngleAxisd(5.0 * kDeg, Eigen::Vector3d::UnitX())) *
+      Eigen::Quaterniond(Eigen::AngleAxisd(3.0 * kDeg, Eigen::Vector3d::UnitZ()));
+  const Trajectory estimate = sampled(0.0, 4.0, 100.0, [&](double t) {
+    const RigidTransform truth = motion(t);
+    return RigidTransform(truth.rotation() * error, truth.translation());
+  });
+  EvalConfig config;
+  config.alignment = Alignment::kNone;
+  const EvalResult r = evaluate({{estimate, reference, 0.0}}, config);
+  EXPECT_NEAR(r.tilt_deg.mean, 5.0, 1e-6);
+  EXPECT_NEAR(r.tilt_deg.max, 5.0, 1e-6);
+  EXPECT_NEAR(r.twist_deg.mean, 3.0, 0.01);
+}
+
 TEST(Eval, SyncAutoRecoversATimeOffsetToAMillisecond) {
   // The estimate runs 0.2345 s behind the reference's clock.
   const double offset_s = 0.2345;

@@ -107,6 +107,8 @@ struct PoseError {
   double translation_m;           ///< |estimate - reference|
   double rotation_rad;            ///< angle of est^-1 * ref
   Eigen::Vector3d rpy_error_rad;  ///< wrapped roll, pitch, yaw differences (signed)
+  double tilt_rad{0.0};   ///< the angle between the estimate's and the reference's body z axes
+  double twist_rad{0.0};  ///< the rotation about the reference's body z axis (swing-twist)
 };
 
 /// @brief A time with no pose: [start_s, end_s].
@@ -133,6 +135,8 @@ struct EvalResult {
   Statistics roll_deg;  ///< of the absolute differences
   Statistics pitch_deg;
   Statistics yaw_deg;
+  Statistics tilt_deg;   ///< the angle between the body z axes (a quadrotor's tilt error)
+  Statistics twist_deg;  ///< the rotation about the body z axis (its heading error)
   std::optional<Statistics> rpe_translation_m;
   std::optional<Statistics> rpe_rotation_deg;
   double coverage{0.0};  ///< fraction of the reference's time span with a pose
