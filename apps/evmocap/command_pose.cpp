@@ -46,6 +46,7 @@ struct PoseArguments {
   double jerk_density{pose::PoseSmootherConfig{}.jerk_density};
   double angular_acceleration_density{pose::PoseSmootherConfig{}.angular_acceleration_density};
   double thrust_sigma_deg{pose::PoseSmootherConfig{}.thrust_sigma_deg};
+  double yaw_acceleration_density{pose::PoseSmootherConfig{}.yaw_acceleration_density};
   bool force{false};
 };
 
@@ -162,6 +163,7 @@ void run_pose(const PoseArguments& args) {
     smoother_config.jerk_density = args.jerk_density;
     smoother_config.angular_acceleration_density = args.angular_acceleration_density;
     smoother_config.thrust_sigma_deg = args.thrust_sigma_deg;
+    smoother_config.yaw_acceleration_density = args.yaw_acceleration_density;
     smoother_config.threads = static_cast<int>(std::max(2u, std::thread::hardware_concurrency()));
     smoother_config.motion_prior =
         args.motion_prior == "smooth" ? pose::MotionPrior::kSmooth : pose::MotionPrior::kQuadrotor;
@@ -295,6 +297,8 @@ void register_pose(CLI::App& app) {
                       "more for faster bodies)");
   command->add_option("--angular-acceleration-density", args->angular_acceleration_density,
                       "... and white angular acceleration, rad/s^2 per sqrt(Hz) (default 15)");
+  command->add_option("--yaw-acceleration-density", args->yaw_acceleration_density,
+                      "... a quadrotor's about its z axis, its heading (default 2)");
   command->add_option("--thrust-sigma-deg", args->thrust_sigma_deg,
                       "How closely a quadrotor's thrust axis follows its acceleration minus "
                       "gravity, degrees (default 4)");

@@ -4,6 +4,7 @@ target_link_libraries(evmocap_integration_tests PRIVATE GTest::gtest GTest::gtes
 target_compile_definitions(evmocap_integration_tests PRIVATE
   EVMOCAP_BINARY="$<TARGET_FILE:evmocap>"
   EVMOCAP_REAL_DATA_DIR="${EVMOCAP_REAL_DATA_DIR}"
+  EVMOCAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 add_dependencies(evmocap_integration_tests evmocap)
 evmocap_target_flags(evmocap_integration_tests)

@@ -11,8 +11,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -952,6 +954,80 @@ TEST(CliCalibrate, FromTheEventsOfAWavedBoard) {
   EXPECT_NEAR(value("k1"), -0.12, 0.01);
   EXPECT_LT(summary["rms_px"].get<double>(), 0.3);
   EXPECT_GT(summary["coverage"].get<double>(), 0.5);
+}
+
+/// The options a README command section's tables list (the first cell's backticked words that
+/// start with '-'), per command; "reader" for the options of every command that reads events.
+std::map<std::string, std::set<std::string>> readme_options() {
+  std::ifstream readme(EVMOCAP_SOURCE_DIR "/README.md");
+  std::map<std::string, std::set<std::string>> sections;
+  std::string section;
+  for (std::string line; std::getline(readme, line);) {
+    if (line.rfind("## ", 0) == 0) section.clear();
+    if (line.rfind("### ", 0) == 0) {
+      section.clear();
+      const std::size_t at = line.find("`evmocap ");
+      if (at != std::string::npos) {
+        const std::size_t start = at + 9;
+        section = line.substr(start, line.find_first_of(" `", start) - start);
+      } else if (line.find("Options of every command that reads events") != std::string::npos) {
+        section = "reader";
+      }
+      continue;
+    }
+    if (section.empty() || line.rfind("| `", 0) != 0) continue;
+    const std::string cell = line.substr(1, line.find(" |", 1));
+    for (std::size_t open = cell.find('`'); open != std::string::npos;) {
+      const std::size_t close = cell.find('`', open + 1);
+      if (close == std::string::npos) break;
+      const std::string word = cell.substr(open + 1, close - open - 1);
+      const std::string name = word.substr(0, word.find(' '));
+      if (!name.empty() && name[0] == '-') sections[section].insert(name);
+      open = cell.find('`', close + 1);
+    }
+  }
+  return sections;
+}
+
+/// The options `evmocap COMMAND --help` lists, but for --help itself.
+std::set<std::string> help_options(const std::string& command) {
+  const CommandResult help = evmocap({command, "--help"});
+  std::set<std::string> names;
+  std::istringstream lines(help.out);
+  bool in_options = false;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("Options:", 0) == 0) in_options = true;
+    if (!in_options || line.rfind("  -", 0) != 0) continue;
+    std::string spec = line.substr(2, line.find(' ', 2) - 2);
+    for (std::size_t start = 0; start < spec.size();) {
+      const std::size_t comma = spec.find(',', start);
+      const std::string name =
+          spec.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+      if (name != "-h" && name != "--help") names.insert(name);
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+  }
+  return names;
+}
+
+TEST(CliReadme, EveryCommandsOptionTableIsItsHelp) {
+  const auto sections = readme_options();
+  ASSERT_TRUE(sections.count("reader"));
+  const std::set<std::string>& reader = sections.at("reader");
+  const std::vector<std::string> commands = {
+      "info",      "convert", "simulate", "simulate-tracker", "render", "spectrum", "track", "pose",
+      "calibrate", "eval",    "demo"};
+  for (const std::string& command : commands) {
+    ASSERT_TRUE(sections.count(command) || command == "convert")
+        << "no README table for " << command;
+    std::set<std::string> documented =
+        sections.count(command) ? sections.at(command) : std::set<std::string>{};
+    const std::set<std::string> help = help_options(command);
+    ASSERT_FALSE(help.empty()) << command;
+    if (help.count("--max-backward-step-us")) documented.insert(reader.begin(), reader.end());
+    EXPECT_EQ(documented, help) << "README's options of " << command << " differ from its --help";
+  }
 }
 
 TEST(CliPose, ABodyOfThreeMarkersIsWarnedOfAsAmbiguous) {

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <evmocap/core/error.hpp>
 #include <evmocap/pose/held_observations.hpp>
 #include <evmocap/pose/pose_smoother.hpp>
@@ -96,17 +97,19 @@ Eigen::Matrix3d translation_whitening(double density, double dt) {
 /// the noise.
 struct RotationMotionCost {
   double dt;
-  Eigen::Matrix2d whiten;
+  Eigen::Matrix2d whiten;    // about the body's x and y axes
+  Eigen::Matrix2d whiten_z;  // about its z axis: a quadrotor's heading turns more gently
   template <typename T>
   bool operator()(const T* q0, const T* w0, const T* q1, const T* w1, T* residual) const {
     const Eigen::Map<const Eigen::Quaternion<T>> r0(q0);
     const Eigen::Map<const Eigen::Quaternion<T>> r1(q1);
     const Vector3<T> turn = rotation_log<T>(r0.conjugate() * r1);
     for (int i = 0; i < 3; ++i) {
+      const Eigen::Matrix2d& m = i == 2 ? whiten_z : whiten;
       const T angle_error = turn[i] - w0[i] * T(dt);
       const T rate_error = w1[i] - w0[i];
-      residual[i] = T(whiten(0, 0)) * angle_error + T(whiten(0, 1)) * rate_error;
-      residual[3 + i] = T(whiten(1, 0)) * angle_error + T(whiten(1, 1)) * rate_error;
+      residual[i] = T(m(0, 0)) * angle_error + T(m(0, 1)) * rate_error;
+      residual[3 + i] = T(m(1, 0)) * angle_error + T(m(1, 1)) * rate_error;
     }
     return true;
   }
@@ -763,7 +766,8 @@ class BodySmoother {
           priors.push_back(problem.AddResidualBlock(
               new ceres::AutoDiffCostFunction<RotationMotionCost, 6, 4, 3, 4, 3>(
                   new RotationMotionCost{
-                      dt, rotation_whitening(config_.angular_acceleration_density, dt)}),
+                      dt, rotation_whitening(config_.angular_acceleration_density, dt),
+                      rotation_whitening(yaw_density(), dt)}),
               new ceres::CauchyLoss(kTurnRobustness), knot.q, knot.w, next.q, next.w));
           priors.push_back(problem.AddResidualBlock(
               new ceres::AutoDiffCostFunction<TranslationMotionCost, 9, 9, 9>(
@@ -795,6 +799,11 @@ class BodySmoother {
                         o.whiten / (weakening * pixel_sigma_px_), offset_s}),
         new ceres::CauchyLoss(std::max(config_.robust_px / pixel_sigma_px_, 1.0)), knot.q, knot.x,
         knot.w);
+  }
+
+  [[nodiscard]] double yaw_density() const {
+    return config_.motion_prior == MotionPrior::kQuadrotor ? config_.yaw_acceleration_density
+                                                           : config_.angular_acceleration_density;
   }
 
   /// @return the final cost.

@@ -48,6 +48,8 @@ struct PoseSmootherConfig {
   double reject_px{4.0};       ///< after a solve, observations this far off are left out, pixels
   double jerk_density{4.0};    ///< position's white jerk, m/s^3 per sqrt(Hz)
   double angular_acceleration_density{15.0};  ///< rotation's, rad/s^2 per sqrt(Hz)
+  /// A quadrotor's about its z axis (its heading, which turns gently), rad/s^2 per sqrt(Hz).
+  double yaw_acceleration_density{2.0};
   MotionPrior motion_prior{MotionPrior::kQuadrotor};
   double thrust_sigma_deg{4.0};  ///< how closely the thrust axis follows acceleration - gravity
   double segment_gap_s{0.2};     ///< a pause this long between observations breaks the chain
