@@ -1,5 +1,5 @@
 # libFuzzer targets (clang only): one per reader, differential ones for the vectorised paths and
-# the LED pipeline's batching, the ROS message layer, and calibration files.
+# the LED pipeline's batching, the ROS message layer, calibration files and the pose stage.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "EVMOCAP_BUILD_FUZZERS needs clang (libFuzzer); use the 'asan' preset")
 endif()
@@ -35,8 +35,10 @@ add_executable(fuzz_scenario fuzz_scenario.cpp)
 target_link_libraries(fuzz_scenario PRIVATE evmocap::sim)
 add_executable(fuzz_tracker fuzz_tracker.cpp)
 target_link_libraries(fuzz_tracker PRIVATE evmocap::markers)
+add_executable(fuzz_pose fuzz_pose.cpp)
+target_link_libraries(fuzz_pose PRIVATE evmocap::io evmocap::pose)
 list(APPEND EVMOCAP_FUZZ_TARGETS fuzz_ros_messages fuzz_camera_yaml fuzz_evt3_simd
-  fuzz_text_simd fuzz_scenario fuzz_tracker)
+  fuzz_text_simd fuzz_scenario fuzz_tracker fuzz_pose)
 
 foreach(target ${EVMOCAP_FUZZ_TARGETS})
   evmocap_target_flags(${target})

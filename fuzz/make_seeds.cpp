@@ -130,6 +130,23 @@ int main(int argc, char** argv) {
     }
     test::write_file(seed_dir("fuzz_tracker") / "spread.bin", spread);
   }
+  // fuzz_pose: a square hovering 1.2 m over a DVS128, rows of four LEDs every 10 ms, with a
+  // stale repeat, a jump and an LED not seen.
+  {
+    std::string csv = "t_s,body,marker,u_px,v_px\n";
+    const double corners[4][2] = {{1, 1}, {-1, 1}, {-1, -1}, {1, -1}};
+    for (int row = 1; row <= 60; ++row) {
+      const double t = 0.01 * row;
+      for (int led = 0; led < 4; ++led) {
+        const double u = 64.0 + 7.5 * corners[led][0] + 2.0 * std::sin(t * 3.0);
+        const double v = 64.0 + 7.5 * corners[led][1] + 0.5 * std::cos(t * 5.0);
+        csv += std::to_string(t) + ",quad," + std::to_string(led) + "," + std::to_string(u) + "," +
+               std::to_string(row == 30 && led == 2 ? v + 25.0 : v) + "\n";
+      }
+    }
+    csv += "0.61,quad,1,nan,nan\n0.62,quad,1,70.0,70.0\n0.63,quad,1,70.0,70.0\n";
+    test::write_file(seed_dir("fuzz_pose") / "hover.csv", csv);
+  }
   for (const auto& entry : std::filesystem::directory_iterator(EVMOCAP_SCENARIO_DIR))
     if (entry.path().extension() == ".yaml")
       std::filesystem::copy_file(entry.path(), seed_dir("fuzz_scenario") / entry.path().filename(),

@@ -226,6 +226,33 @@ TEST(Rosbag2Sqlite, ReadsLibcaerPacketsWithRolloverInsideAMessage) {
   EXPECT_EQ(r.events[2].t_us, base_us + (std::int64_t{1} << 31) + 200);
 }
 
+TEST(Rosbag2Sqlite, Evt3PayloadsKeepTheRawTimesAcrossATimeLowSteppingBack) {
+  // As a Gen4.1 camera's driver writes them: the first message ends on a TIME_LOW that ran
+  // ahead with no event after it, the second starts behind it. The events' own times are in
+  // order and are kept; only one that would go before the one before it is clamped.
+  const auto words = [](std::initializer_list<std::uint16_t> list) {
+    Bytes b;
+    for (const std::uint16_t w : list) b.u16(w);
+    return b.data;
+  };
+  const std::uint16_t high = 0x8000 | 5, y = 0x0000 | 7;
+  const auto low = [](std::uint16_t t) { return static_cast<std::uint16_t>(0x6000 | t); };
+  const auto x = [](std::uint16_t v) { return static_cast<std::uint16_t>(0x2000 | 0x0800 | v); };
+  const auto first = words({high, low(100), y, x(1), low(111)});  // nothing at 111
+  const auto second = words({low(103), x(2), low(104), x(3), low(101), x(4)});
+  test::TempDir dir;
+  sqlite_bag(dir / "bag.db3", "event_camera_msgs/msg/EventPacket",
+             {cdr_event_packet("evt3", 0, first), cdr_event_packet("evt3", 0, second)});
+  const auto r = read_all_events(dir / "bag.db3");
+  ASSERT_EQ(r.events.size(), 4u);
+  const std::int64_t base = 5 << 12;
+  EXPECT_EQ(r.events[0].t_us, base + 100);
+  EXPECT_EQ(r.events[1].t_us, base + 103) << "not 111";
+  EXPECT_EQ(r.events[2].t_us, base + 104);
+  EXPECT_EQ(r.events[3].t_us, base + 104) << "101 would go back: clamped";
+  EXPECT_EQ(r.counters.time_clamped, 1u);
+}
+
 TEST(Rosbag2Sqlite, ReadsCdrEventArraysFromFileAndFromMemory) {
   test::TempDir dir;
   sqlite_bag(dir / "bag.db3", "dvs_msgs/msg/EventArray", {cdr_event_array(kEvents)});

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <evmocap/core/error.hpp>
 #include <evmocap/pose/held_observations.hpp>
 #include <evmocap/pose/pose_smoother.hpp>
