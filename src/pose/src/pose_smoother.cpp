@@ -400,9 +400,9 @@ class BodySmoother {
   }
 
   /// Solves the body. For a quadrotor, gravity's sign is not known from the LEDs' side alone
-  /// (a body frame may have z up or down): both are solved, and the one that explains the
-  /// observations better is kept. Then the pixel noise is read off the residuals, observations
-  /// far off are left out, and the stretch is solved again.
+  /// (a body frame may have z up or down): it is the one under which each image's choice of its
+  /// two solutions fits better (gravity_sign_evidence). Then the pixel noise is read off the
+  /// residuals, observations far off are left out, and the stretch is solved again.
   void solve() {
     if (std::none_of(solvable_.begin(), solvable_.end(), [](bool b) { return b; })) return;
     const bool quadrotor = config_.motion_prior == MotionPrior::kQuadrotor;
