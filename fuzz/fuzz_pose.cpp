@@ -6,12 +6,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
-#include <limits>
-#include <vector>
 #include <evmocap/core/error.hpp>
 #include <evmocap/io/observations_csv.hpp>
 #include <evmocap/pose/pose_smoother.hpp>
+#include <limits>
 #include <string>
+#include <vector>
 
 namespace {
 
