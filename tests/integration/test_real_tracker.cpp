@@ -215,7 +215,7 @@ TEST(RealTracker, TheThesisFlipScenarioThroughTheSameFaults) {
   // Poses more than 10 cm or 20 degrees off with the faults where the clean ones are not: the
   // issue asks for 2 %; the simulator's flips, which turn the drone without the acceleration
   // a flying drone's tilt brings, still cost more than that where the faults leave fewer LEDs
-  // at a flip's start or end (5.0 % here; see docs/pose.md).
+  // at a flip's start or end (5.5 % here; see docs/pose.md).
   const auto is_bad = [&](const pose::PoseEstimate& p) {
     const auto t = truth.at(static_cast<double>(p.t_us) * 1e-6);
     return t &&
@@ -232,6 +232,8 @@ TEST(RealTracker, TheThesisFlipScenarioThroughTheSameFaults) {
   const double newly_bad_share =
       static_cast<double>(newly_bad) / static_cast<double>(faulty_poses.size());
   RecordProperty("newly_bad_share", ::testing::PrintToString(newly_bad_share));
+  RecordProperty("clean_bad_share", ::testing::PrintToString(clean.bad_share));
+  RecordProperty("faulty_bad_share", ::testing::PrintToString(with_faults.bad_share));
   EXPECT_LT(newly_bad_share, 0.06) << with_faults << " / " << clean;
 }
 

@@ -6,6 +6,7 @@
 #include <evmocap/core/error.hpp>
 #include <evmocap/pose/held_observations.hpp>
 #include <evmocap/pose/pose_smoother.hpp>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -27,7 +28,11 @@ constexpr double kFlipRate_rad_s = 6.0;       // tilting faster, a drone flips r
 // The rotation prior's residuals beyond this many sigmas weigh less: a flip's start turns far
 // faster than flying does, and the LEDs must be free to follow it.
 constexpr double kTurnRobustness = 3.0;
-constexpr double kMirror_deg = 15.0;  // an initial tilt this far from the physics': a mirror?
+constexpr double kMirror_deg = 15.0;        // an initial tilt this far from the physics': a mirror?
+constexpr double kShortStretch_s = 1.0;     // shorter, a stretch's physics may not tell its mirror
+constexpr double kMirrorMargin_s = 0.1;     // a flip's mirror test reaches this far either side
+constexpr double kMirrorSplit_s = 0.05;     // a mirror test's splits are this far apart at least
+constexpr double kBranchesMeet_deg = 20.0;  // a pose this near its mirror: where branches meet
 
 template <typename T>
 using Vector3 = Eigen::Matrix<T, 3, 1>;
@@ -383,20 +388,25 @@ class BodySmoother {
           set_pose(knots_[k], RigidTransform(later.rotation(), edge.translation()));
       }
       smooth_positions(begin, end);
-      for (std::size_t k = begin; k < end; ++k) {
-        std::size_t lo = k;
-        std::size_t hi = k;
-        while (lo > begin && knots_[k].t_s - knots_[lo].t_s < 0.03) --lo;
-        while (hi + 1 < end && knots_[hi].t_s - knots_[k].t_s < 0.03) ++hi;
-        if (hi == lo) continue;
-        Eigen::Vector3d w = so3_log(knot_pose(knots_[lo]).rotation().conjugate() *
-                                    knot_pose(knots_[hi]).rotation()) /
-                            (knots_[hi].t_s - knots_[lo].t_s);
-        if (w.norm() > 15.0) w *= 15.0 / w.norm();
-        for (int i = 0; i < 3; ++i) knots_[k].w[i] = w[i];
-      }
+      rates_from_differences(begin, end);
     }
     facing_normal_ = facing_side();
+  }
+
+  /// Each knot's angular rate from its poses 30 ms either side, within [begin, end).
+  void rates_from_differences(std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
+      std::size_t lo = k;
+      std::size_t hi = k;
+      while (lo > begin && knots_[k].t_s - knots_[lo].t_s < 0.03) --lo;
+      while (hi + 1 < end && knots_[hi].t_s - knots_[k].t_s < 0.03) ++hi;
+      if (hi == lo) continue;
+      Eigen::Vector3d w =
+          so3_log(knot_pose(knots_[lo]).rotation().conjugate() * knot_pose(knots_[hi]).rotation()) /
+          (knots_[hi].t_s - knots_[lo].t_s);
+      if (w.norm() > 15.0) w *= 15.0 / w.norm();
+      for (int i = 0; i < 3; ++i) knots_[k].w[i] = w[i];
+    }
   }
 
   /// Solves the body. For a quadrotor, gravity's sign is not known from the LEDs' side alone
@@ -434,6 +444,152 @@ class BodySmoother {
       if (reject_far() == 0) break;
       run();
     }
+    if (planar_) try_mirrors();
+  }
+
+  /// A small square's pose and its mirror (its depth reversed along the line of sight) give
+  /// nearly one image, and where the physics does not hold them apart (a short stretch, a flip)
+  /// the solve keeps whichever it started from. Those parts are solved once more from their
+  /// mirror poses, and the solution that explains the LEDs and the motion better stays.
+  void try_mirrors() {
+    for (std::size_t s = 0; s + 1 < stretch_starts_.size(); ++s) {
+      if (!solvable_[s]) continue;
+      const std::size_t begin = stretch_starts_[s];
+      const std::size_t end = stretch_starts_[s + 1];
+      if (knots_[end - 1].t_s - knots_[begin].t_s < kShortStretch_s) {
+        try_mirror(s, begin, end);
+        continue;
+      }
+      for (std::size_t k = begin; k < end;) {
+        if (knots_[k].upright) {
+          ++k;
+          continue;
+        }
+        // The flip's knots, and those of another flip starting within two margins.
+        std::size_t last = k;
+        for (std::size_t next = k + 1;
+             next < end && knots_[next].t_s - knots_[last].t_s < 2.0 * kMirrorMargin_s; ++next)
+          if (!knots_[next].upright) last = next;
+        std::size_t lo = k;
+        std::size_t hi = last + 1;
+        while (lo > begin && knots_[k].t_s - knots_[lo - 1].t_s < kMirrorMargin_s) --lo;
+        while (hi < end && knots_[hi].t_s - knots_[last].t_s < kMirrorMargin_s) ++hi;
+        try_mirror(s, lo, hi);
+        k = hi;
+      }
+    }
+  }
+
+  /// The pose whose LEDs' image is nearly this one's: the LED plane's depth reversed along the
+  /// line of sight (exact under weak perspective).
+  [[nodiscard]] RigidTransform mirrored(const RigidTransform& pose) const {
+    const Eigen::Vector3d centre = pose * plane_centre_;
+    const Eigen::Vector3d sight = centre.normalized();
+    const Eigen::Matrix3d depth_flip =
+        Eigen::Matrix3d::Identity() - 2.0 * sight * sight.transpose();
+    const Eigen::Matrix3d plane_flip =
+        Eigen::Matrix3d::Identity() - 2.0 * plane_normal_ * plane_normal_.transpose();
+    const Eigen::Quaterniond rotation(
+        Eigen::Matrix3d(depth_flip * pose.rotation().toRotationMatrix() * plane_flip));
+    return RigidTransform(rotation.normalized(), centre - rotation.normalized() * plane_centre_);
+  }
+
+  /// Solves knots [begin, end) again, everything else held, with the part before or after
+  /// each split (every kMirrorSplit_s) or all of it starting from its mirror poses: where the
+  /// pose crosses the line of sight face-on, the two branches meet and the solve may have
+  /// followed the wrong one from there. Keeps the best fit. @return whether a mirror stayed.
+  bool try_mirror(std::size_t stretch, std::size_t begin, std::size_t end) {
+    // The residuals on those knots, in the order they were built (not by address, which would
+    // change a run's sums, and so its poses, from one run to the next).
+    const std::less<const void*> before;
+    const void* const knots_begin = knots_.data() + begin;
+    const void* const knots_end = knots_.data() + end;
+    const auto is_free = [&](const double* p) {  // a state of knots [begin, end)
+      return !before(p, knots_begin) && before(p, knots_end);
+    };
+    std::vector<ceres::ResidualBlockId> touching;
+    for (std::size_t k = begin; k < end; ++k)
+      for (const std::size_t j : knots_[k].members)
+        if (observations_[j].block) touching.push_back(observations_[j].block);
+    for (const ceres::ResidualBlockId id : prior_blocks_[stretch]) {
+      std::vector<double*> parameters;
+      problem_->GetParameterBlocksForResidualBlock(id, &parameters);
+      if (std::any_of(parameters.begin(), parameters.end(), is_free)) touching.push_back(id);
+    }
+    // A problem of those residuals alone, sharing the main problem's cost functions.
+    ceres::Problem::Options options;
+    options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem part(options);
+    std::vector<double*> held;
+    for (const ceres::ResidualBlockId id : touching) {
+      std::vector<double*> parameters;
+      problem_->GetParameterBlocksForResidualBlock(id, &parameters);
+      for (double* p : parameters) {
+        if (part.HasParameterBlock(p)) continue;
+        part.AddParameterBlock(p, problem_->ParameterBlockSize(p),
+                               const_cast<ceres::Manifold*>(problem_->GetManifold(p)));
+        held.push_back(p);
+      }
+      part.AddResidualBlock(
+          const_cast<ceres::CostFunction*>(problem_->GetCostFunctionForResidualBlock(id)),
+          const_cast<ceres::LossFunction*>(problem_->GetLossFunctionForResidualBlock(id)),
+          parameters);
+    }
+    for (double* p : held)
+      if (!is_free(p)) part.SetParameterBlockConstant(p);
+    const auto cost = [&] {
+      double c = 0.0;
+      part.Evaluate(ceres::Problem::EvaluateOptions(), &c, nullptr, nullptr, nullptr);
+      return c;
+    };
+    const auto first = knots_.begin() + static_cast<std::ptrdiff_t>(begin);
+    const auto last = knots_.begin() + static_cast<std::ptrdiff_t>(end);
+    const std::vector<Knot> kept(first, last);
+    double best_cost = cost();
+    std::vector<Knot> best;
+    const ceres::Solver::Options solver = solver_options();
+    const auto attempt = [&](std::size_t from, std::size_t to) {
+      std::copy(kept.begin(), kept.end(), first);
+      for (std::size_t k = from; k < to; ++k) set_pose(knots_[k], mirrored(knot_pose(knots_[k])));
+      rates_from_differences(begin, end);
+      ceres::Solver::Summary summary;
+      ceres::Solve(solver, &part, &summary);
+      const double c = cost();
+      if (c < best_cost) {
+        best_cost = c;
+        best.assign(first, last);
+      }
+    };
+
+    // Where the branches meet: the poses nearest their mirrors, face-on to the camera.
+    std::vector<double> parting_deg(end - begin);
+    for (std::size_t k = begin; k < end; ++k) {
+      const RigidTransform pose = knot_pose(knots_[k]);
+      parting_deg[k - begin] =
+          rotation_angle_between(pose.rotation(), mirrored(pose).rotation()) / kDegree;
+    }
+    std::vector<std::size_t> splits;
+    for (std::size_t k = begin + 1; k + 1 < end; ++k) {
+      const double here = parting_deg[k - begin];
+      if (here > kBranchesMeet_deg || here > parting_deg[k - begin - 1] ||
+          here > parting_deg[k - begin + 1])
+        continue;
+      if (knots_[k].t_s - knots_[begin].t_s < kMirrorSplit_s ||
+          knots_[end - 1].t_s - knots_[k].t_s < kMirrorSplit_s)
+        continue;
+      if (!splits.empty() && knots_[k].t_s - knots_[splits.back()].t_s < kMirrorSplit_s) continue;
+      splits.push_back(k);
+    }
+    attempt(begin, end);
+    for (const std::size_t split : splits) {
+      attempt(begin, split);
+      attempt(split, end);
+    }
+    std::copy(best.empty() ? kept.begin() : best.begin(), best.empty() ? kept.end() : best.end(),
+              first);
+    return !best.empty();
   }
 
   /// Marginal covariances, abstentions and the poses, per observation time.
@@ -807,15 +963,19 @@ class BodySmoother {
 
   /// @return the final cost.
   double run() {
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options(), problem_.get(), &summary);
+    return summary.final_cost;
+  }
+
+  [[nodiscard]] ceres::Solver::Options solver_options() const {
     ceres::Solver::Options options;
     options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     options.max_num_iterations = config_.max_iterations;
     options.num_threads = config_.threads;
     options.function_tolerance = 1e-6;
     options.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(options, problem_.get(), &summary);
-    return summary.final_cost;
+    return options;
   }
 
   [[nodiscard]] double distance_px(const BodyObservation& o, std::size_t led) const {
@@ -848,6 +1008,11 @@ class BodySmoother {
         if (observations_[i].block &&
             distance_px(observations_[i], observations_[i].led) > config_.reject_px)
           far.push_back(i);
+      // A row with all but one of three or more LEDs far off is a wrong lock: its last one is
+      // no more to be trusted than the others.
+      std::size_t in_row = 0;
+      for (std::size_t i = j; i < end; ++i) in_row += observations_[i].block != nullptr;
+      const bool misread_row = in_row >= 3 && far.size() + 1 >= in_row;
       // Two far off that fit each other's LED: their labels were exchanged.
       for (std::size_t a = 0; a < far.size(); ++a)
         for (std::size_t b = a + 1; b < far.size(); ++b) {
@@ -861,6 +1026,10 @@ class BodySmoother {
             ob.verdict = ObservationVerdict::kSwapped;
           }
         }
+      if (misread_row)
+        for (std::size_t i = j; i < end; ++i)
+          if (observations_[i].block && std::find(far.begin(), far.end(), i) == far.end())
+            far.push_back(i);
       for (const std::size_t i : far) {
         BodyObservation& o = observations_[i];
         if (o.verdict == ObservationVerdict::kUsed) o.verdict = ObservationVerdict::kOutlier;

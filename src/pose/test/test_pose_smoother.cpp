@@ -172,6 +172,54 @@ TEST(PoseSmoother, AbstainsWhereTheWindowCannotDecide) {
   }
 }
 
+/// A flip's start: face-on 1.2 m above the camera, then turning ever faster (to 10 rad/s in
+/// 0.3 s) about a horizontal axis at `heading_rad`.
+RigidTransform flip_start(double t_s, double heading_rad) {
+  const Eigen::Vector3d axis(std::cos(heading_rad), std::sin(heading_rad), 0.0);
+  const double angle_rad = 0.5 * (10.0 / 0.3) * t_s * t_s;
+  return RigidTransform(Eigen::Quaterniond(Eigen::AngleAxisd(angle_rad, axis)),
+                        Eigen::Vector3d(0.05, -0.03, 1.2));
+}
+
+TEST(PoseSmoother, AFlipsStartIsNotLeftOnItsMirror) {
+  // Face-on, a square's pose and its mirror meet; as the flip tilts it away they part, and a
+  // solve started on the wrong branch stays there unless the mirror is tried. Twenty flip
+  // starts of 0.3 s, 1 s apart, with 0.6 px of noise.
+  const CameraModel camera = dvs128();
+  const MarkerModel model = square();
+  std::mt19937_64 random(11);
+  std::normal_distribution<double> noise(0.0, 0.6);
+  std::vector<MarkerObservation> observations;
+  std::vector<std::pair<double, double>> starts;  // t_s, heading_rad
+  for (int flip = 0; flip < 20; ++flip) {
+    const double start_s = 1.0 + flip;
+    const double heading_rad = 0.7 * flip;
+    starts.emplace_back(start_s, heading_rad);
+    for (int row = 0; row < 30; ++row) {
+      const double t_s = start_s + 0.01 * row;
+      const RigidTransform pose = flip_start(t_s - start_s, heading_rad);
+      for (const MarkerLed& led : model.bodies[0].leds) {
+        const auto pixel = camera.project(pose * led.position_m);
+        observations.push_back({std::llround(t_s * 1e6), 0, led.id, pixel->x() + noise(random),
+                                pixel->y() + noise(random), 1.0});
+      }
+    }
+  }
+  const PoseSmoother smoother(camera, model);
+  const SmootherResult result = smoother.smooth(observations);
+  ASSERT_GT(result.poses.size(), 500u);
+  std::size_t bad = 0;
+  for (const PoseEstimate& p : result.poses) {
+    const double t_s = static_cast<double>(p.t_us) * 1e-6;
+    const auto& [start_s, heading_rad] = starts[static_cast<std::size_t>(t_s - 0.5)];
+    const RigidTransform truth = flip_start(t_s - start_s, heading_rad);
+    bad += rotation_angle_between(p.camera_from_body.rotation(), truth.rotation()) > 20.0 * kDegree;
+  }
+  const double bad_share = static_cast<double>(bad) / static_cast<double>(result.poses.size());
+  RecordProperty("bad_share", ::testing::PrintToString(bad_share));
+  EXPECT_LT(bad_share, 0.05);
+}
+
 TEST(PoseSmoother, RefusesBadSettingsAndObservationsOutOfOrder) {
   PoseSmootherConfig bad;
   bad.pixel_sigma_px = 0.0;
