@@ -6,7 +6,7 @@
 # Usage: scripts/pose_lag.sh [SEED] [DURATION_S] [LAGS_S]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-evmocap="$root/build/release/apps/evmocap/evmocap"
+evmocap="${EVMOCAP:-$root/build/release/apps/evmocap/evmocap}"  # or the binary EVMOCAP names
 seed="${1:-1}"
 duration="${2:-30}"
 lags="${3:-0.05 0.2 0.5}"

@@ -8,7 +8,7 @@
 # Usage: scripts/pose_real_tracker.sh [SEEDS] [DURATION_S]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-evmocap="$root/build/release/apps/evmocap/evmocap"
+evmocap="${EVMOCAP:-$root/build/release/apps/evmocap/evmocap}"  # or the binary EVMOCAP names
 seeds="${1:-1 2 3 4 5}"
 duration="${2:-60}"
 work="$(mktemp -d)"

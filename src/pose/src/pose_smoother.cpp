@@ -33,6 +33,10 @@ constexpr double kShortStretch_s = 1.0;     // shorter, a stretch's physics may 
 constexpr double kMirrorMargin_s = 0.1;     // a flip's mirror test reaches this far either side
 constexpr double kMirrorSplit_s = 0.05;     // a mirror test's splits are this far apart at least
 constexpr double kBranchesMeet_deg = 20.0;  // a pose this near its mirror: where branches meet
+// Two solutions whose costs differ by less than this (a likelihood ratio of about 7) are
+// equally likely; where they lie more than kUndecided_deg apart, no pose is given.
+constexpr double kUndecidedCost = 2.0;
+constexpr double kUndecided_deg = 10.0;
 
 template <typename T>
 using Vector3 = Eigen::Matrix<T, 3, 1>;
@@ -178,6 +182,7 @@ struct Knot {
   bool initialised{false};
   bool measured{false};              // its initial pose is the filter's, not filled in
   bool upright{true};                // flying, not flipping: its thrust follows its acceleration
+  bool undecided{false};             // a mirror solution fits as well: the window cannot decide
   std::vector<std::size_t> members;  // indices into the body's observations
 };
 
@@ -546,9 +551,10 @@ class BodySmoother {
     };
     const auto first = knots_.begin() + static_cast<std::ptrdiff_t>(begin);
     const auto last = knots_.begin() + static_cast<std::ptrdiff_t>(end);
+    // Every solution tried, with its cost; the first is the one the solve gave.
     const std::vector<Knot> kept(first, last);
-    double best_cost = cost();
-    std::vector<Knot> best;
+    std::vector<std::pair<double, std::vector<Knot>>> tried;
+    tried.emplace_back(cost(), kept);
     const ceres::Solver::Options solver = solver_options();
     const auto attempt = [&](std::size_t from, std::size_t to) {
       std::copy(kept.begin(), kept.end(), first);
@@ -556,11 +562,7 @@ class BodySmoother {
       rates_from_differences(begin, end);
       ceres::Solver::Summary summary;
       ceres::Solve(solver, &part, &summary);
-      const double c = cost();
-      if (c < best_cost) {
-        best_cost = c;
-        best.assign(first, last);
-      }
+      tried.emplace_back(cost(), std::vector<Knot>(first, last));
     };
 
     // Where the branches meet: the poses nearest their mirrors, face-on to the camera.
@@ -587,9 +589,20 @@ class BodySmoother {
       attempt(begin, split);
       attempt(split, end);
     }
-    std::copy(best.empty() ? kept.begin() : best.begin(), best.empty() ? kept.end() : best.end(),
-              first);
-    return !best.empty();
+    const auto best = std::min_element(
+        tried.begin(), tried.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::copy(best->second.begin(), best->second.end(), first);
+    // Where a solution that fits about as well puts a pose far from this one, the window cannot
+    // tell which it is.
+    for (const auto& [other_cost, other] : tried) {
+      if (other_cost - best->first > kUndecidedCost) continue;
+      for (std::size_t k = begin; k < end; ++k)
+        if (rotation_angle_between(knot_pose(knots_[k]).rotation(),
+                                   knot_pose(other[k - begin]).rotation()) >
+            kUndecided_deg * kDegree)
+          knots_[k].undecided = true;
+    }
+    return best != tried.begin();
   }
 
   /// Marginal covariances, abstentions and the poses, per observation time.
@@ -647,7 +660,7 @@ class BodySmoother {
       const double rotation_sigma =
           std::sqrt(std::max(c.bottomRightCorner<3, 3>().eigenvalues().real().maxCoeff(), 0.0));
       const bool faces = !planar_ || facing(pose) >= kMinFacingCos;
-      if (!c.allFinite() || position_sigma > config_.max_position_sigma_m ||
+      if (!c.allFinite() || knot.undecided || position_sigma > config_.max_position_sigma_m ||
           rotation_sigma > config_.max_rotation_sigma_deg * kDegree || !faces) {
         ++summary.abstained;
         continue;
