@@ -191,9 +191,22 @@ struct ScenarioRows final : sim::GroundTruthSink {
   void on_box(double, std::size_t, const sim::BoxTruth&) override {}
 };
 
-TEST(RealTracker, TheThesisFlipScenarioThroughTheSameFaults) {
+/// A thesis scenario, and how many of its poses may become worse than 10 cm or 20 degrees with
+/// the faults where the noise-only ones are not (the issue asks for 2 %).
+struct ThesisCase {
+  const char* scenario;
+  double newly_bad_share;
+};
+
+std::ostream& operator<<(std::ostream& out, const ThesisCase& c) {
+  return out << c.scenario;
+}
+
+class ThesisScenario : public ::testing::TestWithParam<ThesisCase> {};
+
+TEST_P(ThesisScenario, ThroughTheSameFaults) {
   sim::Scenario scenario =
-      sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/thesis-flip.yaml");
+      sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/" + GetParam().scenario + ".yaml");
   sim::Simulator simulator(std::move(scenario));
   ScenarioRows sink;
   simulator.run([](EventSpan) {}, &sink);
@@ -212,10 +225,6 @@ TEST(RealTracker, TheThesisFlipScenarioThroughTheSameFaults) {
   EXPECT_LT(with_faults.translation_m, 1.5 * clean.translation_m) << with_faults << " / " << clean;
   EXPECT_LT(with_faults.tilt_deg, 1.5 * clean.tilt_deg) << with_faults << " / " << clean;
   EXPECT_GT(with_faults.coverage, 0.95) << with_faults;
-  // Poses more than 10 cm or 20 degrees off with the faults where the clean ones are not: the
-  // issue asks for 2 %; the simulator's flips, which turn the drone without the acceleration
-  // a flying drone's tilt brings, still cost more than that where the faults leave fewer LEDs
-  // at a flip's start or end (5.5 % here; see docs/pose.md).
   const auto is_bad = [&](const pose::PoseEstimate& p) {
     const auto t = truth.at(static_cast<double>(p.t_us) * 1e-6);
     return t &&
@@ -234,8 +243,22 @@ TEST(RealTracker, TheThesisFlipScenarioThroughTheSameFaults) {
   RecordProperty("newly_bad_share", ::testing::PrintToString(newly_bad_share));
   RecordProperty("clean_bad_share", ::testing::PrintToString(clean.bad_share));
   RecordProperty("faulty_bad_share", ::testing::PrintToString(with_faults.bad_share));
-  EXPECT_LT(newly_bad_share, 0.06) << with_faults << " / " << clean;
+  EXPECT_LT(newly_bad_share, GetParam().newly_bad_share) << with_faults << " / " << clean;
 }
+
+// The hover meets the issue's 2 %. The flips cost more: the simulator's flips turn the drone
+// without the acceleration a flying drone's tilt brings, and where the faults leave three LEDs
+// or fewer at a flip's start or end, a pose and its mirror fit about equally (see
+// docs/pose.md). (thesis-hostile's LEDs fly thesis-flip's path; thesis-fast's are in view for
+// 0.16 s at a time, too short for a smoother.)
+INSTANTIATE_TEST_SUITE_P(RealTracker, ThesisScenario,
+                         ::testing::Values(ThesisCase{"thesis-hover", 0.02},
+                                           ThesisCase{"thesis-flip", 0.06}),
+                         [](const auto& test) {
+                           std::string name = test.param.scenario;
+                           std::replace(name.begin(), name.end(), '-', '_');
+                           return name;
+                         });
 
 }  // namespace
 }  // namespace evmocap
