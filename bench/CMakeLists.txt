@@ -17,3 +17,8 @@ evmocap_target_flags(bench_markers)
 add_executable(bench_eval bench_eval.cpp)
 target_link_libraries(bench_eval PRIVATE evmocap::eval benchmark::benchmark)
 evmocap_target_flags(bench_eval)
+
+add_executable(bench_detect bench_detect.cpp)
+target_link_libraries(bench_detect PRIVATE evmocap::sim evmocap::detect benchmark::benchmark)
+target_compile_definitions(bench_detect PRIVATE EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+evmocap_target_flags(bench_detect)
