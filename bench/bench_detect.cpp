@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <evmocap/detect/event_frames.hpp>
+#include <evmocap/detect/rotor_detector.hpp>
 #include <evmocap/sim/scenario_yaml.hpp>
 #include <evmocap/sim/simulator.hpp>
 #include <string>
@@ -83,6 +84,34 @@ BENCHMARK_CAPTURE(frames, TimeBins5_Arena6, config(FrameKind::kTimeBins, 20000, 
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(frames, TimeSurface_Arena6, config(FrameKind::kTimeSurface, 20000, 1))
     ->Unit(benchmark::kMillisecond);
+
+// The rotor detector end to end: per-pixel periods, per-window clusters and boxes.
+void rotor(benchmark::State& state) {
+  const Stream& s = arena();
+  evmocap::detect::RotorDetectorConfig config;
+  config.sensor = s.geometry;
+  std::uint64_t boxes = 0;
+  std::uint64_t windows = 0;
+  for (auto _ : state) {
+    evmocap::detect::RotorDetector detector(config);
+    const auto take = [&](std::int64_t, std::span<const evmocap::detect::Detection> d,
+                          std::size_t) {
+      boxes += d.size();
+      ++windows;
+    };
+    const evmocap::EventSpan all(s.events);
+    for (std::size_t i = 0; i < all.size(); i += 4096)
+      detector.push(all.subspan(i, std::min<std::size_t>(4096, all.size() - i)), take);
+    detector.flush(take);
+    benchmark::DoNotOptimize(boxes);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.events.size()));
+  state.counters["windows_per_s"] =
+      benchmark::Counter(static_cast<double>(windows), benchmark::Counter::kIsRate);
+  state.counters["boxes_per_window"] =
+      static_cast<double>(boxes) / static_cast<double>(std::max<std::uint64_t>(1, windows));
+}
+BENCHMARK(rotor)->Name("RotorDetector_Arena6")->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

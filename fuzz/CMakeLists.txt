@@ -37,8 +37,10 @@ add_executable(fuzz_tracker fuzz_tracker.cpp)
 target_link_libraries(fuzz_tracker PRIVATE evmocap::markers)
 add_executable(fuzz_pose fuzz_pose.cpp)
 target_link_libraries(fuzz_pose PRIVATE evmocap::io evmocap::pose)
+add_executable(fuzz_detect fuzz_detect.cpp)
+target_link_libraries(fuzz_detect PRIVATE evmocap::io evmocap::detect evmocap::eval)
 list(APPEND EVMOCAP_FUZZ_TARGETS fuzz_ros_messages fuzz_camera_yaml fuzz_evt3_simd
-  fuzz_text_simd fuzz_scenario fuzz_tracker fuzz_pose)
+  fuzz_text_simd fuzz_scenario fuzz_tracker fuzz_pose fuzz_detect)
 
 foreach(target ${EVMOCAP_FUZZ_TARGETS})
   evmocap_target_flags(${target})

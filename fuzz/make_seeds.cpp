@@ -147,6 +147,19 @@ int main(int argc, char** argv) {
     csv += "0.61,quad,1,nan,nan\n0.62,quad,1,70.0,70.0\n0.63,quad,1,70.0,70.0\n";
     test::write_file(seed_dir("fuzz_pose") / "hover.csv", csv);
   }
+  // fuzz_detect: a pixel blinking every 2 ms beside a few others, 4 bytes an event (time
+  // step, x, y, polarity), after a first byte choosing settings; and a line of boxes.
+  {
+    std::vector<std::uint8_t> blink = {0};
+    for (int n = 0; n < 400; ++n)
+      for (int dx = 0; dx < 3; ++dx)
+        blink.insert(blink.end(),
+                     {static_cast<std::uint8_t>(dx == 0 ? 200 : 0),
+                      static_cast<std::uint8_t>(10 + dx), 12, static_cast<std::uint8_t>(n % 2)});
+    test::write_file(seed_dir("fuzz_detect") / "blink.bin", blink);
+    test::write_file(seed_dir("fuzz_detect") / "boxes.csv",
+                     std::string("0.02,a,1,2,30,40,0.9\n0.04,b,0,0,1,1,0.5\n"));
+  }
   for (const auto& entry : std::filesystem::directory_iterator(EVMOCAP_SCENARIO_DIR))
     if (entry.path().extension() == ".yaml")
       std::filesystem::copy_file(entry.path(), seed_dir("fuzz_scenario") / entry.path().filename(),

@@ -6,9 +6,11 @@ add_executable(evmocap
   command_simulate_tracker.cpp
   command_render.cpp
   command_track.cpp
+  command_detect.cpp
   command_pose.cpp
   command_calibrate.cpp
   command_eval.cpp
+  command_eval_detections.cpp
   command_demo.cpp
   eval_report.cpp
   overlays.cpp
@@ -16,7 +18,7 @@ add_executable(evmocap
   progress.cpp
   reader_options.cpp
   reporting.cpp)
-target_link_libraries(evmocap PRIVATE glog::glog evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::pose evmocap::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(evmocap PRIVATE glog::glog evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::pose evmocap::detect evmocap::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
 evmocap_target_flags(evmocap)
 install(TARGETS evmocap)
 

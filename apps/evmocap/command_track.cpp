@@ -23,6 +23,7 @@
 
 #include "commands.hpp"
 #include "csv_line.hpp"
+#include "event_feed.hpp"
 #include "output_folder.hpp"
 #include "pose_quality.hpp"
 #include "progress.hpp"
@@ -60,22 +61,9 @@ void run_track(const TrackArguments& args) {
   const MarkerModel model = io::read_marker_yaml(args.markers);
   warn_ambiguous_bodies(args.markers, model);
   std::int64_t reorder_us = 0;
-  const auto reader = open_in_time_order(args.events, args.reader, reorder_us);
-  if (reorder_us > 0 && !args.reader.reorder_given())
-    std::cerr << "evmocap: note: " << args.events
-              << ": the events are not in time order; they are put back in order within "
-              << reorder_us << " us (--reorder-us)\n";
+  const auto reader = open_events(args.events, args.reader, reorder_us);
   auto batch = reader->next();
-  const auto geometry = reader->info().geometry;
-  const SensorGeometry sensor{static_cast<std::uint16_t>(camera.width_px()),
-                              static_cast<std::uint16_t>(camera.height_px())};
-  if (geometry && !(*geometry == sensor))
-    throw ConfigError("--camera",
-                      "the camera is " + std::to_string(sensor.width) + "x" +
-                          std::to_string(sensor.height) + " but the events are from a " +
-                          std::to_string(geometry->width) + "x" + std::to_string(geometry->height) +
-                          " sensor",
-                      args.camera);
+  const SensorGeometry sensor = camera_sensor(camera, *reader, args.camera);
   markers::MarkerTracker::Config config;
   config.maps.window_us = args.window_us;
   config.maps.sigma_hz = args.sigma_hz;
@@ -168,33 +156,14 @@ void run_track(const TrackArguments& args) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
   };
   ProgressBar progress("tracking");
-  // Events are handed over as a live sensor delivers them (at most 4096 events or 1 ms at a
-  // time), so that the latency measured is that of a stream, not of a whole file read at once.
-  constexpr std::size_t kDeliveryEvents = 4096;
-  constexpr std::int64_t kDeliverySpanUs = 1000;
-  for (; batch; batch = reader->next()) {
-    const EventSpan all = batch->events;
-    // A file that does not state its sensor size may hold events the camera cannot have seen.
-    const auto outside = std::find_if(all.begin(), all.end(), [&](const Event& e) {
-      return e.x >= sensor.width || e.y >= sensor.height;
-    });
-    if (outside != all.end())
-      throw FormatError("an event at x=" + std::to_string(outside->x) +
-                            ", y=" + std::to_string(outside->y) + " lies outside the " +
-                            std::to_string(sensor.width) + "x" + std::to_string(sensor.height) +
-                            " sensor of " + args.camera,
-                        args.events, reader->bytes_consumed());
-    for (EventSpan rest = all; !rest.empty();) {
-      const EventSpan delivery = next_delivery(rest, kDeliveryEvents, kDeliverySpanUs);
-      rest = rest.subspan(delivery.size());
-      delivery_start = std::chrono::steady_clock::now();
-      tracker.add(delivery, on_observations);
-      processing_s +=
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - delivery_start).count();
-    }
-    events += all.size();
-    progress.update(reader->bytes_consumed(), reader->bytes_total());
-  }
+  const FeedResult fed =
+      feed_events(*reader, std::move(batch), sensor, args.events, args.camera, progress,
+                  [&](EventSpan delivery, std::chrono::steady_clock::time_point start) {
+                    delivery_start = start;
+                    tracker.add(delivery, on_observations);
+                  });
+  events = fed.events;
+  processing_s = fed.processing_s;
   progress.finish();
   warn_skips(args.events, reader->counters(), reader->info());
   processing_s = std::max(processing_s - writing_s, 1e-9);

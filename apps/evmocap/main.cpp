@@ -23,9 +23,11 @@ int main(int argc, char** argv) {
   evmocap::cli::register_simulate_tracker(app);
   evmocap::cli::register_render(app);
   evmocap::cli::register_track(app);
+  evmocap::cli::register_detect(app);
   evmocap::cli::register_pose(app);
   evmocap::cli::register_calibrate(app);
   evmocap::cli::register_eval(app);
+  evmocap::cli::register_eval_detections(app);
   evmocap::cli::register_demo(app);
   try {
     app.parse(argc, argv);

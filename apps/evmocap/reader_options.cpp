@@ -4,6 +4,7 @@
 #include <charconv>
 #include <evmocap/core/error.hpp>
 #include <filesystem>
+#include <iostream>
 
 namespace evmocap::cli {
 
@@ -89,6 +90,32 @@ void add_reader_options(CLI::App& command, ReaderArguments& arguments) {
                       "written frame by frame; not Prophesee RAW); default 0, clamped (track: "
                       "found from the file's first events; 0 turns that off)")
           ->check(CLI::NonNegativeNumber);
+}
+
+std::unique_ptr<io::EventReader> open_events(const std::string& path,
+                                             const ReaderArguments& arguments,
+                                             std::int64_t& reorder_us) {
+  auto reader = open_in_time_order(path, arguments, reorder_us);
+  if (reorder_us > 0 && !arguments.reorder_given())
+    std::cerr << "evmocap: note: " << path
+              << ": the events are not in time order; they are put back in order within "
+              << reorder_us << " us (--reorder-us)\n";
+  return reader;
+}
+
+SensorGeometry camera_sensor(const CameraModel& camera, const io::EventReader& reader,
+                             const std::string& camera_file) {
+  const auto geometry = reader.info().geometry;
+  const SensorGeometry sensor{static_cast<std::uint16_t>(camera.width_px()),
+                              static_cast<std::uint16_t>(camera.height_px())};
+  if (geometry && !(*geometry == sensor))
+    throw ConfigError("--camera",
+                      "the camera is " + std::to_string(sensor.width) + "x" +
+                          std::to_string(sensor.height) + " but the events are from a " +
+                          std::to_string(geometry->width) + "x" + std::to_string(geometry->height) +
+                          " sensor",
+                      camera_file);
+  return sensor;
 }
 
 }  // namespace evmocap::cli

@@ -3,6 +3,7 @@
 // Command-line options shared by every command that reads events.
 
 #include <CLI/CLI.hpp>
+#include <evmocap/core/camera_model.hpp>
 #include <evmocap/io/event_reader.hpp>
 #include <string>
 
@@ -34,6 +35,16 @@ std::unique_ptr<io::EventReader> open_in_time_order(const std::string& path,
                                                     std::int64_t& reorder_us);
 
 void add_reader_options(CLI::App& command, ReaderArguments& arguments);
+
+/// @brief open_in_time_order(), with a note on stderr when the file is put back in order.
+std::unique_ptr<io::EventReader> open_events(const std::string& path,
+                                             const ReaderArguments& arguments,
+                                             std::int64_t& reorder_us);
+
+/// @return the camera's sensor size. @throws ConfigError naming `camera_file` when the events
+/// state another one.
+SensorGeometry camera_sensor(const CameraModel& camera, const io::EventReader& reader,
+                             const std::string& camera_file);
 
 /// @return a geometry from "WxH", e.g. "640x480". @throws ConfigError.
 SensorGeometry parse_geometry(const std::string& text, const std::string& option);

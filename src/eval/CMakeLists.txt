@@ -2,6 +2,7 @@ evmocap_add_stage(eval
   SOURCES
     src/event_image.cpp
     src/trajectory_eval.cpp
+    src/detection_eval.cpp
     src/plot.cpp
     src/video.cpp
   PUBLIC_DEPS evmocap::core
@@ -13,6 +14,7 @@ if(EVMOCAP_BUILD_TESTS)
     SOURCES
       test/test_event_image.cpp
       test/test_trajectory_eval.cpp
+      test/test_detection_eval.cpp
       test/test_video.cpp
     DEPS PkgConfig::FFMPEG)
 endif()

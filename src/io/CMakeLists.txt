@@ -44,6 +44,7 @@ evmocap_add_stage(io
     src/tum.cpp
     src/marker_yaml.cpp
     src/observations_csv.cpp
+    src/boxes_csv.cpp
     src/yaml_fields.cpp
   PUBLIC_DEPS evmocap::core yaml-cpp
   PRIVATE_DEPS flatbuffers::flatbuffers zstd::libzstd_shared PkgConfig::LZ4 SQLite::SQLite3
@@ -68,6 +69,7 @@ if(EVMOCAP_BUILD_TESTS)
       test/test_text_reader.cpp
       test/test_trajectory_markers.cpp
       test/test_observations_csv.cpp
+      test/test_boxes_csv.cpp
       test/test_text_file.cpp
     DEPS flatbuffers::flatbuffers zstd::libzstd_shared PkgConfig::LZ4 SQLite::SQLite3 BZip2::BZip2)
   target_include_directories(evmocap_io_tests SYSTEM PRIVATE ${EVMOCAP_FBS_OUT})

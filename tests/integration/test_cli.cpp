@@ -1016,8 +1016,8 @@ TEST(CliReadme, EveryCommandsOptionTableIsItsHelp) {
   ASSERT_TRUE(sections.count("reader"));
   const std::set<std::string>& reader = sections.at("reader");
   const std::vector<std::string> commands = {
-      "info",      "convert", "simulate", "simulate-tracker", "render", "spectrum", "track", "pose",
-      "calibrate", "eval",    "demo"};
+      "info",   "convert", "simulate",  "simulate-tracker", "render", "spectrum", "track",
+      "detect", "pose",    "calibrate", "eval-detections",  "eval",   "demo"};
   for (const std::string& command : commands) {
     ASSERT_TRUE(sections.count(command) || command == "convert")
         << "no README table for " << command;
@@ -1178,3 +1178,74 @@ TEST(CliPose, GroundTruthLedPixelsGiveTheGroundTruthPose) {
   std::filesystem::remove_all(sim);
   std::filesystem::remove_all(out);
 }
+
+namespace {
+
+TEST(CliDetect, DetectsTheMarkerlessArenaIntoTheContractFilesAndScoresThem) {
+  const auto sim = fresh_folder("detect-sim");
+  const auto out = fresh_folder("detect-out");
+  const auto scores = fresh_folder("detect-eval");
+  ASSERT_EQ(evmocap({"simulate", scenario("arena-3-markerless"), "--out", sim.string(),
+                     "--duration", "0.4"})
+                .exit_code,
+            0);
+  const std::string events = (sim / "events.raw").string();
+  const CommandResult run = evmocap(
+      {"detect", events, "--camera", (sim / "camera.yaml").string(), "--out", out.string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::string csv = file_text(out / "detections.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "t_s,x_min_px,y_min_px,x_max_px,y_max_px,score,votes");
+  const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
+  for (const char* key :
+       {"windows", "detections", "events", "events_per_s", "frames_per_s", "latency_ms"})
+    EXPECT_TRUE(summary.contains(key)) << key;
+  EXPECT_TRUE(summary["latency_ms"].contains("p50"));
+  EXPECT_TRUE(summary["latency_ms"].contains("p99"));
+  EXPECT_EQ(summary["windows"].get<int>(), 21);  // 0.4 s of 20 ms windows, and the last one's end
+  const CommandResult scored =
+      evmocap({"eval-detections", "--detections", (out / "detections.csv").string(), "--gt",
+               (sim / "gt/boxes.csv").string(), "--out", scores.string()});
+  ASSERT_EQ(scored.exit_code, 0) << scored.err;
+  const auto metrics = nlohmann::json::parse(file_text(scores / "summary.json"));
+  for (const char* key : {"precision", "recall", "f1", "ap50", "ap50_95"})
+    EXPECT_TRUE(metrics.contains(key)) << key;
+  EXPECT_GT(metrics["precision"].get<double>(), 0.9) << scored.out;
+  EXPECT_GT(metrics["recall"].get<double>(), 0.8) << scored.out;
+  EXPECT_TRUE(std::filesystem::exists(scores / "precision_recall.svg"));
+  EXPECT_TRUE(std::filesystem::exists(scores / "report.html"));
+}
+
+TEST(CliDetect, ACameraOfAnotherSizeOrADetectorNotBuiltIsOneClearError) {
+  const auto sim = fresh_folder("detect-bad-sim");
+  ASSERT_EQ(evmocap({"simulate", scenario("arena-3-markerless"), "--out", sim.string(),
+                     "--duration", "0.05"})
+                .exit_code,
+            0);
+  const auto dir = fresh_folder("detect-bad");
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "small.yaml")
+      << "image_width: 320\nimage_height: 240\ncamera_matrix:\n  rows: 3\n  cols: 3\n"
+         "  data: [300, 0, 160, 0, 300, 120, 0, 0, 1]\n";
+  const std::string events = (sim / "events.raw").string();
+  const CommandResult other = evmocap({"detect", events, "--camera", (dir / "small.yaml").string(),
+                                       "--out", (dir / "out").string()});
+  EXPECT_NE(other.exit_code, 0);
+  EXPECT_NE(other.err.find("the camera is 320x240 but the events are from a 640x480 sensor"),
+            std::string::npos)
+      << other.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+  const CommandResult cnn = evmocap({"detect", events, "--camera", (sim / "camera.yaml").string(),
+                                     "--out", (dir / "cnn").string(), "--detector", "cnn"});
+  EXPECT_NE(cnn.exit_code, 0);
+  EXPECT_NE(cnn.err.find("the CNN detector is not built yet"), std::string::npos) << cnn.err;
+  std::ofstream(dir / "bad.csv") << "t_s,x_min_px\n";
+  const CommandResult bad =
+      evmocap({"eval-detections", "--detections", (dir / "bad.csv").string(), "--gt",
+               (sim / "gt/boxes.csv").string(), "--out", (dir / "eval").string()});
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("bad.csv: line 1: the header must start with t_s,x_min_px"),
+            std::string::npos)
+      << bad.err;
+}
+
+}  // namespace

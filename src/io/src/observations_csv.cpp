@@ -7,31 +7,12 @@
 #include <limits>
 #include <string_view>
 
+#include "csv_fields.hpp"
+
 namespace evmocap::io {
 namespace {
 
-std::vector<std::string_view> split(std::string_view line) {
-  std::vector<std::string_view> fields;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    std::string_view field =
-        line.substr(start, comma == std::string_view::npos ? line.npos : comma - start);
-    while (!field.empty() && (field.front() == ' ' || field.front() == '\t'))
-      field.remove_prefix(1);
-    while (!field.empty() && (field.back() == ' ' || field.back() == '\t' || field.back() == '\r'))
-      field.remove_suffix(1);
-    fields.push_back(field);
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  return fields;
-}
-
-bool number(std::string_view text, double& value) {
-  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
-  return error == std::errc() && end == text.data() + text.size() && std::isfinite(value);
-}
+using csv::number;
 
 /// An LED a tracker did not see this time: its position written as NaN, or left empty.
 bool unseen(std::string_view text) {
@@ -48,24 +29,11 @@ std::vector<MarkerObservation> parse_observations_csv(const std::string& text,
                                                       const MarkerModel& model,
                                                       ObservationsCsvCounts* counts) {
   std::vector<MarkerObservation> observations;
-  std::size_t line_start = 0;
-  std::size_t line_number = 0;
   bool header = true;
   std::size_t visible_column = 0;  // 0: none (the simulator's gt/leds.csv has one)
   double newest_t = -std::numeric_limits<double>::infinity();
   ObservationsCsvCounts counted;
-  while (line_start < text.size()) {
-    std::size_t line_end = text.find('\n', line_start);
-    if (line_end == std::string::npos) line_end = text.size();
-    ++line_number;
-    const std::string_view line(text.data() + line_start, line_end - line_start);
-    const auto where = static_cast<std::uint64_t>(line_start);
-    const auto fail = [&](const std::string& what) {
-      return FormatError("line " + std::to_string(line_number) + ": " + what, file, where);
-    };
-    line_start = line_end + 1;
-    if (line.find_first_not_of(" \t\r") == std::string_view::npos) continue;
-    const std::vector<std::string_view> fields = split(line);
+  csv::for_each_line(text, file, [&](const std::vector<std::string_view>& fields, auto fail) {
     if (header) {
       static constexpr std::string_view kColumns[] = {"t_s", "body", "marker", "u_px", "v_px"};
       if (fields.size() < 5) throw fail("the header must start with t_s,body,marker,u_px,v_px");
@@ -75,7 +43,7 @@ std::vector<MarkerObservation> parse_observations_csv(const std::string& text,
       for (std::size_t i = 5; i < fields.size(); ++i)
         if (fields[i] == "visible") visible_column = i;
       header = false;
-      continue;
+      return;
     }
     if (fields.size() < 5) throw fail("expected at least 5 fields");
     MarkerObservation o;
@@ -101,13 +69,13 @@ std::vector<MarkerObservation> parse_observations_csv(const std::string& text,
     if (unseen(fields[3]) || unseen(fields[4]) ||
         (visible_column > 0 && visible_column < fields.size() && fields[visible_column] == "0")) {
       ++counted.unseen;
-      continue;
+      return;
     }
     if (!number(fields[3], o.u_px) || !number(fields[4], o.v_px))
       throw fail("u_px and v_px must be numbers");
     o.quality = 1.0;
     observations.push_back(o);
-  }
+  });
   if (header) throw FormatError("empty: no header line", file, 0);
   if (counted.out_of_order > 0)
     std::stable_sort(

@@ -1,0 +1,96 @@
+// libFuzzer target for the detect stage and the box files: the input is events (any pixel, on
+// the 64x48 sensor or off it, any time step up to an hour), framed by each kind of event frame
+// and run through the rotor detector, and then text read as detections and true boxes and
+// scored. Every on-sensor event lands in exactly one back-to-back histogram; boxes stay on the
+// sensor; bad text is a FormatError, never a crash.
+
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <evmocap/core/error.hpp>
+#include <evmocap/detect/event_frames.hpp>
+#include <evmocap/detect/rotor_detector.hpp>
+#include <evmocap/eval/detection_eval.hpp>
+#include <evmocap/io/boxes_csv.hpp>
+#include <string>
+#include <vector>
+
+namespace {
+
+constexpr evmocap::SensorGeometry kSensor{64, 48};
+
+std::vector<evmocap::Event> events_of(const std::uint8_t* data, std::size_t size) {
+  std::vector<evmocap::Event> events;
+  std::int64_t t = 0;
+  for (std::size_t i = 0; i + 4 <= size; i += 4) {
+    const std::uint8_t step = data[i];
+    // Mostly small steps (a busy sensor), now and then a long gap.
+    t += step < 250 ? step : static_cast<std::int64_t>(step - 249) * 600'000'000;
+    events.push_back({t, static_cast<std::uint16_t>(data[i + 1] % 80),
+                      static_cast<std::uint16_t>(data[i + 2] % 60),
+                      static_cast<std::uint8_t>(data[i + 3] & 1)});
+  }
+  return events;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size == 0) return 0;
+  const std::vector<evmocap::Event> events = events_of(data + 1, size - 1);
+  std::size_t on_sensor = 0;
+  for (const evmocap::Event& e : events) on_sensor += e.x < kSensor.width && e.y < kSensor.height;
+  for (const auto kind :
+       {evmocap::detect::FrameKind::kPolarityHistogram, evmocap::detect::FrameKind::kTimeSurface,
+        evmocap::detect::FrameKind::kTimeBins}) {
+    evmocap::detect::EventFrameConfig config;
+    config.kind = kind;
+    config.sensor = kSensor;
+    config.window_us = 2000;
+    config.stride_us = data[0] % 2 == 0 ? 2000 : 500;
+    config.time_bins = 4;
+    config.downscale = 1 + data[0] % 3;
+    evmocap::detect::EventFrameBuilder builder(config);
+    std::size_t framed = 0;
+    const auto take = [&](const evmocap::detect::EventFrame& f) {
+      framed += f.events;
+      for (const float v : f.values)
+        if (!(v >= 0.0f)) std::abort();
+    };
+    const std::size_t cut = events.size() / 2;
+    builder.push(std::span(events).first(cut), take);
+    builder.push(std::span(events).subspan(cut), take);
+    builder.flush(take);
+    const std::size_t windows_per_event = static_cast<std::size_t>(2000 / config.stride_us);
+    if (framed != on_sensor * windows_per_event) std::abort();
+  }
+  evmocap::detect::RotorDetectorConfig rotor;
+  rotor.sensor = kSensor;
+  rotor.window_us = 1000 + 1000 * (data[0] % 4);
+  evmocap::detect::RotorDetector detector(rotor);
+  std::vector<evmocap::ScoredBox> found;
+  const auto keep = [&](std::int64_t t_us, std::span<const evmocap::detect::Detection> boxes,
+                        std::size_t) {
+    for (const auto& d : boxes) {
+      if (d.x_min_px < 0.0 || d.y_min_px < 0.0 || d.x_max_px > kSensor.width ||
+          d.y_max_px > kSensor.height || d.x_max_px <= d.x_min_px || !(d.score > 0.0) ||
+          d.score > 1.0)
+        std::abort();
+      found.push_back({t_us, {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px}, d.score, -1});
+    }
+  };
+  detector.push(events, keep);
+  detector.flush(keep);
+  // The same bytes as box files.
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  try {
+    const auto detections = evmocap::io::parse_detections_csv(
+        "t_s,x_min_px,y_min_px,x_max_px,y_max_px,score\n" + text, "fuzz.csv");
+    const auto truths = evmocap::io::parse_truth_boxes_csv(
+        "t_s,body,x_min_px,y_min_px,x_max_px,y_max_px,visible_fraction\n" + text, "fuzz.csv");
+    const auto r = evmocap::eval::evaluate_detections(detections, truths);
+    if (r.precision < 0.0 || r.precision > 1.0 || r.ap50_95 < 0.0 || r.ap50_95 > 1.0) std::abort();
+  } catch (const evmocap::FormatError&) {
+  }
+  return 0;
+}

@@ -1,0 +1,154 @@
+#pragma once
+
+/// @file
+/// The training-free detector: propellers chop the light at their blade-pass rate (blades x
+/// revolutions per second, about 100-1000 Hz for small quadrotors), which no floor, shadow or
+/// moving edge has. Per pixel, each rise (an OFF event followed by an ON one) gives the period
+/// since the pixel's last rise; a period in the blade-pass band that repeats the one before it
+/// (within a tolerance) is a vote for a rotor at that pixel. Votes are summed over cells of a
+/// few pixels; per window, the cells with enough votes that lie within a small gap of each other
+/// are one drone (its rotor discs about touch), and each drone is one box.
+
+#include <cstdint>
+#include <evmocap/core/event.hpp>
+#include <span>
+#include <vector>
+
+namespace evmocap::detect {
+
+/// @brief A box a detector stands by, in pixels (x right, y down; the max edges exclusive).
+struct Detection {
+  std::int64_t t_us{0};  ///< the end of its window: the time the box describes
+  double x_min_px{0.0};
+  double y_min_px{0.0};
+  double x_max_px{0.0};
+  double y_max_px{0.0};
+  double score{0.0};     ///< in (0, 1]
+  std::uint32_t votes{0};  ///< rotor detector: repeated blade-pass periods inside the box
+};
+
+struct RotorDetectorConfig {
+  SensorGeometry sensor{};
+  std::int64_t window_us{20000};
+  double min_blade_pass_hz{80.0};
+  double max_blade_pass_hz{2000.0};
+  double period_tolerance{0.25};  ///< a period this close (relative) to the one before repeats it
+  int cell_px{4};
+  /// A cell with fewer votes in a 20 ms window (scaled with the window) has no rotor.
+  double min_cell_votes_per_20ms{4.0};
+  /// Rotor cells with at most this gap between them are one drone's (a quadrotor's rotor discs
+  /// about touch; two drones seldom come this near in the image).
+  double merge_gap_px{4.0};
+  int min_cells{2};     ///< fewer rotor cells than this make no box
+  double margin_px{1.0};  ///< the box grows by this, for the blade tips' rim
+  /// Score = 1 - exp(-votes / score_votes): a Tello-class drone 2 m away gives 5,000-25,000
+  /// votes in 20 ms (a score of 0.99 and more); 105 votes give 0.1.
+  double score_votes{1000.0};
+  double min_score{0.1};
+};
+
+/// @brief The rotor-frequency detector, window by window over a time-ordered stream.
+///
+/// Allocation-free per event: three flat per-pixel arrays and one per-cell counter. Windows
+/// without events make no call (a gap in the stream skips straight over them).
+class RotorDetector {
+ public:
+  /// @throws ConfigError for a sensor without a size or settings out of range.
+  explicit RotorDetector(RotorDetectorConfig config);
+
+  /// Adds events in time order; calls `on_window(t_end_us, std::span<const Detection>, events)`
+  /// for each window the events complete.
+  template <class OnWindow>
+  void push(EventSpan events, OnWindow&& on_window) {
+    for (const Event& e : events) {
+      if (e.t_us >= window_end_us_) [[unlikely]] {
+        if (!started_) {
+          start(e.t_us);
+        } else {
+          end_windows(e.t_us, on_window);
+        }
+      }
+      if (e.x >= config_.sensor.width || e.y >= config_.sensor.height) [[unlikely]] {
+        ++off_sensor_;
+        continue;
+      }
+      const std::size_t pixel = static_cast<std::size_t>(e.y) * config_.sensor.width + e.x;
+      const std::uint8_t before = polarity_[pixel];
+      polarity_[pixel] = e.polarity;
+      ++window_events_;
+      if (e.polarity != kOn || before != kOff) continue;
+      // A rise: the period since the last one, and whether it repeats the one before.
+      const auto now = static_cast<std::uint32_t>(e.t_us);
+      const std::uint32_t period = now - last_rise_[pixel];
+      const std::uint32_t previous = period_[pixel];
+      last_rise_[pixel] = now;
+      period_[pixel] = period;
+      const std::uint32_t difference = period > previous ? period - previous : previous - period;
+      const bool votes = period >= min_period_us_ && period <= max_period_us_ &&
+                         static_cast<double>(difference) <= tolerance_ * period;
+      votes_[cell_of_pixel(e.x, e.y)] += votes;
+    }
+  }
+
+  /// Ends the stream: the window holding the last events is closed.
+  template <class OnWindow>
+  void flush(OnWindow&& on_window) {
+    if (started_ && window_events_ > 0) end_windows(window_end_us_, on_window);
+  }
+
+  [[nodiscard]] const RotorDetectorConfig& config() const { return config_; }
+  [[nodiscard]] std::uint64_t off_sensor_events() const { return off_sensor_; }
+  /// The last window's vote per cell (cells of cell_px, row-major), for pictures and tests.
+  [[nodiscard]] std::span<const std::uint32_t> last_votes() const { return shown_votes_; }
+  [[nodiscard]] int cell_columns() const { return cell_columns_; }
+  [[nodiscard]] int cell_rows() const { return cell_rows_; }
+
+ private:
+  [[nodiscard]] std::size_t cell_of_pixel(std::uint16_t x, std::uint16_t y) const {
+    return static_cast<std::size_t>(cell_row_of_y_[y]) + cell_column_of_x_[x];
+  }
+  void start(std::int64_t t_us);
+  /// Closes the open window (its boxes into detections_), then moves to the window holding
+  /// `t_us`, skipping empty ones.
+  void close_window();
+
+  template <class OnWindow>
+  void end_windows(std::int64_t t_us, OnWindow&& on_window) {
+    const std::int64_t end_us = window_end_us_;
+    const std::size_t events = window_events_;
+    close_window();
+    if (events > 0) on_window(end_us, std::span<const Detection>(detections_), events);
+    move_to(t_us);
+  }
+  void move_to(std::int64_t t_us);
+
+  RotorDetectorConfig config_;
+  std::uint32_t min_period_us_{0};
+  std::uint32_t max_period_us_{0};
+  double tolerance_{0.25};
+  std::uint32_t min_cell_votes_{1};
+  int cell_columns_{0};
+  int cell_rows_{0};
+  std::vector<std::uint32_t> cell_column_of_x_;
+  std::vector<std::uint32_t> cell_row_of_y_;  // cell row x cell columns
+  std::vector<std::uint8_t> polarity_;        // per pixel: its last event's, 2 for none yet
+  std::vector<std::uint32_t> last_rise_;      // per pixel: low 32 bits of its last rise's time
+  std::vector<std::uint32_t> period_;         // per pixel: its last period
+  std::vector<std::uint32_t> votes_;          // per cell, this window
+  std::vector<std::uint32_t> shown_votes_;    // per cell, the last window closed
+  std::vector<std::int32_t> labels_;          // per cell, clustering scratch
+  std::vector<std::size_t> stack_;
+  struct Blob {
+    int column_min, column_max, row_min, row_max;
+    std::uint64_t votes;
+    int cells;
+  };
+  std::vector<Blob> blobs_;
+  std::vector<Detection> detections_;
+  std::size_t window_events_{0};
+  std::int64_t window_end_us_{0};
+  bool started_{false};
+  std::uint64_t off_sensor_{0};
+};
+
+}  // namespace evmocap::detect

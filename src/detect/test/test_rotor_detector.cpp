@@ -1,0 +1,204 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <evmocap/core/error.hpp>
+#include <evmocap/detect/rotor_detector.hpp>
+#include <evmocap/sim/scenario_yaml.hpp>
+#include <evmocap/sim/simulator.hpp>
+#include <map>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace evmocap::detect {
+namespace {
+
+struct Box {
+  double x_min, y_min, x_max, y_max;
+};
+
+double iou(const Box& a, const Box& b) {
+  const double w = std::min(a.x_max, b.x_max) - std::max(a.x_min, b.x_min);
+  const double h = std::min(a.y_max, b.y_max) - std::max(a.y_min, b.y_min);
+  if (w <= 0.0 || h <= 0.0) return 0.0;
+  const double inter = w * h;
+  return inter / ((a.x_max - a.x_min) * (a.y_max - a.y_min) +
+                  (b.x_max - b.x_min) * (b.y_max - b.y_min) - inter);
+}
+
+/// The simulator's boxes of drones mostly in view, by time.
+struct Boxes final : sim::GroundTruthSink {
+  std::map<std::int64_t, std::vector<Box>> by_time;
+  void on_pose(double, std::size_t, const RigidTransform&, const RigidTransform&) override {}
+  void on_led(double, std::size_t, int, const Eigen::Vector2d&, bool) override {}
+  void on_box(double t_s, std::size_t, const sim::BoxTruth& box) override {
+    auto& list = by_time[std::llround(t_s * 1e6)];
+    if (box.in_image && box.visible_fraction >= 0.5)
+      list.push_back({box.x_min_px, box.y_min_px, box.x_max_px, box.y_max_px});
+  }
+};
+
+struct Score {
+  std::size_t true_positives{0}, detections{0}, truths{0};
+  [[nodiscard]] double precision() const {
+    return detections ? static_cast<double>(true_positives) / static_cast<double>(detections) : 1;
+  }
+  [[nodiscard]] double recall() const {
+    return truths ? static_cast<double>(true_positives) / static_cast<double>(truths) : 1;
+  }
+};
+
+std::ostream& operator<<(std::ostream& out, const Score& s) {
+  return out << "precision " << s.precision() << ", recall " << s.recall() << " ("
+             << s.true_positives << " of " << s.detections << " detections, " << s.truths
+             << " boxes)";
+}
+
+/// Runs `scenario` for `duration_s` and scores the detector's windows against the boxes at
+/// their ends (greedy matching by score at IoU 0.5), after the first `warm_up_s`.
+Score run(const std::string& scenario_name, double duration_s, double warm_up_s) {
+  sim::Scenario scenario =
+      sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/" + scenario_name + ".yaml");
+  scenario.duration_s = duration_s;
+  sim::Simulator simulator(std::move(scenario));
+  RotorDetectorConfig config;
+  config.sensor = simulator.geometry();
+  RotorDetector detector(config);
+  std::map<std::int64_t, std::vector<Detection>> found;
+  const auto keep = [&](std::int64_t t_end_us, std::span<const Detection> d, std::size_t) {
+    found[t_end_us].assign(d.begin(), d.end());
+  };
+  Boxes boxes;
+  simulator.run([&](EventSpan batch) { detector.push(batch, keep); }, &boxes);
+  detector.flush(keep);
+  Score score;
+  for (const auto& [t_us, truths] : boxes.by_time) {
+    if (static_cast<double>(t_us) * 1e-6 < warm_up_s || t_us % config.window_us != 0) continue;
+    const auto it = found.find(t_us);
+    const std::vector<Detection> none;
+    const std::vector<Detection>& detections = it == found.end() ? none : it->second;
+    std::vector<bool> taken(truths.size(), false);
+    for (const Detection& d : detections) {
+      const Box box{d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px};
+      double best = 0.5;
+      std::size_t match = truths.size();
+      for (std::size_t i = 0; i < truths.size(); ++i)
+        if (!taken[i] && iou(box, truths[i]) >= best) {
+          best = iou(box, truths[i]);
+          match = i;
+        }
+      if (match < truths.size()) {
+        taken[match] = true;
+        ++score.true_positives;
+      }
+    }
+    score.detections += detections.size();
+    score.truths += truths.size();
+  }
+  return score;
+}
+
+TEST(RotorDetector, FindsTheSixDronesOfTheMarkerlessArena) {
+  // Measured: precision 0.95, recall 0.84. The misses are drones whose boxes touch in the image
+  // (one flying under another): their rotors make one cluster, and one box (docs/detect.md).
+  const Score score = run("arena-6-markerless", 1.0, 0.1);
+  RecordProperty("precision", ::testing::PrintToString(score.precision()));
+  RecordProperty("recall", ::testing::PrintToString(score.recall()));
+  EXPECT_GT(score.truths, 200u);
+  EXPECT_GE(score.precision(), 0.93) << score;
+  EXPECT_GE(score.recall(), 0.8) << score;
+}
+
+TEST(RotorDetector, MovingEdgesAndNoiseWithoutRotorsGiveNoBox) {
+  // A bar sweeping across the sensor (every pixel it passes goes OFF then ON once) and random
+  // noise events: no period repeats, so no box.
+  const SensorGeometry sensor{320, 240};
+  std::vector<Event> events;
+  std::mt19937_64 random(3);
+  std::uniform_int_distribution<int> x(0, 319);
+  std::uniform_int_distribution<int> y(0, 239);
+  for (std::int64_t t = 0; t < 200000; t += 100) {
+    const auto column = static_cast<std::uint16_t>(t / 1000);
+    for (std::uint16_t row = 0; row < 240; row += 2) {
+      events.push_back({t, column, row, kOff});
+      events.push_back({t + 50, column, row, kOn});
+    }
+    for (int k = 0; k < 20; ++k)
+      events.push_back({t + 60, static_cast<std::uint16_t>(x(random)),
+                        static_cast<std::uint16_t>(y(random)),
+                        static_cast<std::uint8_t>(random() % 2)});
+  }
+  std::sort(events.begin(), events.end(),
+            [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  RotorDetectorConfig config;
+  config.sensor = sensor;
+  RotorDetector detector(config);
+  std::size_t boxes = 0;
+  std::size_t windows = 0;
+  const auto count = [&](std::int64_t, std::span<const Detection> d, std::size_t) {
+    boxes += d.size();
+    ++windows;
+  };
+  detector.push(events, count);
+  detector.flush(count);
+  EXPECT_EQ(windows, 10u);
+  EXPECT_EQ(boxes, 0u);
+}
+
+TEST(RotorDetector, ASpinningRotorIsOneBoxClippedToTheSensor) {
+  // A rotor disc of radius 8 px at the sensor's corner, its two blades passing every 2 ms
+  // (250 rev/s): one box, inside the sensor, around the disc's visible part.
+  const SensorGeometry sensor{64, 48};
+  std::vector<Event> events;
+  for (std::int64_t t = 0; t < 100000; t += 50) {
+    const double blade = 2.0 * std::numbers::pi * 250.0 * static_cast<double>(t) * 1e-6;
+    for (int dy = -8; dy <= 8; ++dy)
+      for (int dx = -8; dx <= 8; ++dx) {
+        if (dx * dx + dy * dy > 64 || dx < 0 || dy < 0) continue;
+        // The blade (two of them, opposite) covers the pixel's angle for a tenth of a turn.
+        const double angle = std::atan2(dy, dx);
+        const double phase = std::fmod(blade - angle + 8.0 * std::numbers::pi, std::numbers::pi);
+        const double previous = std::fmod(
+            blade - 2.0 * std::numbers::pi * 250.0 * 50e-6 - angle + 8.0 * std::numbers::pi,
+            std::numbers::pi);
+        const bool covered = phase < 0.1 * std::numbers::pi;
+        const bool was_covered = previous < 0.1 * std::numbers::pi;
+        if (covered != was_covered)
+          events.push_back({t, static_cast<std::uint16_t>(dx), static_cast<std::uint16_t>(dy),
+                            covered ? kOff : kOn});
+      }
+  }
+  RotorDetectorConfig config;
+  config.sensor = sensor;
+  RotorDetector detector(config);
+  std::vector<Detection> last;
+  detector.push(events, [&](std::int64_t, std::span<const Detection> d, std::size_t) {
+    last.assign(d.begin(), d.end());
+  });
+  ASSERT_EQ(last.size(), 1u);
+  EXPECT_GE(last[0].x_min_px, 0.0);
+  EXPECT_GE(last[0].y_min_px, 0.0);
+  EXPECT_LE(last[0].x_max_px, 13.0);
+  EXPECT_LE(last[0].y_max_px, 13.0);
+  EXPECT_GE(last[0].x_max_px, 7.0);
+  EXPECT_GT(last[0].score, 0.3);
+}
+
+TEST(RotorDetector, RefusesSettingsOutOfRange) {
+  const auto refused = [](auto change) {
+    RotorDetectorConfig config;
+    config.sensor = {640, 480};
+    change(config);
+    EXPECT_THROW(RotorDetector{config}, ConfigError);
+  };
+  refused([](RotorDetectorConfig& c) { c.sensor = {}; });
+  refused([](RotorDetectorConfig& c) { c.window_us = 0; });
+  refused([](RotorDetectorConfig& c) { c.max_blade_pass_hz = c.min_blade_pass_hz; });
+  refused([](RotorDetectorConfig& c) { c.period_tolerance = 1.5; });
+  refused([](RotorDetectorConfig& c) { c.cell_px = 0; });
+}
+
+}  // namespace
+}  // namespace evmocap::detect
