@@ -39,13 +39,6 @@ struct DetectArguments {
   ReaderArguments reader;
 };
 
-double percentile(std::vector<double> values, double fraction) {
-  if (values.empty()) return 0.0;
-  const auto k = static_cast<std::size_t>(fraction * static_cast<double>(values.size() - 1));
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
-  return values[k];
-}
-
 void run_detect(const DetectArguments& args) {
   const std::string detector =
       args.detector.empty() ? (args.model.empty() ? "rotor" : "cnn") : args.detector;

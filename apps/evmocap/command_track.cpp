@@ -48,13 +48,6 @@ struct TrackArguments {
   ReaderArguments reader;
 };
 
-double percentile(std::vector<double> values, double fraction) {
-  if (values.empty()) return 0.0;
-  const auto k = static_cast<std::size_t>(fraction * static_cast<double>(values.size() - 1));
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
-  return values[k];
-}
-
 void run_track(const TrackArguments& args) {
   if (!(args.reject_px > 0.0)) throw ConfigError("--reject-px", "must be > 0");
   const CameraModel camera = io::read_camera_yaml(args.camera);

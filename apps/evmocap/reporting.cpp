@@ -1,11 +1,19 @@
 #include "reporting.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cstdio>
 #include <iostream>
 #include <vector>
 
 namespace evmocap::cli {
+
+double percentile(std::vector<double> values, double fraction) {
+  if (values.empty()) return 0.0;
+  const auto k = static_cast<std::size_t>(fraction * static_cast<double>(values.size() - 1));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
 
 std::string with_separators(std::uint64_t n) {
   const std::string digits = std::to_string(n);

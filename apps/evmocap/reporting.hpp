@@ -20,6 +20,9 @@ namespace evmocap::cli {
 /// @return n with thousands separators: 1,234,567.
 std::string with_separators(std::uint64_t n);
 
+/// @return the value at `fraction` (0.5: the median) of `values`, 0 for none.
+double percentile(std::vector<double> values, double fraction);
+
 /// @return `name` with every character but letters, digits, - and _ replaced by _ (for file
 /// names made from body names).
 std::string file_safe(const std::string& name);
