@@ -7,6 +7,9 @@
 namespace evmocap::detect {
 namespace {
 
+constexpr double kSplitAspect = 1.15;  // a box this much longer than wide is two drones?
+constexpr double kSplitValley = 0.35;  // yes, where its votes across fall this low between them
+
 std::int64_t floor_to(std::int64_t t, std::int64_t step) {
   const std::int64_t q = t / step;
   return (q * step > t ? q - 1 : q) * step;
@@ -30,9 +33,9 @@ RotorDetector::RotorDetector(RotorDetectorConfig config) : config_(config) {
   min_period_us_ = static_cast<std::uint32_t>(std::floor(1e6 / config_.max_blade_pass_hz));
   max_period_us_ = static_cast<std::uint32_t>(std::ceil(1e6 / config_.min_blade_pass_hz));
   tolerance_ = config_.period_tolerance;
-  min_cell_votes_ = static_cast<std::uint32_t>(std::max(
-      1.0, std::round(config_.min_cell_votes_per_20ms * static_cast<double>(config_.window_us) /
-                      20000.0)));
+  min_cell_votes_ = static_cast<std::uint32_t>(
+      std::max(1.0, std::round(config_.min_cell_votes_per_20ms *
+                               static_cast<double>(config_.window_us) / 20000.0)));
   cell_columns_ = (config_.sensor.width + config_.cell_px - 1) / config_.cell_px;
   cell_rows_ = (config_.sensor.height + config_.cell_px - 1) / config_.cell_px;
   cell_column_of_x_.resize(config_.sensor.width);
@@ -40,10 +43,9 @@ RotorDetector::RotorDetector(RotorDetectorConfig config) : config_(config) {
     cell_column_of_x_[x] = x / static_cast<std::uint32_t>(config_.cell_px);
   cell_row_of_y_.resize(config_.sensor.height);
   for (std::uint32_t y = 0; y < config_.sensor.height; ++y)
-    cell_row_of_y_[y] = y / static_cast<std::uint32_t>(config_.cell_px) *
-                        static_cast<std::uint32_t>(cell_columns_);
-  const std::size_t pixels =
-      static_cast<std::size_t>(config_.sensor.width) * config_.sensor.height;
+    cell_row_of_y_[y] =
+        y / static_cast<std::uint32_t>(config_.cell_px) * static_cast<std::uint32_t>(cell_columns_);
+  const std::size_t pixels = static_cast<std::size_t>(config_.sensor.width) * config_.sensor.height;
   polarity_.assign(pixels, 2);
   last_rise_.assign(pixels, 0);
   period_.assign(pixels, 0);
@@ -60,32 +62,30 @@ void RotorDetector::start(std::int64_t t_us) {
 }
 
 void RotorDetector::move_to(std::int64_t t_us) {
-  if (t_us >= window_end_us_) window_end_us_ = floor_to(t_us, config_.window_us) + config_.window_us;
+  if (t_us >= window_end_us_)
+    window_end_us_ = floor_to(t_us, config_.window_us) + config_.window_us;
 }
 
 void RotorDetector::close_window() {
   detections_.clear();
-  blobs_.clear();
+  members_.clear();
   // Drones: rotor cells at most `merge_gap_px` apart (a quadrotor's rotor discs about touch).
   const int reach = 1 + static_cast<int>(config_.merge_gap_px / config_.cell_px);
   std::fill(labels_.begin(), labels_.end(), -1);
   const auto is_rotor = [&](std::size_t cell) { return votes_[cell] >= min_cell_votes_; };
+  std::vector<std::pair<std::size_t, std::size_t>>& clusters = clusters_;
+  clusters.clear();
   for (std::size_t seed = 0; seed < votes_.size(); ++seed) {
     if (!is_rotor(seed) || labels_[seed] >= 0) continue;
-    Blob blob{cell_columns_, -1, cell_rows_, -1, 0, 0};
-    labels_[seed] = static_cast<std::int32_t>(blobs_.size());
+    const std::size_t first = members_.size();
+    labels_[seed] = static_cast<std::int32_t>(clusters.size());
     stack_.assign(1, seed);
     while (!stack_.empty()) {
       const std::size_t cell = stack_.back();
       stack_.pop_back();
+      members_.push_back(cell);
       const int column = static_cast<int>(cell % static_cast<std::size_t>(cell_columns_));
       const int row = static_cast<int>(cell / static_cast<std::size_t>(cell_columns_));
-      blob.column_min = std::min(blob.column_min, column);
-      blob.column_max = std::max(blob.column_max, column);
-      blob.row_min = std::min(blob.row_min, row);
-      blob.row_max = std::max(blob.row_max, row);
-      blob.votes += votes_[cell];
-      ++blob.cells;
       for (int r = std::max(0, row - reach); r <= std::min(cell_rows_ - 1, row + reach); ++r)
         for (int c = std::max(0, column - reach); c <= std::min(cell_columns_ - 1, column + reach);
              ++c) {
@@ -96,29 +96,82 @@ void RotorDetector::close_window() {
           }
         }
     }
-    blobs_.push_back(blob);
+    clusters.emplace_back(first, members_.size());
   }
-  for (const Blob& blob : blobs_) {
-    const double score = 1.0 - std::exp(-static_cast<double>(blob.votes) / config_.score_votes);
-    if (blob.cells < config_.min_cells || score < config_.min_score) continue;
-    const double cell = config_.cell_px;
-    Detection d;
-    d.t_us = window_end_us_;
-    d.x_min_px = std::max(0.0, blob.column_min * cell - config_.margin_px);
-    d.y_min_px = std::max(0.0, blob.row_min * cell - config_.margin_px);
-    d.x_max_px =
-        std::min<double>(config_.sensor.width, (blob.column_max + 1) * cell + config_.margin_px);
-    d.y_max_px =
-        std::min<double>(config_.sensor.height, (blob.row_max + 1) * cell + config_.margin_px);
-    d.score = score;
-    d.votes = static_cast<std::uint32_t>(std::min<std::uint64_t>(blob.votes, UINT32_MAX));
-    detections_.push_back(d);
-  }
+  for (const auto& [first, last] : clusters)
+    emit(std::span(members_).subspan(first, last - first), 0);
   std::sort(detections_.begin(), detections_.end(),
             [](const Detection& a, const Detection& b) { return a.score > b.score; });
   shown_votes_.swap(votes_);
   std::fill(votes_.begin(), votes_.end(), 0u);
   window_events_ = 0;
+}
+
+void RotorDetector::emit(std::span<std::size_t> cells, int depth) {
+  int column_min = cell_columns_;
+  int column_max = -1;
+  int row_min = cell_rows_;
+  int row_max = -1;
+  std::uint64_t votes = 0;
+  const auto column_of = [&](std::size_t c) {
+    return static_cast<int>(c % static_cast<std::size_t>(cell_columns_));
+  };
+  const auto row_of = [&](std::size_t c) {
+    return static_cast<int>(c / static_cast<std::size_t>(cell_columns_));
+  };
+  for (const std::size_t c : cells) {
+    column_min = std::min(column_min, column_of(c));
+    column_max = std::max(column_max, column_of(c));
+    row_min = std::min(row_min, row_of(c));
+    row_max = std::max(row_max, row_of(c));
+    votes += votes_[c];
+  }
+  const int width = column_max - column_min + 1;
+  const int height = row_max - row_min + 1;
+  // A drone's box is about square: a long one is two drones side by side in the image (one
+  // under the other). It is cut where its votes, summed across it, are fewest, if that is a
+  // valley between two drones' rotors.
+  if (depth < 3 && std::max(width, height) >= kSplitAspect * std::min(width, height) &&
+      std::max(width, height) >= 6) {
+    const bool along_columns = width > height;
+    const int low = along_columns ? column_min : row_min;
+    const int length = std::max(width, height);
+    profile_.assign(static_cast<std::size_t>(length), 0.0);
+    for (const std::size_t c : cells)
+      profile_[static_cast<std::size_t>((along_columns ? column_of(c) : row_of(c)) - low)] +=
+          votes_[c];
+    int cut = -1;
+    double cut_votes = 0.0;
+    for (int i = length / 5; i < length - length / 5; ++i)
+      if (cut < 0 || profile_[static_cast<std::size_t>(i)] < cut_votes) {
+        cut = i;
+        cut_votes = profile_[static_cast<std::size_t>(i)];
+      }
+    const double left_peak = *std::max_element(profile_.begin(), profile_.begin() + cut);
+    const double right_peak = *std::max_element(profile_.begin() + cut + 1, profile_.end());
+    if (cut > 0 && cut_votes <= kSplitValley * std::min(left_peak, right_peak)) {
+      const auto middle = std::partition(cells.begin(), cells.end(), [&](std::size_t c) {
+        return (along_columns ? column_of(c) : row_of(c)) - low < cut;
+      });
+      const auto split = static_cast<std::size_t>(middle - cells.begin());
+      emit(cells.first(split), depth + 1);
+      emit(cells.subspan(split), depth + 1);
+      return;
+    }
+  }
+  const double score = 1.0 - std::exp(-static_cast<double>(votes) / config_.score_votes);
+  if (cells.size() < static_cast<std::size_t>(config_.min_cells) || score < config_.min_score)
+    return;
+  const double cell = config_.cell_px;
+  Detection d;
+  d.t_us = window_end_us_;
+  d.x_min_px = std::max(0.0, column_min * cell - config_.margin_px);
+  d.y_min_px = std::max(0.0, row_min * cell - config_.margin_px);
+  d.x_max_px = std::min<double>(config_.sensor.width, (column_max + 1) * cell + config_.margin_px);
+  d.y_max_px = std::min<double>(config_.sensor.height, (row_max + 1) * cell + config_.margin_px);
+  d.score = score;
+  d.votes = static_cast<std::uint32_t>(std::min<std::uint64_t>(votes, UINT32_MAX));
+  detections_.push_back(d);
 }
 
 }  // namespace evmocap::detect

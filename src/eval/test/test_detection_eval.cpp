@@ -65,10 +65,9 @@ TEST(DetectionEval, HiddenBoxesAreIgnoredAndFarTimesUnscored) {
   const std::vector<TruthBox> truths = {truth(0, 0, 0), truth(0, 40, 0, 0.2), truth(20000, 0, 0),
                                         truth(40000, 0, 0)};
   // The hidden box found: ignored; not found at 20 ms: no miss; a detection 1 s away: unscored.
-  const std::vector<ScoredBox> detections = {detection(0, 0, 0, 0.9), detection(0, 40, 0, 0.8),
-                                             detection(20000, 0, 0, 0.9),
-                                             detection(40000, 0, 0, 0.9),
-                                             detection(1000000, 0, 0, 0.9)};
+  const std::vector<ScoredBox> detections = {
+      detection(0, 0, 0, 0.9), detection(0, 40, 0, 0.8), detection(20000, 0, 0, 0.9),
+      detection(40000, 0, 0, 0.9), detection(1000000, 0, 0, 0.9)};
   const auto r = evaluate_detections(detections, truths);
   EXPECT_EQ(r.ignored, 1u);
   EXPECT_EQ(r.unscored, 1u);

@@ -58,10 +58,11 @@ TEST(BoxesCsv, ABadHeaderOrLineNamesItsLineAndByte) {
   EXPECT_NE(message(detections, "t_s,x_min_px,y_min_px,x_max_px,y_max_px,score\n0,0,0,1,1,x\n")
                 .find("score is not a number"),
             std::string::npos);
-  EXPECT_NE(message(truths,
-                    "t_s,body,x_min_px,y_min_px,x_max_px,y_max_px,visible_fraction\n0,a,0,0,1,1,2\n")
-                .find("visible_fraction must be a number in [0, 1]"),
-            std::string::npos);
+  EXPECT_NE(
+      message(truths,
+              "t_s,body,x_min_px,y_min_px,x_max_px,y_max_px,visible_fraction\n0,a,0,0,1,1,2\n")
+          .find("visible_fraction must be a number in [0, 1]"),
+      std::string::npos);
   EXPECT_NE(message(detections, "").find("empty"), std::string::npos);
 }
 

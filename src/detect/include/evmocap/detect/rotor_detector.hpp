@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <evmocap/core/event.hpp>
 #include <span>
+#include <utility>
 #include <vector>
 
 namespace evmocap::detect {
@@ -23,7 +24,7 @@ struct Detection {
   double y_min_px{0.0};
   double x_max_px{0.0};
   double y_max_px{0.0};
-  double score{0.0};     ///< in (0, 1]
+  double score{0.0};       ///< in (0, 1]
   std::uint32_t votes{0};  ///< rotor detector: repeated blade-pass periods inside the box
 };
 
@@ -39,7 +40,7 @@ struct RotorDetectorConfig {
   /// Rotor cells with at most this gap between them are one drone's (a quadrotor's rotor discs
   /// about touch; two drones seldom come this near in the image).
   double merge_gap_px{4.0};
-  int min_cells{2};     ///< fewer rotor cells than this make no box
+  int min_cells{2};       ///< fewer rotor cells than this make no box
   double margin_px{1.0};  ///< the box grows by this, for the blade tips' rim
   /// Score = 1 - exp(-votes / score_votes): a Tello-class drone 2 m away gives 5,000-25,000
   /// votes in 20 ms (a score of 0.99 and more); 105 votes give 0.1.
@@ -138,12 +139,11 @@ class RotorDetector {
   std::vector<std::uint32_t> shown_votes_;    // per cell, the last window closed
   std::vector<std::int32_t> labels_;          // per cell, clustering scratch
   std::vector<std::size_t> stack_;
-  struct Blob {
-    int column_min, column_max, row_min, row_max;
-    std::uint64_t votes;
-    int cells;
-  };
-  std::vector<Blob> blobs_;
+  /// One box from `cells` (a cluster's rotor cells), or two if it is two drones side by side.
+  void emit(std::span<std::size_t> cells, int depth);
+  std::vector<std::size_t> members_;  // clusters' cells, one cluster after the other
+  std::vector<std::pair<std::size_t, std::size_t>> clusters_;  // [first, last) into members_
+  std::vector<double> profile_;
   std::vector<Detection> detections_;
   std::size_t window_events_{0};
   std::int64_t window_end_us_{0};
