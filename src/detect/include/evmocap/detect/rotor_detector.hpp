@@ -7,7 +7,8 @@
 /// since the pixel's last rise; a period in the blade-pass band that repeats the one before it
 /// (within a tolerance) is a vote for a rotor at that pixel. Votes are summed over cells of a
 /// few pixels; per window, the cells with enough votes that lie within a small gap of each other
-/// are one drone (its rotor discs about touch), and each drone is one box.
+/// are one drone (its rotor discs about touch), a cluster much longer than wide is cut in two at
+/// its valley of votes (two drones side by side), and each drone is one box.
 
 #include <cstdint>
 #include <evmocap/core/event.hpp>
