@@ -112,6 +112,23 @@ TEST(RotorDetector, FindsTheSixDronesOfTheMarkerlessArena) {
   EXPECT_GE(score.recall(), 0.87) << score;
 }
 
+TEST(RotorDetector, HoveringDronesWithFewBodyEventsAreFound) {
+  // Three drones hovering (drifting 2 cm): their bodies make few events, their rotors spin.
+  const Score score = run("arena-3-markerless-hover", 1.0, 0.1);
+  EXPECT_GT(score.truths, 130u);
+  EXPECT_GE(score.precision(), 0.98) << score;
+  EXPECT_GE(score.recall(), 0.98) << score;
+}
+
+TEST(RotorDetector, LowLightCostsSomePrecision) {
+  // 20 lux: slower photoreceptors and more shot noise. Measured on 2 s: precision 0.86, recall
+  // 0.90 (docs/detect.md).
+  const Score score = run("arena-3-markerless-lowlight", 1.0, 0.1);
+  EXPECT_GT(score.truths, 130u);
+  EXPECT_GE(score.precision(), 0.8) << score;
+  EXPECT_GE(score.recall(), 0.85) << score;
+}
+
 TEST(RotorDetector, MovingEdgesAndNoiseWithoutRotorsGiveNoBox) {
   // A bar sweeping across the sensor (every pixel it passes goes OFF then ON once) and random
   // noise events: no period repeats, so no box.
