@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "rotor_stream.hpp"
+
 namespace evmocap::detect {
 namespace {
 
@@ -56,26 +58,13 @@ std::ostream& operator<<(std::ostream& out, const Score& s) {
              << " boxes)";
 }
 
-/// Runs `scenario` for `duration_s` and scores the detector's windows against the boxes at
-/// their ends (greedy matching by score at IoU 0.5), after the first `warm_up_s`.
-Score run(const std::string& scenario_name, double duration_s, double warm_up_s) {
-  sim::Scenario scenario =
-      sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/" + scenario_name + ".yaml");
-  scenario.duration_s = duration_s;
-  sim::Simulator simulator(std::move(scenario));
-  RotorDetectorConfig config;
-  config.sensor = simulator.geometry();
-  RotorDetector detector(config);
-  std::map<std::int64_t, std::vector<Detection>> found;
-  const auto keep = [&](std::int64_t t_end_us, std::span<const Detection> d, std::size_t) {
-    found[t_end_us].assign(d.begin(), d.end());
-  };
-  Boxes boxes;
-  simulator.run([&](EventSpan batch) { detector.push(batch, keep); }, &boxes);
-  detector.flush(keep);
+/// Detections against boxes at their windows' ends (greedy matching by score at IoU 0.5), after
+/// the first `warm_up_s`.
+Score scored(const std::map<std::int64_t, std::vector<Detection>>& found,
+             const std::map<std::int64_t, std::vector<Box>>& by_time, double warm_up_s) {
   Score score;
-  for (const auto& [t_us, truths] : boxes.by_time) {
-    if (static_cast<double>(t_us) * 1e-6 < warm_up_s || t_us % config.window_us != 0) continue;
+  for (const auto& [t_us, truths] : by_time) {
+    if (static_cast<double>(t_us) * 1e-6 < warm_up_s || t_us % 20000 != 0) continue;
     const auto it = found.find(t_us);
     const std::vector<Detection> none;
     const std::vector<Detection>& detections = it == found.end() ? none : it->second;
@@ -98,6 +87,26 @@ Score run(const std::string& scenario_name, double duration_s, double warm_up_s)
     score.truths += truths.size();
   }
   return score;
+}
+
+/// Runs `scenario` for `duration_s` and scores the detector's windows against the boxes at
+/// their ends (greedy matching by score at IoU 0.5), after the first `warm_up_s`.
+Score run(const std::string& scenario_name, double duration_s, double warm_up_s) {
+  sim::Scenario scenario =
+      sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/" + scenario_name + ".yaml");
+  scenario.duration_s = duration_s;
+  sim::Simulator simulator(std::move(scenario));
+  RotorDetectorConfig config;
+  config.sensor = simulator.geometry();
+  RotorDetector detector(config);
+  std::map<std::int64_t, std::vector<Detection>> found;
+  const auto keep = [&](std::int64_t t_end_us, std::span<const Detection> d, std::size_t) {
+    found[t_end_us].assign(d.begin(), d.end());
+  };
+  Boxes boxes;
+  simulator.run([&](EventSpan batch) { detector.push(batch, keep); }, &boxes);
+  detector.flush(keep);
+  return scored(found, boxes.by_time, warm_up_s);
 }
 
 TEST(RotorDetector, FindsTheSixDronesOfTheMarkerlessArena) {
@@ -127,6 +136,39 @@ TEST(RotorDetector, LowLightCostsSomePrecision) {
   EXPECT_GT(score.truths, 130u);
   EXPECT_GE(score.precision(), 0.8) << score;
   EXPECT_GE(score.recall(), 0.85) << score;
+}
+
+TEST(RotorDetector, HoldsOnASecondGeneratorsDronesOfOtherSizesBladesAndSpeeds) {
+  // rotor_stream.hpp: drones drawn straight into events, 2 or 3 blades at 80-300 rev/s, discs of
+  // 4-14 px (boxes of 20-60 px), dead pixels, per-pixel latency, a sweeping shadow and noise.
+  Score total;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const test::RotorStream stream = test::rotor_stream(seed, 5, 0.6);
+    RotorDetectorConfig config;
+    config.sensor = stream.sensor;
+    RotorDetector detector(config);
+    std::map<std::int64_t, std::vector<Detection>> found;
+    const auto keep = [&](std::int64_t t_end_us, std::span<const Detection> d, std::size_t) {
+      found[t_end_us].assign(d.begin(), d.end());
+    };
+    detector.push(stream.events, keep);
+    detector.flush(keep);
+    std::map<std::int64_t, std::vector<Box>> truths;
+    for (const auto& [t_us, boxes] : stream.boxes)
+      for (const ImageBox& b : boxes)
+        truths[t_us].push_back({b.x_min_px, b.y_min_px, b.x_max_px, b.y_max_px});
+    const Score score = scored(found, truths, 0.1);
+    total.true_positives += score.true_positives;
+    total.detections += score.detections;
+    total.truths += score.truths;
+  }
+  // Measured: precision 0.80, recall 0.90. With rotor cells grouped within 4 px instead of
+  // 12, a drone whose rotor discs lie apart split into four boxes: 0.33 and 0.51. What is left
+  // is mostly drones whose discs lie farther apart still (docs/detect.md).
+  RecordProperty("precision", ::testing::PrintToString(total.precision()));
+  RecordProperty("recall", ::testing::PrintToString(total.recall()));
+  EXPECT_GE(total.precision(), 0.75) << total;
+  EXPECT_GE(total.recall(), 0.85) << total;
 }
 
 TEST(RotorDetector, MovingEdgesAndNoiseWithoutRotorsGiveNoBox) {

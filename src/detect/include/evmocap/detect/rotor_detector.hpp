@@ -39,8 +39,8 @@ struct RotorDetectorConfig {
   /// A cell with fewer votes in a 20 ms window (scaled with the window) has no rotor.
   double min_cell_votes_per_20ms{4.0};
   /// Rotor cells with at most this gap between them are one drone's (a quadrotor's rotor discs
-  /// about touch; two drones seldom come this near in the image).
-  double merge_gap_px{4.0};
+  /// touch or lie a little apart; two drones seldom come this near in the image).
+  double merge_gap_px{12.0};
   int min_cells{2};       ///< fewer rotor cells than this make no box
   double margin_px{1.0};  ///< the box grows by this, for the blade tips' rim
   /// Score = 1 - exp(-votes / score_votes): a Tello-class drone 2 m away gives 5,000-25,000
