@@ -5,16 +5,12 @@
 #include <limits>
 #include <string>
 
+#include "time_grid.hpp"
+
 namespace evmocap::detect {
 namespace {
 
 constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::min();
-
-/// The multiple of `step` at or below `t` (also for negative times).
-std::int64_t floor_to(std::int64_t t, std::int64_t step) {
-  const std::int64_t q = t / step;
-  return (q * step > t ? q - 1 : q) * step;
-}
 
 }  // namespace
 

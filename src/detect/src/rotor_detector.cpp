@@ -4,16 +4,13 @@
 #include <evmocap/detect/rotor_detector.hpp>
 #include <string>
 
+#include "time_grid.hpp"
+
 namespace evmocap::detect {
 namespace {
 
 constexpr double kSplitAspect = 1.15;  // a box this much longer than wide is two drones?
 constexpr double kSplitValley = 0.35;  // yes, where its votes across fall this low between them
-
-std::int64_t floor_to(std::int64_t t, std::int64_t step) {
-  const std::int64_t q = t / step;
-  return (q * step > t ? q - 1 : q) * step;
-}
 
 }  // namespace
 
@@ -30,6 +27,8 @@ RotorDetector::RotorDetector(RotorDetectorConfig config) : config_(config) {
   if (config_.cell_px <= 0) throw ConfigError("cell_px", "must be positive");
   if (!(config_.merge_gap_px >= 0.0)) throw ConfigError("merge_gap_px", "must be >= 0");
   if (!(config_.score_votes > 0.0)) throw ConfigError("score_votes", "must be positive");
+  if (!(config_.min_score >= 0.0 && config_.min_score <= 1.0))
+    throw ConfigError("min_score", "must lie in [0, 1]");
   min_period_us_ = static_cast<std::uint32_t>(std::floor(1e6 / config_.max_blade_pass_hz));
   max_period_us_ = static_cast<std::uint32_t>(std::ceil(1e6 / config_.min_blade_pass_hz));
   tolerance_ = config_.period_tolerance;

@@ -258,6 +258,7 @@ TEST(RotorDetector, RefusesSettingsOutOfRange) {
   refused([](RotorDetectorConfig& c) { c.max_blade_pass_hz = c.min_blade_pass_hz; });
   refused([](RotorDetectorConfig& c) { c.period_tolerance = 1.5; });
   refused([](RotorDetectorConfig& c) { c.cell_px = 0; });
+  refused([](RotorDetectorConfig& c) { c.min_score = 2.0; });  // no box could pass
 }
 
 }  // namespace
