@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-dev                       # drawing (imgproc) and pose (calib3d)
   libceres-dev                        # the pose smoother
+  libdlib-dev libnanoflann-dev        # assignment (Hungarian) and IDTrack's k-d tree
   libpng-dev                          # PNG pictures
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev   # MP4 videos
 )

@@ -3,6 +3,7 @@ evmocap_add_stage(eval
     src/event_image.cpp
     src/trajectory_eval.cpp
     src/detection_eval.cpp
+    src/track_eval.cpp
     src/plot.cpp
     src/video.cpp
   PUBLIC_DEPS evmocap::core
@@ -15,6 +16,7 @@ if(EVMOCAP_BUILD_TESTS)
       test/test_event_image.cpp
       test/test_trajectory_eval.cpp
       test/test_detection_eval.cpp
+      test/test_track_eval.cpp
       test/test_video.cpp
     DEPS PkgConfig::FFMPEG)
 endif()

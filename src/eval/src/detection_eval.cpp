@@ -3,6 +3,8 @@
 #include <evmocap/eval/detection_eval.hpp>
 #include <map>
 
+#include "truth_frames.hpp"
+
 namespace evmocap::eval {
 namespace {
 
@@ -89,27 +91,14 @@ DetectionEvalResult evaluate_detections(std::span<const ScoredBox> detections,
     result.unscored = detections.size();
     return result;
   }
-  std::int64_t max_offset_us = config.max_time_offset_us;
-  if (max_offset_us < 0) {
-    std::vector<std::int64_t> spacing;
-    for (auto it = std::next(frames.begin()); it != frames.end(); ++it)
-      spacing.push_back(it->first - std::prev(it)->first);
-    std::nth_element(spacing.begin(),
-                     spacing.begin() + static_cast<std::ptrdiff_t>(spacing.size() / 2),
-                     spacing.end());
-    max_offset_us = spacing.empty() ? 0 : spacing[spacing.size() / 2] / 2;
-  }
+  const std::int64_t max_offset_us = detail::max_time_offset_us(frames, config.max_time_offset_us);
   for (const ScoredBox& d : detections) {
-    auto after = frames.lower_bound(d.t_us);
-    auto nearest = after;
-    if (after == frames.end() ||
-        (after != frames.begin() && d.t_us - std::prev(after)->first < after->first - d.t_us))
-      nearest = std::prev(after);
-    if (std::abs(nearest->first - d.t_us) > max_offset_us) {
+    Frame* frame = detail::nearest_frame(frames, d.t_us, max_offset_us);
+    if (frame == nullptr) {
       ++result.unscored;
       continue;
     }
-    nearest->second.detections.push_back(&d);
+    frame->detections.push_back(&d);
   }
   std::vector<std::vector<std::pair<double, int>>> outcomes(10);
   for (const auto& [t_us, frame] : frames) {

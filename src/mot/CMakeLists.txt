@@ -1,0 +1,14 @@
+evmocap_add_stage(mot
+  SOURCES
+    src/idtrack.cpp
+    src/kalman_tracker.cpp
+  PUBLIC_DEPS evmocap::core)
+target_include_directories(evmocap_mot SYSTEM PRIVATE ${EVMOCAP_NANOFLANN_INCLUDE_DIR})
+
+if(EVMOCAP_BUILD_TESTS)
+  evmocap_add_stage_tests(mot
+    SOURCES
+      test/test_idtrack.cpp
+      test/test_kalman_tracker.cpp
+    DEPS evmocap::eval)
+endif()

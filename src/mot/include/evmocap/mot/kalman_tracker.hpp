@@ -1,0 +1,121 @@
+#pragma once
+
+/// @file
+/// @brief The tracker that fixes IDTrack's failures.
+/// - Per track a constant-velocity Kalman filter on the box centre, with its width and height
+///   as slowly varying states; a detection is gated by its Mahalanobis distance.
+/// - Detections go to tracks by optimal assignment (the Hungarian method), believed tracks
+///   first, then tentative ones.
+/// - Life cycle: a new track is tentative until `confirm_hits` detections; a believed track not
+///   detected coasts on its prediction (its speed decaying) and is still reported for
+///   `coast_us`; it is kept for re-identification until `forget_us`, then dropped.
+/// - Two drones seen as one box while one passes under the other: a box that gates two believed
+///   tracks whose boxes overlap, one of them left without a box, gives each its outer edges.
+/// - No new track from a detection that overlaps a believed track, and none confirmed that only
+/// copies a believed track's
+///   motion with a weaker score (its shadow or its reflection on the floor).
+
+#include <Eigen/Core>
+#include <array>
+#include <evmocap/mot/tracker.hpp>
+#include <vector>
+
+namespace evmocap::mot {
+
+struct KalmanTrackerConfig {
+  double acceleration_px_per_s2{2500.0};  ///< process noise: white acceleration, one sigma
+  double size_rate_px_per_s{40.0};        ///< process noise of the width and height
+  /// A detection's centre error, one sigma: this fraction of its size, at least 1 px.
+  double centre_sigma_fraction{0.06};
+  double size_sigma_fraction{0.12};  ///< a detection's width and height error, one sigma
+  double gate_chi2{18.47};           ///< squared Mahalanobis gate (99.9 % for 4 degrees)
+  /// While coasting, a track's position sigma stops growing at this many box sizes.
+  double max_position_sigma_boxes{1.0};
+  /// A coasting track keeps its speed this long (a drone passing under another), then its
+  /// speed halves every `coast_speed_half_life_s`.
+  std::int64_t coast_keep_speed_us{400000};
+  double coast_speed_half_life_s{0.25};
+  int confirm_hits{3};                       ///< detections that make a track believed
+  std::int64_t tentative_timeout_us{60000};  ///< a tentative track missed this long is dropped
+  std::int64_t coast_us{500000};    ///< a believed track not detected is reported this long
+  std::int64_t forget_us{3000000};  ///< and kept to be found again this long
+  double min_birth_score{0.2};      ///< a weaker detection starts no track
+  /// A detection overlapping a believed track's box by at least this IoU starts no track.
+  double birth_overlap_iou{0.05};
+  /// Ghosts: a candidate born within this many box sizes of another track (its parent), with a
+  /// weaker mean score, that has moved with it over its last 12 windows (displacements within
+  /// `ghost_angle_deg`, length ratio 0.2-1.5) or that both have stayed within `still_px`, is
+  /// not confirmed.
+  double ghost_radius_boxes{4.0};
+  double ghost_angle_deg{25.0};
+  double still_px{4.0};
+};
+
+class KalmanTracker final : public MultiTracker {
+ public:
+  /// @throws ConfigError for a setting out of range.
+  explicit KalmanTracker(KalmanTrackerConfig config = {});
+  std::span<const Track> update(std::int64_t t_us, std::span<const ScoredBox> detections) override;
+  [[nodiscard]] std::string_view name() const override { return "kalman"; }
+  [[nodiscard]] std::int64_t identities() const override { return next_id_ - 1; }
+  /// Candidates held back as another track's ghost so far (window by window).
+  [[nodiscard]] std::uint64_t ghost_windows() const { return ghost_windows_; }
+  /// Boxes taken as two drones' at once so far.
+  [[nodiscard]] std::uint64_t merged_boxes() const { return merged_windows_; }
+
+ private:
+  using State = Eigen::Matrix<double, 6, 1>;  // cx, cy, vx, vy, w, h
+  using Covariance = Eigen::Matrix<double, 6, 6>;
+  struct Filter {
+    std::int64_t id{0};  // 0 while tentative
+    State x;
+    Covariance p;
+    int hits{0};
+    std::int64_t born_us{0};
+    std::int64_t last_detected_us{0};
+    double score{0.0};
+    double score_sum{0.0};
+    bool believed{false};
+    bool detected{false};
+    std::uint64_t key{0};         // unique, for tracks tentative or believed
+    std::uint64_t parent_key{0};  // the track it was born beside, for the ghost test
+    // Its centre and its parent's over its last windows (a ring), for the ghost test.
+    struct TrailPoint {
+      double x_px{0.0};
+      double y_px{0.0};
+      double parent_x_px{0.0};
+      double parent_y_px{0.0};
+    };
+    std::array<TrailPoint, 12> trail{};
+    std::size_t trail_next{0};
+    std::size_t trail_size{0};
+  };
+
+  void predict(Filter& filter, double dt_s) const;
+  void correct(Filter& filter, const ScoredBox& detection, std::int64_t t_us);
+  /// Corrects two tracks from one box that holds both: each axis along which the box is longer
+  /// than one drone gives the first drone its low edge and the second its high edge; along an
+  /// axis it is about one drone long, both lie near its middle.
+  void correct_merged(Filter& a, Filter& b, const ScoredBox& detection, std::int64_t t_us);
+  /// One axis of a track's centre from a measurement `slack_px` vaguer than a detection's.
+  void correct_position(Filter& filter, int axis, double centre_px, double size_px,
+                        double slack_px) const;
+  /// Squared Mahalanobis distance and the assignment cost of a detection for a track, or a
+  /// negative distance when it lies outside the gate.
+  [[nodiscard]] std::pair<double, double> gate(const Filter& filter, const ImageBox& box) const;
+  void assign(const std::vector<std::size_t>& filters, std::span<const ScoredBox> detections,
+              std::vector<char>& detection_taken, std::int64_t t_us);
+  [[nodiscard]] bool is_ghost(const Filter& candidate) const;
+  [[nodiscard]] static ImageBox box_of(const State& x);
+
+  KalmanTrackerConfig config_;
+  std::vector<Filter> filters_;
+  std::vector<Track> reported_;
+  std::int64_t next_id_{1};
+  std::int64_t last_t_us_{INT64_MIN};
+  std::uint64_t next_key_{1};
+  std::uint64_t ghost_windows_{0};
+  std::uint64_t merged_windows_{0};
+};
+
+}  // namespace evmocap::mot

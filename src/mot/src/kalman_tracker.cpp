@@ -1,0 +1,344 @@
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <evmocap/core/assignment.hpp>
+#include <evmocap/core/error.hpp>
+#include <evmocap/mot/kalman_tracker.hpp>
+#include <numbers>
+#include <string>
+
+namespace evmocap::mot {
+namespace {
+
+using Measurement = Eigen::Vector4d;  // cx, cy, w, h
+using Matrix4 = Eigen::Matrix4d;
+
+[[nodiscard]] Measurement measure(const ImageBox& b) {
+  return {0.5 * (b.x_min_px + b.x_max_px), 0.5 * (b.y_min_px + b.y_max_px), b.x_max_px - b.x_min_px,
+          b.y_max_px - b.y_min_px};
+}
+
+void require(bool ok, const char* key, const char* message) {
+  if (!ok) throw ConfigError(key, message);
+}
+
+/// Assignment costs at or above this are pairs outside the gate; inside it every pair costs far
+/// less, so the assignment takes as many gated pairs as it can, then the cheapest.
+constexpr double kOutsideGate = 2000.0;
+
+}  // namespace
+
+KalmanTracker::KalmanTracker(KalmanTrackerConfig config) : config_(config) {
+  const auto& c = config_;
+  require(c.acceleration_px_per_s2 > 0.0 && std::isfinite(c.acceleration_px_per_s2),
+          "acceleration_px_per_s2", "must be finite and above 0");
+  require(c.size_rate_px_per_s >= 0.0 && std::isfinite(c.size_rate_px_per_s), "size_rate_px_per_s",
+          "must be finite and at least 0");
+  require(c.centre_sigma_fraction > 0.0 && c.centre_sigma_fraction < 1.0, "centre_sigma_fraction",
+          "must lie in (0, 1)");
+  require(c.size_sigma_fraction > 0.0 && c.size_sigma_fraction < 1.0, "size_sigma_fraction",
+          "must lie in (0, 1)");
+  require(c.gate_chi2 > 0.0 && c.gate_chi2 < 500.0, "gate_chi2", "must lie in (0, 500)");
+  require(c.max_position_sigma_boxes > 0.0, "max_position_sigma_boxes", "must be above 0");
+  require(c.coast_speed_half_life_s > 0.0, "coast_speed_half_life_s", "must be above 0");
+  require(c.confirm_hits >= 1, "confirm_hits", "must be at least 1");
+  require(c.tentative_timeout_us >= 0 && c.coast_us >= 0, "coast_us", "must be at least 0");
+  require(c.forget_us >= c.coast_us, "forget_us", "must be at least coast_us");
+  require(c.min_birth_score >= 0.0 && c.min_birth_score <= 1.0, "min_birth_score",
+          "must lie in [0, 1]");
+  require(c.birth_overlap_iou >= 0.0 && c.birth_overlap_iou <= 1.0, "birth_overlap_iou",
+          "must lie in [0, 1]");
+  require(c.ghost_radius_boxes >= 0.0 && c.ghost_angle_deg >= 0.0 && c.still_px >= 0.0,
+          "ghost_radius_boxes", "ghost settings must be at least 0");
+}
+
+ImageBox KalmanTracker::box_of(const State& x) {
+  const double w = std::max(1.0, x(4));
+  const double h = std::max(1.0, x(5));
+  return {x(0) - 0.5 * w, x(1) - 0.5 * h, x(0) + 0.5 * w, x(1) + 0.5 * h};
+}
+
+void KalmanTracker::predict(Filter& f, double dt_s) const {
+  if (dt_s <= 0.0) return;
+  // A track hidden for a crossing keeps its speed; one lost for longer comes to rest.
+  if (!f.detected && f.last_detected_us < last_t_us_ - config_.coast_keep_speed_us)
+    f.x.segment<2>(2) *= std::exp2(-dt_s / config_.coast_speed_half_life_s);
+  Covariance transition = Covariance::Identity();
+  transition(0, 2) = dt_s;
+  transition(1, 3) = dt_s;
+  f.x = transition * f.x;
+  Covariance noise = Covariance::Zero();
+  const double q = config_.acceleration_px_per_s2 * config_.acceleration_px_per_s2;
+  for (int axis = 0; axis < 2; ++axis) {
+    noise(axis, axis) = q * std::pow(dt_s, 4) / 4.0;
+    noise(axis, axis + 2) = noise(axis + 2, axis) = q * std::pow(dt_s, 3) / 2.0;
+    noise(axis + 2, axis + 2) = q * dt_s * dt_s;
+  }
+  noise(4, 4) = noise(5, 5) = config_.size_rate_px_per_s * config_.size_rate_px_per_s * dt_s;
+  f.p = transition * f.p * transition.transpose() + noise;
+  // A long coast would open the gate over the whole image and take another drone's boxes.
+  const double cap_px = config_.max_position_sigma_boxes * std::max(f.x(4), f.x(5));
+  for (int axis = 0; axis < 2; ++axis)
+    if (f.p(axis, axis) > cap_px * cap_px) {
+      const double shrink = cap_px / std::sqrt(f.p(axis, axis));
+      f.p.row(axis) *= shrink;
+      f.p.col(axis) *= shrink;
+    }
+}
+
+std::pair<double, double> KalmanTracker::gate(const Filter& f, const ImageBox& box) const {
+  const Measurement z = measure(box);
+  const double centre_sigma = std::max(1.0, config_.centre_sigma_fraction * std::max(z(2), z(3)));
+  Matrix4 noise = Matrix4::Zero();
+  noise(0, 0) = noise(1, 1) = centre_sigma * centre_sigma;
+  noise(2, 2) = std::pow(std::max(1.0, config_.size_sigma_fraction * z(2)), 2);
+  noise(3, 3) = std::pow(std::max(1.0, config_.size_sigma_fraction * z(3)), 2);
+  Measurement predicted;
+  predicted << f.x(0), f.x(1), f.x(4), f.x(5);
+  Matrix4 innovation_cov;
+  const int rows[4] = {0, 1, 4, 5};
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) innovation_cov(i, j) = f.p(rows[i], rows[j]);
+  innovation_cov += noise;
+  const Eigen::LDLT<Matrix4> solver(innovation_cov);
+  const Measurement y = z - predicted;
+  const double distance_sq = y.dot(solver.solve(y));
+  if (!(distance_sq <= config_.gate_chi2)) return {-1.0, kOutsideGate};
+  // A vague track (long coasting) pays for its width, so a sharp one wins a detection both gate.
+  const double vagueness = std::log(innovation_cov.determinant() / noise.determinant());
+  return {distance_sq, distance_sq + std::max(0.0, vagueness)};
+}
+
+void KalmanTracker::correct(Filter& f, const ScoredBox& detection, std::int64_t t_us) {
+  const Measurement z = measure(detection.box);
+  const double centre_sigma = std::max(1.0, config_.centre_sigma_fraction * std::max(z(2), z(3)));
+  Matrix4 noise = Matrix4::Zero();
+  noise(0, 0) = noise(1, 1) = centre_sigma * centre_sigma;
+  noise(2, 2) = std::pow(std::max(1.0, config_.size_sigma_fraction * z(2)), 2);
+  noise(3, 3) = std::pow(std::max(1.0, config_.size_sigma_fraction * z(3)), 2);
+  Eigen::Matrix<double, 4, 6> observe = Eigen::Matrix<double, 4, 6>::Zero();
+  observe(0, 0) = observe(1, 1) = observe(2, 4) = observe(3, 5) = 1.0;
+  const Matrix4 innovation_cov = observe * f.p * observe.transpose() + noise;
+  const Eigen::Matrix<double, 6, 4> gain = f.p * observe.transpose() * innovation_cov.inverse();
+  f.x += gain * (z - observe * f.x);
+  f.p = (Covariance::Identity() - gain * observe) * f.p;
+  f.p = 0.5 * (f.p + f.p.transpose()).eval();
+  ++f.hits;
+  f.last_detected_us = t_us;
+  f.score = detection.score;
+  f.score_sum += detection.score;
+  f.detected = true;
+}
+
+void KalmanTracker::assign(const std::vector<std::size_t>& filters,
+                           std::span<const ScoredBox> detections,
+                           std::vector<char>& detection_taken, std::int64_t t_us) {
+  std::vector<std::size_t> open;
+  for (std::size_t d = 0; d < detections.size(); ++d)
+    if (!detection_taken[d]) open.push_back(d);
+  if (filters.empty() || open.empty()) return;
+  AssignmentProblem problem;
+  problem.rows = filters.size();
+  problem.cols = open.size();
+  problem.max_cost = kOutsideGate / 2.0;
+  problem.cost.reserve(problem.rows * problem.cols);
+  for (const std::size_t f : filters)
+    for (const std::size_t d : open)
+      problem.cost.push_back(gate(filters_[f], detections[d].box).second);
+  const std::vector<int> assigned = min_cost_assignment(problem);
+  for (std::size_t row = 0; row < filters.size(); ++row) {
+    if (assigned[row] < 0) continue;
+    const auto column = static_cast<std::size_t>(assigned[row]);
+    const std::size_t d = open[column];
+    detection_taken[d] = 1;
+    // Two drones seen as one box (one passing under the other): the box gates another track
+    // that took nothing and overlaps this one. Its edges are the two drones' outer edges.
+    Filter& filter = filters_[filters[row]];
+    std::size_t partner = filters.size();
+    for (std::size_t other = 0; other < filters.size() && partner == filters.size(); ++other)
+      if (other != row && assigned[other] < 0 &&
+          problem.cost[other * problem.cols + column] < kOutsideGate &&
+          intersection_over_union(box_of(filter.x), box_of(filters_[filters[other]].x)) > 0.0)
+        partner = other;
+    if (partner == filters.size()) {
+      correct(filter, detections[d], t_us);
+      continue;
+    }
+    ++merged_windows_;
+    correct_merged(filter, filters_[filters[partner]], detections[d], t_us);
+  }
+}
+
+void KalmanTracker::correct_merged(Filter& a, Filter& b, const ScoredBox& detection,
+                                   std::int64_t t_us) {
+  const ImageBox& box = detection.box;
+  const double low[2] = {box.x_min_px, box.y_min_px};
+  const double high[2] = {box.x_max_px, box.y_max_px};
+  for (int axis = 0; axis < 2; ++axis) {
+    const double extent = high[axis] - low[axis];
+    const double size_a = a.x(4 + axis);
+    const double size_b = b.x(4 + axis);
+    // Along an axis where the box is about one drone long, both lie within it: about at its
+    // middle.
+    if (extent < 1.2 * std::max(size_a, size_b)) {
+      const double middle = 0.5 * (low[axis] + high[axis]);
+      const double slack_px = 0.5 * std::max(0.0, extent - std::min(size_a, size_b));
+      correct_position(a, axis, middle, size_a, slack_px);
+      correct_position(b, axis, middle, size_b, slack_px);
+      continue;
+    }
+    Filter& first = a.x(axis) <= b.x(axis) ? a : b;
+    Filter& second = &first == &a ? b : a;
+    correct_position(first, axis, low[axis] + 0.5 * first.x(4 + axis), first.x(4 + axis), 0.0);
+    correct_position(second, axis, high[axis] - 0.5 * second.x(4 + axis), second.x(4 + axis), 0.0);
+  }
+  for (Filter* f : {&a, &b}) {
+    f->last_detected_us = t_us;
+    f->detected = true;
+  }
+}
+
+void KalmanTracker::correct_position(Filter& f, int axis, double centre_px, double size_px,
+                                     double slack_px) const {
+  const double sigma = std::max(1.0, config_.centre_sigma_fraction * size_px) + slack_px;
+  const double innovation_var = f.p(axis, axis) + sigma * sigma;
+  const State gain = f.p.col(axis) / innovation_var;
+  f.x += gain * (centre_px - f.x(axis));
+  f.p -= gain * f.p.row(axis);
+  f.p = 0.5 * (f.p + f.p.transpose()).eval();
+}
+
+bool KalmanTracker::is_ghost(const Filter& candidate) const {
+  if (candidate.parent_key == 0) return false;
+  const auto parent = std::find_if(filters_.begin(), filters_.end(),
+                                   [&](const Filter& f) { return f.key == candidate.parent_key; });
+  if (parent == filters_.end()) return false;
+  const double candidate_mean = candidate.score_sum / std::max(1, candidate.hits);
+  const double parent_mean = parent->score_sum / std::max(1, parent->hits);
+  if (candidate_mean >= parent_mean) return false;
+  // Motion over the last windows, not since birth: a drone flying a loop comes back.
+  const std::size_t oldest =
+      candidate.trail_size < candidate.trail.size() ? 0 : candidate.trail_next;
+  const Filter::TrailPoint& then = candidate.trail[oldest];
+  const Eigen::Vector2d moved = candidate.x.head<2>() - Eigen::Vector2d(then.x_px, then.y_px);
+  const Eigen::Vector2d parent_moved =
+      parent->x.head<2>() - Eigen::Vector2d(then.parent_x_px, then.parent_y_px);
+  const double length = moved.norm();
+  const double parent_length = parent_moved.norm();
+  if (length <= config_.still_px && parent_length <= config_.still_px) return true;
+  if (length <= config_.still_px || parent_length <= config_.still_px) return false;
+  const double cosine = moved.dot(parent_moved) / (length * parent_length);
+  const double ratio = length / parent_length;
+  return cosine >= std::cos(config_.ghost_angle_deg * std::numbers::pi / 180.0) && ratio >= 0.2 &&
+         ratio <= 1.5;
+}
+
+std::span<const Track> KalmanTracker::update(std::int64_t t_us,
+                                             std::span<const ScoredBox> detections) {
+  if (t_us < last_t_us_)
+    throw ConfigError("t_us", "went back from " + std::to_string(last_t_us_) + " to " +
+                                  std::to_string(t_us) + " us");
+  const double dt_s = last_t_us_ == INT64_MIN ? 0.0 : static_cast<double>(t_us - last_t_us_) * 1e-6;
+  for (Filter& f : filters_) predict(f, dt_s);
+  last_t_us_ = t_us;
+  for (Filter& f : filters_) f.detected = false;
+
+  // Believed tracks first (the most recently detected first among equals), then candidates.
+  std::vector<char> taken(detections.size(), 0);
+  std::vector<std::size_t> believed;
+  std::vector<std::size_t> tentative;
+  for (std::size_t i = 0; i < filters_.size(); ++i)
+    (filters_[i].believed ? believed : tentative).push_back(i);
+  assign(believed, detections, taken, t_us);
+  assign(tentative, detections, taken, t_us);
+
+  // Births: a detection no track took, strong enough, and not on a believed track.
+  const std::size_t first_born = filters_.size();
+  for (std::size_t d = 0; d < detections.size(); ++d) {
+    if (taken[d] || detections[d].score < config_.min_birth_score) continue;
+    const ImageBox& box = detections[d].box;
+    const bool on_a_track =
+        config_.birth_overlap_iou > 0.0 &&
+        std::any_of(filters_.begin(), filters_.begin() + static_cast<std::ptrdiff_t>(first_born),
+                    [&](const Filter& f) {
+                      return f.believed &&
+                             intersection_over_union(box, box_of(f.x)) >= config_.birth_overlap_iou;
+                    });
+    if (on_a_track) continue;
+    const Measurement z = measure(box);
+    Filter f;
+    f.x << z(0), z(1), 0.0, 0.0, z(2), z(3);
+    const double centre_sigma = std::max(1.0, config_.centre_sigma_fraction * std::max(z(2), z(3)));
+    const double speed_sigma = 300.0;  // px/s: a drone's image speed is unknown at birth
+    f.p = Covariance::Zero();
+    f.p.diagonal() << centre_sigma * centre_sigma, centre_sigma * centre_sigma,
+        speed_sigma * speed_sigma, speed_sigma * speed_sigma,
+        std::pow(std::max(1.0, config_.size_sigma_fraction * z(2)), 2),
+        std::pow(std::max(1.0, config_.size_sigma_fraction * z(3)), 2);
+    f.hits = 1;
+    f.born_us = f.last_detected_us = t_us;
+    f.score = f.score_sum = detections[d].score;
+    f.detected = true;
+    f.key = next_key_++;
+    filters_.push_back(f);
+  }
+  // Each newborn's parent: the nearest believed track or other newborn, for the ghost test.
+  for (std::size_t i = first_born; i < filters_.size(); ++i) {
+    Filter& child = filters_[i];
+    double parent_distance = 0.0;
+    for (const Filter& f : filters_) {
+      if (&f == &child || !(f.detected || f.believed)) continue;
+      const double distance = (child.x.head<2>() - f.x.head<2>()).norm();
+      if (distance <= config_.ghost_radius_boxes * std::max(f.x(4), f.x(5)) &&
+          (child.parent_key == 0 || distance < parent_distance)) {
+        child.parent_key = f.key;
+        parent_distance = distance;
+      }
+    }
+  }
+
+  // Where each candidate and its parent are, for the ghost test; then confirmations, then the
+  // tracks that have been missed too long.
+  for (Filter& f : filters_) {
+    if (f.believed || f.parent_key == 0) continue;
+    const auto parent = std::find_if(filters_.begin(), filters_.end(), [&](const Filter& other) {
+      return other.key == f.parent_key;
+    });
+    if (parent == filters_.end()) continue;
+    f.trail[f.trail_next] = {f.x(0), f.x(1), parent->x(0), parent->x(1)};
+    f.trail_next = (f.trail_next + 1) % f.trail.size();
+    f.trail_size = std::min(f.trail_size + 1, f.trail.size());
+  }
+  for (Filter& f : filters_) {
+    if (f.believed || !f.detected || f.hits < config_.confirm_hits) continue;
+    if (is_ghost(f)) {
+      ++ghost_windows_;
+      continue;
+    }
+    f.believed = true;
+    f.id = next_id_++;
+  }
+  std::erase_if(filters_, [&](const Filter& f) {
+    const std::int64_t missed_us = t_us - f.last_detected_us;
+    return f.believed ? missed_us > config_.forget_us : missed_us > config_.tentative_timeout_us;
+  });
+
+  reported_.clear();
+  for (const Filter& f : filters_) {
+    if (!f.believed || t_us - f.last_detected_us > config_.coast_us) continue;
+    Track track;
+    track.id = f.id;
+    track.box = box_of(f.x);
+    track.score = f.score;
+    track.state = f.detected ? TrackState::kConfirmed : TrackState::kCoasting;
+    track.vx_px_per_s = f.x(2);
+    track.vy_px_per_s = f.x(3);
+    track.last_detected_us = f.last_detected_us;
+    reported_.push_back(track);
+  }
+  std::sort(reported_.begin(), reported_.end(),
+            [](const Track& a, const Track& b) { return a.id < b.id; });
+  return reported_;
+}
+
+}  // namespace evmocap::mot

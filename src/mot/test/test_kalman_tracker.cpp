@@ -1,0 +1,184 @@
+#include <gtest/gtest.h>
+
+#include <evmocap/core/error.hpp>
+#include <evmocap/eval/track_eval.hpp>
+#include <evmocap/mot/idtrack.hpp>
+#include <evmocap/mot/kalman_tracker.hpp>
+
+#include "box_world.hpp"
+
+namespace evmocap::mot {
+namespace {
+
+using boxworld::back_and_forth;
+using boxworld::BoxDrone;
+using boxworld::BoxWorldConfig;
+using boxworld::circle;
+using boxworld::Ghost;
+using boxworld::still;
+using boxworld::Vec2;
+
+struct Outcome {
+  eval::TrackEvalResult score;
+  std::int64_t identities{0};
+};
+
+Outcome run(MultiTracker& tracker, const BoxWorldConfig& world) {
+  std::vector<ScoredBox> rows;
+  std::vector<TruthBox> truths;
+  for (const auto& window : boxworld::generate_box_world(world)) {
+    for (const Track& t : tracker.update(window.t_us, window.detections))
+      rows.push_back({window.t_us, t.box, t.score, t.id});
+    truths.insert(truths.end(), window.truths.begin(), window.truths.end());
+  }
+  return {eval::evaluate_tracks(rows, truths), tracker.identities()};
+}
+
+/// Six drones in three crossing pairs, at different heights (the lower one hidden while they
+/// cross), with noisy, sometimes missing boxes and some clutter.
+BoxWorldConfig six_crossing(std::uint64_t seed) {
+  BoxWorldConfig world;
+  world.seed = seed;
+  world.duration_s = 12.0;
+  world.clutter_per_window = 0.05;
+  const auto drone = [](std::string name, std::function<Vec2(double)> path, int height) {
+    BoxDrone d;
+    d.name = std::move(name);
+    d.centre = std::move(path);
+    d.height = height;
+    return d;
+  };
+  world.drones = {
+      drone("a", back_and_forth({80, 120}, {560, 120}, 5.0), 0),
+      drone("b", back_and_forth({560, 120}, {80, 120}, 5.0, 0.1), 1),
+      drone("c", back_and_forth({120, 60}, {520, 420}, 6.0), 2),
+      drone("d", back_and_forth({520, 60}, {120, 420}, 6.0), 3),
+      drone("e", circle({320, 330}, 110, 4.0), 4),
+      drone("f", circle({320, 330}, 110, -4.0, 0.5), 5),
+  };
+  return world;
+}
+
+TEST(KalmanTracker, SixCrossingDronesKeepTheirIdentities) {
+  for (const std::uint64_t seed : {1u, 2u, 3u}) {
+    KalmanTracker tracker;
+    const Outcome r = run(tracker, six_crossing(seed));
+    EXPECT_EQ(r.score.id_switches, 0u) << "seed " << seed;
+    EXPECT_GE(r.score.idf1, 0.99) << "seed " << seed;
+    EXPECT_GE(r.score.mota, 0.97) << "seed " << seed;
+    EXPECT_EQ(r.identities, 6) << "seed " << seed;
+  }
+}
+
+TEST(KalmanTracker, IdTrackOnTheSameCrossingsIsWorse) {
+  KalmanTracker kalman;
+  IdTrack idtrack;
+  const Outcome good = run(kalman, six_crossing(1));
+  const Outcome reference = run(idtrack, six_crossing(1));
+  EXPECT_GT(reference.score.id_switches, good.score.id_switches);
+  EXPECT_LT(reference.score.idf1, good.score.idf1);
+}
+
+TEST(KalmanTracker, AShadowAndAReflectionGetNoIdentity) {
+  BoxWorldConfig world;
+  world.duration_s = 8.0;
+  BoxDrone drone;
+  drone.name = "tello";
+  drone.centre = circle({320, 240}, 150, 5.0);
+  world.drones = {drone};
+  Ghost shadow;
+  shadow.offset_px = {35.0, 25.0};
+  Ghost reflection;
+  reflection.reflection = 0.7;
+  world.ghosts = {shadow, reflection};
+  KalmanTracker tracker;
+  const Outcome r = run(tracker, world);
+  EXPECT_EQ(r.identities, 1);
+  EXPECT_GE(r.score.precision, 0.99);
+  EXPECT_GT(tracker.ghost_windows(), 100u);
+  IdTrack idtrack;  // the paper's failure: its reflections got ids of their own
+  EXPECT_GE(run(idtrack, world).identities, 3);
+}
+
+TEST(KalmanTracker, AHoveringDroneSeldomDetectedKeepsOneIdentity) {
+  BoxWorldConfig world;
+  world.duration_s = 10.0;
+  BoxDrone hover;
+  hover.name = "hover";
+  hover.centre = still({200, 200});
+  hover.miss_rate = 0.7;  // few body events: most windows give no box
+  BoxDrone mover;
+  mover.name = "mover";
+  mover.centre = back_and_forth({100, 400}, {540, 400}, 4.0);
+  world.drones = {hover, mover};
+  KalmanTracker tracker;
+  const Outcome r = run(tracker, world);
+  EXPECT_EQ(r.identities, 2);
+  EXPECT_EQ(r.score.id_switches, 0u);
+  EXPECT_GE(r.score.recall, 0.97);  // coasting reports it between its detections
+}
+
+TEST(KalmanTracker, ADroneLostForAWhileIsFoundAgainUnderItsIdentity) {
+  BoxWorldConfig world;
+  world.duration_s = 6.0;
+  BoxDrone d;
+  d.name = "slow";
+  d.centre = back_and_forth({200, 200}, {260, 220}, 6.0);
+  world.drones = {d};
+  KalmanTracker tracker;
+  std::vector<std::int64_t> ids;
+  for (auto& window : boxworld::generate_box_world(world)) {
+    if (window.t_us > 2000000 && window.t_us < 3500000) window.detections.clear();  // 1.5 s
+    for (const Track& t : tracker.update(window.t_us, window.detections))
+      if (std::find(ids.begin(), ids.end(), t.id) == ids.end()) ids.push_back(t.id);
+  }
+  EXPECT_EQ(ids, (std::vector<std::int64_t>{1}));
+}
+
+TEST(KalmanTracker, HoldsThroughCameraShake) {
+  BoxWorldConfig world = six_crossing(4);
+  world.shake_px = 2.0;
+  KalmanTracker tracker;
+  const Outcome r = run(tracker, world);
+  EXPECT_EQ(r.score.id_switches, 0u);
+  EXPECT_GE(r.score.idf1, 0.98);
+}
+
+TEST(KalmanTracker, EmptyWindowsAndBadSettings) {
+  KalmanTracker tracker;
+  EXPECT_TRUE(tracker.update(0, {}).empty());
+  EXPECT_TRUE(tracker.update(20000, {}).empty());
+  EXPECT_THROW((void)tracker.update(10000, {}), ConfigError);
+  KalmanTrackerConfig bad;
+  bad.confirm_hits = 0;
+  EXPECT_THROW(KalmanTracker{bad}, ConfigError);
+  bad = {};
+  bad.forget_us = bad.coast_us - 1;
+  EXPECT_THROW(KalmanTracker{bad}, ConfigError);
+  bad = {};
+  bad.gate_chi2 = -1.0;
+  EXPECT_THROW(KalmanTracker{bad}, ConfigError);
+}
+
+TEST(KalmanTracker, ATrackIsReportedOnlyOnceConfirmed) {
+  KalmanTracker tracker;
+  const ScoredBox box{0, {100, 100, 130, 130}, 0.9, -1};
+  for (int w = 0; w < 2; ++w) {
+    ScoredBox at = box;
+    at.t_us = w * 20000;
+    EXPECT_TRUE(tracker.update(at.t_us, std::span(&at, 1)).empty());
+  }
+  ScoredBox third = box;
+  third.t_us = 40000;
+  const auto tracks = tracker.update(third.t_us, std::span(&third, 1));
+  ASSERT_EQ(tracks.size(), 1u);
+  EXPECT_EQ(tracks[0].id, 1);
+  EXPECT_EQ(tracks[0].state, TrackState::kConfirmed);
+  const auto coasting = tracker.update(60000, {});
+  ASSERT_EQ(coasting.size(), 1u);
+  EXPECT_EQ(coasting[0].state, TrackState::kCoasting);
+  EXPECT_TRUE(tracker.update(600000, {}).empty());  // beyond coast_us: no longer reported
+}
+
+}  // namespace
+}  // namespace evmocap::mot
