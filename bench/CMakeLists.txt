@@ -22,3 +22,8 @@ add_executable(bench_detect bench_detect.cpp)
 target_link_libraries(bench_detect PRIVATE evmocap::sim evmocap::detect benchmark::benchmark)
 target_compile_definitions(bench_detect PRIVATE EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 evmocap_target_flags(bench_detect)
+
+add_executable(bench_mot bench_mot.cpp)
+target_link_libraries(bench_mot PRIVATE evmocap::mot benchmark::benchmark)
+target_include_directories(bench_mot PRIVATE ${PROJECT_SOURCE_DIR}/src/mot/test)
+evmocap_target_flags(bench_mot)

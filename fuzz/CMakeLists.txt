@@ -38,7 +38,7 @@ target_link_libraries(fuzz_tracker PRIVATE evmocap::markers)
 add_executable(fuzz_pose fuzz_pose.cpp)
 target_link_libraries(fuzz_pose PRIVATE evmocap::io evmocap::pose)
 add_executable(fuzz_detect fuzz_detect.cpp)
-target_link_libraries(fuzz_detect PRIVATE evmocap::io evmocap::detect evmocap::eval)
+target_link_libraries(fuzz_detect PRIVATE evmocap::io evmocap::detect evmocap::mot evmocap::eval)
 list(APPEND EVMOCAP_FUZZ_TARGETS fuzz_ros_messages fuzz_camera_yaml fuzz_evt3_simd
   fuzz_text_simd fuzz_scenario fuzz_tracker fuzz_pose fuzz_detect)
 

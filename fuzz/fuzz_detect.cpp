@@ -1,9 +1,10 @@
 // libFuzzer target for the detect stage and the box files: the input is events (any pixel, on
 // the 64x48 sensor or off it, any time step up to an hour), framed by each kind of event frame
 // and run through the rotor detector, and then text read as detections and true boxes and
-// scored. Every on-sensor event lands in exactly one back-to-back histogram; boxes stay on the
-// sensor; bad text is a FormatError, never a crash.
+// scored, and boxes tracked by both trackers. Every on-sensor event lands in exactly one
+// back-to-back histogram; boxes stay on the sensor; bad text is a FormatError, never a crash.
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -11,7 +12,10 @@
 #include <evmocap/detect/event_frames.hpp>
 #include <evmocap/detect/rotor_detector.hpp>
 #include <evmocap/eval/detection_eval.hpp>
+#include <evmocap/eval/track_eval.hpp>
 #include <evmocap/io/boxes_csv.hpp>
+#include <evmocap/mot/idtrack.hpp>
+#include <evmocap/mot/kalman_tracker.hpp>
 #include <string>
 #include <vector>
 
@@ -31,6 +35,24 @@ std::vector<evmocap::Event> events_of(const std::uint8_t* data, std::size_t size
                       static_cast<std::uint8_t>(data[i + 3] & 1)});
   }
   return events;
+}
+
+/// Runs both trackers over boxes grouped by time; every reported track has a believed id.
+void track_windows(std::vector<evmocap::ScoredBox> boxes) {
+  std::stable_sort(boxes.begin(), boxes.end(),
+                   [](const auto& a, const auto& b) { return a.t_us < b.t_us; });
+  evmocap::mot::KalmanTracker kalman;
+  evmocap::mot::IdTrack idtrack;
+  for (std::size_t i = 0; i < boxes.size();) {
+    std::size_t j = i;
+    while (j < boxes.size() && boxes[j].t_us == boxes[i].t_us) ++j;
+    const std::span<const evmocap::ScoredBox> window(boxes.data() + i, j - i);
+    for (evmocap::mot::MultiTracker* tracker : {static_cast<evmocap::mot::MultiTracker*>(&kalman),
+                                                static_cast<evmocap::mot::MultiTracker*>(&idtrack)})
+      for (const evmocap::mot::Track& t : tracker->update(boxes[i].t_us, window))
+        if (t.id < 1 || t.id > tracker->identities()) std::abort();
+    i = j;
+  }
 }
 
 }  // namespace
@@ -90,7 +112,22 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         "t_s,body,x_min_px,y_min_px,x_max_px,y_max_px,visible_fraction\n" + text, "fuzz.csv");
     const auto r = evmocap::eval::evaluate_detections(detections, truths);
     if (r.precision < 0.0 || r.precision > 1.0 || r.ap50_95 < 0.0 || r.ap50_95 > 1.0) std::abort();
+    const auto tracks = evmocap::io::parse_tracks_csv(
+        "t_s,id,x_min_px,y_min_px,x_max_px,y_max_px,score\n" + text, "fuzz.csv");
+    const auto t = evmocap::eval::evaluate_tracks(tracks, truths);
+    if (t.idf1 < 0.0 || t.idf1 > 1.0 || t.mota > 1.0) std::abort();
   } catch (const evmocap::FormatError&) {
+  }
+  // The trackers over the detector's boxes, window by window, and over any boxes at all.
+  try {
+    track_windows(found);
+  } catch (const evmocap::Error&) {
+    std::abort();  // the detector's boxes are sane: no tracker may refuse them
+  }
+  try {
+    track_windows(evmocap::io::parse_detections_csv(
+        "t_s,x_min_px,y_min_px,x_max_px,y_max_px,score\n" + text, "fuzz.csv"));
+  } catch (const evmocap::Error&) {
   }
   return 0;
 }

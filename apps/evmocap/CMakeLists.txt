@@ -7,18 +7,21 @@ add_executable(evmocap
   command_render.cpp
   command_track.cpp
   command_detect.cpp
+  command_mot.cpp
   command_pose.cpp
   command_calibrate.cpp
   command_eval.cpp
   command_eval_detections.cpp
+  command_eval_tracks.cpp
   command_demo.cpp
+  detector_run.cpp
   eval_report.cpp
   overlays.cpp
   pose_quality.cpp
   progress.cpp
   reader_options.cpp
   reporting.cpp)
-target_link_libraries(evmocap PRIVATE glog::glog evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::pose evmocap::detect evmocap::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(evmocap PRIVATE glog::glog evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::pose evmocap::detect evmocap::mot evmocap::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
 evmocap_target_flags(evmocap)
 install(TARGETS evmocap)
 

@@ -14,10 +14,12 @@ void register_simulate_tracker(CLI::App& app);
 void register_render(CLI::App& app);
 void register_track(CLI::App& app);
 void register_detect(CLI::App& app);
+void register_mot(CLI::App& app);
 void register_pose(CLI::App& app);
 void register_calibrate(CLI::App& app);
 void register_eval(CLI::App& app);
 void register_eval_detections(CLI::App& app);
+void register_eval_tracks(CLI::App& app);
 void register_demo(CLI::App& app);
 
 }  // namespace evmocap::cli

@@ -24,10 +24,12 @@ int main(int argc, char** argv) {
   evmocap::cli::register_render(app);
   evmocap::cli::register_track(app);
   evmocap::cli::register_detect(app);
+  evmocap::cli::register_mot(app);
   evmocap::cli::register_pose(app);
   evmocap::cli::register_calibrate(app);
   evmocap::cli::register_eval(app);
   evmocap::cli::register_eval_detections(app);
+  evmocap::cli::register_eval_tracks(app);
   evmocap::cli::register_demo(app);
   try {
     app.parse(argc, argv);

@@ -1,5 +1,6 @@
 evmocap_add_stage(mot
   SOURCES
+    src/box_to_world.cpp
     src/idtrack.cpp
     src/kalman_tracker.cpp
   PUBLIC_DEPS evmocap::core)

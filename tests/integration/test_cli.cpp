@@ -1016,8 +1016,10 @@ TEST(CliReadme, EveryCommandsOptionTableIsItsHelp) {
   ASSERT_TRUE(sections.count("reader"));
   const std::set<std::string>& reader = sections.at("reader");
   const std::vector<std::string> commands = {
-      "info",   "convert", "simulate",  "simulate-tracker", "render", "spectrum", "track",
-      "detect", "pose",    "calibrate", "eval-detections",  "eval",   "demo"};
+      "info",        "convert",  "simulate",  "simulate-tracker",
+      "render",      "spectrum", "track",     "detect",
+      "mot",         "pose",     "calibrate", "eval-detections",
+      "eval-tracks", "eval",     "demo"};
   for (const std::string& command : commands) {
     ASSERT_TRUE(sections.count(command) || command == "convert")
         << "no README table for " << command;
@@ -1246,6 +1248,118 @@ TEST(CliDetect, ACameraOfAnotherSizeOrADetectorNotBuiltIsOneClearError) {
   EXPECT_NE(bad.err.find("bad.csv: line 1: the header must start with t_s,x_min_px"),
             std::string::npos)
       << bad.err;
+}
+
+}  // namespace
+
+namespace {
+
+TEST(CliMot, TracksTheMarkerlessArenaIntoTheContractFilesWithMetresAndScoresThem) {
+  const auto sim = fresh_folder("mot-sim");
+  const auto out = fresh_folder("mot-out");
+  const auto scores = fresh_folder("mot-eval");
+  ASSERT_EQ(evmocap({"simulate", scenario("arena-3-markerless"), "--out", sim.string(),
+                     "--duration", "0.6"})
+                .exit_code,
+            0);
+  const CommandResult run =
+      evmocap({"mot", (sim / "events.raw").string(), "--camera", (sim / "camera.yaml").string(),
+               "--out", out.string(), "--plane-z-m", "1.0"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::string csv = file_text(out / "tracks.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "t_s,id,x_min_px,y_min_px,x_max_px,y_max_px,score,state,vx_px_per_s,vy_px_per_s,x_m,"
+            "y_m,z_m");
+  EXPECT_TRUE(std::filesystem::exists(out / "detections.csv"));
+  const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
+  for (const char* key : {"windows", "detections", "events", "events_per_s", "frames_per_s",
+                          "latency_ms", "tracker", "identities", "tracking_ms", "world"})
+    EXPECT_TRUE(summary.contains(key)) << key;
+  EXPECT_EQ(summary["tracker"], "kalman");
+  // Every row's metres lie on the plane asked for, inside the arena.
+  std::istringstream rows(csv);
+  std::string line;
+  std::getline(rows, line);
+  int count = 0;
+  while (std::getline(rows, line)) {
+    std::vector<std::string> fields;
+    std::stringstream split(line);
+    for (std::string f; std::getline(split, f, ',');) fields.push_back(f);
+    ASSERT_EQ(fields.size(), 13u) << line;
+    EXPECT_NEAR(std::stod(fields[12]), 1.0, 1e-6);
+    EXPECT_LT(std::abs(std::stod(fields[10])), 1.5) << line;
+    ++count;
+  }
+  EXPECT_GT(count, 40);
+  const CommandResult scored =
+      evmocap({"eval-tracks", "--tracks", (out / "tracks.csv").string(), "--gt",
+               (sim / "gt/boxes.csv").string(), "--out", scores.string()});
+  ASSERT_EQ(scored.exit_code, 0) << scored.err;
+  const auto metrics = nlohmann::json::parse(file_text(scores / "summary.json"));
+  for (const char* key : {"mota", "idf1", "id_switches", "fragmentations", "precision", "recall"})
+    EXPECT_TRUE(metrics.contains(key)) << key;
+  EXPECT_GT(metrics["recall"].get<double>(), 0.7) << scored.out;
+  EXPECT_TRUE(std::filesystem::exists(scores / "identities.svg"));
+  EXPECT_TRUE(std::filesystem::exists(scores / "report.html"));
+}
+
+TEST(CliMot, TracksAGivenDetectionsFileWithEitherTracker) {
+  const auto dir = fresh_folder("mot-given");
+  std::filesystem::create_directories(dir);
+  // Two boxes moving apart for 0.5 s, one window missing in the middle.
+  std::ostringstream csv;
+  csv << "t_s,x_min_px,y_min_px,x_max_px,y_max_px,score\n";
+  for (int w = 1; w <= 25; ++w) {
+    if (w == 12) continue;
+    const double t = w * 0.02;
+    csv << t << "," << 100 + 40 * t << ",100," << 130 + 40 * t << ",130,0.9\n";
+    csv << t << "," << 300 - 40 * t << ",200," << 330 - 40 * t << ",230,0.8\n";
+  }
+  std::ofstream(dir / "det.csv") << csv.str();
+  for (const std::string tracker : {"kalman", "idtrack"}) {
+    const auto out = dir / tracker;
+    const CommandResult run = evmocap({"mot", "--detections", (dir / "det.csv").string(), "--out",
+                                       out.string(), "--tracker", tracker});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
+    EXPECT_EQ(summary["identities"].get<int>(), 2) << tracker;
+    EXPECT_EQ(summary["tracked_windows"].get<int>(), 25) << tracker;  // the gap stepped through
+  }
+}
+
+TEST(CliMot, BadOptionsAreOneClearError) {
+  const auto dir = fresh_folder("mot-bad");
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "det.csv")
+      << "t_s,x_min_px,y_min_px,x_max_px,y_max_px,score\n0.02,0,0,9,9,1\n";
+  const std::string det = (dir / "det.csv").string();
+  const auto error_of = [&](std::vector<std::string> args) {
+    const CommandResult r = evmocap(std::move(args));
+    EXPECT_NE(r.exit_code, 0);
+    return r.err;
+  };
+  EXPECT_NE(
+      error_of({"mot", "--detections", det, "--out", (dir / "a").string(), "--tracker", "sort"})
+          .find("'sort' is neither kalman nor idtrack"),
+      std::string::npos);
+  EXPECT_NE(error_of({"mot", "--out", (dir / "b").string()})
+                .find("give EVENTS and --camera, or --detections"),
+            std::string::npos);
+  EXPECT_NE(
+      error_of({"mot", "--detections", det, "--out", (dir / "c").string(), "--plane-z-m", "1"})
+          .find("needs the camera's pose: give --scenario"),
+      std::string::npos);
+  EXPECT_NE(error_of({"mot", "--detections", det, "--out", (dir / "d").string(), "--tracker",
+                      "idtrack", "--chassis-width-px", "-3"})
+                .find("--chassis-width-px"),
+            std::string::npos);
+  std::ofstream(dir / "tracks.csv") << "t_s,id,x_min_px\n";
+  EXPECT_NE(error_of({"eval-tracks", "--tracks", (dir / "tracks.csv").string(), "--gt", det,
+                      "--out", (dir / "e").string()})
+                .find("line 1: the header must start with t_s,id,x_min_px"),
+            std::string::npos);
+  for (const char* folder : {"a", "b", "c", "d", "e"})
+    EXPECT_FALSE(std::filesystem::exists(dir / folder));
 }
 
 }  // namespace

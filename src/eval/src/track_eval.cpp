@@ -100,6 +100,8 @@ TrackEvalResult evaluate_tracks(std::span<const ScoredBox> tracks, std::span<con
       BodyState& state = states[truth.body];
       body.body = truth.body;
       ++body.frames;
+      body.timeline.emplace_back(
+          t_us, match_of[i] < 0 ? -1 : scored[static_cast<std::size_t>(match_of[i])]->id);
       if (match_of[i] < 0) {
         ++result.misses;
         state.matched_last_frame = false;

@@ -75,6 +75,35 @@ std::vector<ScoredBox> parse_detections_csv(const std::string& text, const std::
   return boxes;
 }
 
+std::vector<ScoredBox> parse_tracks_csv(const std::string& text, const std::string& file) {
+  std::vector<ScoredBox> boxes;
+  bool header = true;
+  csv::for_each_line(text, file, [&](const std::vector<std::string_view>& fields, auto fail) {
+    if (header) {
+      (void)check_header(
+          fields, {"t_s", "id", "x_min_px", "y_min_px", "x_max_px", "y_max_px", "score"}, "", fail);
+      header = false;
+      return;
+    }
+    if (fields.size() < 7) throw fail("expected at least 7 fields");
+    ScoredBox b;
+    b.t_us = time_of(fields[0], fail);
+    double id = 0.0;
+    if (!csv::number(fields[1], id) || id != std::floor(id) || std::abs(id) > 9e15)
+      throw fail("id is not an integer");
+    b.id = static_cast<std::int64_t>(id);
+    b.box = box_of(fields, 2, fail);
+    if (!csv::number(fields[6], b.score)) throw fail("score is not a number");
+    boxes.push_back(b);
+  });
+  if (header) throw FormatError("empty: no header line", file, 0);
+  return boxes;
+}
+
+std::vector<ScoredBox> read_tracks_csv(const std::filesystem::path& path) {
+  return parse_tracks_csv(read_text_file(path), path.string());
+}
+
 std::vector<TruthBox> parse_truth_boxes_csv(const std::string& text, const std::string& file) {
   std::vector<TruthBox> boxes;
   bool header = true;

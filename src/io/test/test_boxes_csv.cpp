@@ -35,6 +35,24 @@ TEST(BoxesCsv, ReadsDetectionsAndTheSimulatorsBoxes) {
       1.0);
 }
 
+TEST(BoxesCsv, ReadsTracksAndRefusesAFractionalId) {
+  const auto tracks = parse_tracks_csv(
+      "t_s,id,x_min_px,y_min_px,x_max_px,y_max_px,score,state,x_m\n"
+      "0.040000,3,10,20,40,50,0.95,confirmed,0.5\n",
+      "tracks.csv");
+  ASSERT_EQ(tracks.size(), 1u);
+  EXPECT_EQ(tracks[0].t_us, 40000);
+  EXPECT_EQ(tracks[0].id, 3);
+  EXPECT_DOUBLE_EQ(tracks[0].box.x_max_px, 40.0);
+  EXPECT_DOUBLE_EQ(tracks[0].score, 0.95);
+  EXPECT_THROW((void)parse_tracks_csv("t_s,id,x_min_px,y_min_px,x_max_px,y_max_px,score\n"
+                                      "0,1.5,0,0,1,1,1\n",
+                                      "t.csv"),
+               FormatError);
+  EXPECT_THROW((void)parse_tracks_csv("t_s,x_min_px,y_min_px,x_max_px,y_max_px,score\n", "t.csv"),
+               FormatError);
+}
+
 TEST(BoxesCsv, ABadHeaderOrLineNamesItsLineAndByte) {
   const auto message = [](auto parse, const std::string& text) -> std::string {
     try {

@@ -16,6 +16,7 @@
 #include <evmocap/core/image_box.hpp>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace evmocap::eval {
@@ -36,6 +37,8 @@ struct BodyTrackResult {
   std::size_t fragmentations{0};
   std::vector<std::int64_t> ids;  ///< the track ids it was matched to, in order of first match
   std::int64_t identity{-1};      ///< its track id by IDF1's assignment, -1 for none
+  /// Per frame it was to be found in: the time and the track id matched, -1 for none.
+  std::vector<std::pair<std::int64_t, std::int64_t>> timeline;
 };
 
 struct TrackEvalResult {

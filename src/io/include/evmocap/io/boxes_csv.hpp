@@ -19,6 +19,11 @@ namespace evmocap::io {
 [[nodiscard]] std::vector<ScoredBox> read_detections_csv(const std::filesystem::path& path);
 [[nodiscard]] std::vector<ScoredBox> parse_detections_csv(const std::string& text,
                                                           const std::string& file);
+/// Tracks: `t_s,id,x_min_px,y_min_px,x_max_px,y_max_px,score`, more columns may follow (what
+/// `evmocap mot` writes).
+[[nodiscard]] std::vector<ScoredBox> read_tracks_csv(const std::filesystem::path& path);
+[[nodiscard]] std::vector<ScoredBox> parse_tracks_csv(const std::string& text,
+                                                      const std::string& file);
 [[nodiscard]] std::vector<TruthBox> read_truth_boxes_csv(const std::filesystem::path& path);
 [[nodiscard]] std::vector<TruthBox> parse_truth_boxes_csv(const std::string& text,
                                                           const std::string& file);
