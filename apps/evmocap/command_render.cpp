@@ -58,6 +58,7 @@ struct RenderArguments {
   std::string observations;
   std::vector<std::string> poses;
   std::vector<std::string> truths;
+  std::vector<std::string> boxes;
   std::string camera;
   std::string markers;
   double fps{25.0};
@@ -67,6 +68,12 @@ struct RenderArguments {
 
 Overlays load_overlays(const RenderArguments& args) {
   Overlays o;
+  for (const std::string& file : args.boxes) {
+    std::vector<ScoredBox> boxes = read_boxes_to_draw(file);
+    o.boxes.insert(o.boxes.end(), boxes.begin(), boxes.end());
+  }
+  std::stable_sort(o.boxes.begin(), o.boxes.end(),
+                   [](const ScoredBox& a, const ScoredBox& b) { return a.t_us < b.t_us; });
   const bool wanted = !args.observations.empty() || !args.poses.empty() || !args.truths.empty();
   if (!wanted) return o;
   if (args.markers.empty())
@@ -231,6 +238,10 @@ void register_render(CLI::App& app) {
                       "Draw a body's LEDs at these poses (TUM, <body>.tum; repeatable) as crosses");
   command->add_option("--gt", args->truths,
                       "Draw a body's LEDs at its true poses (TUM; repeatable) as squares");
+  command->add_option(
+      "--boxes", args->boxes,
+      "detections.csv, tracks.csv or gt/boxes.csv to draw (tracks with id and trail); "
+      "may repeat");
   command->add_option("--camera", args->camera, "Camera calibration, to project --poses and --gt");
   command->add_option("--markers", args->markers, "Marker model, for the overlays");
   command->add_option("--fps", args->fps, "Frames per second of render.mp4 (default 25)");

@@ -1,9 +1,11 @@
 #pragma once
 
 // Overlays on event frames: marker observations as rings, a body's LEDs projected at estimated
-// poses as crosses and at true poses as squares (evmocap render and evmocap demo).
+// poses as crosses and at true poses as squares, detections as boxes and tracks as boxes with
+// their id and trail (evmocap render and evmocap demo).
 
 #include <evmocap/core/camera_model.hpp>
+#include <evmocap/core/image_box.hpp>
 #include <evmocap/core/marker_model.hpp>
 #include <evmocap/core/trajectory.hpp>
 #include <evmocap/eval/event_image.hpp>
@@ -31,10 +33,15 @@ struct Overlays {
   std::vector<MarkerObservation> observations;  // time-ordered
   std::vector<DrawnTrajectory> poses;
   std::vector<DrawnTrajectory> truths;
+  std::vector<ScoredBox> boxes;  // detections (id -1) and tracks, time-ordered
   [[nodiscard]] bool any() const {
-    return !observations.empty() || !poses.empty() || !truths.empty();
+    return !observations.empty() || !poses.empty() || !truths.empty() || !boxes.empty();
   }
 };
+
+// Reads a detections.csv, a tracks.csv or true boxes (by the header) for drawing.
+// @throws FormatError.
+std::vector<ScoredBox> read_boxes_to_draw(const std::string& path);
 
 // Draws the overlays of the window [begin_us, end_us) onto a frame drawn at `scale`.
 void draw_overlays(eval::RgbImage& image, const Overlays& o, std::int64_t begin_us,

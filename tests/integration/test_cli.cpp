@@ -1301,6 +1301,14 @@ TEST(CliMot, TracksTheMarkerlessArenaIntoTheContractFilesWithMetresAndScoresThem
   EXPECT_GT(metrics["recall"].get<double>(), 0.7) << scored.out;
   EXPECT_TRUE(std::filesystem::exists(scores / "identities.svg"));
   EXPECT_TRUE(std::filesystem::exists(scores / "report.html"));
+  // The tracks, the detections and the true boxes drawn over the events.
+  const auto frames = fresh_folder("mot-render");
+  const CommandResult drawn = evmocap(
+      {"render", (sim / "events.raw").string(), "--out", frames.string(), "--window", "20ms",
+       "--start", "300ms", "--frames", "2", "--no-mp4", "--boxes", (out / "tracks.csv").string(),
+       "--boxes", (out / "detections.csv").string(), "--boxes", (sim / "gt/boxes.csv").string()});
+  ASSERT_EQ(drawn.exit_code, 0) << drawn.err;
+  EXPECT_TRUE(std::filesystem::exists(frames / "frame_00001.png"));
 }
 
 TEST(CliMot, TracksAGivenDetectionsFileWithEitherTracker) {

@@ -202,6 +202,22 @@ void draw_overlay_line(RgbImage& image, double x0_px, double y0_px, double x1_px
   image = from_mat(mat);
 }
 
+void draw_overlay_rectangle(RgbImage& image, double x_min_px, double y_min_px, double x_max_px,
+                            double y_max_px, std::array<std::uint8_t, 3> colour) {
+  cv::Mat mat = to_mat(image);
+  cv::rectangle(mat, cv::Point2d(x_min_px, y_min_px), cv::Point2d(x_max_px, y_max_px),
+                bgr_of(colour), 1, cv::LINE_AA);
+  image = from_mat(mat);
+}
+
+void draw_label(RgbImage& image, double x_px, double y_px, const std::string& text,
+                std::array<std::uint8_t, 3> colour) {
+  cv::Mat mat = to_mat(image);
+  cv::putText(mat, text, cv::Point(static_cast<int>(x_px), static_cast<int>(y_px)),
+              cv::FONT_HERSHEY_SIMPLEX, 0.42, bgr_of(colour), 1, cv::LINE_AA);
+  image = from_mat(mat);
+}
+
 void draw_legend(RgbImage& image, int row, const std::string& text,
                  std::array<std::uint8_t, 3> colour) {
   cv::Mat mat = to_mat(image);

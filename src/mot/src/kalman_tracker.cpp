@@ -61,7 +61,7 @@ ImageBox KalmanTracker::box_of(const State& x) {
 void KalmanTracker::predict(Filter& f, double dt_s) const {
   if (dt_s <= 0.0) return;
   // A track hidden for a crossing keeps its speed; one lost for longer comes to rest.
-  if (!f.detected && f.last_detected_us < last_t_us_ - config_.coast_keep_speed_us)
+  if (!f.detected && f.last_seen_us < last_t_us_ - config_.coast_keep_speed_us)
     f.x.segment<2>(2) *= std::exp2(-dt_s / config_.coast_speed_half_life_s);
   Covariance transition = Covariance::Identity();
   transition(0, 2) = dt_s;
@@ -124,7 +124,7 @@ void KalmanTracker::correct(Filter& f, const ScoredBox& detection, std::int64_t 
   f.p = (Covariance::Identity() - gain * observe) * f.p;
   f.p = 0.5 * (f.p + f.p.transpose()).eval();
   ++f.hits;
-  f.last_detected_us = t_us;
+  f.last_detected_us = f.last_seen_us = t_us;
   f.score = detection.score;
   f.score_sum += detection.score;
   f.detected = true;
@@ -151,50 +151,135 @@ void KalmanTracker::assign(const std::vector<std::size_t>& filters,
     const auto column = static_cast<std::size_t>(assigned[row]);
     const std::size_t d = open[column];
     detection_taken[d] = 1;
-    // Two drones seen as one box (one passing under the other): the box gates another track
-    // that took nothing and overlaps this one. Its edges are the two drones' outer edges.
+    // Drones seen as one box (one passing under another): the box gates another track that
+    // took nothing, smaller than the box and overlapping it (not a stale track of drones seen
+    // as one, larger than the box). Its edges are the outer drones' edges.
     Filter& filter = filters_[filters[row]];
-    std::size_t partner = filters.size();
-    for (std::size_t other = 0; other < filters.size() && partner == filters.size(); ++other)
+    std::vector<Filter*> group{&filter};
+    for (std::size_t other = 0; other < filters.size(); ++other)
       if (other != row && assigned[other] < 0 &&
           problem.cost[other * problem.cols + column] < kOutsideGate &&
-          intersection_over_union(box_of(filter.x), box_of(filters_[filters[other]].x)) > 0.0)
-        partner = other;
-    if (partner == filters.size()) {
+          fits_in(box_of(filters_[filters[other]].x), detections[d].box))
+        group.push_back(&filters_[filters[other]]);
+    if (group.size() == 1) {
       correct(filter, detections[d], t_us);
       continue;
     }
     ++merged_windows_;
-    correct_merged(filter, filters_[filters[partner]], detections[d], t_us);
+    correct_merged(group, detections[d], t_us);
   }
 }
 
-void KalmanTracker::correct_merged(Filter& a, Filter& b, const ScoredBox& detection,
+bool KalmanTracker::within(const ImageBox& inner, const ImageBox& outer, double fraction) {
+  const double w =
+      std::min(inner.x_max_px, outer.x_max_px) - std::max(inner.x_min_px, outer.x_min_px);
+  const double h =
+      std::min(inner.y_max_px, outer.y_max_px) - std::max(inner.y_min_px, outer.y_min_px);
+  return w > 0.0 && h > 0.0 && w * h >= fraction * inner.area_px2();
+}
+
+bool KalmanTracker::mostly_inside(const ImageBox& inner, const ImageBox& outer) const {
+  return within(inner, outer, config_.merged_inside_fraction);
+}
+
+bool KalmanTracker::fits_in(const ImageBox& inner, const ImageBox& outer) {
+  return inner.area_px2() < outer.area_px2() && intersection_over_union(inner, outer) > 0.0;
+}
+
+void KalmanTracker::correct_merged(const std::vector<Filter*>& group, const ScoredBox& detection,
                                    std::int64_t t_us) {
   const ImageBox& box = detection.box;
   const double low[2] = {box.x_min_px, box.y_min_px};
   const double high[2] = {box.x_max_px, box.y_max_px};
   for (int axis = 0; axis < 2; ++axis) {
     const double extent = high[axis] - low[axis];
-    const double size_a = a.x(4 + axis);
-    const double size_b = b.x(4 + axis);
-    // Along an axis where the box is about one drone long, both lie within it: about at its
+    double largest = 0.0;
+    double smallest = 1e300;
+    for (const Filter* f : group) {
+      largest = std::max(largest, f->x(4 + axis));
+      smallest = std::min(smallest, f->x(4 + axis));
+    }
+    // Along an axis where the box is about one drone long, all lie within it: about at its
     // middle.
-    if (extent < 1.2 * std::max(size_a, size_b)) {
+    if (extent < 1.2 * largest) {
       const double middle = 0.5 * (low[axis] + high[axis]);
-      const double slack_px = 0.5 * std::max(0.0, extent - std::min(size_a, size_b));
-      correct_position(a, axis, middle, size_a, slack_px);
-      correct_position(b, axis, middle, size_b, slack_px);
+      const double slack_px = 0.5 * std::max(0.0, extent - smallest);
+      for (Filter* f : group) correct_position(*f, axis, middle, f->x(4 + axis), slack_px);
       continue;
     }
-    Filter& first = a.x(axis) <= b.x(axis) ? a : b;
-    Filter& second = &first == &a ? b : a;
-    correct_position(first, axis, low[axis] + 0.5 * first.x(4 + axis), first.x(4 + axis), 0.0);
-    correct_position(second, axis, high[axis] - 0.5 * second.x(4 + axis), second.x(4 + axis), 0.0);
+    // Otherwise the first drone along it holds the low edge and the last the high edge; those
+    // between lie somewhere inside.
+    std::vector<Filter*> order = group;
+    std::sort(order.begin(), order.end(),
+              [axis](const Filter* a, const Filter* b) { return a->x(axis) < b->x(axis); });
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      Filter& f = *order[i];
+      const double half = 0.5 * f.x(4 + axis);
+      if (i == 0) {
+        correct_position(f, axis, low[axis] + half, 2.0 * half, 0.0);
+      } else if (i + 1 == order.size()) {
+        correct_position(f, axis, high[axis] - half, 2.0 * half, 0.0);
+      } else {
+        const double inside =
+            std::clamp(f.x(axis), low[axis] + half, std::max(low[axis] + half, high[axis] - half));
+        correct_position(f, axis, inside, 2.0 * half, 0.5 * std::max(0.0, extent - 2.0 * half));
+      }
+    }
   }
-  for (Filter* f : {&a, &b}) {
-    f->last_detected_us = t_us;
+  // Seen, but not on a box of its own: a track kept up only this way is dropped in time.
+  for (Filter* f : group) {
     f->detected = true;
+    f->last_seen_us = t_us;
+  }
+}
+
+void KalmanTracker::take_merged_boxes(std::span<const ScoredBox> detections,
+                                      std::vector<char>& detection_taken, std::int64_t t_us) {
+  // A box no track took that holds most of two or more believed tracks left without a box (the
+  // size gate keeps a box of several drones from any one of them).
+  for (std::size_t d = 0; d < detections.size(); ++d) {
+    if (detection_taken[d]) continue;
+    const ImageBox& box = detections[d].box;
+    std::vector<Filter*> group;
+    for (Filter& f : filters_)
+      if (f.believed && !f.detected && mostly_inside(box_of(f.x), box)) group.push_back(&f);
+    if (group.size() < 2) continue;
+    ++merged_windows_;
+    detection_taken[d] = 1;
+    correct_merged(group, detections[d], t_us);
+  }
+}
+
+void KalmanTracker::take_split_boxes(std::span<const ScoredBox> detections,
+                                     std::vector<char>& detection_taken, std::int64_t t_us) {
+  // A believed track left without a box whose box now holds two or more smaller boxes no track
+  // took was born of several drones seen as one: it keeps its id on the box nearest its centre,
+  // anew; the others are born.
+  for (Filter& f : filters_) {
+    if (!f.believed || f.detected) continue;
+    const ImageBox predicted = box_of(f.x);
+    std::vector<std::size_t> inside;
+    for (std::size_t d = 0; d < detections.size(); ++d) {
+      if (detection_taken[d]) continue;
+      const Measurement z = measure(detections[d].box);
+      if (z(0) > predicted.x_min_px && z(0) < predicted.x_max_px && z(1) > predicted.y_min_px &&
+          z(1) < predicted.y_max_px && detections[d].box.area_px2() < 0.7 * predicted.area_px2())
+        inside.push_back(d);
+    }
+    if (inside.size() < 2) continue;
+    std::size_t nearest = inside.front();
+    double nearest_distance = 1e300;
+    for (const std::size_t d : inside) {
+      const double distance = (measure(detections[d].box).head<2>() - f.x.head<2>()).norm();
+      if (distance < nearest_distance) {
+        nearest = d;
+        nearest_distance = distance;
+      }
+    }
+    start(f, detections[nearest], t_us);
+    f.hits = config_.confirm_hits;
+    ++split_tracks_;
+    detection_taken[nearest] = 1;
   }
 }
 
@@ -206,6 +291,22 @@ void KalmanTracker::correct_position(Filter& f, int axis, double centre_px, doub
   f.x += gain * (centre_px - f.x(axis));
   f.p -= gain * f.p.row(axis);
   f.p = 0.5 * (f.p + f.p.transpose()).eval();
+}
+
+void KalmanTracker::start(Filter& f, const ScoredBox& detection, std::int64_t t_us) const {
+  const Measurement z = measure(detection.box);
+  f.x << z(0), z(1), 0.0, 0.0, z(2), z(3);
+  const double centre_sigma = std::max(1.0, config_.centre_sigma_fraction * std::max(z(2), z(3)));
+  const double speed_sigma = 300.0;  // px/s: a drone's image speed is unknown at birth
+  f.p = Covariance::Zero();
+  f.p.diagonal() << centre_sigma * centre_sigma, centre_sigma * centre_sigma,
+      speed_sigma * speed_sigma, speed_sigma * speed_sigma,
+      std::pow(std::max(1.0, config_.size_sigma_fraction * z(2)), 2),
+      std::pow(std::max(1.0, config_.size_sigma_fraction * z(3)), 2);
+  f.hits = 1;
+  f.last_detected_us = f.last_seen_us = t_us;
+  f.score = f.score_sum = detection.score;
+  f.detected = true;
 }
 
 bool KalmanTracker::is_ghost(const Filter& candidate) const {
@@ -250,6 +351,8 @@ std::span<const Track> KalmanTracker::update(std::int64_t t_us,
   for (std::size_t i = 0; i < filters_.size(); ++i)
     (filters_[i].believed ? believed : tentative).push_back(i);
   assign(believed, detections, taken, t_us);
+  take_merged_boxes(detections, taken, t_us);
+  take_split_boxes(detections, taken, t_us);
   assign(tentative, detections, taken, t_us);
 
   // Births: a detection no track took, strong enough, and not on a believed track.
@@ -265,20 +368,9 @@ std::span<const Track> KalmanTracker::update(std::int64_t t_us,
                              intersection_over_union(box, box_of(f.x)) >= config_.birth_overlap_iou;
                     });
     if (on_a_track) continue;
-    const Measurement z = measure(box);
     Filter f;
-    f.x << z(0), z(1), 0.0, 0.0, z(2), z(3);
-    const double centre_sigma = std::max(1.0, config_.centre_sigma_fraction * std::max(z(2), z(3)));
-    const double speed_sigma = 300.0;  // px/s: a drone's image speed is unknown at birth
-    f.p = Covariance::Zero();
-    f.p.diagonal() << centre_sigma * centre_sigma, centre_sigma * centre_sigma,
-        speed_sigma * speed_sigma, speed_sigma * speed_sigma,
-        std::pow(std::max(1.0, config_.size_sigma_fraction * z(2)), 2),
-        std::pow(std::max(1.0, config_.size_sigma_fraction * z(3)), 2);
-    f.hits = 1;
-    f.born_us = f.last_detected_us = t_us;
-    f.score = f.score_sum = detections[d].score;
-    f.detected = true;
+    start(f, detections[d], t_us);
+    f.born_us = t_us;
     f.key = next_key_++;
     filters_.push_back(f);
   }

@@ -78,6 +78,12 @@ void draw_overlay(RgbImage& image, double x_px, double y_px, OverlayShape shape,
 /// @brief Draws a thin line between two picture points.
 void draw_overlay_line(RgbImage& image, double x0_px, double y0_px, double x1_px, double y1_px,
                        std::array<std::uint8_t, 3> colour);
+/// @brief Draws a thin axis-aligned rectangle between two picture corners.
+void draw_overlay_rectangle(RgbImage& image, double x_min_px, double y_min_px, double x_max_px,
+                            double y_max_px, std::array<std::uint8_t, 3> colour);
+/// @brief Writes a short text with its baseline's left end at a picture point.
+void draw_label(RgbImage& image, double x_px, double y_px, const std::string& text,
+                std::array<std::uint8_t, 3> colour);
 /// @brief Writes a legend line at the picture's bottom left, `row` lines up from the bottom.
 void draw_legend(RgbImage& image, int row, const std::string& text,
                  std::array<std::uint8_t, 3> colour);

@@ -9,9 +9,13 @@
 /// - Life cycle: a new track is tentative until `confirm_hits` detections; a believed track not
 ///   detected coasts on its prediction (its speed decaying) and is still reported for
 ///   `coast_us`; it is kept for re-identification until `forget_us`, then dropped.
-/// - Two drones seen as one box while one passes under the other: a box that gates two believed
-///   tracks whose boxes overlap, one of them left without a box, gives each its outer edges.
-/// - No new track from a detection that overlaps a believed track, and none confirmed that only
+/// - Drones seen as one box (one passing under another, or side by side): a box that gates a
+///   track and another smaller than it that it overlaps, or that holds most of two or more
+///   tracks' boxes,
+///   gives each drone its outer edges. A track found later to hold two or more smaller boxes
+///   (it was born of drones seen as one) restarts on the box nearest its centre.
+/// - No new track from a detection that overlaps a track detected in the window, and none
+///   confirmed that only
 /// copies a believed track's
 ///   motion with a weaker score (its shadow or its reflection on the floor).
 
@@ -42,6 +46,9 @@ struct KalmanTrackerConfig {
   double min_birth_score{0.2};      ///< a weaker detection starts no track
   /// A detection overlapping a believed track's box by at least this IoU starts no track.
   double birth_overlap_iou{0.05};
+  /// A box that holds this much of each of two or more believed tracks' boxes (one of them its
+  /// own, or all left without a box) is those drones seen as one.
+  double merged_inside_fraction{0.6};
   /// Ghosts: a candidate born within this many box sizes of another track (its parent), with a
   /// weaker mean score, that has moved with it over its last 12 windows (displacements within
   /// `ghost_angle_deg`, length ratio 0.2-1.5) or that both have stayed within `still_px`, is
@@ -60,8 +67,10 @@ class KalmanTracker final : public MultiTracker {
   [[nodiscard]] std::int64_t identities() const override { return next_id_ - 1; }
   /// Candidates held back as another track's ghost so far (window by window).
   [[nodiscard]] std::uint64_t ghost_windows() const { return ghost_windows_; }
-  /// Boxes taken as two drones' at once so far.
+  /// Boxes taken as several drones' at once so far.
   [[nodiscard]] std::uint64_t merged_boxes() const { return merged_windows_; }
+  /// Tracks found to be several drones and restarted on one of them so far.
+  [[nodiscard]] std::uint64_t split_tracks() const { return split_tracks_; }
 
  private:
   using State = Eigen::Matrix<double, 6, 1>;  // cx, cy, vx, vy, w, h
@@ -72,7 +81,8 @@ class KalmanTracker final : public MultiTracker {
     Covariance p;
     int hits{0};
     std::int64_t born_us{0};
-    std::int64_t last_detected_us{0};
+    std::int64_t last_detected_us{0};  // on a box of its own
+    std::int64_t last_seen_us{0};      // on its own box or one it shared with other drones
     double score{0.0};
     double score_sum{0.0};
     bool believed{false};
@@ -93,10 +103,23 @@ class KalmanTracker final : public MultiTracker {
 
   void predict(Filter& filter, double dt_s) const;
   void correct(Filter& filter, const ScoredBox& detection, std::int64_t t_us);
-  /// Corrects two tracks from one box that holds both: each axis along which the box is longer
-  /// than one drone gives the first drone its low edge and the second its high edge; along an
-  /// axis it is about one drone long, both lie near its middle.
-  void correct_merged(Filter& a, Filter& b, const ScoredBox& detection, std::int64_t t_us);
+  /// Corrects tracks from one box that holds them all: each axis along which the box is longer
+  /// than one drone gives the first drone its low edge and the last its high edge (those between
+  /// lie inside); along an axis it is about one drone long, all lie near its middle.
+  void correct_merged(const std::vector<Filter*>& group, const ScoredBox& detection,
+                      std::int64_t t_us);
+  void take_merged_boxes(std::span<const ScoredBox> detections, std::vector<char>& detection_taken,
+                         std::int64_t t_us);
+  void take_split_boxes(std::span<const ScoredBox> detections, std::vector<char>& detection_taken,
+                        std::int64_t t_us);
+  /// Whether `fraction` of `inner`'s area lies inside `outer`.
+  [[nodiscard]] static bool within(const ImageBox& inner, const ImageBox& outer, double fraction);
+  /// Whether `merged_inside_fraction` of `inner` lies inside `outer`.
+  [[nodiscard]] bool mostly_inside(const ImageBox& inner, const ImageBox& outer) const;
+  /// Whether `inner` is smaller than `outer` and overlaps it.
+  [[nodiscard]] static bool fits_in(const ImageBox& inner, const ImageBox& outer);
+  /// (Re)starts a filter on one box: its centre and size, speed unknown.
+  void start(Filter& filter, const ScoredBox& detection, std::int64_t t_us) const;
   /// One axis of a track's centre from a measurement `slack_px` vaguer than a detection's.
   void correct_position(Filter& filter, int axis, double centre_px, double size_px,
                         double slack_px) const;
@@ -116,6 +139,7 @@ class KalmanTracker final : public MultiTracker {
   std::uint64_t next_key_{1};
   std::uint64_t ghost_windows_{0};
   std::uint64_t merged_windows_{0};
+  std::uint64_t split_tracks_{0};
 };
 
 }  // namespace evmocap::mot
