@@ -130,9 +130,13 @@ void RotorDetector::emit(std::span<std::size_t> cells, int depth) {
   // A drone's box is about square: a long one is two drones side by side in the image (one
   // under the other). It is cut where its votes, summed across it, are fewest, if that is a
   // valley between two drones' rotors.
-  if (depth < 3 && std::max(width, height) >= kSplitAspect * std::min(width, height) &&
+  // A drone partly out of the image is cut short across the edge: its aspect says nothing.
+  const bool along_columns = width > height;
+  const bool cut_short = along_columns ? row_min == 0 || row_max == cell_rows_ - 1
+                                       : column_min == 0 || column_max == cell_columns_ - 1;
+  if (depth < 3 && !cut_short &&
+      std::max(width, height) >= kSplitAspect * std::min(width, height) &&
       std::max(width, height) >= 6) {
-    const bool along_columns = width > height;
     const int low = along_columns ? column_min : row_min;
     const int length = std::max(width, height);
     profile_.assign(static_cast<std::size_t>(length), 0.0);

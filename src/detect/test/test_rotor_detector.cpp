@@ -246,6 +246,58 @@ TEST(RotorDetector, ASpinningRotorIsOneBoxClippedToTheSensor) {
   EXPECT_GT(last[0].score, 0.3);
 }
 
+/// Events of two-bladed rotor discs spinning at 250 rev/s, each pixel of a disc at (cx, cy) of
+/// radius 8 px that lies on the sensor, for 100 ms.
+std::vector<Event> spinning_discs(SensorGeometry sensor,
+                                  const std::vector<std::pair<int, int>>& centres) {
+  std::vector<Event> events;
+  const double turn = 2.0 * std::numbers::pi * 250.0;
+  for (std::int64_t t = 0; t < 100000; t += 50) {
+    const double blade = turn * static_cast<double>(t) * 1e-6;
+    for (const auto& [cx, cy] : centres)
+      for (int dy = -8; dy <= 8; ++dy)
+        for (int dx = -8; dx <= 8; ++dx) {
+          const int x = cx + dx;
+          const int y = cy + dy;
+          if (dx * dx + dy * dy > 64 || x < 0 || y < 0 || x >= sensor.width || y >= sensor.height)
+            continue;
+          const double angle = std::atan2(dy, dx);
+          const double phase = std::fmod(blade - angle + 8.0 * std::numbers::pi, std::numbers::pi);
+          const double previous =
+              std::fmod(blade - turn * 50e-6 - angle + 8.0 * std::numbers::pi, std::numbers::pi);
+          const bool covered = phase < 0.1 * std::numbers::pi;
+          if (covered != (previous < 0.1 * std::numbers::pi))
+            events.push_back({t, static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y),
+                              covered ? kOff : kOn});
+        }
+  }
+  return events;
+}
+
+TEST(RotorDetector, ADronePartlyOutOfTheImageIsOneBoxNotCutAcrossTheEdge) {
+  // A drone half out at the left edge: two of its rotor discs seen, one above the other, a
+  // narrow tall cluster with a valley of votes between them. In the image's middle that shape is
+  // two drones side by side; at the edge it is one cut short.
+  const SensorGeometry sensor{64, 64};
+  RotorDetectorConfig config;
+  config.sensor = sensor;
+  const auto boxes_of = [&](const std::vector<Event>& events) {
+    RotorDetector detector(config);
+    std::vector<Detection> last;
+    detector.push(events, [&](std::int64_t, std::span<const Detection> d, std::size_t) {
+      last.assign(d.begin(), d.end());
+    });
+    return last;
+  };
+  const std::vector<Detection> at_edge = boxes_of(spinning_discs(sensor, {{2, 12}, {2, 42}}));
+  ASSERT_EQ(at_edge.size(), 1u);
+  EXPECT_LE(at_edge[0].y_min_px, 6.0);
+  EXPECT_GE(at_edge[0].y_max_px, 48.0);
+  // The same pair away from the edge and turned on its side would be cut: the cut still works
+  // inside the image.
+  EXPECT_EQ(boxes_of(spinning_discs(sensor, {{14, 30}, {44, 30}})).size(), 2u);
+}
+
 TEST(RotorDetector, RefusesSettingsOutOfRange) {
   const auto refused = [](auto change) {
     RotorDetectorConfig config;

@@ -158,8 +158,9 @@ void KalmanTracker::assign(const std::vector<std::size_t>& filters,
     std::vector<Filter*> group{&filter};
     for (std::size_t other = 0; other < filters.size(); ++other)
       if (other != row && assigned[other] < 0 &&
-          problem.cost[other * problem.cols + column] < kOutsideGate &&
-          fits_in(box_of(filters_[filters[other]].x), detections[d].box))
+          ((problem.cost[other * problem.cols + column] < kOutsideGate &&
+            fits_in(box_of(filters_[filters[other]].x), detections[d].box)) ||
+           mostly_inside(box_of(filters_[filters[other]].x), detections[d].box)))
         group.push_back(&filters_[filters[other]]);
     if (group.size() == 1) {
       correct(filter, detections[d], t_us);
