@@ -125,6 +125,7 @@ void KalmanTracker::correct(Filter& f, const ScoredBox& detection, std::int64_t 
   f.p = 0.5 * (f.p + f.p.transpose()).eval();
   ++f.hits;
   f.last_detected_us = f.last_seen_us = t_us;
+  f.shared_since_us = -1;
   f.score = detection.score;
   f.score_sum += detection.score;
   f.detected = true;
@@ -231,7 +232,22 @@ void KalmanTracker::correct_merged(const std::vector<Filter*>& group, const Scor
   for (Filter* f : group) {
     f->detected = true;
     f->last_seen_us = t_us;
+    if (f->shared_since_us < 0) f->shared_since_us = t_us;
   }
+  // Tracks that have shared one box for long are one drone (a drone the detector once saw in
+  // pieces), not drones crossing: the oldest keeps its id on the box, the others are dropped.
+  const bool long_shared = std::all_of(group.begin(), group.end(), [&](const Filter* f) {
+    return t_us - f->shared_since_us >= config_.one_drone_after_us;
+  });
+  if (!long_shared) return;
+  Filter* oldest = *std::min_element(
+      group.begin(), group.end(), [](const Filter* a, const Filter* b) { return a->id < b->id; });
+  for (Filter* f : group)
+    if (f != oldest) f->dropped = true;
+  start(*oldest, detection, t_us);
+  oldest->hits = config_.confirm_hits;
+  oldest->shared_since_us = -1;
+  ++joined_tracks_;
 }
 
 void KalmanTracker::take_merged_boxes(std::span<const ScoredBox> detections,
@@ -412,6 +428,7 @@ std::span<const Track> KalmanTracker::update(std::int64_t t_us,
     f.id = next_id_++;
   }
   std::erase_if(filters_, [&](const Filter& f) {
+    if (f.dropped) return true;
     const std::int64_t missed_us = t_us - f.last_detected_us;
     return f.believed ? missed_us > config_.forget_us : missed_us > config_.tentative_timeout_us;
   });

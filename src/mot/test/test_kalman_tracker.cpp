@@ -144,6 +144,39 @@ TEST(KalmanTracker, HoldsThroughCameraShake) {
   EXPECT_GE(r.score.idf1, 0.98);
 }
 
+TEST(KalmanTracker, ADroneFirstSeenInPiecesEndsWithOneIdentity) {
+  // The detector gives a dim drone as three boxes of one score (its rotor discs apart) for
+  // 0.4 s, then whole. The pieces become tracks (none is weaker than another: no ghosts); once
+  // they have shared the whole drone's box for 0.6 s the oldest keeps its id, the others go.
+  BoxWorldConfig world;
+  world.duration_s = 3.0;
+  BoxDrone d;
+  d.name = "dim";
+  d.centre = back_and_forth({200, 200}, {320, 240}, 6.0);
+  d.size_px = 40.0;
+  world.drones = {d};
+  KalmanTracker tracker;
+  std::vector<std::int64_t> last_ids;
+  std::size_t most = 0;
+  for (auto& window : boxworld::generate_box_world(world)) {
+    if (window.t_us <= 400000 && !window.detections.empty()) {
+      const ImageBox whole = window.detections.front().box;
+      const double mx = 0.5 * (whole.x_min_px + whole.x_max_px);
+      const double my = 0.5 * (whole.y_min_px + whole.y_max_px);
+      window.detections = {
+          {window.t_us, {whole.x_min_px, whole.y_min_px, mx - 1, my - 1}, 0.5, -1},
+          {window.t_us, {mx + 1, whole.y_min_px, whole.x_max_px, my - 1}, 0.5, -1},
+          {window.t_us, {whole.x_min_px, my + 1, whole.x_max_px, whole.y_max_px}, 0.5, -1}};
+    }
+    last_ids.clear();
+    for (const Track& t : tracker.update(window.t_us, window.detections)) last_ids.push_back(t.id);
+    most = std::max(most, last_ids.size());
+  }
+  EXPECT_EQ(most, 3u);  // the pieces were tracks
+  EXPECT_EQ(last_ids.size(), 1u);
+  EXPECT_GE(tracker.joined_tracks(), 1u);
+}
+
 TEST(KalmanTracker, EmptyWindowsAndBadSettings) {
   KalmanTracker tracker;
   EXPECT_TRUE(tracker.update(0, {}).empty());

@@ -49,6 +49,9 @@ struct KalmanTrackerConfig {
   /// A box that holds this much of each of two or more believed tracks' boxes (one of them its
   /// own, or all left without a box) is those drones seen as one.
   double merged_inside_fraction{0.6};
+  /// Tracks that share one box for this long are one drone the detector once saw in pieces
+  /// (drones crossing share one for less): the oldest keeps its id.
+  std::int64_t one_drone_after_us{600000};
   /// Ghosts: a candidate born within this many box sizes of another track (its parent), with a
   /// weaker mean score, that has moved with it over its last 12 windows (displacements within
   /// `ghost_angle_deg`, length ratio 0.2-1.5) or that both have stayed within `still_px`, is
@@ -71,6 +74,8 @@ class KalmanTracker final : public MultiTracker {
   [[nodiscard]] std::uint64_t merged_boxes() const { return merged_windows_; }
   /// Tracks found to be several drones and restarted on one of them so far.
   [[nodiscard]] std::uint64_t split_tracks() const { return split_tracks_; }
+  /// Groups of tracks found to be one drone (sharing one box for `one_drone_after_us`) so far.
+  [[nodiscard]] std::uint64_t joined_tracks() const { return joined_tracks_; }
 
  private:
   using State = Eigen::Matrix<double, 6, 1>;  // cx, cy, vx, vy, w, h
@@ -83,6 +88,8 @@ class KalmanTracker final : public MultiTracker {
     std::int64_t born_us{0};
     std::int64_t last_detected_us{0};  // on a box of its own
     std::int64_t last_seen_us{0};      // on its own box or one it shared with other drones
+    std::int64_t shared_since_us{-1};  // sharing boxes since, -1 while on its own
+    bool dropped{false};               // joined into another track
     double score{0.0};
     double score_sum{0.0};
     bool believed{false};
@@ -140,6 +147,7 @@ class KalmanTracker final : public MultiTracker {
   std::uint64_t ghost_windows_{0};
   std::uint64_t merged_windows_{0};
   std::uint64_t split_tracks_{0};
+  std::uint64_t joined_tracks_{0};
 };
 
 }  // namespace evmocap::mot
