@@ -9,6 +9,7 @@ target_include_directories(evmocap_mot SYSTEM PRIVATE ${EVMOCAP_NANOFLANN_INCLUD
 if(EVMOCAP_BUILD_TESTS)
   evmocap_add_stage_tests(mot
     SOURCES
+      test/test_box_to_world.cpp
       test/test_idtrack.cpp
       test/test_kalman_tracker.cpp
     DEPS evmocap::eval)
