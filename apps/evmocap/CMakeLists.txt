@@ -14,6 +14,7 @@ add_executable(evmocap
   command_eval_detections.cpp
   command_eval_tracks.cpp
   command_demo.cpp
+  demo_markerless.cpp
   detector_run.cpp
   eval_report.cpp
   overlays.cpp

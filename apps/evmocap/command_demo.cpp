@@ -1,6 +1,7 @@
 // evmocap demo: the main job on the built-in simulator. Simulates thesis-flip (a quadrotor with
 // four LEDs flipping over a DVS128), tracks it, evaluates the poses against the ground truth and
-// prints its accuracy and downtime beside the thesis' figures; writes ./evmocap-demo/.
+// prints its accuracy and downtime beside the thesis' figures; then the paper's six-drone arena
+// without markers, detected and tracked, beside the paper's figures; writes ./evmocap-demo/.
 
 #include <chrono>
 #include <cstdio>
@@ -22,6 +23,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "demo_markerless.hpp"
 #include "eval_report.hpp"
 #include "output_folder.hpp"
 #include "overlays.hpp"
@@ -41,15 +43,17 @@ struct DemoArguments {
   std::string scenario;
   std::string out{"evmocap-demo"};
   double duration_s{0.0};
+  std::string markerless_scenario;
+  double markerless_duration_s{2.0};
 };
 
 // The scenario shipped with the sources: next to the working folder first (a checkout), then
 // where the build found it.
-fs::path default_scenario() {
-  for (const fs::path& candidate : {fs::path("scenarios/thesis-flip.yaml"),
-                                    fs::path(EVMOCAP_SCENARIO_DIR) / "thesis-flip.yaml"})
+fs::path default_scenario(const std::string& name, const std::string& option) {
+  for (const fs::path& candidate : {fs::path("scenarios") / (name + ".yaml"),
+                                    fs::path(EVMOCAP_SCENARIO_DIR) / (name + ".yaml")})
     if (fs::exists(candidate)) return candidate;
-  throw ConfigError("--scenario", "cannot find scenarios/thesis-flip.yaml; give --scenario FILE");
+  throw ConfigError(option, "cannot find scenarios/" + name + ".yaml; give " + option + " FILE");
 }
 
 // The first body's camera-frame truth, at the simulator's ground-truth rate.
@@ -80,8 +84,11 @@ std::string thesis_table(const eval::EvalResult& r, double mean_downtime_s, std:
 
 void run_demo(const DemoArguments& args) {
   const auto start = std::chrono::steady_clock::now();
-  const fs::path scenario_path =
-      args.scenario.empty() ? default_scenario() : fs::path(args.scenario);
+  const fs::path scenario_path = args.scenario.empty()
+                                     ? default_scenario("thesis-flip", "--scenario")
+                                     : fs::path(args.scenario);
+  if (!(args.markerless_duration_s >= 0.0 && args.markerless_duration_s <= 60.0))
+    throw ConfigError("--markerless-duration", "must lie in [0, 60] s");
   sim::Scenario scenario = sim::load_scenario(scenario_path);
   if (args.duration_s > 0.0) scenario.duration_s = args.duration_s;
   sim::Simulator simulator(scenario);
@@ -178,12 +185,22 @@ void run_demo(const DemoArguments& args) {
                      {model.bodies[0].name + " (evmocap track) vs simulator ground truth"},
                      "<p>evmocap demo: " + scenario.name + ", " + with_separators(events) +
                          " events. Beside the thesis:</p><pre>" + table + "</pre>");
+  std::string markerless_table;
+  if (args.markerless_duration_s > 0.0) {
+    const fs::path markerless_path =
+        args.markerless_scenario.empty()
+            ? default_scenario("arena-6-markerless", "--markerless-scenario")
+            : fs::path(args.markerless_scenario);
+    markerless_table =
+        run_markerless_demo(markerless_path, args.markerless_duration_s, dir / "markerless").table;
+  }
   staging.commit();
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::cout << "\n"
             << table << "\n"
-            << with_separators(events) << " events, " << estimated.size() << " poses, coverage "
+            << markerless_table << (markerless_table.empty() ? "" : "\n") << with_separators(events)
+            << " events, " << estimated.size() << " poses, coverage "
             << static_cast<int>(std::lround(100.0 * result.coverage)) << " %; "
             << "report, plots and a " << frames << "-frame clip in " << args.out << "/ ("
             << static_cast<int>(std::lround(wall_s)) << " s)\n";
@@ -194,10 +211,16 @@ void run_demo(const DemoArguments& args) {
 void register_demo(CLI::App& app) {
   auto args = std::make_shared<DemoArguments>();
   CLI::App* command = app.add_subcommand(
-      "demo", "The main job on the built-in simulator: simulate thesis-flip, track, evaluate");
+      "demo",
+      "The main job on the built-in simulator: thesis-flip tracked by its LEDs and six drones "
+      "without markers, each evaluated");
   command->add_option("--scenario", args->scenario, "Scenario YAML (default thesis-flip)");
   command->add_option("--out", args->out, "Output folder, replaced (default evmocap-demo)");
   command->add_option("--duration", args->duration_s, "Simulate this many seconds instead");
+  command->add_option("--markerless-scenario", args->markerless_scenario,
+                      "Scenario of the marker-less part (default arena-6-markerless)");
+  command->add_option("--markerless-duration", args->markerless_duration_s,
+                      "Seconds of the marker-less part (default 2; 0 skips it)");
   command->callback([args] { run_demo(*args); });
 }
 

@@ -782,6 +782,15 @@ TEST(CliDemo, RunsTheMainJobAndBeatsTheThesis) {
   EXPECT_TRUE(std::filesystem::exists(out / "report.html"));
   EXPECT_TRUE(std::filesystem::exists(out / "clip" / "frame_000.png"));
   EXPECT_TRUE(std::filesystem::exists(out / "clip" / "clip.mp4"));
+  // The marker-less part: the six drones found and kept beside the paper.
+  EXPECT_NE(run.out.find("paper (YOLOv5, 0.1 s frames)"), std::string::npos) << run.out;
+  const auto markerless = nlohmann::json::parse(file_text(out / "markerless" / "summary.json"));
+  EXPECT_GT(markerless["detection"]["precision"].get<double>(), 0.9);
+  EXPECT_GT(markerless["detection"]["recall"].get<double>(), 0.8);
+  EXPECT_GT(markerless["kalman"]["idf1"].get<double>(),
+            markerless["idtrack"]["idf1"].get<double>());
+  EXPECT_EQ(markerless["kalman"]["drones"].get<int>(), 6);
+  EXPECT_TRUE(std::filesystem::exists(out / "markerless" / "frame.png"));
   // The demo's own files through eval: --sync auto finds the (zero) offset although the flight
   // repeats itself (hover, flip, hover) and the poses stop at every flip.
   const auto synced = fresh_folder("demo-sync");
