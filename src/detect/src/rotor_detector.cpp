@@ -11,6 +11,10 @@ namespace {
 
 constexpr double kSplitAspect = 1.15;  // a box this much longer than wide is two drones?
 constexpr double kSplitValley = 0.35;  // yes, where its votes across fall this low between them
+constexpr double kLastInside = 0.6;    // a last window's box this much inside a cluster is in it
+constexpr double kLastMinShare = 0.1;  // and a drone of it if it had this share of its votes
+constexpr std::uint32_t kLastMinAge = 25;  // and had been a box of its own this many windows
+constexpr double kLastMaxAspect = 1.5;  // and about square, as a drone's box (not a piece of one)
 
 }  // namespace
 
@@ -98,12 +102,141 @@ void RotorDetector::close_window() {
     clusters.emplace_back(first, members_.size());
   }
   for (const auto& [first, last] : clusters)
-    emit(std::span(members_).subspan(first, last - first), 0);
+    split_by_last_window(std::span(members_).subspan(first, last - first));
+  // How many windows each box has been seen as a drone of its own: its last window's box
+  // (overlapping it most) had one fewer.
+  ages_.assign(detections_.size(), 1);
+  for (std::size_t i = 0; i < detections_.size(); ++i) {
+    const Detection& d = detections_[i];
+    double best = 0.3;
+    for (std::size_t k = 0; k < last_window_.size(); ++k) {
+      const Detection& l = last_window_[k];
+      const double w = std::min(d.x_max_px, l.x_max_px) - std::max(d.x_min_px, l.x_min_px);
+      const double h = std::min(d.y_max_px, l.y_max_px) - std::max(d.y_min_px, l.y_min_px);
+      if (w <= 0.0 || h <= 0.0) continue;
+      const double overlap = w * h /
+                             ((d.x_max_px - d.x_min_px) * (d.y_max_px - d.y_min_px) +
+                              (l.x_max_px - l.x_min_px) * (l.y_max_px - l.y_min_px) - w * h);
+      if (overlap > best) {
+        best = overlap;
+        ages_[i] = last_ages_[k] + 1;
+      }
+    }
+  }
+  last_window_ = detections_;
+  last_ages_.swap(ages_);
   std::sort(detections_.begin(), detections_.end(),
             [](const Detection& a, const Detection& b) { return a.score > b.score; });
   shown_votes_.swap(votes_);
   std::fill(votes_.begin(), votes_.end(), 0u);
   window_events_ = 0;
+}
+
+void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
+  // Drones that were apart in the last window and now make one cluster (one flying under or
+  // beside another): the cluster's cells go to the nearest of their last boxes, each a drone.
+  const auto column_of = [&](std::size_t c) {
+    return static_cast<int>(c % static_cast<std::size_t>(cell_columns_));
+  };
+  const auto row_of = [&](std::size_t c) {
+    return static_cast<int>(c / static_cast<std::size_t>(cell_columns_));
+  };
+  double x_min = 1e300;
+  double y_min = 1e300;
+  double x_max = -1e300;
+  double y_max = -1e300;
+  const double cell = config_.cell_px;
+  for (const std::size_t c : cells) {
+    x_min = std::min(x_min, column_of(c) * cell);
+    y_min = std::min(y_min, row_of(c) * cell);
+    x_max = std::max(x_max, (column_of(c) + 1) * cell);
+    y_max = std::max(y_max, (row_of(c) + 1) * cell);
+  }
+  inside_.clear();
+  for (std::size_t i = 0; i < last_window_.size(); ++i) {
+    const Detection& d = last_window_[i];
+    const double w = std::min(d.x_max_px, x_max + config_.margin_px) -
+                     std::max(d.x_min_px, x_min - config_.margin_px);
+    const double h = std::min(d.y_max_px, y_max + config_.margin_px) -
+                     std::max(d.y_min_px, y_min - config_.margin_px);
+    const double area = (d.x_max_px - d.x_min_px) * (d.y_max_px - d.y_min_px);
+    if (w > 0.0 && h > 0.0 && w * h >= kLastInside * area &&
+        d.votes >= kLastMinShare * static_cast<double>(total_votes(cells)) &&
+        last_ages_[i] >= kLastMinAge &&
+        std::max(d.x_max_px - d.x_min_px, d.y_max_px - d.y_min_px) <=
+            kLastMaxAspect * std::min(d.x_max_px - d.x_min_px, d.y_max_px - d.y_min_px))
+      inside_.push_back(i);
+  }
+  if (inside_.size() < 2) {
+    emit(cells, 0);
+    return;
+  }
+  // The cluster's box as emit() would draw it.
+  const double cluster_x_min = std::max(0.0, x_min - config_.margin_px);
+  const double cluster_y_min = std::max(0.0, y_min - config_.margin_px);
+  const double cluster_x_max = std::min<double>(config_.sensor.width, x_max + config_.margin_px);
+  const double cluster_y_max = std::min<double>(config_.sensor.height, y_max + config_.margin_px);
+  // Nearest in units of each box's size, so that a small drone beside a large one keeps its
+  // own cells.
+  const auto owner = [&](std::size_t c) {
+    const double x = (column_of(c) + 0.5) * cell;
+    const double y = (row_of(c) + 0.5) * cell;
+    std::size_t best = 0;
+    double best_distance = 1e300;
+    for (std::size_t k = 0; k < inside_.size(); ++k) {
+      const Detection& d = last_window_[inside_[k]];
+      const double size = std::max(d.x_max_px - d.x_min_px, d.y_max_px - d.y_min_px);
+      const double dx = x - 0.5 * (d.x_min_px + d.x_max_px);
+      const double dy = y - 0.5 * (d.y_min_px + d.y_max_px);
+      const double distance = std::sqrt(dx * dx + dy * dy) / std::max(size, 1.0);
+      if (distance < best_distance) {
+        best_distance = distance;
+        best = k;
+      }
+    }
+    return best;
+  };
+  std::sort(cells.begin(), cells.end(),
+            [&](std::size_t a, std::size_t b) { return owner(a) < owner(b); });
+  for (std::size_t i = 0; i < cells.size();) {
+    std::size_t j = i;
+    const std::size_t k = owner(cells[i]);
+    while (j < cells.size() && owner(cells[j]) == k) ++j;
+    // No further cut (the split is the last window's); the part's box keeps the last box's
+    // size and sits on the cluster's outer edges where the part reaches them: where two drones
+    // overlap, which cells are whose is a guess.
+    const std::size_t before = detections_.size();
+    emit(cells.subspan(i, j - i), 3);
+    if (detections_.size() > before) {
+      Detection& part = detections_.back();
+      const Detection& last = last_window_[inside_[k]];
+      const auto place = [](double& low, double& high, double cluster_low, double cluster_high,
+                            double size) {
+        const bool at_low = low <= cluster_low + 0.5;
+        const bool at_high = high >= cluster_high - 0.5;
+        if (at_low && !at_high) {
+          high = std::min(cluster_high, low + size);
+        } else if (at_high && !at_low) {
+          low = std::max(cluster_low, high - size);
+        } else if (!at_low && !at_high) {
+          const double middle = 0.5 * (low + high);
+          low = std::max(cluster_low, middle - 0.5 * size);
+          high = std::min(cluster_high, middle + 0.5 * size);
+        }
+      };
+      place(part.x_min_px, part.x_max_px, cluster_x_min, cluster_x_max,
+            last.x_max_px - last.x_min_px);
+      place(part.y_min_px, part.y_max_px, cluster_y_min, cluster_y_max,
+            last.y_max_px - last.y_min_px);
+    }
+    i = j;
+  }
+}
+
+std::uint64_t RotorDetector::total_votes(std::span<const std::size_t> cells) const {
+  std::uint64_t votes = 0;
+  for (const std::size_t c : cells) votes += votes_[c];
+  return votes;
 }
 
 void RotorDetector::emit(std::span<std::size_t> cells, int depth) {

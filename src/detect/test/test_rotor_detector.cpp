@@ -6,6 +6,7 @@
 #include <evmocap/detect/rotor_detector.hpp>
 #include <evmocap/sim/scenario_yaml.hpp>
 #include <evmocap/sim/simulator.hpp>
+#include <functional>
 #include <map>
 #include <numbers>
 #include <random>
@@ -246,15 +247,17 @@ TEST(RotorDetector, ASpinningRotorIsOneBoxClippedToTheSensor) {
   EXPECT_GT(last[0].score, 0.3);
 }
 
-/// Events of two-bladed rotor discs spinning at 250 rev/s, each pixel of a disc at (cx, cy) of
-/// radius 8 px that lies on the sensor, for 100 ms.
-std::vector<Event> spinning_discs(SensorGeometry sensor,
-                                  const std::vector<std::pair<int, int>>& centres) {
+/// Events of two-bladed rotor discs spinning at 250 rev/s, each pixel of a disc of radius 8 px
+/// centred at `centres(t_us)` that lies on the sensor, for `duration_us`.
+std::vector<Event> spinning_discs(
+    SensorGeometry sensor,
+    const std::function<std::vector<std::pair<int, int>>(std::int64_t)>& centres,
+    std::int64_t duration_us = 100000) {
   std::vector<Event> events;
   const double turn = 2.0 * std::numbers::pi * 250.0;
-  for (std::int64_t t = 0; t < 100000; t += 50) {
+  for (std::int64_t t = 0; t < duration_us; t += 50) {
     const double blade = turn * static_cast<double>(t) * 1e-6;
-    for (const auto& [cx, cy] : centres)
+    for (const auto& [cx, cy] : centres(t))
       for (int dy = -8; dy <= 8; ++dy)
         for (int dx = -8; dx <= 8; ++dx) {
           const int x = cx + dx;
@@ -289,13 +292,45 @@ TEST(RotorDetector, ADronePartlyOutOfTheImageIsOneBoxNotCutAcrossTheEdge) {
     });
     return last;
   };
-  const std::vector<Detection> at_edge = boxes_of(spinning_discs(sensor, {{2, 12}, {2, 42}}));
+  const std::vector<Detection> at_edge = boxes_of(spinning_discs(sensor, [](std::int64_t) {
+    return std::vector<std::pair<int, int>>{{2, 12}, {2, 42}};
+  }));
   ASSERT_EQ(at_edge.size(), 1u);
   EXPECT_LE(at_edge[0].y_min_px, 6.0);
   EXPECT_GE(at_edge[0].y_max_px, 48.0);
   // The same pair away from the edge and turned on its side would be cut: the cut still works
   // inside the image.
-  EXPECT_EQ(boxes_of(spinning_discs(sensor, {{14, 30}, {44, 30}})).size(), 2u);
+  EXPECT_EQ(boxes_of(spinning_discs(sensor,
+                                    [](std::int64_t) {
+                                      return std::vector<std::pair<int, int>>{{14, 30}, {44, 30}};
+                                    }))
+                .size(),
+            2u);
+}
+
+TEST(RotorDetector, DronesSeenApartStayTwoBoxesWhenTheyTouch) {
+  // Two small drones (one rotor disc each, 16 px) 40 px apart for 0.6 s, then the second comes
+  // diagonally to touch the first: one cluster as square as a drone, which no cut parts. The
+  // boxes of the windows before part it.
+  const SensorGeometry sensor{96, 96};
+  const auto centres = [](std::int64_t t_us) {
+    const double approach = std::clamp((static_cast<double>(t_us) - 600000.0) / 300000.0, 0.0, 1.0);
+    const int offset = static_cast<int>(std::lround(40.0 - 26.0 * approach));
+    return std::vector<std::pair<int, int>>{{30, 30}, {30 + offset, 30 + offset}};
+  };
+  RotorDetectorConfig config;
+  config.sensor = sensor;
+  RotorDetector detector(config);
+  std::size_t windows_touching = 0;
+  std::size_t windows_with_two = 0;
+  detector.push(spinning_discs(sensor, centres, 1200000),
+                [&](std::int64_t t_end_us, std::span<const Detection> d, std::size_t) {
+                  if (t_end_us <= 940000) return;  // the second has not arrived yet
+                  ++windows_touching;
+                  windows_with_two += d.size() == 2;
+                });
+  EXPECT_GT(windows_touching, 10u);
+  EXPECT_EQ(windows_with_two, windows_touching);
 }
 
 TEST(RotorDetector, RefusesSettingsOutOfRange) {

@@ -8,7 +8,9 @@
 /// (within a tolerance) is a vote for a rotor at that pixel. Votes are summed over cells of a
 /// few pixels; per window, the cells with enough votes that lie within a small gap of each other
 /// are one drone (its rotor discs about touch), a cluster much longer than wide is cut in two at
-/// its valley of votes (two drones side by side), and each drone is one box.
+/// its valley of votes (two drones side by side), and each drone is one box. A cluster that holds
+/// two or more boxes that stood apart, about square, for the last half second (drones that now
+/// touch in the image, one flying under or beside another) is parted among them.
 
 #include <cstdint>
 #include <evmocap/core/event.hpp>
@@ -140,8 +142,16 @@ class RotorDetector {
   std::vector<std::uint32_t> shown_votes_;    // per cell, the last window closed
   std::vector<std::int32_t> labels_;          // per cell, clustering scratch
   std::vector<std::size_t> stack_;
+  /// A cluster's rotor cells, split among the last window's boxes that lie in it when there are
+  /// two or more (drones apart then, touching now), each part to emit().
+  void split_by_last_window(std::span<std::size_t> cells);
+  [[nodiscard]] std::uint64_t total_votes(std::span<const std::size_t> cells) const;
   /// One box from `cells` (a cluster's rotor cells), or two if it is two drones side by side.
   void emit(std::span<std::size_t> cells, int depth);
+  std::vector<Detection> last_window_;    // the boxes of the window closed last
+  std::vector<std::uint32_t> last_ages_;  // per box of it: windows it has been a box of its own
+  std::vector<std::uint32_t> ages_;
+  std::vector<std::size_t> inside_;
   std::vector<std::size_t> members_;  // clusters' cells, one cluster after the other
   std::vector<std::pair<std::size_t, std::size_t>> clusters_;  // [first, last) into members_
   std::vector<double> profile_;

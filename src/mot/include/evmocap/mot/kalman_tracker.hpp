@@ -31,7 +31,7 @@ struct KalmanTrackerConfig {
   double size_rate_px_per_s{40.0};        ///< process noise of the width and height
   /// A detection's centre error, one sigma: this fraction of its size, at least 1 px.
   double centre_sigma_fraction{0.06};
-  double size_sigma_fraction{0.12};  ///< a detection's width and height error, one sigma
+  double size_sigma_fraction{0.25};  ///< a detection's width and height error, one sigma
   double gate_chi2{18.47};           ///< squared Mahalanobis gate (99.9 % for 4 degrees)
   /// While coasting, a track's position sigma stops growing at this many box sizes.
   double max_position_sigma_boxes{1.0};
