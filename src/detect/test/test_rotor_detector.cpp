@@ -131,12 +131,14 @@ TEST(RotorDetector, HoveringDronesWithFewBodyEventsAreFound) {
 }
 
 TEST(RotorDetector, LowLightCostsSomePrecision) {
-  // 20 lux: slower photoreceptors and more shot noise. Measured on 2 s: precision 0.86, recall
-  // 0.90 (docs/detect.md).
+  // 20 lux: slower photoreceptors and more shot noise. Measured on this first second: precision
+  // 0.90, recall 0.98; on 4 s 0.97 and 0.99 (docs/detect.md).
   const Score score = run("arena-3-markerless-lowlight", 1.0, 0.1);
+  RecordProperty("precision", ::testing::PrintToString(score.precision()));
+  RecordProperty("recall", ::testing::PrintToString(score.recall()));
   EXPECT_GT(score.truths, 130u);
-  EXPECT_GE(score.precision(), 0.8) << score;
-  EXPECT_GE(score.recall(), 0.85) << score;
+  EXPECT_GE(score.precision(), 0.85) << score;
+  EXPECT_GE(score.recall(), 0.95) << score;
 }
 
 TEST(RotorDetector, HoldsOnASecondGeneratorsDronesOfOtherSizesBladesAndSpeeds) {
