@@ -7,17 +7,16 @@
 /// - Detections go to tracks by optimal assignment (the Hungarian method), believed tracks
 ///   first, then tentative ones.
 /// - Life cycle: a new track is tentative until `confirm_hits` detections; a believed track not
-///   detected coasts on its prediction (its speed decaying) and is still reported for
-///   `coast_us`; it is kept for re-identification until `forget_us`, then dropped.
+///   detected coasts on its prediction (its speed kept for a crossing, then decaying) and is
+///   still reported for `coast_us`; it is kept for re-identification until `forget_us`.
 /// - Drones seen as one box (one passing under another, or side by side): a box that gates a
-///   track and another smaller than it that it overlaps, or that holds most of two or more
-///   tracks' boxes,
-///   gives each drone its outer edges. A track found later to hold two or more smaller boxes
-///   (it was born of drones seen as one) restarts on the box nearest its centre.
-/// - No new track from a detection that overlaps a track detected in the window, and none
-///   confirmed that only
-/// copies a believed track's
-///   motion with a weaker score (its shadow or its reflection on the floor).
+///   track and holds others (gated and smaller than it, or mostly inside it), or that no track
+///   took and holds most of two or more tracks' boxes, gives each drone its outer edges. Tracks
+///   that share one box for `one_drone_after_us` are one drone. A track found to hold two or
+///   more smaller boxes (born of drones seen as one) restarts on the box nearest its centre.
+/// - No new track from a detection that overlaps a track seen in the window, and none confirmed
+///   that only copies another track's motion with a weaker score (its shadow, or its reflection
+///   on the floor).
 
 #include <Eigen/Core>
 #include <array>
