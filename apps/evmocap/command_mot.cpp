@@ -17,6 +17,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
@@ -63,7 +64,8 @@ std::unique_ptr<mot::MultiTracker> make_tracker(const MotArguments& args) {
 }
 
 /// The camera's pose for metres: --scenario, or the scenario.yaml the simulator wrote beside the
-/// events. nullopt when there is none or no plane or width to place the drones with.
+/// events; the drones' plane or width as given, or else the scenario's drones' width. nullopt
+/// when there is no scenario (or its camera moves and nothing was asked).
 std::optional<mot::WorldPlacement> placement_of(const MotArguments& args, std::string& source) {
   const bool plane = !std::isnan(args.plane_z_m);
   const bool width = !std::isnan(args.drone_width_m);
@@ -83,16 +85,31 @@ std::optional<mot::WorldPlacement> placement_of(const MotArguments& args, std::s
                         "needs the camera's pose: give --scenario");
     return std::nullopt;
   }
-  if (!plane && !width) return std::nullopt;
   const sim::Scenario s = sim::load_scenario(scenario);
-  if (s.sensor.carrier)
+  if (s.sensor.carrier) {
+    if (!plane && !width) return std::nullopt;
     throw ConfigError("--scenario", "its camera moves (it rides a carrier): no fixed pose",
                       scenario.string());
+  }
   source = scenario.string();
   mot::WorldPlacement placement;
   placement.world_from_camera = s.sensor.world_from_camera;
   if (plane) placement.plane_z_m = args.plane_z_m;
   if (width) placement.drone_width_m = args.drone_width_m;
+  if (!plane && !width) {
+    // The simulator's drones: their width in the image, between the X frame's extent along its
+    // arms' diagonal (2 (a / sqrt 2 + r)) and along an arm (2 (a + r)), averaged over the bodies.
+    double sum_m = 0.0;
+    int frames = 0;
+    for (const sim::BodyConfig& body : s.bodies) {
+      if (!body.has_frame) continue;
+      const double a = body.frame.arm_length_m;
+      sum_m += a * (1.0 + 1.0 / std::numbers::sqrt2) + 2.0 * body.frame.propeller_radius_m;
+      ++frames;
+    }
+    if (frames == 0) return std::nullopt;
+    placement.drone_width_m = sum_m / frames;
+  }
   return placement;
 }
 
@@ -289,8 +306,10 @@ void register_mot(CLI::App& app) {
                       "events, as the simulator writes)");
   command->add_option("--plane-z-m", args->plane_z_m,
                       "The drones fly at this height: rows carry x_m,y_m,z_m");
-  command->add_option("--drone-width-m", args->drone_width_m,
-                      "Or their width: the range comes from the box size");
+  command->add_option(
+      "--drone-width-m", args->drone_width_m,
+      "Or their width: the range comes from the box size (default with a scenario: its "
+      "drones' width)");
   command->add_flag("--force", args->force, "Replace a non-empty output folder");
   command->callback([args] { run_mot(*args); });
 }

@@ -1310,6 +1310,50 @@ TEST(CliMot, TracksTheMarkerlessArenaIntoTheContractFilesWithMetresAndScoresThem
   EXPECT_GT(metrics["recall"].get<double>(), 0.7) << scored.out;
   EXPECT_TRUE(std::filesystem::exists(scores / "identities.svg"));
   EXPECT_TRUE(std::filesystem::exists(scores / "report.html"));
+  // Without a plane, the simulator's scenario beside the events gives the drones' width and the
+  // range comes from the box size: positions near the true ones (gt/<body>_world.tum).
+  const auto placed = fresh_folder("mot-placed");
+  ASSERT_EQ(evmocap({"mot", (sim / "events.raw").string(), "--camera",
+                     (sim / "camera.yaml").string(), "--out", placed.string()})
+                .exit_code,
+            0);
+  std::vector<std::vector<std::array<double, 4>>> truth;  // per body: t, x, y, z
+  for (const char* body : {"tello1", "tello2", "tello3"}) {
+    std::istringstream tum(file_text(sim / "gt" / (std::string(body) + "_world.tum")));
+    truth.emplace_back();
+    for (std::string row; std::getline(tum, row);) {
+      if (row.empty() || row[0] == '#') continue;
+      std::istringstream fields(row);
+      std::array<double, 4> sample{};
+      fields >> sample[0] >> sample[1] >> sample[2] >> sample[3];
+      truth.back().push_back(sample);
+    }
+  }
+  std::vector<double> errors_m;
+  std::istringstream placed_rows(file_text(placed / "tracks.csv"));
+  std::getline(placed_rows, line);
+  while (std::getline(placed_rows, line)) {
+    std::vector<std::string> fields;
+    std::stringstream split(line);
+    for (std::string f; std::getline(split, f, ',');) fields.push_back(f);
+    if (fields.size() < 13 || fields[10].empty()) continue;
+    const double t_s = std::stod(fields[0]);
+    double nearest_m = 1e9;
+    for (const auto& samples : truth) {
+      const auto at = std::lower_bound(samples.begin(), samples.end(), t_s,
+                                       [](const auto& sample, double t) { return sample[0] < t; });
+      if (at == samples.end()) continue;
+      nearest_m = std::min(
+          nearest_m, std::hypot((*at)[1] - std::stod(fields[10]), (*at)[2] - std::stod(fields[11]),
+                                (*at)[3] - std::stod(fields[12])));
+    }
+    errors_m.push_back(nearest_m);
+  }
+  ASSERT_GT(errors_m.size(), 40u);
+  std::nth_element(errors_m.begin(),
+                   errors_m.begin() + static_cast<std::ptrdiff_t>(errors_m.size() / 2),
+                   errors_m.end());
+  EXPECT_LT(errors_m[errors_m.size() / 2], 0.15);
   // The tracks, the detections and the true boxes drawn over the events.
   const auto frames = fresh_folder("mot-render");
   const CommandResult drawn = evmocap(
