@@ -168,8 +168,7 @@ void run_mot(const MotArguments& args) {
     throw ConfigError("--detections", "give either EVENTS or --detections, not both");
   if (!from_file && (args.detector.events.empty() || args.detector.camera.empty()))
     throw ConfigError("EVENTS", "give EVENTS and --camera, or --detections");
-  if (!(args.detector.window_ms > 0.0) || args.detector.window_ms > 10000.0)
-    throw ConfigError("--window-ms", "must lie in (0, 10000]");
+  const std::int64_t window_us = window_us_of(args.detector.window_ms);
   std::unique_ptr<mot::MultiTracker> tracker = make_tracker(args);
   std::string placement_source;
   const std::optional<mot::WorldPlacement> placement = placement_of(args, placement_source);
@@ -245,7 +244,6 @@ void run_mot(const MotArguments& args) {
   } else {
     // Windows without boxes are not in a detections file: they are stepped through, so that a
     // track coasts as it would live.
-    const auto window_us = static_cast<std::int64_t>(std::llround(args.detector.window_ms * 1e3));
     std::size_t i = 0;
     std::int64_t t_us = given.empty() ? 0 : given.front().t_us;
     while (i < given.size()) {

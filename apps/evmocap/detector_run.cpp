@@ -29,6 +29,14 @@ void add_detector_options(CLI::App& command, DetectorArguments& args, bool requi
   add_reader_options(command, args.reader);
 }
 
+std::int64_t window_us_of(double window_ms) {
+  if (!(window_ms > 0.0) || window_ms > 10000.0)
+    throw ConfigError("--window-ms", "must lie in (0, 10000]");
+  const auto window_us = static_cast<std::int64_t>(std::llround(window_ms * 1000.0));
+  if (window_us < 1) throw ConfigError("--window-ms", "must be at least 1 us");
+  return window_us;
+}
+
 DetectorRun::DetectorRun(const DetectorArguments& args) : args_(args) {
   stats_.detector = args.detector.empty() ? (args.model.empty() ? "rotor" : "cnn") : args.detector;
   if (stats_.detector != "rotor" && stats_.detector != "cnn")
@@ -37,10 +45,7 @@ DetectorRun::DetectorRun(const DetectorArguments& args) : args_(args) {
     throw ConfigError("--detector",
                       "the CNN detector is not built yet; --detector rotor needs no model");
   if (!args.model.empty()) throw ConfigError("--model", "the rotor detector takes no model");
-  if (!(args.window_ms > 0.0) || args.window_ms > 10000.0)
-    throw ConfigError("--window-ms", "must lie in (0, 10000]");
-  const auto window_us = static_cast<std::int64_t>(std::llround(args.window_ms * 1000.0));
-  if (window_us < 1) throw ConfigError("--window-ms", "must be at least 1 us");
+  const std::int64_t window_us = window_us_of(args.window_ms);
   const CameraModel camera = io::read_camera_yaml(args.camera);
   reader_ = open_events(args.events, args.reader, stats_.reorder_us);
   first_batch_ = reader_->next();

@@ -34,6 +34,9 @@ struct DetectorArguments {
   ReaderArguments reader;
 };
 
+/// @return --window-ms in microseconds. @throws ConfigError outside (0, 10000] ms or under 1 us.
+[[nodiscard]] std::int64_t window_us_of(double window_ms);
+
 /// Adds EVENTS, --camera, --detector, --model, --window-ms, --min-score and the reader options.
 /// `required`: EVENTS and --camera must be given.
 void add_detector_options(CLI::App& command, DetectorArguments& args, bool required = true);

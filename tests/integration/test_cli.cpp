@@ -1414,12 +1414,17 @@ TEST(CliMot, BadOptionsAreOneClearError) {
                       "idtrack", "--chassis-width-px", "-3"})
                 .find("--chassis-width-px"),
             std::string::npos);
+  // A window under a microsecond is refused, as detect refuses it.
+  EXPECT_NE(
+      error_of({"mot", "--detections", det, "--out", (dir / "f").string(), "--window-ms", "0.0001"})
+          .find("'--window-ms': must be at least 1 us"),
+      std::string::npos);
   std::ofstream(dir / "tracks.csv") << "t_s,id,x_min_px\n";
   EXPECT_NE(error_of({"eval-tracks", "--tracks", (dir / "tracks.csv").string(), "--gt", det,
                       "--out", (dir / "e").string()})
                 .find("line 1: the header must start with t_s,id,x_min_px"),
             std::string::npos);
-  for (const char* folder : {"a", "b", "c", "d", "e"})
+  for (const char* folder : {"a", "b", "c", "d", "e", "f"})
     EXPECT_FALSE(std::filesystem::exists(dir / folder));
 }
 
