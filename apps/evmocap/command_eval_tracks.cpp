@@ -15,6 +15,7 @@
 
 #include "commands.hpp"
 #include "output_folder.hpp"
+#include "overlays.hpp"
 
 namespace evmocap::cli {
 namespace {
@@ -27,14 +28,6 @@ struct EvalTracksArguments {
   double min_visible{0.5};
   bool force{false};
 };
-
-/// A colour per track id, told apart from its neighbours.
-eval::Colour colour_of(std::int64_t id) {
-  static constexpr eval::Colour kPalette[] = {
-      {31, 119, 180}, {255, 127, 14},  {44, 160, 44},   {214, 39, 40},  {148, 103, 189},
-      {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}};
-  return kPalette[static_cast<std::size_t>(id % 10 + 10) % 10];
-}
 
 void run_eval_tracks(const EvalTracksArguments& args) {
   eval::TrackEvalConfig config;
@@ -98,7 +91,7 @@ void run_eval_tracks(const EvalTracksArguments& args) {
         const double start_s = static_cast<double>(timeline[i].first) * 1e-6;
         const double end_s = static_cast<double>(timeline[j].first) * 1e-6;
         chart.spans.push_back({static_cast<int>(row), start_s, std::max(end_s, start_s + 0.005),
-                               colour_of(timeline[i].second)});
+                               track_colour(timeline[i].second)});
       }
       i = j + 1;
     }

@@ -69,8 +69,7 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
   detect::RotorDetector detector(config);
   mot::KalmanTracker kalman;
   mot::IdTrack idtrack;
-  std::vector<ScoredBox> detections;
-  std::vector<detect::Detection> raw;
+  std::vector<detect::Detection> found_boxes;
   std::vector<ScoredBox> kalman_rows;
   std::vector<ScoredBox> idtrack_rows;
   std::vector<ScoredBox> window;
@@ -82,8 +81,7 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
     window.clear();
     for (const detect::Detection& d : boxes)
       window.push_back({t_end_us, {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px}, d.score});
-    detections.insert(detections.end(), window.begin(), window.end());
-    raw.insert(raw.end(), boxes.begin(), boxes.end());
+    found_boxes.insert(found_boxes.end(), boxes.begin(), boxes.end());
     for (const mot::Track& t : kalman.update(t_end_us, window))
       kalman_rows.push_back({t_end_us, t.box, t.score, t.id});
     for (const mot::Track& t : idtrack.update(t_end_us, window))
@@ -104,6 +102,9 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
   progress.finish();
   if (truths.boxes.empty()) throw ConfigError("bodies", "no drone in view", scenario_path.string());
 
+  std::vector<ScoredBox> detections;
+  for (const detect::Detection& d : found_boxes)
+    detections.push_back({d.t_us, {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px}, d.score});
   const eval::DetectionEvalResult found = eval::evaluate_detections(detections, truths.boxes);
   const eval::TrackEvalResult kept = eval::evaluate_tracks(kalman_rows, truths.boxes);
   const eval::TrackEvalResult reference = eval::evaluate_tracks(idtrack_rows, truths.boxes);
@@ -112,7 +113,7 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
   {
     io::TextFileWriter csv(dir / "detections.csv");
     csv.write("t_s,x_min_px,y_min_px,x_max_px,y_max_px,score,votes\n");
-    for (const detect::Detection& d : raw) write_detection(csv, d.t_us, d);
+    for (const detect::Detection& d : found_boxes) write_detection(csv, d.t_us, d);
     csv.close();
   }
   write_tracks(dir / "tracks.csv", kalman_rows);

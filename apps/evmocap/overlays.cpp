@@ -48,17 +48,20 @@ std::vector<ScoredBox> read_boxes_to_draw(const std::string& path) {
   return boxes;
 }
 
-namespace {
-
-/// A colour per track id, told apart from its neighbours; detections are white, true boxes
-/// magenta.
-std::array<std::uint8_t, 3> colour_of_id(std::int64_t id) {
-  if (id == kTruthBoxId) return kTruthColour;
+std::array<std::uint8_t, 3> track_colour(std::int64_t id) {
   static constexpr std::array<std::uint8_t, 3> kPalette[] = {
       {255, 127, 14},  {44, 160, 44},  {214, 39, 40},  {148, 103, 189}, {31, 119, 180},
       {227, 119, 194}, {188, 189, 34}, {23, 190, 207}, {140, 86, 75},   {250, 250, 120}};
+  return kPalette[static_cast<std::size_t>(id % 10 + 10) % 10];
+}
+
+namespace {
+
+/// A track's colour; detections are white, true boxes magenta.
+std::array<std::uint8_t, 3> colour_of_id(std::int64_t id) {
+  if (id == kTruthBoxId) return kTruthColour;
   if (id < 0) return {235, 235, 235};
-  return kPalette[static_cast<std::size_t>(id % 10)];
+  return track_colour(id);
 }
 
 /// Boxes of the newest time at or before `end_us` (and after `begin_us` - 50 ms), each track's

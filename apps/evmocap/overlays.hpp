@@ -4,6 +4,7 @@
 // poses as crosses and at true poses as squares, detections as boxes and tracks as boxes with
 // their id and trail (evmocap render and evmocap demo).
 
+#include <array>
 #include <evmocap/core/camera_model.hpp>
 #include <evmocap/core/image_box.hpp>
 #include <evmocap/core/marker_model.hpp>
@@ -38,6 +39,9 @@ struct Overlays {
     return !observations.empty() || !poses.empty() || !truths.empty() || !boxes.empty();
   }
 };
+
+// A colour per track id, told apart from its neighbours: the same in pictures and charts.
+std::array<std::uint8_t, 3> track_colour(std::int64_t id);
 
 // Reads a detections.csv, a tracks.csv or true boxes (by the header) for drawing.
 // @throws FormatError.

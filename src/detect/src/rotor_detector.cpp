@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <evmocap/core/error.hpp>
+#include <evmocap/core/image_box.hpp>
 #include <evmocap/detect/rotor_detector.hpp>
 #include <string>
 
@@ -15,6 +16,10 @@ constexpr double kLastInside = 0.6;    // a last window's box this much inside a
 constexpr double kLastMinShare = 0.1;  // and a drone of it if it had this share of its votes
 constexpr std::uint32_t kLastMinAge = 25;  // and had been a box of its own this many windows
 constexpr double kLastMaxAspect = 1.5;  // and about square, as a drone's box (not a piece of one)
+
+[[nodiscard]] ImageBox image_box(const Detection& d) {
+  return {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px};
+}
 
 }  // namespace
 
@@ -107,16 +112,10 @@ void RotorDetector::close_window() {
   // (overlapping it most) had one fewer.
   ages_.assign(detections_.size(), 1);
   for (std::size_t i = 0; i < detections_.size(); ++i) {
-    const Detection& d = detections_[i];
     double best = 0.3;
     for (std::size_t k = 0; k < last_window_.size(); ++k) {
-      const Detection& l = last_window_[k];
-      const double w = std::min(d.x_max_px, l.x_max_px) - std::max(d.x_min_px, l.x_min_px);
-      const double h = std::min(d.y_max_px, l.y_max_px) - std::max(d.y_min_px, l.y_min_px);
-      if (w <= 0.0 || h <= 0.0) continue;
-      const double overlap = w * h /
-                             ((d.x_max_px - d.x_min_px) * (d.y_max_px - d.y_min_px) +
-                              (l.x_max_px - l.x_min_px) * (l.y_max_px - l.y_min_px) - w * h);
+      const double overlap =
+          intersection_over_union(image_box(detections_[i]), image_box(last_window_[k]));
       if (overlap > best) {
         best = overlap;
         ages_[i] = last_ages_[k] + 1;
@@ -153,6 +152,7 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
     y_max = std::max(y_max, (row_of(c) + 1) * cell);
   }
   inside_.clear();
+  const auto cluster_votes = static_cast<double>(total_votes(cells));
   for (std::size_t i = 0; i < last_window_.size(); ++i) {
     const Detection& d = last_window_[i];
     const double w = std::min(d.x_max_px, x_max + config_.margin_px) -
@@ -161,8 +161,7 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
                      std::max(d.y_min_px, y_min - config_.margin_px);
     const double area = (d.x_max_px - d.x_min_px) * (d.y_max_px - d.y_min_px);
     if (w > 0.0 && h > 0.0 && w * h >= kLastInside * area &&
-        d.votes >= kLastMinShare * static_cast<double>(total_votes(cells)) &&
-        last_ages_[i] >= kLastMinAge &&
+        d.votes >= kLastMinShare * cluster_votes && last_ages_[i] >= kLastMinAge &&
         std::max(d.x_max_px - d.x_min_px, d.y_max_px - d.y_min_px) <=
             kLastMaxAspect * std::min(d.x_max_px - d.x_min_px, d.y_max_px - d.y_min_px))
       inside_.push_back(i);

@@ -86,13 +86,18 @@ void KalmanTracker::predict(Filter& f, double dt_s) const {
     }
 }
 
-std::pair<double, double> KalmanTracker::gate(const Filter& f, const ImageBox& box) const {
-  const Measurement z = measure(box);
+Eigen::Matrix4d KalmanTracker::measurement_noise(const Eigen::Vector4d& z) const {
   const double centre_sigma = std::max(1.0, config_.centre_sigma_fraction * std::max(z(2), z(3)));
   Matrix4 noise = Matrix4::Zero();
   noise(0, 0) = noise(1, 1) = centre_sigma * centre_sigma;
   noise(2, 2) = std::pow(std::max(1.0, config_.size_sigma_fraction * z(2)), 2);
   noise(3, 3) = std::pow(std::max(1.0, config_.size_sigma_fraction * z(3)), 2);
+  return noise;
+}
+
+std::pair<double, double> KalmanTracker::gate(const Filter& f, const ImageBox& box) const {
+  const Measurement z = measure(box);
+  const Matrix4 noise = measurement_noise(z);
   Measurement predicted;
   predicted << f.x(0), f.x(1), f.x(4), f.x(5);
   Matrix4 innovation_cov;
@@ -111,11 +116,7 @@ std::pair<double, double> KalmanTracker::gate(const Filter& f, const ImageBox& b
 
 void KalmanTracker::correct(Filter& f, const ScoredBox& detection, std::int64_t t_us) {
   const Measurement z = measure(detection.box);
-  const double centre_sigma = std::max(1.0, config_.centre_sigma_fraction * std::max(z(2), z(3)));
-  Matrix4 noise = Matrix4::Zero();
-  noise(0, 0) = noise(1, 1) = centre_sigma * centre_sigma;
-  noise(2, 2) = std::pow(std::max(1.0, config_.size_sigma_fraction * z(2)), 2);
-  noise(3, 3) = std::pow(std::max(1.0, config_.size_sigma_fraction * z(3)), 2);
+  const Matrix4 noise = measurement_noise(z);
   Eigen::Matrix<double, 4, 6> observe = Eigen::Matrix<double, 4, 6>::Zero();
   observe(0, 0) = observe(1, 1) = observe(2, 4) = observe(3, 5) = 1.0;
   const Matrix4 innovation_cov = observe * f.p * observe.transpose() + noise;
@@ -313,13 +314,11 @@ void KalmanTracker::correct_position(Filter& f, int axis, double centre_px, doub
 void KalmanTracker::start(Filter& f, const ScoredBox& detection, std::int64_t t_us) const {
   const Measurement z = measure(detection.box);
   f.x << z(0), z(1), 0.0, 0.0, z(2), z(3);
-  const double centre_sigma = std::max(1.0, config_.centre_sigma_fraction * std::max(z(2), z(3)));
+  const Matrix4 noise = measurement_noise(z);
   const double speed_sigma = 300.0;  // px/s: a drone's image speed is unknown at birth
   f.p = Covariance::Zero();
-  f.p.diagonal() << centre_sigma * centre_sigma, centre_sigma * centre_sigma,
-      speed_sigma * speed_sigma, speed_sigma * speed_sigma,
-      std::pow(std::max(1.0, config_.size_sigma_fraction * z(2)), 2),
-      std::pow(std::max(1.0, config_.size_sigma_fraction * z(3)), 2);
+  f.p.diagonal() << noise(0, 0), noise(1, 1), speed_sigma * speed_sigma, speed_sigma * speed_sigma,
+      noise(2, 2), noise(3, 3);
   f.hits = 1;
   f.last_detected_us = f.last_seen_us = t_us;
   f.score = f.score_sum = detection.score;
@@ -387,7 +386,6 @@ std::span<const Track> KalmanTracker::update(std::int64_t t_us,
     if (on_a_track) continue;
     Filter f;
     start(f, detections[d], t_us);
-    f.born_us = t_us;
     f.key = next_key_++;
     filters_.push_back(f);
   }

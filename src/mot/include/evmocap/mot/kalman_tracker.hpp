@@ -84,7 +84,6 @@ class KalmanTracker final : public MultiTracker {
     State x;
     Covariance p;
     int hits{0};
-    std::int64_t born_us{0};
     std::int64_t last_detected_us{0};  // on a box of its own
     std::int64_t last_seen_us{0};      // on its own box or one it shared with other drones
     std::int64_t shared_since_us{-1};  // sharing boxes since, -1 while on its own
@@ -108,6 +107,8 @@ class KalmanTracker final : public MultiTracker {
   };
 
   void predict(Filter& filter, double dt_s) const;
+  /// A detection's covariance (centre x, y, width, height) for its measurement `z`.
+  [[nodiscard]] Eigen::Matrix4d measurement_noise(const Eigen::Vector4d& z) const;
   void correct(Filter& filter, const ScoredBox& detection, std::int64_t t_us);
   /// Corrects tracks from one box that holds them all: each axis along which the box is longer
   /// than one drone gives the first drone its low edge and the last its high edge (those between
