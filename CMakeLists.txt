@@ -15,6 +15,10 @@ option(EVMOCAP_BUILD_BENCHMARKS "Build the Google Benchmark suites" ON)
 option(EVMOCAP_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 option(EVMOCAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(EVMOCAP_WERROR "Treat warnings as errors on evmocap targets" OFF)
+# The CNN detector needs libtorch (Debian's libtorch-dev). The sanitizer build leaves it out:
+# clang 14 cannot compile libtorch 1.13's headers as C++20 (an incomplete c10::IValue in a
+# constexpr std::vector).
+option(EVMOCAP_WITH_TORCH "Build the CNN detector and train-detector (libtorch)" ON)
 set(EVMOCAP_REAL_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data/real"
   CACHE PATH "Folder of the real recordings the reader tests decode")
 
@@ -42,6 +46,9 @@ find_package(PNG REQUIRED)
 # Header-only use: dlib's Hungarian method (assignment) and nanoflann's k-d tree (IDTrack).
 find_path(EVMOCAP_DLIB_INCLUDE_DIR dlib/optimization/max_cost_assignment.h REQUIRED)
 find_path(EVMOCAP_NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
+if(EVMOCAP_WITH_TORCH)
+  find_package(Torch REQUIRED)
+endif()
 
 if(EVMOCAP_BUILD_TESTS)
   enable_testing()

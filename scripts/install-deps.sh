@@ -13,6 +13,7 @@ packages=(
   libopencv-dev                       # drawing (imgproc) and pose (calib3d)
   libceres-dev                        # the pose smoother
   libdlib-dev libnanoflann-dev        # assignment (Hungarian) and IDTrack's k-d tree
+  libtorch-dev                        # the CNN detector and its training
   libpng-dev                          # PNG pictures
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev   # MP4 videos
 )

@@ -13,6 +13,7 @@ add_executable(evmocap
   command_eval.cpp
   command_eval_detections.cpp
   command_eval_tracks.cpp
+  command_train_detector.cpp
   command_demo.cpp
   demo_markerless.cpp
   detector_run.cpp
@@ -24,6 +25,11 @@ add_executable(evmocap
   reporting.cpp)
 target_link_libraries(evmocap PRIVATE glog::glog evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::pose evmocap::detect evmocap::mot evmocap::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
 evmocap_target_flags(evmocap)
+if(EVMOCAP_WITH_TORCH)
+  target_link_libraries(evmocap PRIVATE evmocap::detect_cnn)
+  target_compile_definitions(evmocap PRIVATE EVMOCAP_WITH_TORCH)
+endif()
 install(TARGETS evmocap)
 
-target_compile_definitions(evmocap PRIVATE EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+target_compile_definitions(evmocap PRIVATE EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
+  EVMOCAP_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")

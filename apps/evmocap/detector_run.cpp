@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <evmocap/core/error.hpp>
+#include <evmocap/detect/cnn_detector.hpp>
 #include <evmocap/io/camera_yaml.hpp>
 
 #include "csv_line.hpp"
@@ -12,6 +13,12 @@
 #include "reporting.hpp"
 
 namespace evmocap::cli {
+namespace {
+
+[[maybe_unused]] constexpr const char* kShippedModel =
+    EVMOCAP_MODEL_DIR "/drone-detector-vga.model";
+
+}  // namespace
 
 void add_detector_options(CLI::App& command, DetectorArguments& args, bool required) {
   command.add_option("events", args.events, "Event file")->required(required);
@@ -21,11 +28,13 @@ void add_detector_options(CLI::App& command, DetectorArguments& args, bool requi
       ->required(required);
   command.add_option("--detector", args.detector,
                      "rotor (blade-pass frequency, no training; the default without --model) or "
-                     "cnn (not built yet)");
-  command.add_option("--model", args.model, "A trained CNN detector (for --detector cnn)");
+                     "cnn (the default with --model)");
+  command.add_option("--model", args.model,
+                     "A trained CNN detector (default for --detector cnn: the shipped "
+                     "models/drone-detector-vga.model)");
   command.add_option("--window-ms", args.window_ms, "Window length (default 20 ms)");
   command.add_option("--min-score", args.min_score,
-                     "Boxes scoring lower are not kept (default 0.1)");
+                     "Boxes scoring lower are not kept (default 0.1 rotor, 0.3 cnn)");
   add_reader_options(command, args.reader);
 }
 
@@ -41,19 +50,45 @@ DetectorRun::DetectorRun(const DetectorArguments& args) : args_(args) {
   stats_.detector = args.detector.empty() ? (args.model.empty() ? "rotor" : "cnn") : args.detector;
   if (stats_.detector != "rotor" && stats_.detector != "cnn")
     throw ConfigError("--detector", "'" + stats_.detector + "' is neither rotor nor cnn");
+  if (stats_.detector == "rotor" && !args.model.empty())
+    throw ConfigError("--model", "the rotor detector takes no model");
+  if (args.min_score != -1.0 && !(args.min_score >= 0.0 && args.min_score <= 1.0))
+    throw ConfigError("--min-score", "must lie in [0, 1]");
+  const std::int64_t window_us = window_us_of(args.window_ms);
+#ifdef EVMOCAP_WITH_TORCH
+  std::shared_ptr<detect::CnnModel> model;
+  if (stats_.detector == "cnn") {
+    const std::string path = args.model.empty() ? kShippedModel : args.model;
+    try {
+      model = detect::load_cnn_model(path);
+    } catch (const IoError& e) {
+      throw ConfigError("--model", "cannot read '" + path + "': " + e.message());
+    }
+  }
+#else
   if (stats_.detector == "cnn")
     throw ConfigError("--detector",
-                      "the CNN detector is not built yet; --detector rotor needs no model");
-  if (!args.model.empty()) throw ConfigError("--model", "the rotor detector takes no model");
-  const std::int64_t window_us = window_us_of(args.window_ms);
+                      "this evmocap was built without libtorch (EVMOCAP_WITH_TORCH=OFF): "
+                      "--detector rotor needs no model");
+#endif
   const CameraModel camera = io::read_camera_yaml(args.camera);
   reader_ = open_events(args.events, args.reader, stats_.reorder_us);
   first_batch_ = reader_->next();
   sensor_ = camera_sensor(camera, *reader_, args.camera);
+#ifdef EVMOCAP_WITH_TORCH
+  if (model) {
+    detect::CnnDetectorConfig config;
+    config.sensor = sensor_;
+    config.window_us = window_us;
+    if (args.min_score >= 0.0) config.min_score = std::max(args.min_score, 1e-6);
+    cnn_ = std::make_unique<detect::CnnDetector>(std::move(model), config);
+    return;
+  }
+#endif
   detect::RotorDetectorConfig config;
   config.sensor = sensor_;
   config.window_us = window_us;
-  config.min_score = args.min_score;
+  if (args.min_score >= 0.0) config.min_score = args.min_score;
   rotor_ = std::make_unique<detect::RotorDetector>(config);
 }
 
@@ -75,12 +110,20 @@ DetectorRunStats DetectorRun::run(const OnWindow& on_window, double& exclude_s) 
       feed_events(*reader_, std::move(first_batch_), sensor_, args_.events, args_.camera, progress,
                   [&](EventSpan delivery, std::chrono::steady_clock::time_point start) {
                     delivery_start = start;
-                    rotor_->push(delivery, each_window);
+                    if (rotor_) {
+                      rotor_->push(delivery, each_window);
+                    } else {
+                      cnn_->push(delivery, each_window);
+                    }
                   });
   stats_.events = fed.events;
   stats_.processing_s = fed.processing_s;
   delivery_start = std::chrono::steady_clock::now();
-  rotor_->flush(each_window);
+  if (rotor_) {
+    rotor_->flush(each_window);
+  } else {
+    cnn_->flush(each_window);
+  }
   stats_.processing_s +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - delivery_start).count();
   progress.finish();

@@ -22,6 +22,10 @@ namespace CLI {
 class App;
 }
 
+namespace evmocap::detect {
+class CnnDetector;
+}
+
 namespace evmocap::cli {
 
 struct DetectorArguments {
@@ -30,7 +34,7 @@ struct DetectorArguments {
   std::string detector;
   std::string model;
   double window_ms{20.0};
-  double min_score{detect::RotorDetectorConfig{}.min_score};
+  double min_score{-1.0};  ///< -1: the detector's own (rotor 0.1, cnn 0.3)
   ReaderArguments reader;
 };
 
@@ -70,6 +74,7 @@ class DetectorRun {
   std::optional<io::EventBatchView> first_batch_;
   SensorGeometry sensor_{};
   std::unique_ptr<detect::RotorDetector> rotor_;
+  std::unique_ptr<detect::CnnDetector> cnn_;
   DetectorRunStats stats_;
 };
 

@@ -7,6 +7,9 @@ target_compile_definitions(evmocap_integration_tests PRIVATE
   EVMOCAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 add_dependencies(evmocap_integration_tests evmocap)
+if(EVMOCAP_WITH_TORCH)
+  target_compile_definitions(evmocap_integration_tests PRIVATE EVMOCAP_WITH_TORCH)
+endif()
 evmocap_target_flags(evmocap_integration_tests)
 gtest_discover_tests(evmocap_integration_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration)
 

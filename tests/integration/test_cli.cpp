@@ -1025,10 +1025,10 @@ TEST(CliReadme, EveryCommandsOptionTableIsItsHelp) {
   ASSERT_TRUE(sections.count("reader"));
   const std::set<std::string>& reader = sections.at("reader");
   const std::vector<std::string> commands = {
-      "info",        "convert",  "simulate",  "simulate-tracker",
-      "render",      "spectrum", "track",     "detect",
-      "mot",         "pose",     "calibrate", "eval-detections",
-      "eval-tracks", "eval",     "demo"};
+      "info",        "convert",  "simulate",       "simulate-tracker",
+      "render",      "spectrum", "track",          "detect",
+      "mot",         "pose",     "calibrate",      "eval-detections",
+      "eval-tracks", "eval",     "train-detector", "demo"};
   for (const std::string& command : commands) {
     ASSERT_TRUE(sections.count(command) || command == "convert")
         << "no README table for " << command;
@@ -1226,7 +1226,7 @@ TEST(CliDetect, DetectsTheMarkerlessArenaIntoTheContractFilesAndScoresThem) {
   EXPECT_TRUE(std::filesystem::exists(scores / "report.html"));
 }
 
-TEST(CliDetect, ACameraOfAnotherSizeOrADetectorNotBuiltIsOneClearError) {
+TEST(CliDetect, ACameraOfAnotherSizeOrAFileThatIsNoModelIsOneClearError) {
   const auto sim = fresh_folder("detect-bad-sim");
   ASSERT_EQ(evmocap({"simulate", scenario("arena-3-markerless"), "--out", sim.string(),
                      "--duration", "0.05"})
@@ -1245,10 +1245,23 @@ TEST(CliDetect, ACameraOfAnotherSizeOrADetectorNotBuiltIsOneClearError) {
             std::string::npos)
       << other.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+  std::ofstream(dir / "text.model") << "t_s,x_min_px\n";
   const CommandResult cnn = evmocap({"detect", events, "--camera", (sim / "camera.yaml").string(),
-                                     "--out", (dir / "cnn").string(), "--detector", "cnn"});
+                                     "--out", (dir / "cnn").string(), "--detector", "cnn",
+                                     "--model", (dir / "text.model").string()});
   EXPECT_NE(cnn.exit_code, 0);
-  EXPECT_NE(cnn.err.find("the CNN detector is not built yet"), std::string::npos) << cnn.err;
+#ifdef EVMOCAP_WITH_TORCH
+  EXPECT_NE(cnn.err.find("text.model: not an evmocap CNN detector model"), std::string::npos)
+      << cnn.err;
+#else
+  EXPECT_NE(cnn.err.find("built without libtorch"), std::string::npos) << cnn.err;
+#endif
+  EXPECT_FALSE(std::filesystem::exists(dir / "cnn"));
+  const CommandResult rotor_model = evmocap(
+      {"detect", events, "--camera", (sim / "camera.yaml").string(), "--out",
+       (dir / "rotor").string(), "--detector", "rotor", "--model", (dir / "text.model").string()});
+  EXPECT_NE(rotor_model.err.find("the rotor detector takes no model"), std::string::npos)
+      << rotor_model.err;
   std::ofstream(dir / "bad.csv") << "t_s,x_min_px\n";
   const CommandResult bad =
       evmocap({"eval-detections", "--detections", (dir / "bad.csv").string(), "--gt",
@@ -1258,6 +1271,73 @@ TEST(CliDetect, ACameraOfAnotherSizeOrADetectorNotBuiltIsOneClearError) {
             std::string::npos)
       << bad.err;
 }
+
+#ifdef EVMOCAP_WITH_TORCH
+TEST(CliTrainDetector, ATinyTrainingMakesAModelThatDetectAndMotRun) {
+  const auto train = fresh_folder("train-a");
+  const auto validation = fresh_folder("train-b");
+  const auto dir = fresh_folder("train-out");
+  std::filesystem::create_directories(dir);
+  ASSERT_EQ(evmocap({"simulate", scenario("arena-3-markerless"), "--out", train.string(),
+                     "--duration", "0.3", "--seed", "11"})
+                .exit_code,
+            0);
+  ASSERT_EQ(evmocap({"simulate", scenario("arena-3-markerless"), "--out", validation.string(),
+                     "--duration", "0.2", "--seed", "12"})
+                .exit_code,
+            0);
+  const std::string model = (dir / "tiny.model").string();
+  const CommandResult trained =
+      evmocap({"train-detector", "--data", train.string(), "--validation", validation.string(),
+               "--out", model, "--max-steps", "3", "--batch", "4", "--width", "8"});
+  ASSERT_EQ(trained.exit_code, 0) << trained.err;
+  EXPECT_NE(trained.out.find("epoch 1/30: loss"), std::string::npos) << trained.out;
+  const auto report = nlohmann::json::parse(file_text(model + ".json"));
+  EXPECT_EQ(report["steps"].get<int>(), 3);
+  // Windows end at 20, 40, ... ms; the truth's last boxes are at 280 (and 180) ms.
+  EXPECT_EQ(report["training_windows"].get<int>(), 14);
+  EXPECT_EQ(report["validation_windows"].get<int>(), 9);
+  // Again without --force: refused, the model kept.
+  const CommandResult again = evmocap({"train-detector", "--data", train.string(), "--validation",
+                                       validation.string(), "--out", model});
+  EXPECT_NE(again.err.find("exists; --force replaces it"), std::string::npos) << again.err;
+  const CommandResult one =
+      evmocap({"train-detector", "--data", train.string(), "--out", (dir / "one.model").string()});
+  EXPECT_NE(one.err.find("'--validation': is needed with a single --data folder"),
+            std::string::npos)
+      << one.err;
+
+  const std::string events = (validation / "events.raw").string();
+  const std::string camera = (validation / "camera.yaml").string();
+  const CommandResult detected = evmocap({"detect", events, "--camera", camera, "--model", model,
+                                          "--out", (dir / "det").string(), "--min-score", "0.05"});
+  ASSERT_EQ(detected.exit_code, 0) << detected.err;
+  const auto summary = nlohmann::json::parse(file_text(dir / "det" / "summary.json"));
+  EXPECT_EQ(summary["detector"].get<std::string>(), "cnn");
+  EXPECT_GE(summary["windows"].get<int>(), 10);
+  const std::string csv = file_text(dir / "det" / "detections.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "t_s,x_min_px,y_min_px,x_max_px,y_max_px,score,votes");
+  const CommandResult tracked = evmocap({"mot", events, "--camera", camera, "--detector", "cnn",
+                                         "--model", model, "--out", (dir / "mot").string()});
+  ASSERT_EQ(tracked.exit_code, 0) << tracked.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "mot" / "tracks.csv"));
+
+  const auto davis = fresh_folder("train-davis");
+  ASSERT_EQ(
+      evmocap({"simulate", scenario("davis-rig"), "--out", davis.string(), "--duration", "0.05"})
+          .exit_code,
+      0);
+  const CommandResult other = evmocap({"detect", (davis / "events.aedat4").string(), "--camera",
+                                       (davis / "camera.yaml").string(), "--model", model, "--out",
+                                       (dir / "davis").string()});
+  EXPECT_NE(other.exit_code, 0);
+  EXPECT_NE(
+      other.err.find("'--model': the model takes a 640 x 480 sensor; the camera is 346 x 260"),
+      std::string::npos)
+      << other.err;
+  for (const auto& folder : {train, validation, dir, davis}) std::filesystem::remove_all(folder);
+}
+#endif
 
 }  // namespace
 

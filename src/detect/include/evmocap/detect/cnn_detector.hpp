@@ -1,0 +1,82 @@
+#pragma once
+
+/// @file
+/// The CNN detector (library evmocap::detect_cnn, built when libtorch is found): a trained
+/// CentreNet-lite network (see cnn_model_file.hpp) run on each window's CnnFrame. The per-event
+/// work is CnnInput's; per window, one forward pass on one core and its peaks as boxes.
+
+#include <evmocap/core/event.hpp>
+#include <evmocap/detect/cnn_input.hpp>
+#include <evmocap/detect/cnn_model_file.hpp>
+#include <evmocap/detect/rotor_detector.hpp>
+#include <filesystem>
+#include <memory>
+#include <span>
+#include <vector>
+
+namespace evmocap::detect {
+
+/// A trained network and its header (libtorch inside; shareable between detectors).
+class CnnModel;
+
+/// @brief Reads a model file.
+/// @throws IoError when it cannot be read, FormatError when it is not a model, of another format
+/// version, or its weights do not fit its header.
+[[nodiscard]] std::shared_ptr<CnnModel> load_cnn_model(const std::filesystem::path& path);
+[[nodiscard]] const CnnModelHeader& model_header(const CnnModel& model);
+/// @return the network's trainable parameters.
+[[nodiscard]] std::int64_t model_parameters(const CnnModel& model);
+
+struct CnnDetectorConfig {
+  SensorGeometry sensor{};
+  std::int64_t window_us{0};  ///< 0: the model's
+  double min_score{0.3};
+  int threads{1};  ///< libtorch's intra-op threads
+};
+
+/// @brief The CNN detector, window by window over a time-ordered stream: the same calls as
+/// RotorDetector.
+class CnnDetector {
+ public:
+  /// @throws ConfigError("--model") for a sensor of another size than the model takes, and for
+  /// settings out of range.
+  CnnDetector(std::shared_ptr<CnnModel> model, CnnDetectorConfig config);
+  ~CnnDetector();
+  CnnDetector(const CnnDetector&) = delete;
+  CnnDetector& operator=(const CnnDetector&) = delete;
+
+  /// Adds events in time order; calls `on_window(t_end_us, std::span<const Detection>, events)`
+  /// for each window they complete.
+  template <class OnWindow>
+  void push(EventSpan events, OnWindow&& on_window) {
+    input_.push(events, [&](const CnnFrame& frame) {
+      detect(frame);
+      on_window(frame.t_end_us, std::span<const Detection>(detections_), frame.events);
+    });
+  }
+  template <class OnWindow>
+  void flush(OnWindow&& on_window) {
+    input_.flush([&](const CnnFrame& frame) {
+      detect(frame);
+      on_window(frame.t_end_us, std::span<const Detection>(detections_), frame.events);
+    });
+  }
+
+  [[nodiscard]] const CnnDetectorConfig& config() const { return config_; }
+  [[nodiscard]] std::uint64_t off_sensor_events() const { return input_.off_sensor_events(); }
+  /// One window's boxes from its frame (for tests and benchmarks).
+  [[nodiscard]] std::span<const Detection> detect_frame(const CnnFrame& frame) {
+    detect(frame);
+    return detections_;
+  }
+
+ private:
+  void detect(const CnnFrame& frame);
+
+  std::shared_ptr<CnnModel> model_;
+  CnnDetectorConfig config_;
+  CnnInput input_;
+  std::vector<Detection> detections_;
+};
+
+}  // namespace evmocap::detect

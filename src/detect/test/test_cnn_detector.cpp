@@ -1,0 +1,214 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <evmocap/core/error.hpp>
+#include <evmocap/detect/cnn_dataset.hpp>
+#include <evmocap/detect/cnn_detector.hpp>
+#include <evmocap/detect/cnn_training.hpp>
+#include <evmocap/sim/scenario_yaml.hpp>
+#include <evmocap/sim/simulator.hpp>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace evmocap::detect {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Truths final : sim::GroundTruthSink {
+  std::vector<TruthBox> boxes;
+  std::vector<std::string> names;
+  void on_pose(double, std::size_t, const RigidTransform&, const RigidTransform&) override {}
+  void on_led(double, std::size_t, int, const Eigen::Vector2d&, bool) override {}
+  void on_box(double t_s, std::size_t body, const sim::BoxTruth& box) override {
+    if (!box.in_image) return;
+    boxes.push_back({std::llround(t_s * 1e6),
+                     std::to_string(body),
+                     {box.x_min_px, box.y_min_px, box.x_max_px, box.y_max_px},
+                     box.visible_fraction});
+  }
+};
+
+struct Recording {
+  SensorGeometry sensor;
+  std::vector<Event> events;
+  std::vector<TruthBox> truths;
+};
+
+Recording simulate(const std::string& scenario_name, double duration_s, std::uint64_t seed) {
+  sim::Scenario scenario =
+      sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/" + scenario_name + ".yaml");
+  scenario.duration_s = duration_s;
+  scenario.seed = seed;
+  sim::Simulator simulator(std::move(scenario));
+  Recording recording;
+  recording.sensor = simulator.geometry();
+  Truths truths;
+  simulator.run(
+      [&](EventSpan batch) {
+        recording.events.insert(recording.events.end(), batch.begin(), batch.end());
+      },
+      &truths);
+  recording.truths = std::move(truths.boxes);
+  return recording;
+}
+
+fs::path temporary(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("evmocap-cnn-test-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  return dir / name;
+}
+
+void write_file(const fs::path& path, const std::string& bytes) {
+  std::ofstream file(path, std::ios::binary);
+  file << bytes;
+}
+
+/// A model trained for a few steps, once for the tests that need one.
+const fs::path& tiny_model() {
+  static const fs::path path = [] {
+    const Recording recording = simulate("arena-3-markerless", 0.3, 5);
+    CnnDataset data;
+    CnnInputConfig input;
+    input.sensor = recording.sensor;
+    CnnDatasetBuilder builder(data, input, recording.truths);
+    builder.push(recording.events);
+    builder.flush();
+    CnnTrainingConfig config;
+    config.batch = 4;
+    config.width = 8;
+    config.max_steps = 4;
+    config.threads = 2;
+    const fs::path model = temporary("tiny.model");
+    const CnnTrainingReport report = train_cnn_detector(data, data, config, model);
+    EXPECT_EQ(report.steps, 4);
+    EXPECT_EQ(report.epochs.size(), 1u);
+    return model;
+  }();
+  return path;
+}
+
+TEST(CnnDetector, ATinyTrainingWritesAModelThatLoadsAndRunsOnEvents) {
+  const fs::path& path = tiny_model();
+  ASSERT_TRUE(fs::exists(path));
+  const auto model = load_cnn_model(path);
+  const CnnModelHeader& header = model_header(*model);
+  EXPECT_EQ(header.sensor, (SensorGeometry{640, 480}));
+  EXPECT_EQ(header.width, 8);
+  EXPECT_NE(header.training_json.find("\"steps\":4"), std::string::npos);
+  EXPECT_GT(model_parameters(*model), 10000);
+
+  const Recording recording = simulate("arena-3-markerless", 0.1, 6);
+  CnnDetectorConfig config;
+  config.sensor = recording.sensor;
+  config.min_score = 0.01;  // an untrained network's peaks, to check the boxes' bounds
+  CnnDetector detector(model, config);
+  std::size_t windows = 0;
+  std::size_t boxes = 0;
+  const auto check = [&](std::int64_t t_end_us, std::span<const Detection> found, std::size_t) {
+    ++windows;
+    EXPECT_EQ(t_end_us % 20000, 0);
+    for (const Detection& d : found) {
+      ++boxes;
+      EXPECT_GE(d.x_min_px, 0.0);
+      EXPECT_LE(d.x_max_px, 640.0);
+      EXPECT_GE(d.y_min_px, 0.0);
+      EXPECT_LE(d.y_max_px, 480.0);
+      EXPECT_LT(d.x_min_px, d.x_max_px);
+      EXPECT_GE(d.score, 0.01);
+      EXPECT_EQ(d.t_us, t_end_us);
+    }
+  };
+  detector.push(recording.events, check);
+  detector.flush(check);
+  EXPECT_GE(windows, 5u);  // 0.1 s, and the sensor's latency past it
+  EXPECT_LE(windows, 6u);
+  EXPECT_LE(boxes, windows * 64u);
+}
+
+TEST(CnnDetector, AWindowWithoutEventsGivesNoDetection) {
+  const auto model = load_cnn_model(tiny_model());
+  CnnDetectorConfig config;
+  config.sensor = {640, 480};
+  CnnDetector detector(model, config);
+  std::size_t windows = 0;
+  const auto count = [&](std::int64_t, std::span<const Detection>, std::size_t) { ++windows; };
+  detector.push({}, count);
+  detector.flush(count);
+  EXPECT_EQ(windows, 0u);
+  const std::vector<float> zeros(4 * 160 * 120, 0.0f);
+  EXPECT_TRUE(detector.detect_frame({20000, 0, 160, 120, zeros}).empty());
+}
+
+TEST(CnnDetector, BadModelFilesAndAnotherSensorAreClearErrors) {
+  EXPECT_THROW((void)load_cnn_model(temporary("missing.model")), IoError);
+
+  const fs::path text = temporary("text.model");
+  write_file(text, "t_s,x_min_px\n1,2\n");
+  try {
+    (void)load_cnn_model(text);
+    ADD_FAILURE() << "a CSV file loaded as a model";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("not an evmocap CNN detector model"), std::string::npos);
+  }
+
+  std::ifstream in(tiny_model(), std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t header_end = bytes.find('\n', bytes.find('\n') + 1) + 1;
+
+  const fs::path newer = temporary("newer.model");
+  std::string newer_bytes = bytes;
+  newer_bytes.replace(newer_bytes.find("\"format_version\":1"), 18, "\"format_version\":2");
+  write_file(newer, newer_bytes);
+  try {
+    (void)load_cnn_model(newer);
+    ADD_FAILURE() << "a model of format version 2 loaded";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("format version 2"), std::string::npos);
+  }
+
+  const fs::path corrupt = temporary("corrupt.model");
+  write_file(corrupt, bytes.substr(0, header_end) + "not a torch archive at all");
+  try {
+    (void)load_cnn_model(corrupt);
+    ADD_FAILURE() << "a model with corrupt weights loaded";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("weights cannot be read"), std::string::npos);
+    EXPECT_EQ(e.byte_offset(), header_end);
+  }
+
+  const fs::path truncated = temporary("truncated.model");
+  write_file(truncated, bytes.substr(0, header_end + (bytes.size() - header_end) / 2));
+  EXPECT_THROW((void)load_cnn_model(truncated), FormatError);
+
+  // Weights of another width than the header states.
+  const fs::path mismatched = temporary("mismatched.model");
+  std::string mismatched_bytes = bytes;
+  mismatched_bytes.replace(mismatched_bytes.find("\"width\":8"), 9, "\"width\":9");
+  write_file(mismatched, mismatched_bytes);
+  try {
+    (void)load_cnn_model(mismatched);
+    ADD_FAILURE() << "weights of width 8 loaded as width 9";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("do not fit"), std::string::npos);
+  }
+
+  const auto model = load_cnn_model(tiny_model());
+  CnnDetectorConfig config;
+  config.sensor = {346, 260};
+  try {
+    CnnDetector detector(model, config);
+    ADD_FAILURE() << "a VGA model ran on a DAVIS346";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "--model");
+    EXPECT_NE(e.detail().find("640 x 480"), std::string::npos);
+    EXPECT_NE(e.detail().find("346 x 260"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace evmocap::detect
