@@ -37,6 +37,7 @@ struct TrainArguments {
   detect::CnnTrainingConfig training;
   int downscale{4};
   double window_ms{20.0};
+  double stride_ms{10.0};
   bool force{false};
 };
 
@@ -75,13 +76,26 @@ std::size_t add_recording(detect::CnnDataset& dataset, const fs::path& dir,
   input.sensor = camera_sensor(camera, *reader, camera_file.string());
   input.downscale = args.downscale;
   input.window_us = window_us_of(args.window_ms);
-  detect::CnnDatasetBuilder builder(dataset, input, truths);
+  // Windows every --stride-ms: one builder per phase of the window.
+  const std::int64_t stride_us = window_us_of(args.stride_ms);
+  if (stride_us > input.window_us) throw ConfigError("--stride-ms", "must be at most --window-ms");
+  std::vector<std::unique_ptr<detect::CnnDatasetBuilder> > builders;
+  for (std::int64_t phase_us = 0; phase_us < input.window_us; phase_us += stride_us) {
+    input.phase_us = phase_us;
+    builders.push_back(std::make_unique<detect::CnnDatasetBuilder>(dataset, input, truths));
+  }
   ProgressBar progress("reading " + dir.filename().string());
   feed_events(*reader, std::move(first), input.sensor, events.string(), camera_file.string(),
-              progress, [&](EventSpan delivery, auto) { builder.push(delivery); });
-  builder.flush();
+              progress, [&](EventSpan delivery, auto) {
+                for (auto& builder : builders) builder->push(delivery);
+              });
+  std::size_t added = 0;
+  for (auto& builder : builders) {
+    builder->flush();
+    added += builder->added();
+  }
   progress.finish();
-  return builder.added();
+  return added;
 }
 
 detect::CnnDataset read_recordings(const std::vector<std::string>& dirs, const TrainArguments& args,
@@ -211,6 +225,8 @@ void register_train_detector(CLI::App& app) {
   command->add_option("--downscale", args->downscale,
                       "Input cells of N x N pixels (default 4: 160 x 120 for VGA)");
   command->add_option("--window-ms", args->window_ms, "Window length (default 20 ms)");
+  command->add_option("--stride-ms", args->stride_ms,
+                      "A window every S ms (default 10: windows overlap by half)");
   command->add_flag("--force", args->force, "Replace an existing model file");
   command->callback([args] { run_train(*args); });
 }

@@ -1294,9 +1294,10 @@ TEST(CliTrainDetector, ATinyTrainingMakesAModelThatDetectAndMotRun) {
   EXPECT_NE(trained.out.find("epoch 1/30: loss"), std::string::npos) << trained.out;
   const auto report = nlohmann::json::parse(file_text(model + ".json"));
   EXPECT_EQ(report["steps"].get<int>(), 3);
-  // Windows end at 20, 40, ... ms; the truth's last boxes are at 280 (and 180) ms.
-  EXPECT_EQ(report["training_windows"].get<int>(), 14);
-  EXPECT_EQ(report["validation_windows"].get<int>(), 9);
+  // Windows end every 10 ms (20 ms long, half overlapping) from 10 ms to 10 ms past the
+  // truth's last boxes, at 280 (and 180) ms.
+  EXPECT_EQ(report["training_windows"].get<int>(), 29);
+  EXPECT_EQ(report["validation_windows"].get<int>(), 19);
   // Again without --force: refused, the model kept.
   const CommandResult again = evmocap({"train-detector", "--data", train.string(), "--validation",
                                        validation.string(), "--out", model});

@@ -12,6 +12,8 @@ CnnInput::CnnInput(CnnInputConfig config) : config_(config) {
     throw ConfigError("sensor", "the sensor's size is not known");
   if (config_.window_us <= 0 || config_.window_us > 10'000'000)
     throw ConfigError("window_us", "must lie in (0, 10 s]");
+  if (config_.phase_us < 0 || config_.phase_us >= config_.window_us)
+    throw ConfigError("phase_us", "must lie in [0, window_us)");
   if (config_.downscale < 1 || config_.downscale > 64)
     throw ConfigError("downscale", "must lie in [1, 64]");
   if (!(config_.min_blade_pass_hz > 0.0) ||
@@ -45,13 +47,15 @@ CnnInput::CnnInput(CnnInputConfig config) : config_(config) {
 
 void CnnInput::start(std::int64_t t_us) {
   started_ = true;
-  window_end_us_ = floor_to(t_us, config_.window_us) + config_.window_us;
+  window_end_us_ =
+      floor_to(t_us - config_.phase_us, config_.window_us) + config_.window_us + config_.phase_us;
 }
 
 void CnnInput::move_to(std::int64_t t_us) {
   window_events_ = 0;
   if (t_us >= window_end_us_)
-    window_end_us_ = floor_to(t_us, config_.window_us) + config_.window_us;
+    window_end_us_ =
+        floor_to(t_us - config_.phase_us, config_.window_us) + config_.window_us + config_.phase_us;
 }
 
 void CnnInput::make_frame() {

@@ -113,6 +113,21 @@ TEST(CnnInput, WindowsWithoutEventsMakeNoFrameAndAGapIsSkipped) {
   EXPECT_FLOAT_EQ(frames[1].at(1, 0, 0), expected(1));
 }
 
+TEST(CnnInput, APhaseShiftsTheWindows) {
+  CnnInputConfig config = small_config();
+  config.phase_us = 10000;
+  std::vector<Event> events{
+      {5000, 1, 1, kOn}, {15000, 1, 1, kOn}, {29999, 1, 1, kOn}, {30000, 1, 1, kOn}};
+  const auto frames = frames_of(config, events);
+  ASSERT_EQ(frames.size(), 3u);
+  EXPECT_EQ(frames[0].t_end_us, 10000);
+  EXPECT_EQ(frames[1].t_end_us, 30000);
+  EXPECT_EQ(frames[1].events, 2u);
+  EXPECT_EQ(frames[2].t_end_us, 50000);
+  config.phase_us = config.window_us;
+  EXPECT_THROW(CnnInput{config}, ConfigError);
+}
+
 TEST(CnnInput, EventsOffTheSensorAreCountedAndLeftOut) {
   CnnInput input(small_config());
   std::vector<Event> events{{10, 64, 0, kOn}, {11, 0, 48, kOn}, {12, 3, 3, kOn}};

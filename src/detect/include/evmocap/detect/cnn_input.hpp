@@ -23,6 +23,7 @@ inline constexpr int kCnnInputChannels = 4;
 struct CnnInputConfig {
   SensorGeometry sensor{};
   std::int64_t window_us{20000};
+  std::int64_t phase_us{0};  ///< windows end at phase_us + k x window_us, 0 <= phase < window
   int downscale{4};
   double min_blade_pass_hz{80.0};
   double max_blade_pass_hz{2000.0};
@@ -46,7 +47,7 @@ struct CnnFrame {
 };
 
 /// @brief Builds CnnFrames from a time-ordered stream, window by window (windows on multiples of
-/// window_us; windows without events make no frame).
+/// window_us, shifted by phase_us; windows without events make no frame).
 class CnnInput {
  public:
   /// @throws ConfigError for a sensor without a size, a window outside (0, 10 s], a downscale
