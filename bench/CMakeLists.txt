@@ -20,7 +20,12 @@ evmocap_target_flags(bench_eval)
 
 add_executable(bench_detect bench_detect.cpp)
 target_link_libraries(bench_detect PRIVATE evmocap::sim evmocap::detect benchmark::benchmark)
-target_compile_definitions(bench_detect PRIVATE EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+target_compile_definitions(bench_detect PRIVATE EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
+  EVMOCAP_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
+if(EVMOCAP_WITH_TORCH)
+  target_link_libraries(bench_detect PRIVATE evmocap::detect_cnn)
+  target_compile_definitions(bench_detect PRIVATE EVMOCAP_WITH_TORCH)
+endif()
 evmocap_target_flags(bench_detect)
 
 add_executable(bench_mot bench_mot.cpp)

@@ -1,13 +1,17 @@
-// Event frames (the detect stage's input) on one core: the simulated six-drone marker-less arena
-// (VGA), fed in deliveries of 4096 events, as a sensor gives them.
+// Event frames, the CNN's input and both detectors on one core: the simulated six-drone marker-less
+// arena (VGA), fed in deliveries of 4096 events, as a sensor gives them.
 
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <evmocap/detect/cnn_input.hpp>
 #include <evmocap/detect/event_frames.hpp>
 #include <evmocap/detect/rotor_detector.hpp>
 #include <evmocap/sim/scenario_yaml.hpp>
 #include <evmocap/sim/simulator.hpp>
+#ifdef EVMOCAP_WITH_TORCH
+#include <evmocap/detect/cnn_detector.hpp>
+#endif
 #include <string>
 #include <vector>
 
@@ -112,6 +116,60 @@ void rotor(benchmark::State& state) {
       static_cast<double>(boxes) / static_cast<double>(std::max<std::uint64_t>(1, windows));
 }
 BENCHMARK(rotor)->Name("RotorDetector_Arena6")->Unit(benchmark::kMillisecond);
+
+// The CNN detector's input alone: four channels over 4 x 4 cells (160 x 120 for VGA).
+void cnn_input(benchmark::State& state) {
+  const Stream& s = arena();
+  evmocap::detect::CnnInputConfig config;
+  config.sensor = s.geometry;
+  std::uint64_t frames = 0;
+  for (auto _ : state) {
+    evmocap::detect::CnnInput input(config);
+    const auto take = [&](const evmocap::detect::CnnFrame& f) {
+      benchmark::DoNotOptimize(f.values.data());
+      ++frames;
+    };
+    const evmocap::EventSpan all(s.events);
+    for (std::size_t i = 0; i < all.size(); i += 4096)
+      input.push(all.subspan(i, std::min<std::size_t>(4096, all.size() - i)), take);
+    input.flush(take);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.events.size()));
+  state.counters["windows_per_s"] =
+      benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+}
+BENCHMARK(cnn_input)->Name("CnnInput_Arena6")->Unit(benchmark::kMillisecond);
+
+#ifdef EVMOCAP_WITH_TORCH
+// The CNN detector end to end on one core with the shipped model: input, network, peaks.
+void cnn(benchmark::State& state) {
+  const Stream& s = arena();
+  const auto model = evmocap::detect::load_cnn_model(EVMOCAP_MODEL_DIR "/drone-detector-vga.model");
+  evmocap::detect::CnnDetectorConfig config;
+  config.sensor = s.geometry;
+  config.threads = 1;
+  std::uint64_t boxes = 0;
+  std::uint64_t windows = 0;
+  for (auto _ : state) {
+    evmocap::detect::CnnDetector detector(model, config);
+    const auto take = [&](std::int64_t, std::span<const evmocap::detect::Detection> d,
+                          std::size_t) {
+      boxes += d.size();
+      ++windows;
+    };
+    const evmocap::EventSpan all(s.events);
+    for (std::size_t i = 0; i < all.size(); i += 4096)
+      detector.push(all.subspan(i, std::min<std::size_t>(4096, all.size() - i)), take);
+    detector.flush(take);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.events.size()));
+  state.counters["windows_per_s"] =
+      benchmark::Counter(static_cast<double>(windows), benchmark::Counter::kIsRate);
+  state.counters["boxes_per_window"] =
+      static_cast<double>(boxes) / static_cast<double>(std::max<std::uint64_t>(1, windows));
+}
+BENCHMARK(cnn)->Name("CnnDetector_Arena6")->Unit(benchmark::kMillisecond);
+#endif
 
 }  // namespace
 

@@ -1,7 +1,8 @@
 // libFuzzer target for the detect stage and the box files: the input is events (any pixel, on
 // the 64x48 sensor or off it, any time step up to an hour), framed by each kind of event frame
 // and run through the rotor detector, and then text read as detections and true boxes and
-// scored, and boxes tracked by both trackers. Every on-sensor event lands in exactly one
+// scored, and boxes tracked by both trackers; the CNN's input from the same events, and the bytes
+// as a CNN model's header. Every on-sensor event lands in exactly one
 // back-to-back histogram; boxes stay on the sensor; bad text is a FormatError, never a crash.
 
 #include <algorithm>
@@ -9,6 +10,8 @@
 #include <cstdint>
 #include <cstdlib>
 #include <evmocap/core/error.hpp>
+#include <evmocap/detect/cnn_input.hpp>
+#include <evmocap/detect/cnn_model_file.hpp>
 #include <evmocap/detect/event_frames.hpp>
 #include <evmocap/detect/rotor_detector.hpp>
 #include <evmocap/eval/detection_eval.hpp>
@@ -103,8 +106,36 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   };
   detector.push(events, keep);
   detector.flush(keep);
+  // The CNN's input: every on-sensor event counted once as ON or OFF, values finite and >= 0.
+  {
+    evmocap::detect::CnnInputConfig config;
+    config.sensor = kSensor;
+    config.window_us = 2000;
+    config.phase_us = 500 * (data[0] % 4);
+    config.downscale = 1 + data[0] % 5;
+    evmocap::detect::CnnInput input(config);
+    std::size_t framed = 0;
+    const auto take = [&](const evmocap::detect::CnnFrame& f) {
+      framed += f.events;
+      for (const float v : f.values)
+        if (!(v >= 0.0f && v < 100.0f)) std::abort();
+    };
+    input.push(events, take);
+    input.flush(take);
+    if (framed != on_sensor) std::abort();
+  }
   // The same bytes as box files.
   const std::string text(reinterpret_cast<const char*>(data), size);
+  // And as a CNN model's header: a FormatError or a header whose values are in range.
+  for (const std::string& bytes :
+       {text, std::string(evmocap::detect::kCnnModelMagic) + "\n" + text}) {
+    try {
+      std::size_t offset = 0;
+      const auto header = evmocap::detect::parse_cnn_model_header(bytes, "fuzz.model", offset);
+      if (offset > bytes.size() || header.downscale < 1 || header.window_us <= 0) std::abort();
+    } catch (const evmocap::FormatError&) {
+    }
+  }
   try {
     const auto detections = evmocap::io::parse_detections_csv(
         "t_s,x_min_px,y_min_px,x_max_px,y_max_px,score\n" + text, "fuzz.csv");

@@ -192,7 +192,9 @@ void run_demo(const DemoArguments& args) {
             ? default_scenario("arena-6-markerless", "--markerless-scenario")
             : fs::path(args.markerless_scenario);
     markerless_table =
-        run_markerless_demo(markerless_path, args.markerless_duration_s, dir / "markerless").table;
+        run_markerless_demo(markerless_path, args.markerless_duration_s, dir / "markerless",
+                            EVMOCAP_MODEL_DIR "/drone-detector-vga.model")
+            .table;
   }
   staging.commit();
   const double wall_s =

@@ -3,6 +3,9 @@
 #include <cstdio>
 #include <evmocap/core/error.hpp>
 #include <evmocap/detect/rotor_detector.hpp>
+#ifdef EVMOCAP_WITH_TORCH
+#include <evmocap/detect/cnn_detector.hpp>
+#endif
 #include <evmocap/eval/detection_eval.hpp>
 #include <evmocap/eval/event_image.hpp>
 #include <evmocap/eval/track_eval.hpp>
@@ -11,6 +14,7 @@
 #include <evmocap/mot/kalman_tracker.hpp>
 #include <evmocap/sim/scenario_yaml.hpp>
 #include <evmocap/sim/simulator.hpp>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <vector>
 
@@ -58,7 +62,8 @@ void write_tracks(const fs::path& path, const std::vector<ScoredBox>& rows) {
 }  // namespace
 
 MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double duration_s,
-                                         const fs::path& dir) {
+                                         const fs::path& dir,
+                                         [[maybe_unused]] const fs::path& cnn_model) {
   sim::Scenario scenario = sim::load_scenario(scenario_path);
   scenario.duration_s = duration_s;
   sim::Simulator simulator(scenario);
@@ -67,6 +72,21 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
   detect::RotorDetectorConfig config;
   config.sensor = simulator.geometry();
   detect::RotorDetector detector(config);
+#ifdef EVMOCAP_WITH_TORCH
+  // The CNN detector beside it, on the same events, when its shipped model is there.
+  std::unique_ptr<detect::CnnDetector> cnn;
+  if (fs::exists(cnn_model)) {
+    detect::CnnDetectorConfig cnn_config;
+    cnn_config.sensor = simulator.geometry();
+    cnn = std::make_unique<detect::CnnDetector>(detect::load_cnn_model(cnn_model), cnn_config);
+  }
+#endif
+  std::vector<ScoredBox> cnn_boxes;
+  const auto on_cnn_window = [&](std::int64_t t_end_us, std::span<const detect::Detection> boxes,
+                                 std::size_t) {
+    for (const detect::Detection& d : boxes)
+      cnn_boxes.push_back({t_end_us, {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px}, d.score});
+  };
   mot::KalmanTracker kalman;
   mot::IdTrack idtrack;
   std::vector<detect::Detection> found_boxes;
@@ -93,12 +113,22 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
         for (const Event& e : batch)
           if (e.t_us >= shown_end_us - 20000 && e.t_us < shown_end_us) frame.add({&e, 1});
         detector.push(batch, on_window);
+#ifdef EVMOCAP_WITH_TORCH
+        if (cnn) cnn->push(batch, on_cnn_window);
+#endif
       },
       &truths,
       [&](double fraction) {
         progress.update(static_cast<std::uint64_t>(fraction * 1000.0), 1000);
       });
   detector.flush(on_window);
+#ifdef EVMOCAP_WITH_TORCH
+  if (cnn) cnn->flush(on_cnn_window);
+  const bool cnn_ran = cnn != nullptr;
+#else
+  const bool cnn_ran = false;
+#endif
+  (void)on_cnn_window;
   progress.finish();
   if (truths.boxes.empty()) throw ConfigError("bodies", "no drone in view", scenario_path.string());
 
@@ -106,6 +136,7 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
   for (const detect::Detection& d : found_boxes)
     detections.push_back({d.t_us, {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px}, d.score});
   const eval::DetectionEvalResult found = eval::evaluate_detections(detections, truths.boxes);
+  const eval::DetectionEvalResult cnn_found = eval::evaluate_detections(cnn_boxes, truths.boxes);
   const eval::TrackEvalResult kept = eval::evaluate_tracks(kalman_rows, truths.boxes);
   const eval::TrackEvalResult reference = eval::evaluate_tracks(idtrack_rows, truths.boxes);
 
@@ -134,6 +165,11 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
                           {"recall", found.recall},
                           {"f1", found.f1},
                           {"ap50", found.ap50}};
+  if (cnn_ran)
+    summary["cnn_detection"] = {{"precision", cnn_found.precision},
+                                {"recall", cnn_found.recall},
+                                {"f1", cnn_found.f1},
+                                {"ap50", cnn_found.ap50}};
   for (const auto& [name, r] : {std::pair{"kalman", &kept}, std::pair{"idtrack", &reference}})
     summary[name] = {{"mota", r->mota},
                      {"idf1", r->idf1},
@@ -143,15 +179,22 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
   io::write_text_file(dir / "summary.json", summary.dump(2) + "\n");
 
   char buffer[1024];
+  char cnn_rows[256] = "";
+  if (cnn_ran)
+    std::snprintf(cnn_rows, sizeof cnn_rows,
+                  "CNN detector P / R   %5.3f / %5.3f               (the same)\n",
+                  cnn_found.precision, cnn_found.recall);
   std::snprintf(buffer, sizeof buffer,
                 "marker-less: %s, %.1f s, %zu drones, 20 ms windows\n"
                 "                      evmocap                     paper (YOLOv5, 0.1 s frames)\n"
                 "detection precision   %5.3f                       0.94-0.98\n"
                 "detection recall      %5.3f                       0.97-0.98\n"
+                "%s"
                 "IDF1                  %5.3f (IDTrack %5.3f)       not reported\n"
                 "identity switches     %zu (IDTrack %zu)             not reported\n",
                 scenario.name.c_str(), duration_s, kept.bodies.size(), found.precision,
-                found.recall, kept.idf1, reference.idf1, kept.id_switches, reference.id_switches);
+                found.recall, cnn_rows, kept.idf1, reference.idf1, kept.id_switches,
+                reference.id_switches);
   return {buffer, found.precision, found.recall, kept.idf1};
 }
 

@@ -1,6 +1,7 @@
 #include <evmocap/core/error.hpp>
 #include <evmocap/detect/cnn_model_file.hpp>
 #include <nlohmann/json.hpp>
+#include <type_traits>
 
 namespace evmocap::detect {
 namespace {
@@ -11,6 +12,18 @@ T field(const nlohmann::json& header, const char* key, const std::string& file,
   const auto it = header.find(key);
   if (it == header.end())
     throw FormatError(std::string("the model's header has no '") + key + "'", file, offset);
+  // Integers must be JSON integers (a float cast to an int out of its range is undefined).
+  bool fits = true;
+  if constexpr (std::is_integral_v<T>) {
+    fits = it->is_number_integer() &&
+           (it->is_number_unsigned() ? it->get<std::uint64_t>() <= 1'000'000'000u
+                                     : it->get<std::int64_t>() >= -1'000'000'000 &&
+                                           it->get<std::int64_t>() <= 1'000'000'000);
+  } else if constexpr (std::is_floating_point_v<T>) {
+    fits = it->is_number();
+  }
+  if (!fits)
+    throw FormatError(std::string("the model's header has a bad '") + key + "'", file, offset);
   try {
     return it->get<T>();
   } catch (const nlohmann::json::exception&) {

@@ -227,6 +227,9 @@ TEST(CnnModelFile, HeaderRoundTripsAndBadHeadersAreClearErrors) {
   std::string no_size = serialise_cnn_model_header(header);
   no_size.replace(no_size.find("\"sensor_width_px\""), 17, "\"sensor_wide_px\"");
   EXPECT_NE(message_of(no_size).find("no 'sensor_width_px'"), std::string::npos);
+  std::string float_size = serialise_cnn_model_header(header);
+  float_size.replace(float_size.find("\"downscale\":4"), 13, "\"downscale\":1e300");
+  EXPECT_NE(message_of(float_size).find("bad 'downscale'"), std::string::npos);
 }
 
 }  // namespace
