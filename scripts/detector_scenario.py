@@ -4,10 +4,11 @@
 # turned any way, its focal length 0.8-1.3 times the preset's, sometimes with barrel distortion;
 # 15-1500 lux, sometimes 100 Hz mains flicker; a noise, checker or uniform floor of any albedo
 # and contrast; more or less sensor noise and hot pixels; a shaking mount in a fifth of them; 1-10 drones
-# of random size (arms 4-12 cm, propellers 2.5-7 cm, 2 or 3 blades at 80-320 rev/s) and
+# of random size (arms 4-12 cm, propellers 0.55-0.9 arm lengths; with `wide`, arms 3-14 cm and
+# propellers 0.35-0.9 arm lengths, their discs well apart; 2 or 3 blades at 80-320 rev/s) and
 # brightness at distinct heights, flying circles, figure-8s, polylines, lawnmowers, splines or
 # hovering; in a third of the scenarios every drone also carries four blinking LEDs.
-# Usage: detector_scenario.py SEED [DURATION_S (3)] > scenario.yaml
+# Usage: detector_scenario.py SEED [DURATION_S (3)] [wide] > scenario.yaml
 # Standard library only.
 import random
 import sys
@@ -16,6 +17,7 @@ import sys
 def main():
     seed = int(sys.argv[1])
     duration = float(sys.argv[2]) if len(sys.argv) > 2 else 3.0
+    wide = len(sys.argv) > 3 and sys.argv[3] == "wide"
     r = random.Random(seed)
     u = r.uniform
 
@@ -82,13 +84,14 @@ def main():
     reach = 0.3 * height  # the floor's half-width in view, about
     for i, level in enumerate(heights):
         z = 0.3 + level * (height - 1.3) / 11.0  # 0.3 m up to 1 m below the camera
-        arm = u(0.04, 0.12)
+        arm = u(0.03, 0.14) if wide else u(0.04, 0.12)
         w(f"  - name: drone{i + 1}")
         w("    frame:")
         w(f"      arm_length_m: {arm:.3f}")
         w(f"      arm_width_m: {u(0.008, 0.02):.3f}")
         w(f"      hub_radius_m: {u(0.5, 0.9) * arm:.3f}")
-        w(f"      propeller_radius_m: {u(0.55, 0.9) * arm:.3f}")
+        # Wide: rotor discs touching or well apart.
+        w(f"      propeller_radius_m: {u(0.35 if wide else 0.55, 0.9) * arm:.3f}")
         w(f"      propeller_height_m: {u(0.008, 0.02):.3f}")
         w(f"      blades: {r.choice([2, 2, 3])}")
         w(f"      rotor_hz: {u(80, 320):.0f}")

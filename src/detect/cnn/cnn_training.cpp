@@ -49,8 +49,52 @@ ImageBox moved(const ImageBox& box, const CnnDataset& data, bool flip_x, bool fl
   return clipped;
 }
 
-/// Random mirrors, a shift of up to an eighth of the frame, a gain and sparse noise: drones
-/// anywhere, in any direction, at other event rates and over noisier sensors.
+/// Adds 1-3 things that are not drones: a band (a shadow's or a door's moving edge, a cable) or
+/// a ring (a person's or a ball's outline) of ON and OFF events and polarity changes, but no
+/// repeated blade-pass periods; the simulator's scenes have none.
+void add_distractors(torch::Tensor& x, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  auto cells = x.accessor<float, 3>();
+  const auto height = static_cast<double>(x.size(1));
+  const auto width = static_cast<double>(x.size(2));
+  const int count = 1 + static_cast<int>(unit(rng) * 3.0);
+  for (int k = 0; k < count; ++k) {
+    const double centre_x = unit(rng) * width;
+    const double centre_y = unit(rng) * height;
+    const bool band = unit(rng) < 0.6;
+    const double angle = unit(rng) * std::numbers::pi;
+    const double half_thickness = 0.5 + unit(rng) * 1.5;
+    const double half_length = 5.0 + unit(rng) * width;
+    const double radius = 3.0 + unit(rng) * 12.0;
+    const double on = unit(rng) < 0.7 ? 0.2 + 0.7 * unit(rng) : 0.0;
+    const double off = unit(rng) < 0.7 ? 0.2 + 0.7 * unit(rng) : 0.0;
+    const double changes = 0.8 * unit(rng) * std::max(on, off);
+    const double reach = band ? half_length : radius + half_thickness;
+    for (int row = std::max(0, static_cast<int>(centre_y - reach));
+         row < std::min(static_cast<int>(height), static_cast<int>(centre_y + reach) + 1); ++row) {
+      for (int column = std::max(0, static_cast<int>(centre_x - reach));
+           column < std::min(static_cast<int>(width), static_cast<int>(centre_x + reach) + 1);
+           ++column) {
+        const double dx = column + 0.5 - centre_x;
+        const double dy = row + 0.5 - centre_y;
+        const bool inside =
+            band ? std::abs(-dx * std::sin(angle) + dy * std::cos(angle)) < half_thickness &&
+                       std::abs(dx * std::cos(angle) + dy * std::sin(angle)) < half_length
+                 : std::abs(std::hypot(dx, dy) - radius) < half_thickness;
+        if (!inside) continue;
+        const double jitter = 0.7 + 0.3 * unit(rng);
+        cells[0][row][column] = std::max(cells[0][row][column], static_cast<float>(on * jitter));
+        cells[1][row][column] = std::max(cells[1][row][column], static_cast<float>(off * jitter));
+        cells[2][row][column] =
+            std::max(cells[2][row][column], static_cast<float>(changes * jitter));
+      }
+    }
+  }
+}
+
+/// Random mirrors, a shift of up to an eighth of the frame, a gain, sparse noise and things that
+/// are not drones: drones anywhere, in any direction, at other event rates, over noisier sensors
+/// and among moving edges.
 Batch make_batch(const CnnDataset& data, std::span<const std::size_t> indices, std::mt19937_64& rng,
                  bool augment) {
   Batch batch;
@@ -98,6 +142,7 @@ Batch make_batch(const CnnDataset& data, std::span<const std::size_t> indices, s
             torch::rand({kCnnInputChannels, data.height, data.width}) * 0.5;
         x.add_(speckle);
       }
+      if (unit(rng) < 0.5) add_distractors(x, rng);
     }
     inputs.push_back(x);
     batch.boxes.push_back(std::move(boxes));
