@@ -23,7 +23,7 @@ target_link_libraries(bench_detect PRIVATE evmocap::sim evmocap::detect benchmar
 target_compile_definitions(bench_detect PRIVATE EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
   EVMOCAP_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
 if(EVMOCAP_WITH_TORCH)
-  target_link_libraries(bench_detect PRIVATE evmocap::detect_cnn)
+  add_dependencies(bench_detect evmocap_detect_cnn)
   target_compile_definitions(bench_detect PRIVATE EVMOCAP_WITH_TORCH)
 endif()
 evmocap_target_flags(bench_detect)

@@ -26,7 +26,7 @@ add_executable(evmocap
 target_link_libraries(evmocap PRIVATE glog::glog evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::pose evmocap::detect evmocap::mot evmocap::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
 evmocap_target_flags(evmocap)
 if(EVMOCAP_WITH_TORCH)
-  target_link_libraries(evmocap PRIVATE evmocap::detect_cnn)
+  add_dependencies(evmocap evmocap_detect_cnn)
   target_compile_definitions(evmocap PRIVATE EVMOCAP_WITH_TORCH)
 endif()
 install(TARGETS evmocap)

@@ -1,5 +1,6 @@
 #include "demo_markerless.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <evmocap/core/error.hpp>
 #include <evmocap/detect/rotor_detector.hpp>
@@ -16,6 +17,7 @@
 #include <evmocap/sim/simulator.hpp>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
 #include "csv_line.hpp"
@@ -178,23 +180,30 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
                      {"drones", r->bodies.size()}};
   io::write_text_file(dir / "summary.json", summary.dump(2) + "\n");
 
+  // The evmocap column is 28 wide; with the CNN, its figure follows the rotor detector's.
+  const auto cell = [&](double rotor, double cnn_figure) {
+    char text[64];
+    if (cnn_ran) {
+      std::snprintf(text, sizeof text, "%5.3f (CNN %5.3f)", rotor, cnn_figure);
+    } else {
+      std::snprintf(text, sizeof text, "%5.3f", rotor);
+    }
+    std::string padded = text;
+    padded.resize(std::max<std::size_t>(padded.size() + 1, 28), ' ');
+    return padded;
+  };
   char buffer[1024];
-  char cnn_rows[256] = "";
-  if (cnn_ran)
-    std::snprintf(cnn_rows, sizeof cnn_rows,
-                  "CNN detector P / R   %5.3f / %5.3f               (the same)\n",
-                  cnn_found.precision, cnn_found.recall);
   std::snprintf(buffer, sizeof buffer,
                 "marker-less: %s, %.1f s, %zu drones, 20 ms windows\n"
                 "                      evmocap                     paper (YOLOv5, 0.1 s frames)\n"
-                "detection precision   %5.3f                       0.94-0.98\n"
-                "detection recall      %5.3f                       0.97-0.98\n"
-                "%s"
+                "detection precision   %s0.94-0.98\n"
+                "detection recall      %s0.97-0.98\n"
                 "IDF1                  %5.3f (IDTrack %5.3f)       not reported\n"
                 "identity switches     %zu (IDTrack %zu)             not reported\n",
-                scenario.name.c_str(), duration_s, kept.bodies.size(), found.precision,
-                found.recall, cnn_rows, kept.idf1, reference.idf1, kept.id_switches,
-                reference.id_switches);
+                scenario.name.c_str(), duration_s, kept.bodies.size(),
+                cell(found.precision, cnn_found.precision).c_str(),
+                cell(found.recall, cnn_found.recall).c_str(), kept.idf1, reference.idf1,
+                kept.id_switches, reference.id_switches);
   return {buffer, found.precision, found.recall, kept.idf1};
 }
 

@@ -5,22 +5,25 @@ evmocap_add_stage(detect
     src/cnn_input.cpp
     src/cnn_model_file.cpp
     src/cnn_dataset.cpp
+    src/cnn_plugin.cpp
   PUBLIC_DEPS evmocap::core
-  PRIVATE_DEPS nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 
-# The CNN detector and its training: the only code that includes libtorch, kept in a library of
-# its own so that the rest of the stage (and everything that links it) builds without it.
+# The CNN detector's network and its training: the only code that includes libtorch, a module
+# that detect loads with dlopen when a model is first loaded (src/cnn_plugin.hpp says why).
 if(EVMOCAP_WITH_TORCH)
-  add_library(evmocap_detect_cnn STATIC
+  add_library(evmocap_detect_cnn MODULE
     cnn/network.cpp
-    cnn/cnn_detector.cpp
+    cnn/plugin.cpp
     cnn/cnn_training.cpp)
-  add_library(evmocap::detect_cnn ALIAS evmocap_detect_cnn)
-  target_link_libraries(evmocap_detect_cnn PUBLIC evmocap::detect
-    PRIVATE ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
-  set_target_properties(evmocap_detect_cnn PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(evmocap_detect_cnn PRIVATE evmocap::detect ${TORCH_LIBRARIES}
+    nlohmann_json::nlohmann_json)
   evmocap_target_flags(evmocap_detect_cnn)
-  install(TARGETS evmocap_detect_cnn EXPORT evmocapTargets)
+  install(TARGETS evmocap_detect_cnn LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  target_compile_definitions(evmocap_detect PRIVATE
+    EVMOCAP_CNN_PLUGIN_PATH="$<TARGET_FILE:evmocap_detect_cnn>")
+else()
+  target_compile_definitions(evmocap_detect PRIVATE EVMOCAP_CNN_PLUGIN_PATH="")
 endif()
 
 if(EVMOCAP_BUILD_TESTS)
@@ -34,7 +37,10 @@ if(EVMOCAP_BUILD_TESTS)
       test/test_rotor_detector.cpp
       test/test_cnn_input.cpp
       ${cnn_tests}
-    DEPS evmocap::sim $<$<BOOL:${EVMOCAP_WITH_TORCH}>:evmocap::detect_cnn>)
+    DEPS evmocap::sim evmocap::eval)
+  if(EVMOCAP_WITH_TORCH)
+    add_dependencies(evmocap_detect_tests evmocap_detect_cnn)
+  endif()
   target_compile_definitions(evmocap_detect_tests PRIVATE
     EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
     EVMOCAP_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")

@@ -787,6 +787,12 @@ TEST(CliDemo, RunsTheMainJobAndBeatsTheThesis) {
   const auto markerless = nlohmann::json::parse(file_text(out / "markerless" / "summary.json"));
   EXPECT_GT(markerless["detection"]["precision"].get<double>(), 0.9);
   EXPECT_GT(markerless["detection"]["recall"].get<double>(), 0.8);
+#ifdef EVMOCAP_WITH_TORCH
+  // The shipped CNN beside the rotor detector (measured 0.985 and 0.978).
+  EXPECT_GT(markerless["cnn_detection"]["precision"].get<double>(), 0.95);
+  EXPECT_GT(markerless["cnn_detection"]["recall"].get<double>(), 0.95);
+  EXPECT_NE(run.out.find(" (CNN 0."), std::string::npos) << run.out;
+#endif
   EXPECT_GT(markerless["kalman"]["idf1"].get<double>(),
             markerless["idtrack"]["idf1"].get<double>());
   EXPECT_EQ(markerless["kalman"]["drones"].get<int>(), 6);

@@ -243,11 +243,12 @@ void check(const CnnDataset& data, const char* key) {
 
 }  // namespace
 
-CnnTrainingReport train_cnn_detector(
-    const CnnDataset& train, const CnnDataset& validation, const CnnTrainingConfig& config,
-    const std::filesystem::path& model_path,
-    const std::function<void(const CnnTrainingProgress&)>& on_progress,
-    const std::function<void(const CnnEpochReport&)>& on_epoch) {
+namespace cnn {
+
+CnnTrainingReport train(const CnnDataset& train, const CnnDataset& validation,
+                        const CnnTrainingConfig& config, const std::filesystem::path& model_path,
+                        const std::function<void(const CnnTrainingProgress&)>& on_progress,
+                        const std::function<void(const CnnEpochReport&)>& on_epoch) {
   check(train, "training data");
   check(validation, "validation data");
   if (validation.sensor != train.sensor || validation.downscale != train.downscale ||
@@ -361,4 +362,5 @@ CnnTrainingReport train_cnn_detector(
   return report;
 }
 
+}  // namespace cnn
 }  // namespace evmocap::detect

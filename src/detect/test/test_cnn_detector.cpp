@@ -5,6 +5,7 @@
 #include <evmocap/detect/cnn_dataset.hpp>
 #include <evmocap/detect/cnn_detector.hpp>
 #include <evmocap/detect/cnn_training.hpp>
+#include <evmocap/eval/detection_eval.hpp>
 #include <evmocap/sim/scenario_yaml.hpp>
 #include <evmocap/sim/simulator.hpp>
 #include <filesystem>
@@ -12,6 +13,8 @@
 #include <map>
 #include <string>
 #include <vector>
+
+#include "rotor_stream.hpp"
 
 namespace evmocap::detect {
 namespace {
@@ -208,6 +211,69 @@ TEST(CnnDetector, BadModelFilesAndAnotherSensorAreClearErrors) {
     EXPECT_NE(e.detail().find("640 x 480"), std::string::npos);
     EXPECT_NE(e.detail().find("346 x 260"), std::string::npos);
   }
+}
+
+const fs::path kShippedModel = fs::path(EVMOCAP_MODEL_DIR) / "drone-detector-vga.model";
+
+/// The shipped model's detections on `events`, scored against `truths` at IoU 0.5 (truths less
+/// than half visible ignored).
+eval::DetectionEvalResult shipped_model_on(SensorGeometry sensor, std::span<const Event> events,
+                                           std::span<const TruthBox> truths) {
+  CnnDetectorConfig config;
+  config.sensor = sensor;
+  CnnDetector detector(load_cnn_model(kShippedModel), config);
+  std::vector<ScoredBox> found;
+  const auto keep = [&](std::int64_t t_end_us, std::span<const Detection> boxes, std::size_t) {
+    for (const Detection& d : boxes)
+      found.push_back({t_end_us, {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px}, d.score});
+  };
+  detector.push(events, keep);
+  detector.flush(keep);
+  return eval::evaluate_detections(found, truths);
+}
+
+TEST(CnnDetector, TheShippedModelFindsTheDronesOfTheArenasItNeverTrainedOn) {
+  // The model was trained on randomised scenes (scripts/detector_scenario.py), never on the
+  // shipped arenas: their drones, floor and paths are new to it. Measured (1 s, seed 21):
+  // arena-3 precision 1.000, recall 0.980; arena-6 0.986, 0.957.
+  for (const auto& [scenario, minimum_precision, minimum_recall] :
+       {std::tuple{"arena-3-markerless", 0.97, 0.95},
+        std::tuple{"arena-6-markerless", 0.95, 0.92}}) {
+    const Recording recording = simulate(scenario, 1.0, 21);
+    const eval::DetectionEvalResult r =
+        shipped_model_on(recording.sensor, recording.events, recording.truths);
+    EXPECT_GE(r.precision, minimum_precision)
+        << scenario << ": " << r.true_positives << " of " << r.detections;
+    EXPECT_GE(r.recall, minimum_recall)
+        << scenario << ": " << r.true_positives << " of " << r.truths;
+    EXPECT_GT(r.truths, 100u);
+    RecordProperty(std::string(scenario) + "_precision", ::testing::PrintToString(r.precision));
+    RecordProperty(std::string(scenario) + "_recall", ::testing::PrintToString(r.recall));
+  }
+}
+
+TEST(CnnDetector, TheShippedModelHoldsOnASecondGeneratorsDrones) {
+  // rotor_stream.hpp draws drones straight into events, unlike the simulator it was trained on.
+  std::size_t true_positives = 0, detections = 0, truths = 0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const test::RotorStream stream = test::rotor_stream(seed, 5, 0.6);
+    std::vector<TruthBox> boxes;
+    for (const auto& [t_us, list] : stream.boxes)
+      if (t_us >= 100000)
+        for (const ImageBox& b : list) boxes.push_back({t_us, "drone", b, 1.0});
+    const eval::DetectionEvalResult r = shipped_model_on(stream.sensor, stream.events, boxes);
+    true_positives += r.true_positives;
+    detections += r.detections;
+    truths += r.truths;
+  }
+  const double precision = static_cast<double>(true_positives) / static_cast<double>(detections);
+  const double recall = static_cast<double>(true_positives) / static_cast<double>(truths);
+  RecordProperty("precision", ::testing::PrintToString(precision));
+  RecordProperty("recall", ::testing::PrintToString(recall));
+  // Measured: precision 0.882, recall 0.710 (a model trained without the bands and rings of
+  // events that are not drones: 0.41 and 0.53, its boxes on the sweeping shadow).
+  EXPECT_GE(precision, 0.8) << true_positives << " of " << detections;
+  EXPECT_GE(recall, 0.65) << true_positives << " of " << truths;
 }
 
 }  // namespace

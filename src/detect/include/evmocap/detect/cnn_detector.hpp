@@ -1,11 +1,14 @@
 #pragma once
 
 /// @file
-/// The CNN detector (library evmocap::detect_cnn, built when libtorch is found): a trained
-/// CentreNet-lite network (see cnn_model_file.hpp) run on each window's CnnFrame. The per-event
-/// work is CnnInput's; per window, one forward pass on one core and its peaks as boxes.
+/// The CNN detector: a trained CentreNet-lite network (see cnn_model_file.hpp) run on each
+/// window's CnnFrame. The per-event work is CnnInput's; per window, one forward pass on one core
+/// and its peaks as boxes. The network runs in the library evmocap_detect_cnn (libtorch), loaded
+/// the first time a model is; without it (built without libtorch) loading a model is a
+/// ConfigError.
 
 #include <evmocap/core/event.hpp>
+#include <evmocap/core/image_box.hpp>
 #include <evmocap/detect/cnn_input.hpp>
 #include <evmocap/detect/cnn_model_file.hpp>
 #include <evmocap/detect/rotor_detector.hpp>
@@ -16,12 +19,12 @@
 
 namespace evmocap::detect {
 
-/// A trained network and its header (libtorch inside; shareable between detectors).
+/// A trained network and its header (shareable between detectors).
 class CnnModel;
 
 /// @brief Reads a model file.
 /// @throws IoError when it cannot be read, FormatError when it is not a model, of another format
-/// version, or its weights do not fit its header.
+/// version, or its weights do not fit its header; ConfigError when the CNN library is not there.
 [[nodiscard]] std::shared_ptr<CnnModel> load_cnn_model(const std::filesystem::path& path);
 [[nodiscard]] const CnnModelHeader& model_header(const CnnModel& model);
 /// @return the network's trainable parameters.
@@ -76,6 +79,7 @@ class CnnDetector {
   std::shared_ptr<CnnModel> model_;
   CnnDetectorConfig config_;
   CnnInput input_;
+  std::vector<ScoredBox> boxes_;
   std::vector<Detection> detections_;
 };
 
