@@ -89,15 +89,16 @@ BENCHMARK_CAPTURE(frames, TimeBins5_Arena6, config(FrameKind::kTimeBins, 20000, 
 BENCHMARK_CAPTURE(frames, TimeSurface_Arena6, config(FrameKind::kTimeSurface, 20000, 1))
     ->Unit(benchmark::kMillisecond);
 
-// The rotor detector end to end: per-pixel periods, per-window clusters and boxes.
-void rotor(benchmark::State& state) {
+/// Runs a detector (RotorDetector or CnnDetector) over the arena in deliveries of 4096 events,
+/// once per iteration; counts windows and boxes.
+template <class Detector, class Config, class... Model>
+void run_detector(benchmark::State& state, Config config, Model... model) {
   const Stream& s = arena();
-  evmocap::detect::RotorDetectorConfig config;
   config.sensor = s.geometry;
   std::uint64_t boxes = 0;
   std::uint64_t windows = 0;
   for (auto _ : state) {
-    evmocap::detect::RotorDetector detector(config);
+    Detector detector(model..., config);
     const auto take = [&](std::int64_t, std::span<const evmocap::detect::Detection> d,
                           std::size_t) {
       boxes += d.size();
@@ -114,6 +115,11 @@ void rotor(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(windows), benchmark::Counter::kIsRate);
   state.counters["boxes_per_window"] =
       static_cast<double>(boxes) / static_cast<double>(std::max<std::uint64_t>(1, windows));
+}
+
+// The rotor detector end to end: per-pixel periods, per-window clusters and boxes.
+void rotor(benchmark::State& state) {
+  run_detector<evmocap::detect::RotorDetector>(state, evmocap::detect::RotorDetectorConfig{});
 }
 BENCHMARK(rotor)->Name("RotorDetector_Arena6")->Unit(benchmark::kMillisecond);
 
@@ -143,30 +149,11 @@ BENCHMARK(cnn_input)->Name("CnnInput_Arena6")->Unit(benchmark::kMillisecond);
 #ifdef EVMOCAP_WITH_TORCH
 // The CNN detector end to end on one core with the shipped model: input, network, peaks.
 void cnn(benchmark::State& state) {
-  const Stream& s = arena();
-  const auto model = evmocap::detect::load_cnn_model(EVMOCAP_MODEL_DIR "/drone-detector-vga.model");
   evmocap::detect::CnnDetectorConfig config;
-  config.sensor = s.geometry;
   config.threads = 1;
-  std::uint64_t boxes = 0;
-  std::uint64_t windows = 0;
-  for (auto _ : state) {
-    evmocap::detect::CnnDetector detector(model, config);
-    const auto take = [&](std::int64_t, std::span<const evmocap::detect::Detection> d,
-                          std::size_t) {
-      boxes += d.size();
-      ++windows;
-    };
-    const evmocap::EventSpan all(s.events);
-    for (std::size_t i = 0; i < all.size(); i += 4096)
-      detector.push(all.subspan(i, std::min<std::size_t>(4096, all.size() - i)), take);
-    detector.flush(take);
-  }
-  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(s.events.size()));
-  state.counters["windows_per_s"] =
-      benchmark::Counter(static_cast<double>(windows), benchmark::Counter::kIsRate);
-  state.counters["boxes_per_window"] =
-      static_cast<double>(boxes) / static_cast<double>(std::max<std::uint64_t>(1, windows));
+  run_detector<evmocap::detect::CnnDetector>(
+      state, config,
+      evmocap::detect::load_cnn_model(EVMOCAP_MODEL_DIR "/drone-detector-vga.model"));
 }
 BENCHMARK(cnn)->Name("CnnDetector_Arena6")->Unit(benchmark::kMillisecond);
 #endif

@@ -2,6 +2,7 @@ evmocap_add_stage(detect
   SOURCES
     src/event_frames.cpp
     src/rotor_detector.cpp
+    src/blade_pass.cpp
     src/cnn_input.cpp
     src/cnn_model_file.cpp
     src/cnn_dataset.cpp

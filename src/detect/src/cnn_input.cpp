@@ -7,7 +7,10 @@
 
 namespace evmocap::detect {
 
-CnnInput::CnnInput(CnnInputConfig config) : config_(config) {
+CnnInput::CnnInput(CnnInputConfig config)
+    : config_(config),
+      blade_pass_(static_cast<std::size_t>(config.sensor.width) * config.sensor.height,
+                  config.min_blade_pass_hz, config.max_blade_pass_hz, config.period_tolerance) {
   if (config_.sensor.width == 0 || config_.sensor.height == 0)
     throw ConfigError("sensor", "the sensor's size is not known");
   if (config_.window_us <= 0 || config_.window_us > 10'000'000)
@@ -16,14 +19,6 @@ CnnInput::CnnInput(CnnInputConfig config) : config_(config) {
     throw ConfigError("phase_us", "must lie in [0, window_us)");
   if (config_.downscale < 1 || config_.downscale > 64)
     throw ConfigError("downscale", "must lie in [1, 64]");
-  if (!(config_.min_blade_pass_hz > 0.0) ||
-      !(config_.max_blade_pass_hz > config_.min_blade_pass_hz))
-    throw ConfigError("blade_pass_hz", "needs 0 < min < max");
-  if (!(config_.period_tolerance > 0.0 && config_.period_tolerance < 1.0))
-    throw ConfigError("period_tolerance", "must lie in (0, 1)");
-  min_period_us_ = static_cast<std::uint32_t>(std::floor(1e6 / config_.max_blade_pass_hz));
-  max_period_us_ = static_cast<std::uint32_t>(std::ceil(1e6 / config_.min_blade_pass_hz));
-  tolerance_ = config_.period_tolerance;
   count_scale_ = static_cast<float>(20000.0 / static_cast<double>(config_.window_us));
   width_ = (config_.sensor.width + config_.downscale - 1) / config_.downscale;
   height_ = (config_.sensor.height + config_.downscale - 1) / config_.downscale;
@@ -36,11 +31,6 @@ CnnInput::CnnInput(CnnInputConfig config) : config_(config) {
   for (std::size_t y = 0; y < cell_row_offset_of_y_.size(); ++y)
     cell_row_offset_of_y_[y] = static_cast<std::uint32_t>(
         y / static_cast<std::size_t>(config_.downscale) * static_cast<std::size_t>(width_));
-  const std::size_t pixels = static_cast<std::size_t>(config_.sensor.width) *
-                             static_cast<std::size_t>(config_.sensor.height);
-  polarity_.assign(pixels, 2);
-  last_rise_.assign(pixels, 0);
-  period_.assign(pixels, 0);
   counts_.assign(plane_ * kCnnInputChannels, 0);
   frame_.assign(plane_ * kCnnInputChannels, 0.0f);
 }

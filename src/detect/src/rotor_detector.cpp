@@ -23,24 +23,19 @@ constexpr double kLastMaxAspect = 1.5;  // and about square, as a drone's box (n
 
 }  // namespace
 
-RotorDetector::RotorDetector(RotorDetectorConfig config) : config_(config) {
+RotorDetector::RotorDetector(RotorDetectorConfig config)
+    : config_(config),
+      blade_pass_(static_cast<std::size_t>(config.sensor.width) * config.sensor.height,
+                  config.min_blade_pass_hz, config.max_blade_pass_hz, config.period_tolerance) {
   if (config_.sensor.width == 0 || config_.sensor.height == 0)
     throw ConfigError("sensor", "the sensor's size is not known");
   if (config_.window_us <= 0) throw ConfigError("window_us", "must be positive");
   if (config_.window_us > 10'000'000) throw ConfigError("window_us", "must be at most 10 s");
-  if (!(config_.min_blade_pass_hz > 0.0) ||
-      !(config_.max_blade_pass_hz > config_.min_blade_pass_hz))
-    throw ConfigError("blade_pass_hz", "needs 0 < min < max");
-  if (!(config_.period_tolerance > 0.0 && config_.period_tolerance < 1.0))
-    throw ConfigError("period_tolerance", "must lie in (0, 1)");
   if (config_.cell_px <= 0) throw ConfigError("cell_px", "must be positive");
   if (!(config_.merge_gap_px >= 0.0)) throw ConfigError("merge_gap_px", "must be >= 0");
   if (!(config_.score_votes > 0.0)) throw ConfigError("score_votes", "must be positive");
   if (!(config_.min_score >= 0.0 && config_.min_score <= 1.0))
     throw ConfigError("min_score", "must lie in [0, 1]");
-  min_period_us_ = static_cast<std::uint32_t>(std::floor(1e6 / config_.max_blade_pass_hz));
-  max_period_us_ = static_cast<std::uint32_t>(std::ceil(1e6 / config_.min_blade_pass_hz));
-  tolerance_ = config_.period_tolerance;
   min_cell_votes_ = static_cast<std::uint32_t>(
       std::max(1.0, std::round(config_.min_cell_votes_per_20ms *
                                static_cast<double>(config_.window_us) / 20000.0)));
@@ -53,10 +48,6 @@ RotorDetector::RotorDetector(RotorDetectorConfig config) : config_(config) {
   for (std::uint32_t y = 0; y < config_.sensor.height; ++y)
     cell_row_of_y_[y] =
         y / static_cast<std::uint32_t>(config_.cell_px) * static_cast<std::uint32_t>(cell_columns_);
-  const std::size_t pixels = static_cast<std::size_t>(config_.sensor.width) * config_.sensor.height;
-  polarity_.assign(pixels, 2);
-  last_rise_.assign(pixels, 0);
-  period_.assign(pixels, 0);
   const std::size_t cells =
       static_cast<std::size_t>(cell_columns_) * static_cast<std::size_t>(cell_rows_);
   votes_.assign(cells, 0);

@@ -9,10 +9,12 @@
 ///   flickers, a moving edge gives runs of one polarity);
 /// - 3: repeated blade-pass periods, as the rotor detector counts them (a rise whose period lies
 ///   in the blade-pass band and repeats the one before within a tolerance).
-/// Allocation-free per event: three flat per-pixel arrays and one counter per cell and channel.
+/// Allocation-free per event: BladePassPixels' per-pixel arrays and one counter per cell and
+/// channel.
 
 #include <cstdint>
 #include <evmocap/core/event.hpp>
+#include <evmocap/detect/blade_pass.hpp>
 #include <span>
 #include <vector>
 
@@ -71,21 +73,11 @@ class CnnInput {
       }
       const std::size_t pixel = static_cast<std::size_t>(e.y) * config_.sensor.width + e.x;
       const std::size_t cell = cell_row_offset_of_y_[e.y] + cell_column_of_x_[e.x];
-      const std::uint8_t before = polarity_[pixel];
-      polarity_[pixel] = e.polarity;
       ++window_events_;
       counts_[(e.polarity == kOn ? 0 : plane_) + cell] += 1;
-      counts_[2 * plane_ + cell] += static_cast<std::uint32_t>(before != e.polarity && before < 2);
-      if (e.polarity != kOn || before != kOff) continue;
-      const auto now = static_cast<std::uint32_t>(e.t_us);
-      const std::uint32_t period = now - last_rise_[pixel];
-      const std::uint32_t previous = period_[pixel];
-      last_rise_[pixel] = now;
-      period_[pixel] = period;
-      const std::uint32_t difference = period > previous ? period - previous : previous - period;
-      counts_[3 * plane_ + cell] +=
-          static_cast<std::uint32_t>(period >= min_period_us_ && period <= max_period_us_ &&
-                                     static_cast<double>(difference) <= tolerance_ * period);
+      const BladePassPixels::Step step = blade_pass_.step(pixel, e.t_us, e.polarity);
+      counts_[2 * plane_ + cell] += static_cast<std::uint32_t>(step.polarity_changed);
+      counts_[3 * plane_ + cell] += static_cast<std::uint32_t>(step.vote);
     }
   }
 
@@ -120,15 +112,10 @@ class CnnInput {
   int width_{0};
   int height_{0};
   std::size_t plane_{0};
-  std::uint32_t min_period_us_{0};
-  std::uint32_t max_period_us_{0};
-  double tolerance_{0.25};
+  BladePassPixels blade_pass_;
   float count_scale_{1.0f};                          // to a 20 ms window
   std::vector<std::uint32_t> cell_column_of_x_;      // per sensor column
   std::vector<std::uint32_t> cell_row_offset_of_y_;  // per sensor row: cell row x width
-  std::vector<std::uint8_t> polarity_;               // per pixel: its last event's, 2 for none yet
-  std::vector<std::uint32_t> last_rise_;             // per pixel: low 32 bits of its last rise
-  std::vector<std::uint32_t> period_;                // per pixel: its last period
   std::vector<std::uint32_t> counts_;                // per channel and cell, this window
   std::vector<float> frame_;
   std::size_t window_events_{0};

@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <evmocap/core/event.hpp>
+#include <evmocap/detect/blade_pass.hpp>
 #include <span>
 #include <utility>
 #include <vector>
@@ -53,7 +54,8 @@ struct RotorDetectorConfig {
 
 /// @brief The rotor-frequency detector, window by window over a time-ordered stream.
 ///
-/// Allocation-free per event: three flat per-pixel arrays and one per-cell counter. Windows
+/// Allocation-free per event: BladePassPixels' three flat per-pixel arrays and one per-cell
+/// counter. Windows
 /// without events make no call (a gap in the stream skips straight over them).
 class RotorDetector {
  public:
@@ -77,20 +79,8 @@ class RotorDetector {
         continue;
       }
       const std::size_t pixel = static_cast<std::size_t>(e.y) * config_.sensor.width + e.x;
-      const std::uint8_t before = polarity_[pixel];
-      polarity_[pixel] = e.polarity;
       ++window_events_;
-      if (e.polarity != kOn || before != kOff) continue;
-      // A rise: the period since the last one, and whether it repeats the one before.
-      const auto now = static_cast<std::uint32_t>(e.t_us);
-      const std::uint32_t period = now - last_rise_[pixel];
-      const std::uint32_t previous = period_[pixel];
-      last_rise_[pixel] = now;
-      period_[pixel] = period;
-      const std::uint32_t difference = period > previous ? period - previous : previous - period;
-      const bool votes = period >= min_period_us_ && period <= max_period_us_ &&
-                         static_cast<double>(difference) <= tolerance_ * period;
-      votes_[cell_of_pixel(e.x, e.y)] += votes;
+      votes_[cell_of_pixel(e.x, e.y)] += blade_pass_.step(pixel, e.t_us, e.polarity).vote;
     }
   }
 
@@ -127,17 +117,12 @@ class RotorDetector {
   void move_to(std::int64_t t_us);
 
   RotorDetectorConfig config_;
-  std::uint32_t min_period_us_{0};
-  std::uint32_t max_period_us_{0};
-  double tolerance_{0.25};
+  BladePassPixels blade_pass_;
   std::uint32_t min_cell_votes_{1};
   int cell_columns_{0};
   int cell_rows_{0};
   std::vector<std::uint32_t> cell_column_of_x_;
   std::vector<std::uint32_t> cell_row_of_y_;  // cell row x cell columns
-  std::vector<std::uint8_t> polarity_;        // per pixel: its last event's, 2 for none yet
-  std::vector<std::uint32_t> last_rise_;      // per pixel: low 32 bits of its last rise's time
-  std::vector<std::uint32_t> period_;         // per pixel: its last period
   std::vector<std::uint32_t> votes_;          // per cell, this window
   std::vector<std::uint32_t> shown_votes_;    // per cell, the last window closed
   std::vector<std::int32_t> labels_;          // per cell, clustering scratch
