@@ -1314,6 +1314,14 @@ TEST(CliTrainDetector, ATinyTrainingMakesAModelThatDetectAndMotRun) {
             std::string::npos)
       << one.err;
 
+  const CommandResult no_events =
+      evmocap({"train-detector", "--data", dir.string(), "--validation", validation.string(),
+               "--out", (dir / "none.model").string()});
+  EXPECT_NE(no_events.exit_code, 0);
+  EXPECT_NE(no_events.err.find("must hold one events.* file (it holds 0)"), std::string::npos)
+      << no_events.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "none.model"));
+
   const std::string events = (validation / "events.raw").string();
   const std::string camera = (validation / "camera.yaml").string();
   const CommandResult detected = evmocap({"detect", events, "--camera", camera, "--model", model,
