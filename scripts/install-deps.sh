@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-dev                       # drawing (imgproc) and pose (calib3d)
   libceres-dev                        # the pose smoother
+  libnlopt-cxx-dev                    # the planner (SLSQP)
   libdlib-dev libnanoflann-dev        # assignment (Hungarian) and IDTrack's k-d tree
   libtorch-dev                        # the CNN detector and its training
   libpng-dev                          # PNG pictures
