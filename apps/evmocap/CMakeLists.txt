@@ -14,6 +14,7 @@ add_executable(evmocap
   command_eval_detections.cpp
   command_eval_tracks.cpp
   command_train_detector.cpp
+  command_fly.cpp
   command_demo.cpp
   demo_markerless.cpp
   detector_run.cpp
@@ -23,7 +24,7 @@ add_executable(evmocap
   progress.cpp
   reader_options.cpp
   reporting.cpp)
-target_link_libraries(evmocap PRIVATE glog::glog evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::pose evmocap::detect evmocap::mot evmocap::eval CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(evmocap PRIVATE glog::glog evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::pose evmocap::detect evmocap::mot evmocap::eval evmocap::mission CLI11::CLI11 nlohmann_json::nlohmann_json)
 evmocap_target_flags(evmocap)
 if(EVMOCAP_WITH_TORCH)
   add_dependencies(evmocap evmocap_detect_cnn)

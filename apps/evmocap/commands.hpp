@@ -21,6 +21,7 @@ void register_eval(CLI::App& app);
 void register_eval_detections(CLI::App& app);
 void register_eval_tracks(CLI::App& app);
 void register_train_detector(CLI::App& app);
+void register_fly(CLI::App& app);
 void register_demo(CLI::App& app);
 
 }  // namespace evmocap::cli

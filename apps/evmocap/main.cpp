@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   evmocap::cli::register_eval_detections(app);
   evmocap::cli::register_eval_tracks(app);
   evmocap::cli::register_train_detector(app);
+  evmocap::cli::register_fly(app);
   evmocap::cli::register_demo(app);
   try {
     app.parse(argc, argv);

@@ -4,9 +4,10 @@ evmocap_add_stage(eval
     src/trajectory_eval.cpp
     src/detection_eval.cpp
     src/track_eval.cpp
+    src/mission_eval.cpp
     src/plot.cpp
     src/video.cpp
-  PUBLIC_DEPS evmocap::core
+  PUBLIC_DEPS evmocap::core evmocap::plan
   PRIVATE_DEPS opencv_core opencv_imgproc PNG::PNG ${CMAKE_DL_LIBS})
 target_include_directories(evmocap_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${FFMPEG_INCLUDE_DIRS})
 
@@ -17,6 +18,7 @@ if(EVMOCAP_BUILD_TESTS)
       test/test_trajectory_eval.cpp
       test/test_detection_eval.cpp
       test/test_track_eval.cpp
+      test/test_mission_eval.cpp
       test/test_video.cpp
     DEPS PkgConfig::FFMPEG)
 endif()

@@ -34,8 +34,8 @@ void TelloClient::send(const std::string& text) {
   ++sent_;
 }
 
-std::optional<std::string> TelloClient::take_reply() {
-  while (auto datagram = socket_.receive(std::chrono::milliseconds(0))) {
+std::optional<std::string> TelloClient::take_reply(std::chrono::milliseconds wait) {
+  while (auto datagram = socket_.receive(wait)) {
     if (datagram->sender.address != config_.drone.address) continue;
     while (!datagram->bytes.empty() &&
            (datagram->bytes.back() == '\r' || datagram->bytes.back() == '\n'))
@@ -89,6 +89,15 @@ std::optional<ReceivedTelloState> TelloStateListener::latest(const std::string& 
   return it->second;
 }
 
+bool TelloStateListener::wait_for(const std::string& address, std::uint64_t count,
+                                  std::chrono::milliseconds timeout) const {
+  std::unique_lock lock(mutex_);
+  return arrived_.wait_for(lock, timeout, [&] {
+    const auto it = states_.find(address);
+    return count == 0 || (it != states_.end() && it->second.count >= count);
+  });
+}
+
 void TelloStateListener::listen() {
   while (!stopping_) {
     const auto datagram = socket_.receive(std::chrono::milliseconds(20));
@@ -98,11 +107,14 @@ void TelloStateListener::listen() {
       ++malformed_;
       continue;
     }
-    std::lock_guard lock(mutex_);
-    ReceivedTelloState& entry = states_[datagram->sender.address];
-    entry.state = *state;
-    entry.received = std::chrono::steady_clock::now();
-    ++entry.count;
+    {
+      std::lock_guard lock(mutex_);
+      ReceivedTelloState& entry = states_[datagram->sender.address];
+      entry.state = *state;
+      entry.received = std::chrono::steady_clock::now();
+      ++entry.count;
+    }
+    arrived_.notify_all();
   }
 }
 

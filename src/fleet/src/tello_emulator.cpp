@@ -237,7 +237,10 @@ void TelloEmulator::serve() {
       }
     }
     received_changed_.notify_all();
-    if (reply) socket_.send_to(reply->text, datagram->sender);
+    if (reply) {
+      ++replies_sent_;  // counted before it leaves: whoever waits for it finds it counted
+      socket_.send_to(reply->text, datagram->sender);
+    }
   }
 }
 
@@ -260,8 +263,14 @@ void TelloEmulator::step(double dt_s) {
       reply_to_.erase(it);
     }
   }
-  for (const auto& [text, destination] : outgoing) socket_.send_to(text, destination);
-  if (state && link_up_) socket_.send_to(*state, config_.state_to);
+  for (const auto& [text, destination] : outgoing) {
+    ++replies_sent_;
+    socket_.send_to(text, destination);
+  }
+  if (state && link_up_) {
+    ++states_sent_;
+    socket_.send_to(*state, config_.state_to);
+  }
 }
 
 }  // namespace evmocap::fleet

@@ -37,7 +37,8 @@ struct RecedingHorizonPlanner::Problem {
   Vector3d p0{Vector3d::Zero()};
   Vector3d v0{Vector3d::Zero()};
   Vector3d u_before{Vector3d::Zero()};
-  std::vector<Vector3d> reference;                                     // per sample
+  Vector3d drift{Vector3d::Zero()};  // carries every sample along, whatever the commands
+  std::vector<Vector3d> reference;   // per sample
   std::vector<std::pair<std::size_t, std::size_t>> corridor_segments;  // per sample
   double corridor_width_m{0.0};
   struct Obstacle {
@@ -47,6 +48,9 @@ struct RecedingHorizonPlanner::Problem {
   std::vector<Obstacle> obstacles;
   double speed2{0.0};
   double acceleration_change2{0.0};  // (response time x acceleration limit)^2
+  /// When no plan keeps every separation: they become a steep penalty, so the plan found is
+  /// the one that comes least near (and still keeps the limits, and the corridor if it can).
+  bool soft_separation{false};
   int evaluations{0};
   // Scratch: the response at the last x.
   std::vector<double> x_cached;
@@ -55,7 +59,7 @@ struct RecedingHorizonPlanner::Problem {
 
   [[nodiscard]] std::size_t constraints() const {
     return static_cast<std::size_t>(2 * knots) +
-           obstacles.size() * static_cast<std::size_t>(samples);
+           (soft_separation ? 0 : obstacles.size() * static_cast<std::size_t>(samples));
   }
   [[nodiscard]] static Vector3d u(const double* x, int k) {
     return {x[3 * k], x[3 * k + 1], x[3 * k + 2]};
@@ -73,7 +77,8 @@ struct RecedingHorizonPlanner::Problem {
     p.resize(static_cast<std::size_t>(samples));
     v.resize(static_cast<std::size_t>(knots));
     for (int j = 0; j < samples; ++j) {
-      Vector3d q = p0 + planner->alpha_p_[static_cast<std::size_t>(j)] * v0;
+      Vector3d q = p0 + planner->alpha_p_[static_cast<std::size_t>(j)] * v0 +
+                   planner->sample_offset_s_[static_cast<std::size_t>(j)] * drift;
       for (int i = 0; i <= last_knot(j); ++i) q += beta(j, i) * u(x, i);
       p[static_cast<std::size_t>(j)] = q;
     }
@@ -110,10 +115,28 @@ struct RecedingHorizonPlanner::Problem {
       const PathPoint near = planner->corridor_.nearest(p[ju], first, last);
       const double beyond = near.distance_m - corridor_width_m;
       if (beyond > 0.0) {
-        cost += wc * beyond * beyond;
-        dfdp += 2.0 * wc * beyond * (p[ju] - near.point_m) / near.distance_m;
+        // Quadratic near the corridor, linear far from it (Huber): a drone blown far out gets
+        // a steady pull back, not a gradient that swamps everything else.
+        constexpr double kQuadratic_m = 0.1;
+        const double pull = std::min(beyond, kQuadratic_m);
+        cost += wc * (beyond <= kQuadratic_m
+                          ? beyond * beyond
+                          : 2.0 * kQuadratic_m * beyond - kQuadratic_m * kQuadratic_m);
+        dfdp += 2.0 * wc * pull * (p[ju] - near.point_m) / near.distance_m;
       }
       if (grad) add_sample_gradient(grad, j, dfdp);
+    }
+    if (soft_separation) {
+      constexpr double kSeparationWeight = 1e5;
+      for (const Obstacle& obstacle : obstacles)
+        for (int j = 0; j < samples; ++j) {
+          const auto ju = static_cast<std::size_t>(j);
+          const Vector3d d = p[ju] - obstacle.position_m[ju];
+          const double overlap = obstacle.clearance2_m2 - d.squaredNorm();
+          if (overlap <= 0.0) continue;
+          cost += kSeparationWeight * overlap * overlap;
+          if (grad) add_sample_gradient(grad, j, -4.0 * kSeparationWeight * overlap * d);
+        }
     }
     for (int k = 0; k < knots; ++k) {
       const Vector3d d = u(x, k) - (k == 0 ? u_before : u(x, k - 1));
@@ -152,6 +175,7 @@ struct RecedingHorizonPlanner::Problem {
         }
       }
     }
+    if (soft_separation) return;
     for (const Obstacle& obstacle : obstacles)  // separation
       for (int j = 0; j < samples; ++j, ++row) {
         const auto ju = static_cast<std::size_t>(j);
@@ -160,10 +184,13 @@ struct RecedingHorizonPlanner::Problem {
         if (grad) add_sample_gradient(grad + row * n, j, -2.0 * d);
       }
   }
-  /// The largest constraint violation at x (m^2 or (m/s)^2).
+  /// The largest constraint violation at x (m^2 or (m/s)^2), separations included.
   double violation(const std::vector<double>& x) {
+    const bool soft = soft_separation;
+    soft_separation = false;
     std::vector<double> result(constraints());
     constrain(result.data(), x.data(), nullptr);
+    soft_separation = soft;
     double worst = 0.0;
     for (const double r : result) worst = std::max(worst, r);
     return worst;
@@ -276,7 +303,9 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
   {
     const double e = std::exp(-delay / tau);
     const double c1 = tau * (1.0 - e);
-    problem.p0 = self.position_m + self.velocity_mps * c1 + last_command_ * (delay - c1);
+    problem.p0 = self.position_m + self.velocity_mps * c1 + last_command_ * (delay - c1) +
+                 self.drift_mps * delay;
+    problem.drift = self.drift_mps;
     problem.v0 = self.velocity_mps * e + last_command_ * (1.0 - e);
   }
   problem.u_before = last_command_;
@@ -292,7 +321,10 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
   const PathPoint here = corridor_.nearest(problem.p0, corridor_.segment_at(arc_m_ - 0.3),
                                            corridor_.segment_at(arc_m_ + 1.0));
   arc_m_ = here.arc_m;
-  const double uncertainty_m = config_.uncertainty_sigmas * self.position_sigma_m;
+  // A drone lost for long is given room up to this, not the whole arena.
+  constexpr double kMaxUncertainty_m = 0.3;
+  const double uncertainty_m =
+      std::min(config_.uncertainty_sigmas * self.position_sigma_m, kMaxUncertainty_m);
   problem.corridor_width_m = std::max(corridor_.half_width_m() - config_.margin_m - uncertainty_m,
                                       0.3 * corridor_.half_width_m());
   for (int j = 0; j < steps; ++j) {
@@ -306,7 +338,8 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
   step.arc_m = arc_m_;
   const Vector3d goal = corridor_.points().back();
   if (arc_m_ >= corridor_.length_m() - config_.arrive_radius_m &&
-      (self.position_m - goal).norm() < config_.arrive_radius_m && self.velocity_mps.norm() < 0.15)
+      (self.position_m - goal).norm() < config_.arrive_radius_m &&
+      (self.velocity_mps + self.drift_mps).norm() < 0.15)
     step.finished = true;
 
   // Neighbours whose predictions come near enough to matter in this horizon. Between two
@@ -318,7 +351,8 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
     const bool yields = other.priority < config_.priority ||
                         (other.priority == config_.priority && other.drone < drone_);
     const double clearance = config_.d_safe_m + config_.margin_m + uncertainty_m +
-                             other.uncertainty_m + (yields ? config_.yield_margin_m : 0.0);
+                             std::min(other.uncertainty_m, kMaxUncertainty_m) +
+                             (yields ? config_.yield_margin_m : 0.0);
     const double between = (config_.speed_limit_mps + other.max_speed_mps()) * config_.step_s / 2.0;
     Problem::Obstacle obstacle;
     obstacle.clearance2_m2 = clearance * clearance + between * between;
@@ -378,8 +412,8 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
                                          std::vector<double>(problem.constraints(), 1e-8));
     optimiser.set_lower_bounds(-config_.speed_limit_mps);
     optimiser.set_upper_bounds(config_.speed_limit_mps);
-    optimiser.set_xtol_abs(1e-4);
-    optimiser.set_ftol_abs(1e-7);
+    optimiser.set_xtol_abs(1e-3);
+    optimiser.set_ftol_abs(1e-6);
     optimiser.set_maxeval(config_.max_evaluations);
     optimiser.set_maxtime(time_s);
     for (double& value : x)
@@ -399,13 +433,13 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
   };
 
   std::string status;
-  std::vector<double> x = solve(warm_, status, config_.max_solve_ms * 0.6e-3);
+  std::vector<double> x = solve(warm_, status, config_.max_solve_ms * 0.5e-3);
   double violation = problem.violation(x);
   if (violation > kFeasible && !problem.obstacles.empty()) {
     // Again from braking: SLSQP started far from feasibility can stall outside it.
     std::string brake_status;
     std::vector<double> braking =
-        solve(std::vector<double>(n, 0.0), brake_status, config_.max_solve_ms * 0.3e-3);
+        solve(std::vector<double>(n, 0.0), brake_status, config_.max_solve_ms * 0.25e-3);
     const double brake_violation = problem.violation(braking);
     if (brake_violation < violation) {
       x = std::move(braking);
@@ -419,18 +453,16 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
     step.status = status;
     warm_ = x;
   } else {
-    // Hold: brake, and step away from whoever is too close.
-    Vector3d u = Vector3d::Zero();
-    for (const auto& obstacle : problem.obstacles) {
-      const Vector3d d = problem.p0 - obstacle.position_m.front();
-      if (d.squaredNorm() < obstacle.clearance2_m2 * 1.5 && d.norm() > 1e-6)
-        u += 0.6 * config_.speed_limit_mps * d.normalized();
-    }
-    if (u.norm() > config_.speed_limit_mps) u *= config_.speed_limit_mps / u.norm();
-    x.assign(n, 0.0);
-    for (int a = 0; a < 3; ++a) x[static_cast<std::size_t>(a)] = u[a];
-    warm_.assign(n, 0.0);
-    step.status = "infeasible (" + status + "): holding";
+    // No plan keeps every separation (a neighbour's new plan cut in, or a crowd): the plan that
+    // comes least near, within the limits; the next step tries again.
+    problem.soft_separation = true;
+    std::string soft_status;
+    std::vector<double> soft = solve(x, soft_status, config_.max_solve_ms * 0.25e-3);
+    problem.soft_separation = false;
+    step.evaluations = problem.evaluations;
+    if (problem.violation(soft) < violation) x = std::move(soft);
+    warm_ = x;
+    step.status = "infeasible (" + status + "): closest approach kept as small as it can";
   }
   if (step.finished) {
     x.assign(n, 0.0);

@@ -34,5 +34,31 @@ TEST(StateEstimator, WithoutMocapItFliesOnTheCommandsAndGrowsUncertain) {
   EXPECT_GT(estimator.mahalanobis2({0.3, 0, 1}, 0.005), 0.0);
 }
 
+TEST(StateEstimator, LearnsAWindThatTheCommandsDoNotExplain) {
+  StateEstimator estimator({0, 0, 1}, 0.0);
+  const Vector3d command(0.4, 0.0, 0.0);
+  const Vector3d wind(0.0, 0.3, 0.0);
+  // The truth: the air velocity follows the command (0.25 s), the wind adds to it.
+  Vector3d p(0, 0, 1), v = Vector3d::Zero();
+  for (int i = 1; i <= 400; ++i) {
+    const double dt = 0.01;
+    v += (command - v) * (1.0 - std::exp(-dt / 0.25));
+    p += (v + wind) * dt;
+    estimator.predict(i * dt, command);
+    estimator.update(p, 0.002);
+  }
+  EXPECT_NEAR((estimator.drift_mps() - wind).norm(), 0.0, 0.03);
+  EXPECT_NEAR((estimator.velocity_mps() - (command + wind)).norm(), 0.0, 0.03);
+}
+
+TEST(StateEstimator, ADroneLostForLongIsSomewhereWithinTheCap) {
+  StateEstimator estimator({0, 0, 1}, 0.0);
+  for (int i = 1; i <= 1000; ++i) estimator.predict(i * 0.1, Vector3d::Zero());
+  EXPECT_LE(estimator.position_sigma_m(), 1.0 + 1e-9);
+  const double sigma = estimator.position_sigma_m();
+  estimator.hold(200.0);
+  EXPECT_DOUBLE_EQ(estimator.position_sigma_m(), sigma);
+}
+
 }  // namespace
 }  // namespace evmocap::plan

@@ -79,45 +79,6 @@ void read_camera(YamlFields f, CameraModel::Config& c) {
   f.finish();
 }
 
-LedConfig read_led(YamlFields f) {
-  LedConfig led;
-  led.id = static_cast<int>(f.integer("id", 0, std::numeric_limits<int>::max()));
-  led.position_m = f.vector3("position_m");
-  led.direction = f.vector3_or("direction", led.direction);
-  if (led.direction.norm() < 1e-9) throw f.error("direction", "must not be zero");
-  led.frequency_hz = f.number("frequency_hz", 1e-3, 1e5);
-  led.duty_cycle = f.number_or("duty_cycle", led.duty_cycle, 1e-3, 0.999);
-  led.phase = f.number_or("phase", led.phase, -1e6, 1e6);
-  if (f.has("code")) {
-    const std::string code = f.text("code");
-    for (const char c : code) {
-      if (c != '0' && c != '1') throw f.error("code", "a blink code is a string of 0 and 1");
-      led.code.push_back(c == '1');
-    }
-    if (led.code.empty()) throw f.error("code", "must not be empty");
-  }
-  led.intensity_lux = f.number_or("intensity_lux", led.intensity_lux, 0.0, 1e9);
-  led.half_angle_deg = f.number_or("half_angle_deg", led.half_angle_deg, 0.1, 180.0);
-  led.falloff = f.number_or("falloff", led.falloff, 0.0, 100.0);
-  led.spot_sigma_px = f.number_or("spot_sigma_px", led.spot_sigma_px, 0.2, 20.0);
-  f.finish();
-  return led;
-}
-
-void read_frame(YamlFields f, FrameConfig& c) {
-  c.arm_length_m = f.number_or("arm_length_m", c.arm_length_m, 1e-3, 5.0);
-  c.arm_width_m = f.number_or("arm_width_m", c.arm_width_m, 1e-4, 1.0);
-  c.hub_radius_m = f.number_or("hub_radius_m", c.hub_radius_m, 0.0, 2.0);
-  c.propeller_radius_m = f.number_or("propeller_radius_m", c.propeller_radius_m, 0.0, 3.0);
-  c.propeller_height_m = f.number_or("propeller_height_m", c.propeller_height_m, -1.0, 1.0);
-  c.blades = static_cast<int>(f.integer_or("blades", c.blades, 1, 8));
-  c.blade_width = f.number_or("blade_width", c.blade_width, 1e-3, 0.99);
-  c.rotor_hz = f.number_or("rotor_hz", c.rotor_hz, -2000.0, 2000.0);
-  c.frame_albedo = f.number_or("frame_albedo", c.frame_albedo, 0.0, 1.0);
-  c.blade_albedo = f.number_or("blade_albedo", c.blade_albedo, 0.0, 1.0);
-  f.finish();
-}
-
 MotionPtr read_motion(YamlFields f, std::uint64_t seed, const std::filesystem::path& folder,
                       const RigidTransform& world_from_camera) {
   const std::string type = f.choice_or(
@@ -199,6 +160,98 @@ MotionPtr read_motion(YamlFields f, std::uint64_t seed, const std::filesystem::p
 
 }  // namespace
 
+LedConfig read_led(YamlFields f) {
+  LedConfig led;
+  led.id = static_cast<int>(f.integer("id", 0, std::numeric_limits<int>::max()));
+  led.position_m = f.vector3("position_m");
+  led.direction = f.vector3_or("direction", led.direction);
+  if (led.direction.norm() < 1e-9) throw f.error("direction", "must not be zero");
+  led.frequency_hz = f.number("frequency_hz", 1e-3, 1e5);
+  led.duty_cycle = f.number_or("duty_cycle", led.duty_cycle, 1e-3, 0.999);
+  led.phase = f.number_or("phase", led.phase, -1e6, 1e6);
+  if (f.has("code")) {
+    const std::string code = f.text("code");
+    for (const char c : code) {
+      if (c != '0' && c != '1') throw f.error("code", "a blink code is a string of 0 and 1");
+      led.code.push_back(c == '1');
+    }
+    if (led.code.empty()) throw f.error("code", "must not be empty");
+  }
+  led.intensity_lux = f.number_or("intensity_lux", led.intensity_lux, 0.0, 1e9);
+  led.half_angle_deg = f.number_or("half_angle_deg", led.half_angle_deg, 0.1, 180.0);
+  led.falloff = f.number_or("falloff", led.falloff, 0.0, 100.0);
+  led.spot_sigma_px = f.number_or("spot_sigma_px", led.spot_sigma_px, 0.2, 20.0);
+  f.finish();
+  return led;
+}
+
+void read_frame(YamlFields f, FrameConfig& c) {
+  c.arm_length_m = f.number_or("arm_length_m", c.arm_length_m, 1e-3, 5.0);
+  c.arm_width_m = f.number_or("arm_width_m", c.arm_width_m, 1e-4, 1.0);
+  c.hub_radius_m = f.number_or("hub_radius_m", c.hub_radius_m, 0.0, 2.0);
+  c.propeller_radius_m = f.number_or("propeller_radius_m", c.propeller_radius_m, 0.0, 3.0);
+  c.propeller_height_m = f.number_or("propeller_height_m", c.propeller_height_m, -1.0, 1.0);
+  c.blades = static_cast<int>(f.integer_or("blades", c.blades, 1, 8));
+  c.blade_width = f.number_or("blade_width", c.blade_width, 1e-3, 0.99);
+  c.rotor_hz = f.number_or("rotor_hz", c.rotor_hz, -2000.0, 2000.0);
+  c.frame_albedo = f.number_or("frame_albedo", c.frame_albedo, 0.0, 1.0);
+  c.blade_albedo = f.number_or("blade_albedo", c.blade_albedo, 0.0, 1.0);
+  f.finish();
+}
+
+SensorConfig read_sensor(YamlFields sensor, std::uint64_t seed, const std::filesystem::path& folder,
+                         std::string& output_format) {
+  SensorConfig sensor_config;
+  const SensorPreset preset = [&] {
+    try {
+      return sensor_preset(sensor.text_or("preset", "dvs128"));
+    } catch (const ConfigError& e) {
+      throw sensor.error("preset", e.detail());
+    }
+  }();
+  sensor_config.preset = preset.name;
+  sensor_config.camera = preset.camera;
+  sensor_config.pixel = preset.pixel;
+  sensor_config.noise = preset.noise;
+  sensor_config.readout = preset.readout;
+  output_format = preset.output_format;
+  if (sensor.has("camera")) read_camera(sensor.map("camera"), sensor_config.camera);
+  {
+    YamlFields pose = sensor.map("pose");
+    const Eigen::Vector3d position = pose.vector3("position_m");
+    const Eigen::Vector3d target = pose.vector3("look_at_m");
+    if ((target - position).norm() < 1e-9)
+      throw pose.error("look_at_m", "must differ from position_m");
+    const Eigen::Vector3d forward = (target - position).normalized();
+    const Eigen::Vector3d fallback =
+        std::abs(forward.z()) > 0.99 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
+    sensor_config.world_from_camera = look_at(position, target, pose.vector3_or("up", fallback));
+    pose.finish();
+  }
+  if (sensor.has("motion")) {
+    YamlFields m = sensor.map("motion");
+    sensor_config.motion.amplitude_deg = m.number_or("amplitude_deg", 0.0, 0.0, 45.0);
+    sensor_config.motion.amplitude_m = m.number_or("amplitude_m", 0.0, 0.0, 1.0);
+    sensor_config.motion.frequency_hz = m.number("frequency_hz", 0.0, 1000.0);
+    m.finish();
+  }
+  if (sensor.has("carrier"))
+    sensor_config.carrier =
+        read_motion(sensor.map("carrier"), seed * 7919ULL, folder, RigidTransform());
+  if (sensor.has("pixel")) read_pixel(sensor.map("pixel"), sensor_config.pixel);
+  if (sensor.has("noise")) read_noise(sensor.map("noise"), sensor_config.noise);
+  if (sensor.has("readout")) {
+    YamlFields r = sensor.map("readout");
+    sensor_config.readout.max_rate_eps =
+        r.number_or("max_rate_eps", sensor_config.readout.max_rate_eps, 1.0, 1e12);
+    sensor_config.readout.max_delay_us =
+        r.number_or("max_delay_us", sensor_config.readout.max_delay_us, 0.0, 1e9);
+    r.finish();
+  }
+  sensor.finish();
+  return sensor_config;
+}
+
 RigidTransform look_at(const Eigen::Vector3d& position_m, const Eigen::Vector3d& target_m,
                        const Eigen::Vector3d& up) {
   const Eigen::Vector3d forward = (target_m - position_m).normalized();
@@ -227,54 +280,9 @@ Scenario parse_scenario(const std::string& text, const std::string& file,
   s.render_rate_hz = top.number_or("render_rate_hz", s.render_rate_hz, 10.0, 100000.0);
   s.output_format = top.text_or("output_format", "");
 
-  YamlFields sensor = top.map("sensor");
-  const SensorPreset preset = [&] {
-    try {
-      return sensor_preset(sensor.text_or("preset", "dvs128"));
-    } catch (const ConfigError& e) {
-      throw sensor.error("preset", e.detail());
-    }
-  }();
-  s.sensor.preset = preset.name;
-  s.sensor.camera = preset.camera;
-  s.sensor.pixel = preset.pixel;
-  s.sensor.noise = preset.noise;
-  s.sensor.readout = preset.readout;
-  if (s.output_format.empty()) s.output_format = preset.output_format;
-  if (sensor.has("camera")) read_camera(sensor.map("camera"), s.sensor.camera);
-  {
-    YamlFields pose = sensor.map("pose");
-    const Eigen::Vector3d position = pose.vector3("position_m");
-    const Eigen::Vector3d target = pose.vector3("look_at_m");
-    if ((target - position).norm() < 1e-9)
-      throw pose.error("look_at_m", "must differ from position_m");
-    const Eigen::Vector3d forward = (target - position).normalized();
-    const Eigen::Vector3d fallback =
-        std::abs(forward.z()) > 0.99 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
-    s.sensor.world_from_camera = look_at(position, target, pose.vector3_or("up", fallback));
-    pose.finish();
-  }
-  if (sensor.has("motion")) {
-    YamlFields m = sensor.map("motion");
-    s.sensor.motion.amplitude_deg = m.number_or("amplitude_deg", 0.0, 0.0, 45.0);
-    s.sensor.motion.amplitude_m = m.number_or("amplitude_m", 0.0, 0.0, 1.0);
-    s.sensor.motion.frequency_hz = m.number("frequency_hz", 0.0, 1000.0);
-    m.finish();
-  }
-  if (sensor.has("carrier"))
-    s.sensor.carrier =
-        read_motion(sensor.map("carrier"), s.seed * 7919ULL, folder, RigidTransform());
-  if (sensor.has("pixel")) read_pixel(sensor.map("pixel"), s.sensor.pixel);
-  if (sensor.has("noise")) read_noise(sensor.map("noise"), s.sensor.noise);
-  if (sensor.has("readout")) {
-    YamlFields r = sensor.map("readout");
-    s.sensor.readout.max_rate_eps =
-        r.number_or("max_rate_eps", s.sensor.readout.max_rate_eps, 1.0, 1e12);
-    s.sensor.readout.max_delay_us =
-        r.number_or("max_delay_us", s.sensor.readout.max_delay_us, 0.0, 1e9);
-    r.finish();
-  }
-  sensor.finish();
+  std::string sensor_format;
+  s.sensor = read_sensor(top.map("sensor"), s.seed, folder, sensor_format);
+  if (s.output_format.empty()) s.output_format = sensor_format;
 
   if (top.has("lighting")) {
     YamlFields l = top.map("lighting");

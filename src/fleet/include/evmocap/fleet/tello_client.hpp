@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <evmocap/fleet/tello_protocol.hpp>
 #include <evmocap/fleet/udp_socket.hpp>
@@ -37,8 +38,9 @@ class TelloClient {
   /// @brief Sends `text` without waiting (a movement under simulated time replies only once the
   /// simulation has flown it: collect the reply with take_reply()).
   void send(const std::string& text);
-  /// @return a reply that has come, or nullopt (does not wait).
-  std::optional<std::string> take_reply();
+  /// @return a reply that has come (waiting up to `wait` for one), or nullopt.
+  std::optional<std::string> take_reply(
+      std::chrono::milliseconds wait = std::chrono::milliseconds(0));
   /// @brief Enters SDK mode (retrying).
   /// @return whether the drone said ok.
   bool enter_sdk_mode();
@@ -76,6 +78,10 @@ class TelloStateListener {
   [[nodiscard]] UdpEndpoint endpoint() const { return socket_.local(); }
   /// @return the newest state from the drone at `address`, or nullopt if none came yet.
   [[nodiscard]] std::optional<ReceivedTelloState> latest(const std::string& address) const;
+  /// @brief Waits until `count` state datagrams have come from `address`, or `timeout`.
+  /// @return whether they had.
+  bool wait_for(const std::string& address, std::uint64_t count,
+                std::chrono::milliseconds timeout) const;
   /// @return datagrams that were not state datagrams.
   [[nodiscard]] std::uint64_t malformed() const { return malformed_; }
 
@@ -83,6 +89,7 @@ class TelloStateListener {
   void listen();
   UdpSocket socket_;
   mutable std::mutex mutex_;
+  mutable std::condition_variable arrived_;
   std::map<std::string, ReceivedTelloState> states_;
   std::atomic<std::uint64_t> malformed_{0};
   std::atomic<bool> stopping_{false};

@@ -98,6 +98,10 @@ class TelloEmulator {
   void step(double dt_s);
   /// @brief A link fault: while down, datagrams are dropped and no state is sent.
   void set_link_up(bool up) { link_up_ = up; }
+  /// @return state datagrams and replies sent so far (in simulated time the owner waits for
+  /// them to arrive before going on).
+  [[nodiscard]] std::uint64_t states_sent() const { return states_sent_; }
+  [[nodiscard]] std::uint64_t replies_sent() const { return replies_sent_; }
   /// @return datagrams taken from the socket so far (dropped ones included).
   [[nodiscard]] std::uint64_t datagrams_received() const;
   /// @brief Blocks until `count` datagrams have been received or `timeout` has passed.
@@ -124,6 +128,8 @@ class TelloEmulator {
   std::atomic<bool> link_up_{true};
   std::atomic<bool> stopping_{false};
   std::uint64_t received_{0};  // guarded by mutex_
+  std::atomic<std::uint64_t> states_sent_{0};
+  std::atomic<std::uint64_t> replies_sent_{0};
   double since_state_s_{0.0};
   std::thread thread_;
 };

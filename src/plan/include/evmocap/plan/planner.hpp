@@ -29,11 +29,11 @@ struct PlannerConfig {
   double command_delay_s{0.05};         ///< and its delay
   double margin_m{0.02};                ///< for what the model does not know (wind, rc steps)
   double uncertainty_sigmas{3.0};       ///< a position's sigma widens the margin this many times
-  double yield_margin_m{0.05};          ///< kept beyond d_safe from drones of higher priority
+  double yield_margin_m{0.0};           ///< kept beyond d_safe from drones of higher priority
   double progress_weight{1.0};
   double smoothness_weight{0.3};
-  double corridor_weight{30.0};  ///< on the square of the distance beyond the corridor
-  double arrive_radius_m{0.05};  ///< at the last waypoint within this (and slow): finished
+  double corridor_weight{1000.0};  ///< on the square of the distance beyond the corridor
+  double arrive_radius_m{0.05};    ///< at the last waypoint within this (and slow): finished
   double max_solve_ms{4.0};
   int max_evaluations{150};
   int priority{0};  ///< lower is higher; ties break by drone index
@@ -43,8 +43,9 @@ struct PlannerConfig {
 struct DroneEstimate {
   double t_s{0.0};
   Eigen::Vector3d position_m{Eigen::Vector3d::Zero()};
-  Eigen::Vector3d velocity_mps{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d velocity_mps{Eigen::Vector3d::Zero()};  ///< what the commands give
   double position_sigma_m{0.0};
+  Eigen::Vector3d drift_mps{Eigen::Vector3d::Zero()};  ///< beyond the commands (wind)
 };
 
 /// @brief What a planner tells its neighbours: its positions over the horizon.

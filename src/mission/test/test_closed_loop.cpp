@@ -1,0 +1,148 @@
+// Closed-loop flights: real UDP datagrams to emulated Tellos, the planners, the mocap; the
+// figures come from the true positions.
+
+#include <gtest/gtest.h>
+
+#include <evmocap/fleet/tello_protocol.hpp>
+#include <evmocap/mission/closed_loop.hpp>
+
+namespace evmocap::mission {
+namespace {
+
+Fault fault(FaultKind kind, std::size_t drone, double at_s, double duration_s,
+            const Eigen::Vector3d& wind_mps = Eigen::Vector3d::Zero(),
+            double gust_sigma_mps = 0.0) {
+  Fault f;
+  f.kind = kind;
+  f.drone = drone;
+  f.at_s = at_s;
+  f.duration_s = duration_s;
+  f.wind_mps = wind_mps;
+  f.gust_sigma_mps = gust_sigma_mps;
+  return f;
+}
+
+Mission crossing(MocapKind mocap, int drones) {
+  Mission m;
+  m.name = "crossing";
+  m.d_safe_m = 0.3;
+  m.corridor_half_width_m = 0.3;
+  m.max_speed_mps = 1.0;
+  m.mocap = mocap;
+  m.camera = ceiling_vga();
+  m.max_duration_s = 40.0;
+  // Towards each other through the middle, at one height.
+  const double a[] = {0.0, 2.1, 4.2, 1.05, 3.15, 5.25};
+  for (int i = 0; i < drones; ++i) {
+    MissionDrone d;
+    d.name = "tello" + std::to_string(i + 1);
+    const double angle = a[i];
+    d.start_m = {0.8 * std::cos(angle), 0.6 * std::sin(angle), 0.0};
+    d.waypoints_m = {{-0.8 * std::cos(angle), -0.6 * std::sin(angle), 0.8}};
+    if (mocap == MocapKind::kMarkers) d.leds = default_leds(static_cast<std::size_t>(i));
+    m.drones.push_back(d);
+  }
+  return m;
+}
+
+void expect_safe(const FlightResult& r, const Mission& m) {
+  EXPECT_TRUE(r.completed);
+  EXPECT_EQ(r.figures.collisions, 0u);
+  EXPECT_EQ(r.figures.d_safe_violations, 0u) << r.figures.min_separation_m;
+  EXPECT_GE(r.figures.min_separation_m, m.d_safe_m);
+  for (const DroneFlight& d : r.drones) {
+    EXPECT_GT(d.airborne_s, 0.0) << d.name;
+    EXPECT_GT(d.landed_s, d.airborne_s) << d.name;
+    // Landed below its last waypoint.
+    const Eigen::Vector3d end = d.truth.back().pose.translation();
+    EXPECT_NEAR((end.head<2>() - d.corridor.points().back().head<2>()).norm(), 0.0, 0.1) << d.name;
+    EXPECT_NEAR(end.z(), 0.0, 1e-6) << d.name;
+  }
+}
+
+TEST(ClosedLoop, ThreeDronesFlyingAtEachOtherKeepDSafeOnTheSimulatorsTruth) {
+  const Mission m = crossing(MocapKind::kTruth, 3);
+  const FlightResult r = fly_mission(m);
+  expect_safe(r, m);
+  EXPECT_LE(r.figures.boundary_violation_rate(), 0.02);
+  EXPECT_GT(r.t_mission_s, 3.0);
+  EXPECT_LT(r.t_mission_s, 20.0);
+  // Every command went out as an SDK rc datagram the protocol accepts.
+  ASSERT_GT(r.commands.size(), 50u);
+  for (const SentCommand& c : r.commands) {
+    const auto parsed = fleet::parse_tello_command(c.rc);
+    ASSERT_TRUE(parsed.command) << c.rc;
+    EXPECT_EQ(parsed.command->verb, fleet::TelloVerb::kRc);
+    EXPECT_LE(std::hypot(c.vx_mps, c.vy_mps, c.vz_mps), 0.8 + 0.08);
+  }
+  for (const DroneFlight& d : r.drones) EXPECT_FALSE(d.replan_ms.empty());
+}
+
+TEST(ClosedLoop, SixDronesThroughOnePoint) {
+  const Mission m = crossing(MocapKind::kTruth, 6);
+  const FlightResult r = fly_mission(m);
+  expect_safe(r, m);
+  EXPECT_LE(r.figures.boundary_violation_rate(), 0.02);
+}
+
+TEST(ClosedLoop, AMocapLossOfHalfASecondIsFlownThrough) {
+  Mission m = crossing(MocapKind::kTruth, 3);
+  m.faults.push_back(fault(FaultKind::kMocapLoss, 0, 4.0, 0.5));
+  const FlightResult r = fly_mission(m);
+  expect_safe(r, m);
+  // No pose in its estimate file while the mocap had lost it.
+  for (const StampedPose& p : r.drones[0].estimate)
+    EXPECT_FALSE(p.t_s > 4.05 && p.t_s < 4.45) << p.t_s;
+}
+
+TEST(ClosedLoop, ALongMocapLossHoldsThenLands) {
+  Mission m = crossing(MocapKind::kTruth, 2);
+  m.faults.push_back(fault(FaultKind::kMocapLoss, 0, 4.0, 0.0));
+  const FlightResult r = fly_mission(m);
+  EXPECT_TRUE(r.completed);
+  EXPECT_EQ(r.figures.collisions, 0u);
+  EXPECT_EQ(r.figures.d_safe_violations, 0u);
+  bool held = false, landed = false;
+  for (const FlightNote& note : r.notes) {
+    held |= note.drone == "tello1" && note.what.find("holding") != std::string::npos;
+    landed |= note.drone == "tello1" && note.what.find("landing") != std::string::npos;
+  }
+  EXPECT_TRUE(held && landed);
+}
+
+TEST(ClosedLoop, ATelloLinkThatStopsAnsweringIsSeenAndKeptClearOf) {
+  Mission m = crossing(MocapKind::kTruth, 3);
+  m.faults.push_back(fault(FaultKind::kLinkLoss, 1, 3.5, 0.0));
+  const FlightResult r = fly_mission(m);
+  EXPECT_TRUE(r.completed);  // it lands by itself, 15 s after its last command
+  EXPECT_EQ(r.figures.collisions, 0u);
+  EXPECT_EQ(r.figures.d_safe_violations, 0u);
+  bool seen = false;
+  for (const FlightNote& note : r.notes)
+    seen |= note.drone == "tello2" && note.what.find("link lost") != std::string::npos;
+  EXPECT_TRUE(seen);
+  EXPECT_GT(r.drones[1].landed_s, 3.5 + 15.0);
+}
+
+TEST(ClosedLoop, WindThatPushesADroneOffItsCommandsIsAllowedFor) {
+  Mission m = crossing(MocapKind::kTruth, 3);
+  m.faults.push_back(fault(FaultKind::kWind, 0, 3.0, 4.0, {0.0, 0.3, 0.0}, 0.1));
+  const FlightResult r = fly_mission(m);
+  expect_safe(r, m);
+  // Its planner flies against the drift its estimator finds: it stays in its corridor.
+  EXPECT_LE(r.figures.boundary_violation_rate(), 0.02);
+  bool seen = false;
+  for (const FlightNote& note : r.notes)
+    seen |= note.drone == "tello1" && note.what.find("does not follow") != std::string::npos;
+  EXPECT_TRUE(seen);
+}
+
+TEST(ClosedLoop, AWindStrongerThanTheSpeedLimitBlowsItOutButNotIntoAnother) {
+  Mission m = crossing(MocapKind::kTruth, 3);
+  m.faults.push_back(fault(FaultKind::kWind, 0, 3.0, 3.0, {0.0, 0.9, 0.0}, 0.2));
+  const FlightResult r = fly_mission(m);
+  expect_safe(r, m);
+}
+
+}  // namespace
+}  // namespace evmocap::mission
