@@ -32,3 +32,7 @@ add_executable(bench_mot bench_mot.cpp)
 target_link_libraries(bench_mot PRIVATE evmocap::mot benchmark::benchmark)
 target_include_directories(bench_mot PRIVATE ${PROJECT_SOURCE_DIR}/src/mot/test)
 evmocap_target_flags(bench_mot)
+
+add_executable(bench_plan bench_plan.cpp)
+target_link_libraries(bench_plan PRIVATE evmocap::plan evmocap::fleet benchmark::benchmark)
+evmocap_target_flags(bench_plan)

@@ -19,6 +19,7 @@ add_executable(evmocap
   demo_markerless.cpp
   detector_run.cpp
   eval_report.cpp
+  flight_outputs.cpp
   overlays.cpp
   pose_quality.cpp
   progress.cpp
@@ -33,4 +34,5 @@ endif()
 install(TARGETS evmocap)
 
 target_compile_definitions(evmocap PRIVATE EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
-  EVMOCAP_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
+  EVMOCAP_MODEL_DIR="${PROJECT_SOURCE_DIR}/models"
+  EVMOCAP_MISSION_DIR="${PROJECT_SOURCE_DIR}/missions")

@@ -13,18 +13,23 @@
 #include <evmocap/io/marker_yaml.hpp>
 #include <evmocap/io/tum.hpp>
 #include <evmocap/markers/marker_tracker.hpp>
+#include <evmocap/mission/closed_loop.hpp>
 #include <evmocap/pose/body_tracker.hpp>
 #include <evmocap/sim/scenario_yaml.hpp>
 #include <evmocap/sim/simulator.hpp>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "commands.hpp"
 #include "demo_markerless.hpp"
 #include "eval_report.hpp"
+#include "flight_outputs.hpp"
 #include "output_folder.hpp"
 #include "overlays.hpp"
 #include "progress.hpp"
@@ -45,6 +50,8 @@ struct DemoArguments {
   double duration_s{0.0};
   std::string markerless_scenario;
   double markerless_duration_s{2.0};
+  std::string mission;
+  bool skip_flight{false};
 };
 
 // The scenario shipped with the sources: next to the working folder first (a checkout), then
@@ -54,6 +61,51 @@ fs::path default_scenario(const std::string& name, const std::string& option) {
                                     fs::path(EVMOCAP_SCENARIO_DIR) / (name + ".yaml")})
     if (fs::exists(candidate)) return candidate;
   throw ConfigError(option, "cannot find scenarios/" + name + ".yaml; give " + option + " FILE");
+}
+
+fs::path default_mission(const std::string& name) {
+  for (const fs::path& candidate :
+       {fs::path("missions") / (name + ".yaml"), fs::path(EVMOCAP_MISSION_DIR) / (name + ".yaml")})
+    if (fs::exists(candidate)) return candidate;
+  throw ConfigError("--mission", "cannot find missions/" + name + ".yaml; give --mission");
+}
+
+// The flight part: three drones fly at each other on the LED mocap, closed loop.
+std::string run_flight_demo(const fs::path& mission_path, const fs::path& dir) {
+  const mission::Mission m = mission::load_mission(mission_path);
+  std::cout << "flying " << m.name << ": " << m.drones.size() << " drones, mocap "
+            << mission::to_string(m.mocap) << ", planners and Tello links closed loop\n";
+  fs::create_directories(dir);
+  ProgressBar progress("flying");
+  mission::FlightOptions options;
+  options.progress = [&](double fraction) {
+    progress.update(static_cast<std::uint64_t>(fraction * 1000.0), 1000);
+  };
+  const mission::FlightResult r = mission::fly_mission(m, options);
+  progress.finish();
+  const nlohmann::ordered_json summary = write_flight_outputs(dir, m, r);
+  std::ostringstream table;
+  table << std::fixed << std::setprecision(2) << "flight: " << m.name << ", " << m.drones.size()
+        << " drones flying at each other, " << mission::to_string(m.mocap) << " mocap, d_safe "
+        << m.d_safe_m << " m\n"
+        << "                      evmocap                     paper (3 drones, real)\n"
+        << "T_mission             " << std::setw(5) << r.t_mission_s
+        << " s                     12-14 s\n"
+        << "d_safe violations     " << std::setw(5) << r.figures.d_safe_violations
+        << "                       0\n"
+        << "min separation        " << std::setw(5) << r.figures.min_separation_m
+        << " m                     not reported\n"
+        << "corridor exits O      " << std::setw(5) << std::setprecision(3)
+        << r.figures.boundary_violation_rate() << "                       0.04-0.11 (1-2 drones)\n"
+        << "replanning p99        " << std::setw(5) << std::setprecision(2)
+        << summary["replan_ms"]["p99"].get<double>() << " ms                    not reported\n"
+        << "mocap error (mean)    " << std::setw(5)
+        << 100.0 * summary["mocap_error_m"]["mean"].get<double>() << " cm                    "
+        << "not reported\n";
+  if (!r.completed || r.figures.collisions > 0)
+    table << "WARNING: " << (r.completed ? "" : "not every drone landed; ") << r.figures.collisions
+          << " collisions\n";
+  return table.str();
 }
 
 // The first body's camera-frame truth, at the simulator's ground-truth rate.
@@ -196,13 +248,20 @@ void run_demo(const DemoArguments& args) {
                             EVMOCAP_MODEL_DIR "/drone-detector-vga.model")
             .table;
   }
+  std::string flight_table;
+  if (!args.skip_flight) {
+    const fs::path mission_path =
+        args.mission.empty() ? default_mission("crossing-3") : fs::path(args.mission);
+    flight_table = run_flight_demo(mission_path, dir / "flight");
+  }
   staging.commit();
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::cout << "\n"
             << table << "\n"
-            << markerless_table << (markerless_table.empty() ? "" : "\n") << with_separators(events)
-            << " events, " << estimated.size() << " poses, coverage "
+            << markerless_table << (markerless_table.empty() ? "" : "\n") << flight_table
+            << (flight_table.empty() ? "" : "\n") << with_separators(events) << " events, "
+            << estimated.size() << " poses, coverage "
             << static_cast<int>(std::lround(100.0 * result.coverage)) << " %; "
             << "report, plots and a " << frames << "-frame clip in " << args.out << "/ ("
             << static_cast<int>(std::lround(wall_s)) << " s)\n";
@@ -223,6 +282,9 @@ void register_demo(CLI::App& app) {
                       "Scenario of the marker-less part (default arena-6-markerless)");
   command->add_option("--markerless-duration", args->markerless_duration_s,
                       "Seconds of the marker-less part (default 2; 0 skips it)");
+  command->add_option("--mission", args->mission,
+                      "Mission of the flight part (default missions/crossing-3.yaml)");
+  command->add_flag("--skip-flight", args->skip_flight, "Leave out the flight part");
   command->callback([args] { run_demo(*args); });
 }
 

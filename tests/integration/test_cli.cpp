@@ -797,6 +797,14 @@ TEST(CliDemo, RunsTheMainJobAndBeatsTheThesis) {
             markerless["idtrack"]["idf1"].get<double>());
   EXPECT_EQ(markerless["kalman"]["drones"].get<int>(), 6);
   EXPECT_TRUE(std::filesystem::exists(out / "markerless" / "frame.png"));
+  // The flight part: three drones at each other on the LED mocap, closed loop.
+  const auto flight = nlohmann::json::parse(file_text(out / "flight" / "summary.json"));
+  EXPECT_TRUE(flight["completed"].get<bool>());
+  EXPECT_EQ(flight["d_safe_violations"].get<int>(), 0);
+  EXPECT_EQ(flight["collisions"].get<int>(), 0);
+  EXPECT_LE(flight["boundary_violation_rate"].get<double>(), 0.02);
+  EXPECT_NE(run.out.find("flight: crossing-3"), std::string::npos) << run.out;
+  EXPECT_TRUE(std::filesystem::exists(out / "flight" / "report.html"));
   // The demo's own files through eval: --sync auto finds the (zero) offset although the flight
   // repeats itself (hover, flip, hover) and the poses stop at every flip.
   const auto synced = fresh_folder("demo-sync");
@@ -1524,3 +1532,109 @@ TEST(CliMot, BadOptionsAreOneClearError) {
 }
 
 }  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// evmocap fly
+
+TEST(CliFly, FliesTheCrossingMissionOnTheLedMocapIntoTheContractFiles) {
+  const auto out = fresh_folder("fly-crossing");
+  const CommandResult run =
+      evmocap({"fly", std::string(EVMOCAP_SOURCE_DIR) + "/missions/crossing-3.yaml", "--out",
+               out.string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
+  for (const char* key :
+       {"t_mission_s", "min_separation_m", "d_safe_violations", "boundary_violation_rate",
+        "collisions", "replan_ms", "mocap_to_command_ms", "infeasible_steps"})
+    EXPECT_TRUE(summary.contains(key)) << key;
+  EXPECT_EQ(summary["mocap"], "markers");
+  EXPECT_TRUE(summary["completed"].get<bool>());
+  EXPECT_EQ(summary["d_safe_violations"], 0);
+  EXPECT_EQ(summary["collisions"], 0);
+  EXPECT_GE(summary["min_separation_m"].get<double>(), 0.3);
+  EXPECT_LE(summary["boundary_violation_rate"].get<double>(), 0.02);
+  EXPECT_GT(summary["t_mission_s"].get<double>(), 4.0);
+  EXPECT_LT(summary["t_mission_s"].get<double>(), 15.0);
+  for (const char* drone : {"tello1", "tello2", "tello3"}) {
+    EXPECT_TRUE(summary["replan_ms"]["per_drone"].contains(drone)) << drone;
+    const auto truth = tum_rows(out / (std::string(drone) + "_true.tum"));
+    const auto estimate = tum_rows(out / (std::string(drone) + "_est.tum"));
+    ASSERT_GT(truth.size(), 500u);
+    ASSERT_GT(estimate.size(), 2000u);  // the LED pipeline's poses, ~1 kHz
+    // The estimates are in the world frame: near the truth sampled at the same time.
+    double worst = 0.0;
+    for (std::size_t k = 0; k < estimate.size(); k += 50) {
+      const double t = estimate[k][0];
+      const auto& near = *std::min_element(
+          truth.begin(), truth.end(),
+          [&](const auto& a, const auto& b) { return std::abs(a[0] - t) < std::abs(b[0] - t); });
+      if (std::abs(near[0] - t) > 0.006) continue;
+      worst = std::max(worst, std::hypot(near[1] - estimate[k][1], near[2] - estimate[k][2],
+                                         near[3] - estimate[k][3]));
+    }
+    EXPECT_LT(worst, 0.10) << drone;
+  }
+  const std::string commands = file_text(out / "commands.csv");
+  EXPECT_EQ(commands.substr(0, commands.find('\n')), "t_s,drone,vx,vy,vz,yaw_rate,rc");
+  EXPECT_NE(commands.find(",tello2,"), std::string::npos);
+  EXPECT_NE(commands.find(",rc "), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(out / "report.html"));
+  EXPECT_TRUE(std::filesystem::exists(out / "paths.svg"));
+  EXPECT_TRUE(std::filesystem::exists(out / "separation.svg"));
+}
+
+TEST(CliFly, AMissionWithFaultsOnTheTruthIsFlownAndSaysWhatHappened) {
+  const auto dir = fresh_folder("fly-faults");
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "mission.yaml") << R"(name: faults
+d_safe_m: 0.25
+corridor_half_width_m: 0.3
+max_speed_mps: 1.0
+mocap: truth
+drones:
+  - {name: a, start_m: [-0.8, 0.0, 0.0], path: square, size_m: 0.8, centre_m: [-0.3, 0.0, 0.9]}
+  - {name: b, start_m: [0.8, 0.0, 0.0], waypoints_m: [[-0.6, 0.2, 0.9]]}
+  - {name: c, start_m: [0.0, 0.7, 0.0], path: lawnmower, size_m: 0.8, centre_m: [0.0, 0.2, 1.0]}
+faults:
+  - {type: mocap_loss, drone: a, at_s: 4.0, duration_s: 0.5}
+  - {type: wind, drone: b, at_s: 3.0, duration_s: 3.0, velocity_mps: [0.0, 0.3, 0.0]}
+)";
+  const auto out = dir / "out";
+  const CommandResult run =
+      evmocap({"fly", (dir / "mission.yaml").string(), "--out", out.string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
+  EXPECT_TRUE(summary["completed"].get<bool>());
+  EXPECT_EQ(summary["collisions"], 0);
+  EXPECT_EQ(summary["d_safe_violations"], 0);
+  EXPECT_LE(summary["boundary_violation_rate"].get<double>(), 0.02);
+  const std::string notes = summary["notes"].dump();
+  EXPECT_NE(notes.find("the mocap loses it"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("does not follow its commands"), std::string::npos) << notes;
+  EXPECT_NE(run.out.find("collisions"), std::string::npos);
+}
+
+TEST(CliFly, BadMissionsAreOneClearError) {
+  const auto dir = fresh_folder("fly-bad");
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "unknown.yaml")
+      << "d_safe_m: 0.3\ncorridor_half_width_m: 0.3\nmax_speed_mps: 1\nwobble: 2\ndrones:\n"
+         "  - {name: a, start_m: [0, 0, 0], waypoints_m: [[1, 0, 1]]}\n";
+  std::ofstream(dir / "shape.yaml")
+      << "d_safe_m: 0.3\ncorridor_half_width_m: 0.3\nmax_speed_mps: 1\ndrones:\n"
+         "  - {name: a, start_m: [0, 0, 0], path: hexagon, size_m: 1}\n";
+  std::ofstream(dir / "broken.yaml") << "drones: [\n";
+  for (const auto& [file, expected] :
+       std::vector<std::pair<std::string, std::string>>{{"unknown.yaml", "wobble"},
+                                                        {"shape.yaml", "drones[0].path"},
+                                                        {"broken.yaml", "broken.yaml"},
+                                                        {"missing.yaml", "missing.yaml"}}) {
+    const CommandResult run =
+        evmocap({"fly", (dir / file).string(), "--out", (dir / ("out-" + file)).string()});
+    EXPECT_NE(run.exit_code, 0) << file;
+    EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+    EXPECT_NE(run.err.find("evmocap: error: "), std::string::npos) << run.err;
+    EXPECT_NE(run.err.find(expected), std::string::npos) << run.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / ("out-" + file))) << file;
+  }
+}

@@ -189,7 +189,8 @@ class MarkerlessMocap final : public Mocap {
   MarkerlessMocap(const Mission& mission,
                   const std::vector<std::shared_ptr<std::vector<StampedPose>>>& poses,
                   std::function<double(std::size_t)> height_m,
-                  std::function<Vector3d(std::size_t)> expected_m)
+                  std::function<Vector3d(std::size_t)> expected_m,
+                  std::function<double(std::size_t)> sigma_m)
       : simulator_(camera_scenario(mission, poses, false)),
         world_from_camera_(mission.camera.world_from_camera),
         detector_([&] {
@@ -199,6 +200,7 @@ class MarkerlessMocap final : public Mocap {
         }()),
         height_m_(std::move(height_m)),
         expected_m_(std::move(expected_m)),
+        sigma_m_(std::move(sigma_m)),
         drones_(mission.drones.size()) {}
   void advance_to(double t_s, std::vector<MocapFix>& fixes,
                   std::vector<std::vector<StampedPose>>& reported) override {
@@ -229,7 +231,9 @@ class MarkerlessMocap final : public Mocap {
     AssignmentProblem problem;
     problem.rows = tracks.size();
     problem.cols = n;
-    problem.max_cost = 0.6;
+    // A track farther than this from where its drone should be is not that drone: a wrong
+    // fix is worse than none (the estimate flies on the Tello's own velocity meanwhile).
+    problem.max_cost = 1.0;  // in units of three sigmas
     problem.cost.assign(problem.rows * problem.cols, 0.0);
     std::vector<std::vector<std::optional<Vector3d>>> placed(tracks.size());
     for (std::size_t r = 0; r < tracks.size(); ++r) {
@@ -239,7 +243,9 @@ class MarkerlessMocap final : public Mocap {
         placed[r][c] = mot::box_to_world(simulator_.camera(), placement, tracks[r].box);
         double cost = problem.max_cost * 2.0;
         if (placed[r][c]) {
-          cost = (placed[r][c]->head<2>() - expected_m_(c).head<2>()).norm();
+          // In sigmas of where the drone should be: a neighbour's track 0.3 m off is not it.
+          const double sigma = std::hypot(sigma_m_(c), kFixSigma_m);
+          cost = (placed[r][c]->head<2>() - expected_m_(c).head<2>()).norm() / (3.0 * sigma);
           const auto owner = owner_.find(tracks[r].id);
           if (owner != owner_.end() && owner->second == c) cost *= 0.5;  // keep the pairing
         }
@@ -255,7 +261,7 @@ class MarkerlessMocap final : public Mocap {
       MocapFix fix;
       fix.t_s = static_cast<double>(t_us) * 1e-6;
       fix.position_m = *placed[r][c];
-      fix.sigma_m = 0.03;
+      fix.sigma_m = kFixSigma_m;
       fix.world_from_body = RigidTransform(Eigen::Quaterniond::Identity(), fix.position_m);
       fix.produced = Clock::now();
       fixes[c] = fix;
@@ -269,6 +275,8 @@ class MarkerlessMocap final : public Mocap {
   mot::KalmanTracker tracker_{};
   std::function<double(std::size_t)> height_m_;
   std::function<Vector3d(std::size_t)> expected_m_;
+  std::function<double(std::size_t)> sigma_m_;
+  static constexpr double kFixSigma_m = 0.03;  // a box centre on the plane, one axis
   std::vector<int> drones_;
   std::vector<ScoredBox> boxes_;
   std::map<std::int64_t, std::size_t> owner_;
@@ -327,6 +335,13 @@ struct DroneLoop {
   double extra_margin_m{0.0};
 };
 
+/// Sends a command; in simulated time, waits until the drone has it (a run must repeat).
+void send_now(DroneLoop& loop, const std::string& text, bool real_time) {
+  const std::uint64_t before = loop.emulator->datagrams_received();
+  loop.client->send(text);
+  if (!real_time) loop.emulator->wait_for_datagrams(before + 1, std::chrono::milliseconds(500));
+}
+
 }  // namespace
 
 FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
@@ -358,7 +373,7 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
     } catch (const ConfigError& e) {
       throw ConfigError("drones[" + std::to_string(i) + "].waypoints_m", e.detail());
     }
-    DroneFlight flight{d.name, corridors.back(), {}, {}, {}, 0, -1.0, -1.0};
+    DroneFlight flight{d.name, corridors.back(), {}, {}, {}, 0, {}, -1.0, -1.0};
     result.drones.push_back(std::move(flight));
 
     fleet::QuadrotorConfig vehicle = mission.vehicle;
@@ -413,6 +428,9 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
     return state ? ground + state->state.h_cm * 0.01 : ground;
   };
   const auto expected_m = [&](std::size_t i) { return loops[i].estimator->position_m(); };
+  const auto expected_sigma_m = [&](std::size_t i) {
+    return loops[i].estimator->position_sigma_m();
+  };
   std::unique_ptr<Mocap> mocap;
   switch (mission.mocap) {
     case MocapKind::kTruth:
@@ -424,8 +442,8 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
     case MocapKind::kMarkerless:
       if (mission.detector != "rotor")
         throw ConfigError("detector", "the flight loop runs the rotor detector (cnn: not yet)");
-      mocap =
-          std::make_unique<MarkerlessMocap>(mission, pose_buffers, reported_height_m, expected_m);
+      mocap = std::make_unique<MarkerlessMocap>(mission, pose_buffers, reported_height_m,
+                                                expected_m, expected_sigma_m);
       break;
   }
 
@@ -437,7 +455,7 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
     if (!loops[i].client->enter_sdk_mode())
       throw IoError("the Tello link of " + mission.drones[i].name + " did not answer 'command'");
     loops[i].replies_taken = loops[i].emulator->replies_sent();
-    loops[i].client->send("takeoff");
+    send_now(loops[i], "takeoff", options.real_time);
     loops[i].stage = Stage::kTakingOff;
   }
 
@@ -550,6 +568,11 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
         loop.poses->erase(loop.poses->begin(), loop.poses->begin() + 2000);
 
     mocap->advance_to(t, fixes, reported);
+    // The mocap hands its newest fixes over now: mocap_to_command_ms runs from here (what the
+    // planners and the links add; the camera's own latency is in pose_age_ms).
+    const Clock::time_point handed_over = Clock::now();
+    for (std::size_t i = 0; i < n; ++i)
+      if (fixes[i].t_s > used_fix_s[i]) fixes[i].produced = handed_over;
     // A drone the mocap has lost has no poses in its file either.
     for (std::size_t i = 0; i < n; ++i)
       if (mocap_blind[i])
@@ -629,10 +652,8 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
         used_fix_s[i] = fix.t_s;
         // A fix far from where the drone can be is the mocap's mistake (a swapped or jumping
         // track), unless the mocap has said so for a while.
-        const double off_m = (fix.position_m - estimator.position_m()).norm();
-        const bool plausible =
-            off_m < 0.2 || estimator.mahalanobis2(fix.position_m, fix.sigma_m) < 25.0;
-        if (plausible || t - loop.last_fix_s > 0.3) {
+        const bool plausible = estimator.mahalanobis2(fix.position_m, fix.sigma_m) < 16.0;
+        if (plausible || t - loop.last_fix_s > 1.0) {
           estimator.update(fix.position_m, fix.sigma_m);
           loop.last_fix_s = t;
         }
@@ -681,7 +702,7 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
           note(t, i, "no mocap for " + fixed2(kMocapHold_s) + " s: holding");
         }
         if (since_fix > kMocapLand_s) {
-          loop.client->send("land");
+          send_now(loop, "land", options.real_time);
           loop.stage = Stage::kLanding;
           note(t, i, "no mocap for " + fixed2(kMocapLand_s) + " s: landing");
         }
@@ -715,7 +736,7 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
       }
       loop.extra_margin_m = std::min(0.05, 0.1 * std::max(0.0, drift_mps - 0.1));
       if (step.finished) {
-        loop.client->send("land");
+        send_now(loop, "land", options.real_time);
         loop.stage = Stage::kLanding;
         loop.command_world.setZero();
         continue;
@@ -741,7 +762,7 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
           std::lround(-yaw_rate * 100.0 / firmware_config.rc_full_scale_yaw_radps));
       const std::uint64_t before = loop.emulator->datagrams_received();
       loop.client->rc(rc_right, rc_forward, rc_up, rc_yaw);
-      if (fix.t_s >= 0.0) {
+      if (fix.t_s >= 0.0 && fix.t_s > t - 2.0 * step_s) {
         result.mocap_to_command_ms.push_back(
             std::chrono::duration<double, std::milli>(Clock::now() - fix.produced).count());
         result.pose_age_ms.push_back((t - fix.t_s) * 1e3);
@@ -780,6 +801,13 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
   result.separation = monitor.separation();
   result.events = mocap->events();
   for (std::size_t i = 0; i < n; ++i) {
+    DroneFlight& flight = result.drones[i];
+    if (flight.truth.size() >= 2) {
+      const Trajectory truth(flight.truth);
+      for (const StampedPose& p : reported[i])
+        if (const auto at = truth.at(p.t_s))
+          flight.mocap_error_m.push_back((at->translation() - p.pose.translation()).norm());
+    }
     result.drones[i].estimate = std::move(reported[i]);
     result.mocap_poses += result.drones[i].estimate.size();
   }

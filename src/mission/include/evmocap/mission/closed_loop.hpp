@@ -35,7 +35,8 @@ struct DroneFlight {
   std::vector<StampedPose> estimate;  ///< what the mocap reported, world frame
   std::vector<double> replan_ms;
   std::uint64_t infeasible_steps{0};
-  double airborne_s{-1.0};  ///< when it reached its first waypoint's start
+  std::vector<double> mocap_error_m;  ///< per reported pose: distance to the true position
+  double airborne_s{-1.0};            ///< when it reached its first waypoint's start
   double landed_s{-1.0};
 };
 
@@ -61,8 +62,9 @@ struct FlightResult {
   double t_mission_s{0.0};  ///< from the first drone's start on its waypoints to the last landing
   double duration_s{0.0};   ///< simulated
   bool completed{false};    ///< every drone landed in time
-  std::vector<double> mocap_to_command_ms;  ///< wall clock, newest mocap pose to its rc datagram
-  std::vector<double> pose_age_ms;          ///< simulated: the newest pose's age at each command
+  /// Wall clock, from the mocap handing its newest fix over to the rc datagram leaving.
+  std::vector<double> mocap_to_command_ms;
+  std::vector<double> pose_age_ms;  ///< simulated: the newest pose's age at each command
   std::uint64_t infeasible_steps{0};
   std::uint64_t events{0};  ///< camera events (markers, marker-less)
   std::uint64_t mocap_poses{0};
