@@ -6,7 +6,8 @@ usage: random_mission.py SEED [DRONES 6] [D_SAFE_M 0.3] [MOCAP truth] > mission.
 Each drone starts on the ground near the arena's edge and flies through the middle to the far
 side, by one waypoint near the centre, at a height of its own between 0.7 and 1.1 m (or all at
 0.9 m with SAME_HEIGHT=1 in the environment). Starts and goals stay where the ceiling camera
-sees a drone at that height (|x| <= 1.0 m, |y| <= 0.72 m).
+sees a drone at that height (|x| <= 1.0 m, |y| <= 0.72 m); ARENA_SCALE=2.5 makes the arena that
+much larger (room for 20 drones, beyond the camera's view: fly it on the truth).
 """
 import math
 import os
@@ -20,7 +21,8 @@ mocap = sys.argv[4] if len(sys.argv) > 4 else "truth"
 same_height = os.environ.get("SAME_HEIGHT") == "1"
 rng = random.Random(seed)
 
-half_x, half_y = 1.0, 0.72
+scale = float(os.environ.get("ARENA_SCALE", "1"))
+half_x, half_y = 1.0 * scale, 0.72 * scale
 spacing = max(2.2 * 0.088, d_safe + 0.15)
 
 
@@ -61,7 +63,7 @@ print("max_duration_s: 90")
 print("drones:")
 for i, (start, goal) in enumerate(zip(starts, goals)):
     height = 0.9 if same_height else round(rng.uniform(0.7, 1.1), 2)
-    middle = (rng.uniform(-0.25, 0.25), rng.uniform(-0.2, 0.2))
+    middle = (rng.uniform(-0.25, 0.25) * scale, rng.uniform(-0.2, 0.2) * scale)
     print(f"  - name: tello{i + 1}")
     print(f"    start_m: [{start[0]:.3f}, {start[1]:.3f}, 0.0]")
     print(f"    waypoints_m: [[{middle[0]:.3f}, {middle[1]:.3f}, {height}], "

@@ -201,6 +201,7 @@ class MarkerlessMocap final : public Mocap {
         height_m_(std::move(height_m)),
         expected_m_(std::move(expected_m)),
         sigma_m_(std::move(sigma_m)),
+        drone_radius_m_(mission.drone_radius_m),
         drones_(mission.drones.size()) {}
   void advance_to(double t_s, std::vector<MocapFix>& fixes,
                   std::vector<std::vector<StampedPose>>& reported) override {
@@ -257,6 +258,14 @@ class MarkerlessMocap final : public Mocap {
       if (assigned[r] < 0 || tracks[r].state == mot::TrackState::kCoasting) continue;
       const auto c = static_cast<std::size_t>(assigned[r]);
       if (!placed[r][c]) continue;
+      // A box much larger than one drone at that range holds two (drones that touch in the
+      // image): its centre lies between them, a fix of neither.
+      const double range_m = (world_from_camera_.translation() - *placed[r][c]).norm();
+      const double one_drone_px =
+          simulator_.camera().config().fx_px * 2.0 * drone_radius_m_ / range_m;
+      const ImageBox& box = tracks[r].box;
+      if (std::max(box.x_max_px - box.x_min_px, box.y_max_px - box.y_min_px) > 1.5 * one_drone_px)
+        continue;
       owner_[tracks[r].id] = c;
       MocapFix fix;
       fix.t_s = static_cast<double>(t_us) * 1e-6;
@@ -277,6 +286,7 @@ class MarkerlessMocap final : public Mocap {
   std::function<Vector3d(std::size_t)> expected_m_;
   std::function<double(std::size_t)> sigma_m_;
   static constexpr double kFixSigma_m = 0.03;  // a box centre on the plane, one axis
+  double drone_radius_m_;
   std::vector<int> drones_;
   std::vector<ScoredBox> boxes_;
   std::map<std::int64_t, std::size_t> owner_;
@@ -408,6 +418,8 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
     // by the wall clock (the times it takes are measured all the same).
     config.max_solve_ms = options.real_time ? mission.planner.max_solve_ms : 1e6;
     config.priority = d.priority;
+    // Found by their silhouettes from the ceiling, drones must not pass over one another.
+    config.horizontal_separation = mission.mocap == MocapKind::kMarkerless;
     loop.planner = std::make_unique<plan::RecedingHorizonPlanner>(static_cast<int>(i),
                                                                   corridors.back(), config);
     plan::StateEstimatorConfig estimator_config;

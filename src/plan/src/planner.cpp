@@ -48,6 +48,7 @@ struct RecedingHorizonPlanner::Problem {
   std::vector<Obstacle> obstacles;
   double speed2{0.0};
   double acceleration_change2{0.0};  // (response time x acceleration limit)^2
+  bool horizontal{false};            // separations in the horizontal plane alone
   /// When no plan keeps every separation: they become a steep penalty, so the plan found is
   /// the one that comes least near (and still keeps the limits, and the corridor if it can).
   bool soft_separation{false};
@@ -131,7 +132,8 @@ struct RecedingHorizonPlanner::Problem {
       for (const Obstacle& obstacle : obstacles)
         for (int j = 0; j < samples; ++j) {
           const auto ju = static_cast<std::size_t>(j);
-          const Vector3d d = p[ju] - obstacle.position_m[ju];
+          Vector3d d = p[ju] - obstacle.position_m[ju];
+          if (horizontal) d.z() = 0.0;
           const double overlap = obstacle.clearance2_m2 - d.squaredNorm();
           if (overlap <= 0.0) continue;
           cost += kSeparationWeight * overlap * overlap;
@@ -179,7 +181,8 @@ struct RecedingHorizonPlanner::Problem {
     for (const Obstacle& obstacle : obstacles)  // separation
       for (int j = 0; j < samples; ++j, ++row) {
         const auto ju = static_cast<std::size_t>(j);
-        const Vector3d d = p[ju] - obstacle.position_m[ju];
+        Vector3d d = p[ju] - obstacle.position_m[ju];
+        if (horizontal) d.z() = 0.0;
         result[row] = obstacle.clearance2_m2 - d.squaredNorm();
         if (grad) add_sample_gradient(grad + row * n, j, -2.0 * d);
       }
@@ -225,6 +228,7 @@ RecedingHorizonPlanner::RecedingHorizonPlanner(int drone, Corridor corridor, Pla
   require_positive(config_.response_time_s, "response_time_s");
   require_positive(config_.max_solve_ms, "max_solve_ms");
   if (!(config_.d_safe_m >= 0.0)) throw ConfigError("d_safe_m", "must be >= 0");
+  if (config_.max_neighbours < 1) throw ConfigError("max_neighbours", "must be >= 1");
   if (config_.horizon_steps < 2 || config_.horizon_steps > 100)
     throw ConfigError("horizon_steps", "must be 2..100");
   if (!(config_.command_delay_s >= 0.0)) throw ConfigError("command_delay_s", "must be >= 0");
@@ -312,6 +316,7 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
   problem.speed2 = config_.speed_limit_mps * config_.speed_limit_mps;
   const double change = tau * config_.acceleration_limit_mps2;
   problem.acceleration_change2 = change * change;
+  problem.horizontal = config_.horizontal_separation;
 
   // Progress: the projection near the last one (a path may cross itself).
   if (!started_) {
@@ -346,6 +351,7 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
   // samples a pair may come closer than at either: the clearance grows by half the relative
   // displacement a step allows.
   const double reach_m = config_.speed_limit_mps * (delay + steps * config_.step_s) + 0.3;
+  std::vector<double> nearest_by_obstacle;
   for (const Prediction& other : neighbours) {
     if (other.drone == drone_ || other.t_s.empty()) continue;
     const bool yields = other.priority < config_.priority ||
@@ -362,7 +368,22 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
       nearest_m = std::min(nearest_m, (q - problem.p0).norm());
       obstacle.position_m.push_back(q);
     }
-    if (nearest_m - clearance < reach_m) problem.obstacles.push_back(std::move(obstacle));
+    if (nearest_m - clearance < reach_m) {
+      problem.obstacles.push_back(std::move(obstacle));
+      nearest_by_obstacle.push_back(nearest_m - clearance);
+    }
+  }
+  if (static_cast<int>(problem.obstacles.size()) > config_.max_neighbours) {
+    std::vector<std::size_t> order(problem.obstacles.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return nearest_by_obstacle[a] < nearest_by_obstacle[b] ||
+             (nearest_by_obstacle[a] == nearest_by_obstacle[b] && a < b);
+    });
+    std::vector<Problem::Obstacle> kept;
+    for (int k = 0; k < config_.max_neighbours; ++k)
+      kept.push_back(std::move(problem.obstacles[order[static_cast<std::size_t>(k)]]));
+    problem.obstacles = std::move(kept);
   }
   step.neighbours_considered = static_cast<int>(problem.obstacles.size());
 

@@ -36,6 +36,12 @@ struct PlannerConfig {
   double arrive_radius_m{0.05};    ///< at the last waypoint within this (and slow): finished
   double max_solve_ms{4.0};
   int max_evaluations{150};
+  /// At most this many neighbours, the nearest, enter a step's problem (the cost of a step grows
+  /// with them; beyond the nearest few, the others are farther than the horizon reaches).
+  int max_neighbours{8};
+  /// Keep the clearance in the horizontal plane alone (a cylinder, not a sphere): a ceiling
+  /// camera that finds drones by their silhouettes cannot tell one above another apart.
+  bool horizontal_separation{false};
   int priority{0};  ///< lower is higher; ties break by drone index
 };
 
