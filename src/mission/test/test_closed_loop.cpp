@@ -146,3 +146,34 @@ TEST(ClosedLoop, AWindStrongerThanTheSpeedLimitBlowsItOutButNotIntoAnother) {
 
 }  // namespace
 }  // namespace evmocap::mission
+
+namespace evmocap::mission {
+namespace {
+
+// Slow (the camera simulator at VGA): left out of the sanitizer pass.
+TEST(ClosedLoopCamera, ThreeDronesOnTheMarkerlessMocapKeepDSafe) {
+  // Crossing paths near the middle, two at one height (scripts/random_mission.py 3 3).
+  Mission m = crossing(MocapKind::kMarkerless, 3);
+  m.drones[0].start_m = {0.032, 0.677, 0.0};
+  m.drones[0].waypoints_m = {{0.086, -0.174, 1.0}, {0.060, -0.578, 1.0}};
+  m.drones[1].start_m = {-0.841, -0.637, 0.0};
+  m.drones[1].waypoints_m = {{0.046, -0.079, 1.0}, {0.217, 0.696, 1.0}};
+  m.drones[2].start_m = {0.946, -0.614, 0.0};
+  m.drones[2].waypoints_m = {{0.183, -0.011, 0.71}, {-0.974, 0.439, 0.71}};
+  const FlightResult r = fly_mission(m);
+  expect_safe(r, m);
+  EXPECT_LE(r.figures.boundary_violation_rate(), 0.05);
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (const DroneFlight& d : r.drones) {
+    EXPECT_GT(d.estimate.size(), 100u) << d.name;  // a fix every 20 ms window it is found in
+    for (const double e : d.mocap_error_m) sum += e;
+    count += d.mocap_error_m.size();
+  }
+  ASSERT_GT(count, 0u);
+  EXPECT_LT(sum / static_cast<double>(count), 0.05);
+  EXPECT_GT(r.events, 1000000u);
+}
+
+}  // namespace
+}  // namespace evmocap::mission
