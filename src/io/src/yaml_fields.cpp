@@ -167,6 +167,32 @@ Eigen::Vector3d YamlFields::vector3(const std::string& key) {
   return {values[0], values[1], values[2]};
 }
 
+std::vector<Eigen::Vector3d> YamlFields::points(const std::string& key, std::size_t min_count,
+                                                double max_abs) {
+  const YAML::Node list = node(key);
+  if (!list) throw error(key, "missing");
+  if (!list.IsSequence() || list.size() < min_count)
+    throw error(key,
+                "expected a list of at least " + std::to_string(min_count) + " points [x, y, z]");
+  std::vector<Eigen::Vector3d> result;
+  for (const YAML::Node& point : list) {
+    if (!point.IsSequence() || point.size() != 3) throw error(key, "each point must be [x, y, z]");
+    Eigen::Vector3d p;
+    for (int k = 0; k < 3; ++k) {
+      try {
+        p[k] = point[k].as<double>();
+      } catch (const YAML::Exception&) {
+        throw error(key, "each point must be three numbers");
+      }
+      if (!std::isfinite(p[k])) throw error(key, "values must be finite");
+      if (std::abs(p[k]) > max_abs)
+        throw error(key, "values must be within +-" + std::to_string(max_abs));
+    }
+    result.push_back(p);
+  }
+  return result;
+}
+
 Eigen::Vector3d YamlFields::vector3_or(const std::string& key, const Eigen::Vector3d& fallback) {
   if (!has(key)) {
     read_.insert(key);

@@ -341,7 +341,7 @@ struct DroneLoop {
   bool link_lost{false};
   bool holding{false};  // no mocap for too long
   bool wind_noted{false};
-  double tracking_error_since_s{-1.0};
+  double drift_since_s{-1.0};
   double extra_margin_m{0.0};
 };
 
@@ -736,15 +736,15 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
       // everyone keeps a little more room from it, for what the drift estimate still misses.
       const double drift_mps = estimator.drift_mps().norm();
       if (drift_mps > 0.2) {
-        if (loop.tracking_error_since_s < 0.0) loop.tracking_error_since_s = t;
-        if (t - loop.tracking_error_since_s > 0.5 && !loop.wind_noted) {
+        if (loop.drift_since_s < 0.0) loop.drift_since_s = t;
+        if (t - loop.drift_since_s > 0.5 && !loop.wind_noted) {
           loop.wind_noted = true;
           note(t, i,
                "does not follow its commands (a drift of " + fixed2(drift_mps) +
                    " m/s): flown against, more room kept around it");
         }
       } else {
-        loop.tracking_error_since_s = -1.0;
+        loop.drift_since_s = -1.0;
       }
       loop.extra_margin_m = std::min(0.05, 0.1 * std::max(0.0, drift_mps - 0.1));
       if (step.finished) {

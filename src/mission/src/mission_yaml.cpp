@@ -15,29 +15,6 @@ namespace {
 using io::YamlFields;
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-std::vector<Eigen::Vector3d> point_list(YamlFields& fields, const std::string& key) {
-  const YAML::Node list = fields.node(key);
-  if (!list.IsSequence() || list.size() < 1)
-    throw fields.error(key, "expected a list of points [x, y, z]");
-  std::vector<Eigen::Vector3d> result;
-  for (const YAML::Node& point : list) {
-    if (!point.IsSequence() || point.size() != 3)
-      throw fields.error(key, "each point must be [x, y, z]");
-    Eigen::Vector3d p;
-    for (int k = 0; k < 3; ++k) {
-      try {
-        p[k] = point[k].as<double>();
-      } catch (const YAML::Exception&) {
-        throw fields.error(key, "each point must be three numbers");
-      }
-      if (!std::isfinite(p[k]) || std::abs(p[k]) > 1e4)
-        throw fields.error(key, "values must be finite metres");
-    }
-    result.push_back(p);
-  }
-  return result;
-}
-
 }  // namespace
 
 std::string to_string(MocapKind kind) {
@@ -170,7 +147,7 @@ Mission parse_mission(const std::string& text, const std::string& file,
                                   drone.start_m.z() + m.takeoff_height_m);
     if (has_waypoints) {
       drone.path = "waypoints";
-      drone.waypoints_m = point_list(d, "waypoints_m");
+      drone.waypoints_m = d.points("waypoints_m", 1, 1e4);
     } else {
       drone.path = d.choice_or("path", "square", {"square", "circle", "lawnmower", "spline"});
       const double size_m = d.number("size_m", 0.05, 1000.0);

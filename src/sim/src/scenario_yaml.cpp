@@ -13,29 +13,6 @@ namespace {
 using io::YamlFields;
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-std::vector<Eigen::Vector3d> points(YamlFields& fields, const std::string& key) {
-  const YAML::Node list = fields.node(key);
-  if (!list) throw fields.error(key, "missing");
-  if (!list.IsSequence() || list.size() < 2)
-    throw fields.error(key, "expected a list of at least 2 points [x, y, z]");
-  std::vector<Eigen::Vector3d> result;
-  for (const YAML::Node& point : list) {
-    if (!point.IsSequence() || point.size() != 3)
-      throw fields.error(key, "each point must be [x, y, z]");
-    Eigen::Vector3d p;
-    for (int k = 0; k < 3; ++k) {
-      try {
-        p[k] = point[k].as<double>();
-      } catch (const YAML::Exception&) {
-        throw fields.error(key, "each point must be three numbers");
-      }
-      if (!std::isfinite(p[k])) throw fields.error(key, "values must be finite");
-    }
-    result.push_back(p);
-  }
-  return result;
-}
-
 void read_pixel(YamlFields f, PixelConfig& p) {
   p.threshold_on = f.number_or("threshold_on", p.threshold_on, 1e-3, 5.0);
   p.threshold_off = f.number_or("threshold_off", p.threshold_off, 1e-3, 5.0);
@@ -95,7 +72,7 @@ MotionPtr read_motion(YamlFields f, std::uint64_t seed, const std::filesystem::p
     motion = make_hover(f.vector3("position_m"), f.number_or("drift_m", 0.02, 0.0, 10.0),
                         f.number_or("drift_hz", 0.3, 0.0, 100.0), seed, options);
   } else if (type == "spline") {
-    auto waypoints = points(f, "waypoints_m");
+    auto waypoints = f.points("waypoints_m", 2);
     const double speed = f.number("speed_mps", 1e-3, 100.0);
     motion =
         make_spline(std::move(waypoints), speed, f.number_or("start_s", 0.0, 0.0, 1e5), options);
@@ -103,7 +80,7 @@ MotionPtr read_motion(YamlFields f, std::uint64_t seed, const std::filesystem::p
     std::vector<Eigen::Vector3d> corners;
     bool loop = false;
     if (type == "polyline") {
-      corners = points(f, "points_m");
+      corners = f.points("points_m", 2);
       loop = f.boolean_or("loop", false);
     } else if (type == "square") {
       corners = square_points(f.vector3("centre_m"), f.number("side_m", 1e-3, 1e3));

@@ -7,6 +7,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
+#include <limits>
 #include <optional>
 #include <set>
 #include <string>
@@ -45,6 +46,11 @@ class YamlFields {
   [[nodiscard]] std::vector<double> numbers(const std::string& key, std::size_t size = 0);
   [[nodiscard]] Eigen::Vector3d vector3(const std::string& key);
   [[nodiscard]] Eigen::Vector3d vector3_or(const std::string& key, const Eigen::Vector3d& fallback);
+  /// @return a list of at least `min_count` points [x, y, z], each coordinate finite and within
+  /// +-`max_abs`.
+  [[nodiscard]] std::vector<Eigen::Vector3d> points(
+      const std::string& key, std::size_t min_count,
+      double max_abs = std::numeric_limits<double>::infinity());
   /// @return the nested mapping.
   [[nodiscard]] YamlFields map(const std::string& key);
   /// @return each element of a list of mappings.
