@@ -1,5 +1,6 @@
 # libFuzzer targets (clang only): one per reader, differential ones for the vectorised paths and
-# the LED pipeline's batching, the ROS message layer, calibration files and the pose stage.
+# the LED pipeline's batching, the ROS message layer, calibration files, the pose stage, the Tello protocol and
+# mission files.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "EVMOCAP_BUILD_FUZZERS needs clang (libFuzzer); use the 'asan' preset")
 endif()
@@ -39,8 +40,12 @@ add_executable(fuzz_pose fuzz_pose.cpp)
 target_link_libraries(fuzz_pose PRIVATE evmocap::io evmocap::pose)
 add_executable(fuzz_detect fuzz_detect.cpp)
 target_link_libraries(fuzz_detect PRIVATE evmocap::io evmocap::detect evmocap::mot evmocap::eval)
+add_executable(fuzz_tello fuzz_tello.cpp)
+target_link_libraries(fuzz_tello PRIVATE evmocap::fleet)
+add_executable(fuzz_mission fuzz_mission.cpp)
+target_link_libraries(fuzz_mission PRIVATE evmocap::mission evmocap::plan)
 list(APPEND EVMOCAP_FUZZ_TARGETS fuzz_ros_messages fuzz_camera_yaml fuzz_evt3_simd
-  fuzz_text_simd fuzz_scenario fuzz_tracker fuzz_pose fuzz_detect)
+  fuzz_text_simd fuzz_scenario fuzz_tracker fuzz_pose fuzz_detect fuzz_tello fuzz_mission)
 
 foreach(target ${EVMOCAP_FUZZ_TARGETS})
   evmocap_target_flags(${target})
@@ -55,6 +60,7 @@ target_include_directories(evmocap_fuzz_seeds PRIVATE ${PROJECT_SOURCE_DIR}/src/
 target_include_directories(evmocap_fuzz_seeds SYSTEM PRIVATE ${EVMOCAP_FBS_OUT})
 add_dependencies(evmocap_fuzz_seeds evmocap_io_flatbuffers)
 target_compile_definitions(evmocap_fuzz_seeds PRIVATE
-  EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+  EVMOCAP_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
+  EVMOCAP_MISSION_DIR="${PROJECT_SOURCE_DIR}/missions")
 evmocap_target_flags(evmocap_fuzz_seeds)
 target_compile_definitions(evmocap_fuzz_seeds PRIVATE EVMOCAP_REAL_DATA_DIR="${EVMOCAP_REAL_DATA_DIR}")

@@ -160,6 +160,28 @@ int main(int argc, char** argv) {
     test::write_file(seed_dir("fuzz_detect") / "boxes.csv",
                      std::string("0.02,a,1,2,30,40,0.9\n0.04,b,0,0,1,1,0.5\n"));
   }
+  // fuzz_tello: a session as a host sends it, then state datagrams (SDK 2.0 and 1.3), a line each.
+  test::write_file(seed_dir("fuzz_tello") / "session.txt",
+                   std::string("command\ntakeoff\nrc 10 -20 30 -40\nspeed 50\ngo 50 0 20 60\n"
+                               "cw 90\nup 20\nbattery?\nstop\nland\nemergency\n"
+                               "mid:-1;x:-100;y:-100;z:-100;mpry:0,0,0;pitch:1;roll:-2;yaw:30;"
+                               "vgx:3;vgy:0;vgz:-1;templ:60;temph:63;tof:90;h:80;bat:87;"
+                               "baro:12.34;time:5;agx:1.00;agy:-2.00;agz:-999.00;\r\n\n"
+                               "pitch:0;roll:0;yaw:0;vgx:0;vgy:0;vgz:0;templ:60;temph:63;tof:10;"
+                               "h:0;bat:100;baro:0.00;time:0;agx:0.00;agy:0.00;agz:-1000.00;\r\n"));
+  std::filesystem::copy_file(EVMOCAP_MISSION_DIR "/crossing-3.yaml",
+                             seed_dir("fuzz_mission") / "crossing-3.yaml",
+                             std::filesystem::copy_options::overwrite_existing);
+  test::write_file(
+      seed_dir("fuzz_mission") / "shapes-and-faults.yaml",
+      std::string("name: two\nd_safe_m: 0.3\ncorridor_half_width_m: 0.25\n"
+                  "max_speed_mps: 1.0\nmocap: markerless\ndrones:\n"
+                  "  - name: a\n    start_m: [-0.8, 0.0, 0.0]\n    path: circle\n"
+                  "    size_m: 1.0\n    centre_m: [0.0, 0.0, 1.0]\n"
+                  "  - name: b\n    start_m: [0.8, 0.0, 0.0]\n    path: spline\n"
+                  "    size_m: 1.2\n    centre_m: [0.0, 0.0, 0.9]\n"
+                  "faults:\n  - {type: wind, drone: b, at_s: 2, velocity_mps: [0.3, 0, 0]}\n"
+                  "  - {type: link_loss, drone: a, at_s: 5, duration_s: 0.5}\n"));
   for (const auto& entry : std::filesystem::directory_iterator(EVMOCAP_SCENARIO_DIR))
     if (entry.path().extension() == ".yaml")
       std::filesystem::copy_file(entry.path(), seed_dir("fuzz_scenario") / entry.path().filename(),

@@ -172,6 +172,7 @@ nlohmann::ordered_json write_flight_outputs(const std::filesystem::path& dir,
   summary["mocap_to_command_ms"] = p50_p99(r.mocap_to_command_ms);
   summary["pose_age_ms"] = p50_p99(r.pose_age_ms);
   summary["infeasible_steps"] = r.infeasible_steps;
+  summary["yields"] = r.yields;
   summary["commands"] = r.commands.size();
   summary["mocap_poses"] = r.mocap_poses;
   {

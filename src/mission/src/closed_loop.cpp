@@ -383,7 +383,7 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
     } catch (const ConfigError& e) {
       throw ConfigError("drones[" + std::to_string(i) + "].waypoints_m", e.detail());
     }
-    DroneFlight flight{d.name, corridors.back(), {}, {}, {}, 0, {}, -1.0, -1.0};
+    DroneFlight flight{d.name, corridors.back(), {}, {}, {}, 0, 0, {}, -1.0, -1.0};
     result.drones.push_back(std::move(flight));
 
     fleet::QuadrotorConfig vehicle = mission.vehicle;
@@ -730,6 +730,14 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
         ++result.infeasible_steps;
         if (result.drones[i].infeasible_steps == 1 || result.drones[i].infeasible_steps % 50 == 0)
           note(t, i, "planner: " + step.status);
+      }
+      if (step.started_yielding) {
+        ++result.drones[i].yields;
+        ++result.yields;
+        note(t, i,
+             "planner: no progress for " + fixed2(loop.planner->config().stall_s) +
+                 " s: backs away for " +
+                 mission.drones[static_cast<std::size_t>(step.yielding_to)].name);
       }
       next[i] = step.prediction;
       // A drone pushed off its commands (wind): its planner flies against the drift it sees;

@@ -291,6 +291,54 @@ Prediction RecedingHorizonPlanner::hold_prediction(const DroneEstimate& self) co
   return prediction;
 }
 
+bool RecedingHorizonPlanner::outranks(const Prediction& other) const {
+  return other.priority < config_.priority ||
+         (other.priority == config_.priority && other.drone < drone_);
+}
+
+void RecedingHorizonPlanner::update_yield(const DroneEstimate& self,
+                                          std::span<const Prediction> neighbours,
+                                          double uncertainty_m, PlanStep& step) {
+  if (self.t_s < yield_until_s_) {
+    step.yielding = true;
+    step.yielding_to = yielding_to_;
+    return;
+  }
+  if (yield_until_s_ >= 0.0) {  // a yield just ended: progress is counted afresh
+    yield_until_s_ = -1.0;
+    yielding_to_ = -1;
+    stall_window_start_s_ = -1.0;
+  }
+  if (stall_window_start_s_ < 0.0 || arc_m_ - stall_window_arc_m_ >= config_.stall_progress_m) {
+    stall_window_start_s_ = self.t_s;
+    stall_window_arc_m_ = arc_m_;
+    return;
+  }
+  if (self.t_s - stall_window_start_s_ < config_.stall_s) return;
+  // Stalled. The nearest drone of higher priority within reach, not itself backing away, is
+  // let through; with none, this drone is the one the others make way for.
+  const double reach_m =
+      config_.d_safe_m + config_.margin_m + uncertainty_m + config_.yield_range_m;
+  double nearest_m = std::numeric_limits<double>::infinity();
+  for (const Prediction& other : neighbours) {
+    if (other.drone == drone_ || other.t_s.empty() || other.yielding || !outranks(other)) continue;
+    Vector3d d = other.at(self.t_s) - self.position_m;
+    if (config_.horizontal_separation) d.z() = 0.0;
+    const double gap_m = d.norm() - std::min(other.uncertainty_m, 0.3);
+    if (gap_m < reach_m && gap_m < nearest_m) {
+      nearest_m = gap_m;
+      yielding_to_ = other.drone;
+    }
+  }
+  stall_window_start_s_ = self.t_s;
+  stall_window_arc_m_ = arc_m_;
+  if (yielding_to_ < 0) return;
+  yield_until_s_ = self.t_s + config_.yield_s;
+  step.yielding = true;
+  step.started_yielding = true;
+  step.yielding_to = yielding_to_;
+}
+
 PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
                                       std::span<const Prediction> neighbours) {
   const auto start = std::chrono::steady_clock::now();
@@ -332,14 +380,18 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
       std::min(config_.uncertainty_sigmas * self.position_sigma_m, kMaxUncertainty_m);
   problem.corridor_width_m = std::max(corridor_.half_width_m() - config_.margin_m - uncertainty_m,
                                       0.3 * corridor_.half_width_m());
+  PlanStep step;
+  update_yield(self, neighbours, uncertainty_m, step);
+  // Yielding, the carrot runs back along the path (never before its start).
+  const double carrot_speed_mps =
+      step.yielding ? -config_.cruise_speed_mps : config_.cruise_speed_mps;
   for (int j = 0; j < steps; ++j) {
     const double ahead =
-        arc_m_ + config_.cruise_speed_mps * sample_offset_s_[static_cast<std::size_t>(j)];
+        std::max(0.0, arc_m_ + carrot_speed_mps * sample_offset_s_[static_cast<std::size_t>(j)]);
     problem.reference.push_back(corridor_.point_at(ahead));
     problem.corridor_segments.emplace_back(corridor_.segment_at(arc_m_ - 0.1),
                                            corridor_.segment_at(ahead + 0.3));
   }
-  PlanStep step;
   step.arc_m = arc_m_;
   const Vector3d goal = corridor_.points().back();
   if (arc_m_ >= corridor_.length_m() - config_.arrive_radius_m &&
@@ -354,8 +406,7 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
   std::vector<double> nearest_by_obstacle;
   for (const Prediction& other : neighbours) {
     if (other.drone == drone_ || other.t_s.empty()) continue;
-    const bool yields = other.priority < config_.priority ||
-                        (other.priority == config_.priority && other.drone < drone_);
+    const bool yields = outranks(other);
     const double clearance = config_.d_safe_m + config_.margin_m + uncertainty_m +
                              std::min(other.uncertainty_m, kMaxUncertainty_m) +
                              (yields ? config_.yield_margin_m : 0.0);
@@ -496,6 +547,7 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
   step.prediction.drone = drone_;
   step.prediction.priority = config_.priority;
   step.prediction.uncertainty_m = uncertainty_m;
+  step.prediction.yielding = step.yielding;
   step.prediction.t_s.push_back(self.t_s);
   step.prediction.position_m.push_back(self.position_m);
   step.prediction.t_s.push_back(self.t_s + delay);

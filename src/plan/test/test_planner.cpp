@@ -18,6 +18,7 @@ struct FlightFigures {
   double max_speed_mps{0.0};
   double out_of_corridor{0.0};  // share of samples
   int infeasible{0};
+  int yields{0};
   std::vector<double> finished_s;
   double p99_solve_ms{0.0};
 };
@@ -59,6 +60,7 @@ FlightFigures fly(const std::vector<std::vector<Vector3d>>& paths, PlannerConfig
       const PlanStep step = planners[i].plan(estimate, shared);
       solve_ms.push_back(step.solve_ms);
       figures.infeasible += step.feasible ? 0 : 1;
+      figures.yields += step.started_yielding ? 1 : 0;
       next[i] = step.prediction;
       if (step.finished) figures.finished_s[i] = t;
       const double c = std::cos(s.yaw_rad), sn = std::sin(s.yaw_rad);
@@ -133,6 +135,41 @@ TEST(Planner, FourDronesCrossingAtOnePointKeepDSafe) {
   const FlightFigures f = fly(paths, slow_config(), 0.3, 40.0);
   EXPECT_GE(f.min_separation_m, 0.3);
   for (int i = 0; i < 4; ++i) EXPECT_GE(f.finished_s[static_cast<std::size_t>(i)], 0.0) << i;
+}
+
+// Six drones through one point in corridors too narrow to pass in, kept apart as cylinders (the
+// marker-less mocap's rule): decentralized planners block one another until the stalled ones
+// back away for the drone of highest priority near them.
+TEST(Planner, AStalledCrowdYieldsByPriorityAndEveryoneArrives) {
+  std::vector<std::vector<Vector3d>> paths;
+  for (int i = 0; i < 6; ++i) {
+    // In from every 60 degrees, out between two of the ways in.
+    const double in = i * M_PI / 3.0;
+    const double out = in + M_PI + M_PI / 6.0;
+    const Vector3d centre(0.0, 0.0, 0.9);
+    paths.push_back({centre + 1.3 * Vector3d(std::cos(in), std::sin(in), 0.0), centre,
+                     centre + 1.3 * Vector3d(std::cos(out), std::sin(out), 0.0)});
+  }
+  PlannerConfig config = slow_config();
+  config.horizontal_separation = true;
+  config.d_safe_m = 0.4;
+  int arrived_without_yields = 0;
+  for (const bool yield : {false, true}) {
+    config.stall_s = yield ? 2.0 : 1e9;
+    const FlightFigures f = fly(paths, config, 0.2, 60.0);
+    int arrived = 0;
+    for (const double at : f.finished_s) arrived += at >= 0.0 ? 1 : 0;
+    EXPECT_GE(f.min_separation_m, config.d_safe_m) << "yield " << yield;
+    if (!yield) {
+      arrived_without_yields = arrived;
+      continue;
+    }
+    EXPECT_EQ(arrived, 6) << "yields " << f.yields;
+    EXPECT_GT(f.yields, 0);
+    EXPECT_LT(*std::max_element(f.finished_s.begin(), f.finished_s.end()), 45.0);
+  }
+  // The crowd does block itself without the rule (else this test shows nothing).
+  EXPECT_LT(arrived_without_yields, 6);
 }
 
 TEST(Planner, AStepWithNoFeasibleSolutionHoldsAndStepsAway) {

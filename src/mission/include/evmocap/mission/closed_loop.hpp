@@ -35,6 +35,7 @@ struct DroneFlight {
   std::vector<StampedPose> estimate;  ///< what the mocap reported, world frame
   std::vector<double> replan_ms;
   std::uint64_t infeasible_steps{0};
+  std::uint64_t yields{0};  ///< times it backed away, stalled, for a drone of higher priority
   std::vector<double> mocap_error_m;  ///< per reported pose: distance to the true position
   double airborne_s{-1.0};            ///< when it reached its first waypoint's start
   double landed_s{-1.0};
@@ -66,6 +67,7 @@ struct FlightResult {
   std::vector<double> mocap_to_command_ms;
   std::vector<double> pose_age_ms;  ///< simulated: the newest pose's age at each command
   std::uint64_t infeasible_steps{0};
+  std::uint64_t yields{0};
   std::uint64_t events{0};  ///< camera events (markers, marker-less)
   std::uint64_t mocap_poses{0};
   std::vector<FlightNote> notes;  ///< faults seen and what was done

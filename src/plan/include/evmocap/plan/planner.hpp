@@ -30,6 +30,14 @@ struct PlannerConfig {
   double margin_m{0.02};                ///< for what the model does not know (wind, rc steps)
   double uncertainty_sigmas{3.0};       ///< a position's sigma widens the margin this many times
   double yield_margin_m{0.0};           ///< kept beyond d_safe from drones of higher priority
+  /// A drone that has come less than stall_progress_m along its path in stall_s is stalled (a
+  /// crowd that blocks itself: decentralized planners can deadlock). A stalled drone near a
+  /// drone of higher priority yields: it backs along its own path for yield_s, so the other
+  /// passes, then tries again. The drone of highest priority in a crowd never yields.
+  double stall_s{2.0};
+  double stall_progress_m{0.15};
+  double yield_s{2.0};
+  double yield_range_m{0.5};  ///< beyond the clearance: how near a neighbour must be
   double progress_weight{1.0};
   double smoothness_weight{0.3};
   double corridor_weight{1000.0};  ///< on the square of the distance beyond the corridor
@@ -61,6 +69,7 @@ struct Prediction {
   std::vector<double> t_s;
   std::vector<Eigen::Vector3d> position_m;
   double uncertainty_m{0.0};  ///< extra room its owner's uncertainty asks of others
+  bool yielding{false};       ///< backing away to let a drone of higher priority pass
   /// @return the position at `t_s`, interpolated; held beyond the ends.
   [[nodiscard]] Eigen::Vector3d at(double t_s) const;
   /// @return the largest speed between samples.
@@ -77,6 +86,9 @@ struct PlanStep {
   int evaluations{0};
   double arc_m{0.0};  ///< progress along the path
   int neighbours_considered{0};
+  bool yielding{false};          ///< stalled: backing away for a drone of higher priority
+  bool started_yielding{false};  ///< this step began a yield
+  int yielding_to{-1};           ///< that drone's index
 };
 
 class RecedingHorizonPlanner {
@@ -99,6 +111,11 @@ class RecedingHorizonPlanner {
 
  private:
   void precompute();
+  /// @return whether `other` goes first: lower priority number, or the same and a lower index.
+  [[nodiscard]] bool outranks(const Prediction& other) const;
+  /// Stall detection and the yield it starts; sets step.yielding.
+  void update_yield(const DroneEstimate& self, std::span<const Prediction> neighbours,
+                    double uncertainty_m, PlanStep& step);
 
   int drone_;
   Corridor corridor_;
@@ -107,6 +124,11 @@ class RecedingHorizonPlanner {
   bool started_{false};
   Eigen::Vector3d last_command_{Eigen::Vector3d::Zero()};
   std::vector<double> warm_;  // the last solution, 3 per knot
+  // Progress: the arc at the start of the stall window; the end of a yield under way.
+  double stall_window_start_s_{-1.0};
+  double stall_window_arc_m_{0.0};
+  double yield_until_s_{-1.0};
+  int yielding_to_{-1};
   // The commands are knots held over blocks of steps (1, 1, 2, 2, 2, 4, ...: fine first, coarse
   // later), which keeps SLSQP's problem small. Sample j (one per step end) responds affinely:
   // p = p0 + alpha_p[j] v0 + sum_i beta_p[j][i] u_i; the velocity at knot k's start is
