@@ -123,6 +123,7 @@ nlohmann::ordered_json write_flight_outputs(const std::filesystem::path& dir,
                       static_cast<double>(samples)
                 : 0.0;
   }
+  nlohmann::ordered_json response;
   for (const mission::DroneFlight& d : r.drones) {
     const std::string name = file_safe(d.name);
     io::TumWriter truth(dir / (name + "_true.tum"), "world_from_body of " + d.name + ", simulated");
@@ -133,6 +134,9 @@ nlohmann::ordered_json write_flight_outputs(const std::filesystem::path& dir,
     for (const StampedPose& p : d.estimate) estimate.write(p);
     estimate.close();
     per_drone[d.name] = p50_p99(d.replan_ms);
+    response[d.name] = {{"delay_s", d.response.delay_s},
+                        {"response_time_s", d.response.response_time_s},
+                        {"residual_m", d.response.rms_m}};
     all_replans.insert(all_replans.end(), d.replan_ms.begin(), d.replan_ms.end());
     all_mocap_errors.insert(all_mocap_errors.end(), d.mocap_error_m.begin(), d.mocap_error_m.end());
   }
@@ -173,6 +177,7 @@ nlohmann::ordered_json write_flight_outputs(const std::filesystem::path& dir,
   summary["pose_age_ms"] = p50_p99(r.pose_age_ms);
   summary["infeasible_steps"] = r.infeasible_steps;
   summary["yields"] = r.yields;
+  summary["response_per_drone"] = response;
   summary["commands"] = r.commands.size();
   summary["mocap_poses"] = r.mocap_poses;
   {

@@ -2,6 +2,7 @@ evmocap_add_stage(plan
   SOURCES
     src/path.cpp
     src/planner.cpp
+    src/response_identifier.cpp
     src/state_estimator.cpp
   PUBLIC_DEPS evmocap::core
   PRIVATE_DEPS NLopt::nlopt)
@@ -12,6 +13,7 @@ if(EVMOCAP_BUILD_TESTS)
     SOURCES
       test/test_path.cpp
       test/test_planner.cpp
+      test/test_response_identifier.cpp
       test/test_state_estimator.cpp
     DEPS evmocap::fleet)
 endif()

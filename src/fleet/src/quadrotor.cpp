@@ -33,6 +33,11 @@ Quadrotor::Quadrotor(QuadrotorConfig config, const Eigen::Vector3d& start_m, dou
   require_positive(config_.wind.gust_time_s, "wind.gust_time_s");
   require_positive(config_.wind.drift_time_s, "wind.drift_time_s");
   if (!(config_.command_delay_s >= 0.0)) throw ConfigError("command_delay_s", "must be >= 0");
+  require_positive(config_.tilt_max_rad, "tilt_max_rad");
+  if (config_.tilt_max_rad >= 1.4) throw ConfigError("tilt_max_rad", "must be below 80 degrees");
+  require_positive(config_.attitude_time_s, "attitude_time_s");
+  require_positive(config_.attitude_damping, "attitude_damping");
+  if (!(config_.drag_per_s >= 0.0)) throw ConfigError("drag_per_s", "must be >= 0");
   if (!start_m.allFinite()) throw ConfigError("start_m", "must be finite");
   state_.position_m = start_m;
   state_.position_m.z() = std::max(start_m.z(), config_.ground_z_m);
@@ -103,6 +108,8 @@ void Quadrotor::step(double dt_s) {
       state_.acceleration_mps2.setZero();
       state_.yaw_rate_radps = 0.0;
       air_velocity_mps_.setZero();
+      thrust_mps2_.setZero();
+      thrust_rate_mps3_.setZero();
       return;
     case FlightMode::kTakingOff: {
       wind_acts = mode_time_s_ > config_.takeoff_spin_up_s;
@@ -141,11 +148,38 @@ void Quadrotor::step(double dt_s) {
     state_.acceleration_mps2 = Eigen::Vector3d(0.0, 0.0, -kGravity_mps2);
     air_velocity_mps_ += state_.acceleration_mps2 * dt_s;
     state_.velocity_mps = air_velocity_mps_;
+  } else if (config_.dynamics == QuadrotorDynamics::kTilt) {
+    // A velocity loop (gain 1 / response time, drag fed forward) asks for an acceleration; the
+    // thrust can tilt only so far, and the attitude follows as a damped second-order system.
+    Eigen::Vector3d wanted = (target_mps - air_velocity_mps_) / config_.response_time_s +
+                             config_.drag_per_s * air_velocity_mps_;
+    const double horizontal_max = kGravity_mps2 * std::tan(config_.tilt_max_rad);
+    const Eigen::Vector2d horizontal = wanted.head<2>();
+    if (horizontal.norm() > horizontal_max)
+      wanted.head<2>() = horizontal * (horizontal_max / horizontal.norm());
+    wanted = clamp_norm(wanted, config_.max_acceleration_mps2);
+    const double omega = 1.0 / config_.attitude_time_s;
+    // Sub-steps keep the explicit integration stable whatever dt_s the caller uses.
+    const int substeps = std::max(1, static_cast<int>(std::ceil(dt_s * omega / 0.2)));
+    const double h = dt_s / substeps;
+    for (int k = 0; k < substeps; ++k) {
+      thrust_rate_mps3_ += (omega * omega * (wanted - thrust_mps2_) -
+                            2.0 * config_.attitude_damping * omega * thrust_rate_mps3_) *
+                           h;
+      thrust_mps2_ += thrust_rate_mps3_ * h;
+      // The attitude controller never tilts beyond its limit.
+      const Eigen::Vector2d tilt = thrust_mps2_.head<2>();
+      if (tilt.norm() > horizontal_max)
+        thrust_mps2_.head<2>() = tilt * (horizontal_max / tilt.norm());
+    }
+    state_.acceleration_mps2 = thrust_mps2_ - config_.drag_per_s * air_velocity_mps_;
   } else {
     // First-order response of the air velocity to the command, with the acceleration limit.
     const Eigen::Vector3d wanted =
         (target_mps - air_velocity_mps_) * (1.0 - std::exp(-dt_s / config_.response_time_s)) / dt_s;
     state_.acceleration_mps2 = clamp_norm(wanted, config_.max_acceleration_mps2);
+  }
+  if (state_.mode != FlightMode::kFalling) {
     air_velocity_mps_ =
         clamp_norm(air_velocity_mps_ + state_.acceleration_mps2 * dt_s, config_.max_speed_mps);
     state_.velocity_mps = air_velocity_mps_ + (wind_acts ? wind_mps : Eigen::Vector3d::Zero());

@@ -58,6 +58,39 @@ TEST(Quadrotor, FollowsABodyVelocityAfterItsDelayWithAFirstOrderResponse) {
   EXPECT_NEAR(drone.roll_pitch_rad().norm(), 0.0, 0.01);
 }
 
+// The second vehicle, unlike the planners' model: its velocity overshoots, its tilt is capped.
+TEST(Quadrotor, TheTiltVehicleOvershootsAndKeepsItsTiltLimit) {
+  QuadrotorConfig config = calm();
+  config.dynamics = QuadrotorDynamics::kTilt;
+  config.max_acceleration_mps2 = 100.0;
+  config.tilt_max_rad = 0.2;
+  Quadrotor drone(config, {0, 0, 0}, 0.0, 1);
+  drone.takeoff();
+  fly_for(drone, 4.0);
+  ASSERT_EQ(drone.state().mode, FlightMode::kFlying);
+  EXPECT_NEAR(drone.state().position_m.z(), config.takeoff_height_m, 0.03);
+  const auto fly_at = [&](double forward_mps, double& peak_mps, double& peak_mps2) {
+    VelocityCommand command;
+    command.body_velocity_mps = {forward_mps, 0.0, 0.0};
+    drone.command(command);
+    for (int i = 0; i < 2000; ++i) {
+      drone.step(0.002);
+      peak_mps = std::max(peak_mps, drone.state().velocity_mps.x());
+      peak_mps2 = std::max(peak_mps2, drone.state().acceleration_mps2.head<2>().norm());
+    }
+  };
+  double peak_mps = 0.0, peak_mps2 = 0.0;
+  fly_at(0.3, peak_mps, peak_mps2);
+  EXPECT_GT(peak_mps, 0.3 * 1.05);  // a first-order response never overshoots
+  EXPECT_NEAR(drone.state().velocity_mps.x(), 0.3, 0.005);  // drag is compensated
+  peak_mps = peak_mps2 = 0.0;
+  fly_at(3.0, peak_mps, peak_mps2);  // a large step: the tilt limit holds it back
+  EXPECT_LE(peak_mps2, 9.81 * std::tan(0.2) + 1e-6);
+  EXPECT_GT(peak_mps2, 0.85 * 9.81 * std::tan(0.2));  // less the drag
+  EXPECT_NEAR(drone.state().velocity_mps.x(), 3.0, 0.05);
+  EXPECT_NEAR(drone.state().position_m.z(), config.takeoff_height_m, 0.03);
+}
+
 TEST(Quadrotor, KeepsToItsMaximumSpeedAndAcceleration) {
   QuadrotorConfig config = calm();
   Quadrotor drone(config, {0, 0, 0}, 0.0, 1);

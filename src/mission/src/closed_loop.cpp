@@ -12,6 +12,7 @@
 #include <evmocap/mot/box_to_world.hpp>
 #include <evmocap/mot/kalman_tracker.hpp>
 #include <evmocap/plan/planner.hpp>
+#include <evmocap/plan/response_identifier.hpp>
 #include <evmocap/plan/state_estimator.hpp>
 #include <evmocap/pose/body_tracker.hpp>
 #include <evmocap/sim/simulator.hpp>
@@ -328,6 +329,7 @@ struct DroneLoop {
   std::unique_ptr<fleet::TelloClient> client;
   std::unique_ptr<plan::RecedingHorizonPlanner> planner;
   std::unique_ptr<plan::StateEstimator> estimator;
+  std::unique_ptr<plan::ResponseIdentifier> identifier;
   std::shared_ptr<std::vector<StampedPose>> poses;  // for the camera
   Stage stage{Stage::kGround};
   Vector3d command_world{Vector3d::Zero()};  // in force
@@ -383,12 +385,13 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
     } catch (const ConfigError& e) {
       throw ConfigError("drones[" + std::to_string(i) + "].waypoints_m", e.detail());
     }
-    DroneFlight flight{d.name, corridors.back(), {}, {}, {}, 0, 0, {}, -1.0, -1.0};
+    DroneFlight flight{d.name, corridors.back(), {}, {}, {}, 0, 0, {}, {}, -1.0, -1.0};
     result.drones.push_back(std::move(flight));
 
     fleet::QuadrotorConfig vehicle = mission.vehicle;
     vehicle.takeoff_height_m = mission.takeoff_height_m;
     vehicle.ground_z_m = d.start_m.z();
+    vehicle.command_delay_s += mission.unmodelled_delay_s;
     fleet::Quadrotor drone(vehicle, d.start_m, d.yaw_rad, mission.seed * 7919ULL + i);
     fleet::TelloEmulatorConfig emulator_config;
     emulator_config.command = {options.loopback_prefix + std::to_string(10 + i), 0};
@@ -425,6 +428,12 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
     plan::StateEstimatorConfig estimator_config;
     estimator_config.response_time_s = mission.vehicle.response_time_s;
     loop.estimator = std::make_unique<plan::StateEstimator>(d.start_m, 0.0, estimator_config);
+    plan::ResponseIdentifierConfig identifier_config;
+    identifier_config.step_s = step_s;
+    identifier_config.assumed_delay_s = mission.vehicle.command_delay_s;
+    identifier_config.assumed_response_time_s = mission.vehicle.response_time_s;
+    identifier_config.window_steps = 30;
+    loop.identifier = std::make_unique<plan::ResponseIdentifier>(identifier_config);
     loop.yaw0_rad = d.yaw_rad;
     loop.poses = std::make_shared<std::vector<StampedPose>>();
     loop.poses->push_back(
@@ -694,6 +703,22 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
       plan::DroneEstimate estimate{t, estimator.position_m(), estimator.air_velocity_mps(),
                                    estimator.position_sigma_m() + loop.extra_margin_m / 3.0,
                                    estimator.drift_mps()};
+      if (loop.stage != Stage::kWaypoints || loop.link_lost || since_fix > kMocapHold_s)
+        loop.identifier->reset();  // the Tello flies itself, or nobody sees how it answers
+      else if (t - loop.last_fix_s < 0.5 * step_s)
+        loop.identifier->observe(t, estimator.position_m());
+      const plan::ResponseModel model = loop.identifier->best();
+      if (mission.planner.identify_response &&
+          (model.delay_s != loop.planner->config().command_delay_s ||
+           model.response_time_s != loop.planner->config().response_time_s)) {
+        loop.planner->set_response(model.delay_s, model.response_time_s);
+        estimator.set_response_time(model.response_time_s);
+        note(t, i,
+             "answers its commands after " + fixed2(model.delay_s) + " s with a response of " +
+                 fixed2(model.response_time_s) + " s (residual " + fixed2(model.rms_m * 1e3) +
+                 " mm a step, the mission's model " +
+                 fixed2(loop.identifier->assumed().rms_m * 1e3) + " mm): planned with that");
+      }
       if (loop.stage != Stage::kWaypoints || loop.link_lost) {
         plan::Prediction hold = loop.planner->hold_prediction(estimate);
         if (loop.link_lost) hold.uncertainty_m += 0.1;  // it may drift: give it room
@@ -793,6 +818,7 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
       // What it will do (rc steps, clamps): the command in force for the estimate.
       loop.command_world = Vector3d(c * rc_forward / scale + s * rc_right / scale,
                                     s * rc_forward / scale - c * rc_right / scale, rc_up / scale);
+      loop.identifier->command(t, loop.command_world);
       result.commands.push_back({t, i, rc_forward / scale, -rc_right / scale, rc_up / scale,
                                  -rc_yaw * firmware_config.rc_full_scale_yaw_radps / 100.0,
                                  fleet::format_rc(rc_right, rc_forward, rc_up, rc_yaw)});
@@ -829,6 +855,9 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
           flight.mocap_error_m.push_back((at->translation() - p.pose.translation()).norm());
     }
     result.drones[i].estimate = std::move(reported[i]);
+    result.drones[i].response = loops[i].identifier->best();
+    result.drones[i].response.delay_s = loops[i].planner->config().command_delay_s;
+    result.drones[i].response.response_time_s = loops[i].planner->config().response_time_s;
     result.mocap_poses += result.drones[i].estimate.size();
   }
   result.wall_s = std::chrono::duration<double>(Clock::now() - wall_start).count();

@@ -112,6 +112,15 @@ Mission parse_mission(const std::string& text, const std::string& file,
         v.number_or("max_acceleration_mps2", c.max_acceleration_mps2, 0.1, 50.0);
     c.response_time_s = v.number_or("response_time_s", c.response_time_s, 0.01, 5.0);
     c.command_delay_s = v.number_or("command_delay_s", c.command_delay_s, 0.0, 2.0);
+    c.dynamics = v.choice_or("dynamics", "first_order", {"first_order", "tilt"}) == "tilt"
+                     ? fleet::QuadrotorDynamics::kTilt
+                     : fleet::QuadrotorDynamics::kFirstOrder;
+    c.tilt_max_rad =
+        v.number_or("tilt_max_deg", c.tilt_max_rad * 180.0 / M_PI, 1.0, 60.0) * M_PI / 180.0;
+    c.attitude_time_s = v.number_or("attitude_time_s", c.attitude_time_s, 0.005, 2.0);
+    c.attitude_damping = v.number_or("attitude_damping", c.attitude_damping, 0.05, 5.0);
+    c.drag_per_s = v.number_or("drag_per_s", c.drag_per_s, 0.0, 10.0);
+    m.unmodelled_delay_s = v.number_or("unmodelled_delay_s", m.unmodelled_delay_s, 0.0, 1.0);
     c.wind.drift_sigma_mps = v.number_or("drift_sigma_mps", c.wind.drift_sigma_mps, 0.0, 5.0);
     c.wind.gust_sigma_mps = v.number_or("gust_sigma_mps", c.wind.gust_sigma_mps, 0.0, 10.0);
     c.wind.steady_mps = v.vector3_or("wind_mps", c.wind.steady_mps);
@@ -127,6 +136,7 @@ Mission parse_mission(const std::string& text, const std::string& file,
     c.cruise_fraction = p.number_or("cruise_fraction", c.cruise_fraction, 0.05, 1.0);
     c.margin_m = p.number_or("margin_m", c.margin_m, 0.0, 10.0);
     c.max_solve_ms = p.number_or("max_solve_ms", c.max_solve_ms, 0.1, 1000.0);
+    c.identify_response = p.boolean_or("identify_response", c.identify_response);
     p.finish();
   }
   std::set<std::string> names;

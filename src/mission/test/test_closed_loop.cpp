@@ -87,6 +87,28 @@ TEST(ClosedLoop, SixDronesThroughOnePoint) {
   EXPECT_LE(r.figures.boundary_violation_rate(), 0.05);
 }
 
+// The drones fly a vehicle unlike the planners' model (tilt-limited, overshooting, drag) and
+// answer 50 ms later than the planners think.
+TEST(ClosedLoop, DronesUnlikeThePlannersModelKeepDSafe) {
+  Mission m = crossing(MocapKind::kTruth, 4);
+  m.vehicle.dynamics = fleet::QuadrotorDynamics::kTilt;
+  m.vehicle.tilt_max_rad = 0.25;
+  m.vehicle.attitude_damping = 0.5;
+  m.unmodelled_delay_s = 0.05;
+  const FlightResult r = fly_mission(m);
+  expect_safe(r, m);
+  EXPECT_LE(r.figures.boundary_violation_rate(), 0.03);
+  // Each drone's lag was found longer than the mission's model says.
+  int identified = 0;
+  for (const FlightNote& n : r.notes) identified += n.what.find("answers its commands") == 0;
+  EXPECT_GE(identified, 4);
+  // Planned on the mission's model alone, the same flight comes nearer and strays further.
+  m.planner.identify_response = false;
+  const FlightResult blind = fly_mission(m);
+  EXPECT_LT(blind.figures.min_separation_m, r.figures.min_separation_m);
+  EXPECT_GT(blind.figures.boundary_violation_rate(), r.figures.boundary_violation_rate());
+}
+
 TEST(ClosedLoop, AMocapLossOfHalfASecondIsFlownThrough) {
   Mission m = crossing(MocapKind::kTruth, 3);
   m.faults.push_back(fault(FaultKind::kMocapLoss, 0, 4.0, 0.5));

@@ -280,6 +280,14 @@ void RecedingHorizonPlanner::precompute() {
   }
 }
 
+void RecedingHorizonPlanner::set_response(double command_delay_s, double response_time_s) {
+  require_positive(response_time_s, "response_time_s");
+  if (!(command_delay_s >= 0.0)) throw ConfigError("command_delay_s", "must be >= 0");
+  config_.command_delay_s = command_delay_s;
+  config_.response_time_s = response_time_s;
+  precompute();
+}
+
 Prediction RecedingHorizonPlanner::hold_prediction(const DroneEstimate& self) const {
   Prediction prediction;
   prediction.drone = drone_;

@@ -45,6 +45,11 @@ void StateEstimator::predict(double t_s, const Eigen::Vector3d& command_mps) {
   if (covariance_(0, 0) > max_variance) covariance_ *= max_variance / covariance_(0, 0);
 }
 
+void StateEstimator::set_response_time(double response_time_s) {
+  if (!(response_time_s > 0.0)) throw ConfigError("response_time_s", "must be > 0");
+  config_.response_time_s = response_time_s;
+}
+
 void StateEstimator::hold(double t_s) {
   t_s_ = std::max(t_s_, t_s);
 }

@@ -3,9 +3,10 @@
 /// @file
 /// @brief A quadrotor as a velocity-commanded vehicle (what a Tello's flight controller presents):
 /// body-frame velocity and yaw-rate commands, followed after a delay with a first-order response
-/// and an acceleration limit; drift and wind gusts push it off its commands; takeoff, landing,
-/// emergency stop and a battery that drains. World frame: z up; body frame: x forward, y left,
-/// z up.
+/// and an acceleration limit (or, as a second vehicle unlike the planners' model, through a
+/// tilt-limited velocity loop, a lagging attitude and drag); drift and wind gusts push it off its
+/// commands; takeoff, landing, emergency stop and a battery that drains. World frame: z up; body
+/// frame: x forward, y left, z up.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -33,12 +34,22 @@ struct WindConfig {
   double drift_time_s{3.0};
 };
 
+/// @brief How the velocity follows the command. kFirstOrder is the model the planners assume;
+/// kTilt is a different vehicle: a velocity loop that tilts the thrust (at most tilt_max_rad),
+/// an attitude that lags it (second order, so the velocity overshoots), and air drag.
+enum class QuadrotorDynamics : std::uint8_t { kFirstOrder, kTilt };
+
 struct QuadrotorConfig {
+  QuadrotorDynamics dynamics{QuadrotorDynamics::kFirstOrder};
   double max_speed_mps{8.0};  ///< the vehicle's, not a mission's
   double max_acceleration_mps2{4.0};
   double max_yaw_rate_radps{3.5};
   double response_time_s{0.25};  ///< first-order time constant from command to velocity
   double command_delay_s{0.05};  ///< from a command's arrival to its effect
+  double tilt_max_rad{0.35};     ///< kTilt: the horizontal acceleration is at most g tan(this)
+  double attitude_time_s{0.1};   ///< kTilt: 1 / the attitude loop's natural frequency
+  double attitude_damping{0.6};  ///< kTilt: below 1, the attitude (and the velocity) overshoot
+  double drag_per_s{0.4};        ///< kTilt: linear air drag, the velocity loop compensates it
   double takeoff_height_m{0.8};
   double takeoff_spin_up_s{1.0};  ///< motors starting before the climb
   double climb_speed_mps{0.6};    ///< takeoff and landing
@@ -128,6 +139,9 @@ class Quadrotor {
   Eigen::Vector3d gust_mps_{Eigen::Vector3d::Zero()};
   Eigen::Vector3d drift_mps_{Eigen::Vector3d::Zero()};
   Eigen::Vector3d air_velocity_mps_{Eigen::Vector3d::Zero()};
+  // kTilt: the thrust's acceleration (what the attitude gives) and its rate of change.
+  Eigen::Vector3d thrust_mps2_{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d thrust_rate_mps3_{Eigen::Vector3d::Zero()};
   double mode_time_s_{0.0};  ///< time in the current mode
   bool crashed_{false};
 };

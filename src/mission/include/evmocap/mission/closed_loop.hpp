@@ -13,6 +13,7 @@
 #include <evmocap/eval/mission_eval.hpp>
 #include <evmocap/mission/mission.hpp>
 #include <evmocap/plan/path.hpp>
+#include <evmocap/plan/response_identifier.hpp>
 #include <functional>
 #include <string>
 #include <vector>
@@ -36,6 +37,8 @@ struct DroneFlight {
   std::vector<double> replan_ms;
   std::uint64_t infeasible_steps{0};
   std::uint64_t yields{0};  ///< times it backed away, stalled, for a drone of higher priority
+  /// The delay and response it was last planned with (identified in flight, or the mission's).
+  plan::ResponseModel response;
   std::vector<double> mocap_error_m;  ///< per reported pose: distance to the true position
   double airborne_s{-1.0};            ///< when it reached its first waypoint's start
   double landed_s{-1.0};

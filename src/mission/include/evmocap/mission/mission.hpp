@@ -46,6 +46,8 @@ struct MissionPlanner {
   double cruise_fraction{0.75};  ///< cruise speed as a share of the speed limit
   double margin_m{0.02};
   double max_solve_ms{4.0};
+  /// Identify each drone's delay and response in flight and plan with what it does.
+  bool identify_response{true};
 };
 
 struct Mission {
@@ -62,7 +64,10 @@ struct Mission {
   double takeoff_height_m{0.8};
   double landing_approach_m{0.3};  ///< planned descent to this height, then the Tello lands
   double drone_radius_m{0.088};    ///< centre to propeller tip: two closer than twice this collide
+  /// The drones as they fly. The planners assume the first-order model with its response time
+  /// and command delay; `dynamics: tilt` and unmodelled_delay_s make them fly something else.
   fleet::QuadrotorConfig vehicle{};
+  double unmodelled_delay_s{0.0};  ///< link latency the planners do not know of
   MissionPlanner planner{};
   std::vector<MissionDrone> drones;
   std::vector<Fault> faults;

@@ -100,6 +100,9 @@ class RecedingHorizonPlanner {
   /// `neighbours` are the others' latest predictions (its own, if among them, is skipped).
   PlanStep plan(const DroneEstimate& self, std::span<const Prediction> neighbours);
 
+  /// @brief The drone answers with another delay and response time (identified in flight).
+  void set_response(double command_delay_s, double response_time_s);
+
   [[nodiscard]] const Corridor& corridor() const { return corridor_; }
   [[nodiscard]] const PlannerConfig& config() const { return config_; }
   [[nodiscard]] double arc_m() const { return arc_m_; }

@@ -30,6 +30,8 @@ class StateEstimator {
   void update_velocity(const Eigen::Vector3d& velocity_mps, double sigma_mps);
   /// @brief Advances the clock without motion (a drone on the ground).
   void hold(double t_s);
+  /// @brief The drone answers with another response time (identified in flight).
+  void set_response_time(double response_time_s);
   /// @brief A mocap position at the current time, with its sigma per axis.
   void update(const Eigen::Vector3d& position_m, double sigma_m);
 
