@@ -34,6 +34,10 @@ constexpr double kLinkTimeout_s = 0.5;
 /// Without a mocap fix for this long a drone holds where it is, and lands after kLostLand_s.
 constexpr double kMocapHold_s = 1.0;
 constexpr double kMocapLand_s = 3.0;
+/// Marker-less, in drone radii: centres this far apart in the horizontal plane keep two
+/// silhouettes a few centimetres apart in the ceiling camera's image (the rotor detector merges
+/// boxes closer than its merge gap, 12 px: 4 cm at 1.9 m).
+constexpr double kSilhouetteClearance = 3.0;
 
 /// The poses the fleet simulator produced, for the camera simulator to render.
 class RecordedMotion final : public sim::Motion {
@@ -422,7 +426,9 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
     config.max_solve_ms = options.real_time ? mission.planner.max_solve_ms : 1e6;
     config.priority = d.priority;
     // Found by their silhouettes from the ceiling, drones must not pass over one another.
-    config.horizontal_separation = mission.mocap == MocapKind::kMarkerless;
+    config.horizontal_clearance_m = mission.mocap == MocapKind::kMarkerless
+                                        ? kSilhouetteClearance * mission.drone_radius_m
+                                        : 0.0;
     loop.planner = std::make_unique<plan::RecedingHorizonPlanner>(static_cast<int>(i),
                                                                   corridors.back(), config);
     plan::StateEstimatorConfig estimator_config;
@@ -722,6 +728,7 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
       if (loop.stage != Stage::kWaypoints || loop.link_lost) {
         plan::Prediction hold = loop.planner->hold_prediction(estimate);
         if (loop.link_lost) hold.uncertainty_m += 0.1;  // it may drift: give it room
+        hold.parked = loop.stage == Stage::kLanded;
         // Taking off or landing, the Tello climbs or descends on its own: say where to.
         const double ground_z = mission.drones[i].start_m.z();
         if (loop.stage == Stage::kTakingOff)

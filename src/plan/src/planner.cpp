@@ -44,11 +44,14 @@ struct RecedingHorizonPlanner::Problem {
   struct Obstacle {
     std::vector<Vector3d> position_m;  // per sample
     double clearance2_m2{0.0};
+    bool horizontal{false};  // kept apart in the horizontal plane alone
+    double room_m{0.0};      // margins and both drones' uncertainty, beyond a clearance
+    double between_m{0.0};   // half the relative displacement a step allows
+    bool parked{false};
   };
   std::vector<Obstacle> obstacles;
   double speed2{0.0};
   double acceleration_change2{0.0};  // (response time x acceleration limit)^2
-  bool horizontal{false};            // separations in the horizontal plane alone
   /// When no plan keeps every separation: they become a steep penalty, so the plan found is
   /// the one that comes least near (and still keeps the limits, and the corridor if it can).
   bool soft_separation{false};
@@ -133,7 +136,7 @@ struct RecedingHorizonPlanner::Problem {
         for (int j = 0; j < samples; ++j) {
           const auto ju = static_cast<std::size_t>(j);
           Vector3d d = p[ju] - obstacle.position_m[ju];
-          if (horizontal) d.z() = 0.0;
+          if (obstacle.horizontal) d.z() = 0.0;
           const double overlap = obstacle.clearance2_m2 - d.squaredNorm();
           if (overlap <= 0.0) continue;
           cost += kSeparationWeight * overlap * overlap;
@@ -182,7 +185,7 @@ struct RecedingHorizonPlanner::Problem {
       for (int j = 0; j < samples; ++j, ++row) {
         const auto ju = static_cast<std::size_t>(j);
         Vector3d d = p[ju] - obstacle.position_m[ju];
-        if (horizontal) d.z() = 0.0;
+        if (obstacle.horizontal) d.z() = 0.0;
         result[row] = obstacle.clearance2_m2 - d.squaredNorm();
         if (grad) add_sample_gradient(grad + row * n, j, -2.0 * d);
       }
@@ -329,9 +332,11 @@ void RecedingHorizonPlanner::update_yield(const DroneEstimate& self,
       config_.d_safe_m + config_.margin_m + uncertainty_m + config_.yield_range_m;
   double nearest_m = std::numeric_limits<double>::infinity();
   for (const Prediction& other : neighbours) {
-    if (other.drone == drone_ || other.t_s.empty() || other.yielding || !outranks(other)) continue;
+    if (other.drone == drone_ || other.t_s.empty() || other.yielding || other.parked ||
+        !outranks(other))
+      continue;
     Vector3d d = other.at(self.t_s) - self.position_m;
-    if (config_.horizontal_separation) d.z() = 0.0;
+    if (config_.horizontal_clearance_m > 0.0) d.z() = 0.0;
     const double gap_m = d.norm() - std::min(other.uncertainty_m, 0.3);
     if (gap_m < reach_m && gap_m < nearest_m) {
       nearest_m = gap_m;
@@ -372,7 +377,6 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
   problem.speed2 = config_.speed_limit_mps * config_.speed_limit_mps;
   const double change = tau * config_.acceleration_limit_mps2;
   problem.acceleration_change2 = change * change;
-  problem.horizontal = config_.horizontal_separation;
 
   // Progress: the projection near the last one (a path may cross itself).
   if (!started_) {
@@ -421,6 +425,9 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
     const double between = (config_.speed_limit_mps + other.max_speed_mps()) * config_.step_s / 2.0;
     Problem::Obstacle obstacle;
     obstacle.clearance2_m2 = clearance * clearance + between * between;
+    obstacle.room_m = clearance - config_.d_safe_m;
+    obstacle.between_m = between;
+    obstacle.parked = other.parked;
     double nearest_m = (other.at(self.t_s + delay) - problem.p0).norm();
     for (int j = 0; j < steps; ++j) {
       const Vector3d q = other.at(self.t_s + delay + sample_offset_s_[static_cast<std::size_t>(j)]);
@@ -445,6 +452,20 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
     problem.obstacles = std::move(kept);
   }
   step.neighbours_considered = static_cast<int>(problem.obstacles.size());
+  // Seen from a ceiling camera by their silhouettes, two drones must not overlap in the image
+  // either, whatever their heights: a second constraint per neighbour, in the horizontal plane.
+  // A parked drone's rotors are still, so nothing of it merges with a drone above it.
+  if (config_.horizontal_clearance_m > 0.0) {
+    const std::size_t kept = problem.obstacles.size();
+    for (std::size_t k = 0; k < kept; ++k) {
+      if (problem.obstacles[k].parked) continue;
+      Problem::Obstacle twin = problem.obstacles[k];
+      const double clearance = config_.horizontal_clearance_m + twin.room_m;
+      twin.clearance2_m2 = clearance * clearance + twin.between_m * twin.between_m;
+      twin.horizontal = true;
+      problem.obstacles.push_back(std::move(twin));
+    }
+  }
 
   const auto n = static_cast<std::size_t>(3 * knots);
   const auto set_all = [&](std::vector<double>& x, const Vector3d& u) {
@@ -469,8 +490,9 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
     Vector3d away = Vector3d::Zero();
     for (const auto& obstacle : problem.obstacles)
       for (int j = 0; j < steps; ++j) {
-        const Vector3d d = obstacle.position_m[static_cast<std::size_t>(j)] -
-                           problem.p[static_cast<std::size_t>(j)];
+        Vector3d d = obstacle.position_m[static_cast<std::size_t>(j)] -
+                     problem.p[static_cast<std::size_t>(j)];
+        if (obstacle.horizontal) d.z() = 0.0;
         const double overlap = obstacle.clearance2_m2 - d.squaredNorm();
         if (overlap > worst) {
           worst = overlap;

@@ -151,7 +151,7 @@ TEST(Planner, AStalledCrowdYieldsByPriorityAndEveryoneArrives) {
                      centre + 1.3 * Vector3d(std::cos(out), std::sin(out), 0.0)});
   }
   PlannerConfig config = slow_config();
-  config.horizontal_separation = true;
+  config.horizontal_clearance_m = 0.4;
   config.d_safe_m = 0.4;
   int arrived_without_yields = 0;
   for (const bool yield : {false, true}) {

@@ -47,9 +47,10 @@ struct PlannerConfig {
   /// At most this many neighbours, the nearest, enter a step's problem (the cost of a step grows
   /// with them; beyond the nearest few, the others are farther than the horizon reaches).
   int max_neighbours{8};
-  /// Keep the clearance in the horizontal plane alone (a cylinder, not a sphere): a ceiling
-  /// camera that finds drones by their silhouettes cannot tell one above another apart.
-  bool horizontal_separation{false};
+  /// Above 0: also keep this far apart in the horizontal plane (plus the same margins), whatever
+  /// the heights: a ceiling camera that finds drones by their silhouettes cannot tell one above
+  /// another apart. The d_safe clearance still holds in 3D.
+  double horizontal_clearance_m{0.0};
   int priority{0};  ///< lower is higher; ties break by drone index
 };
 
@@ -70,6 +71,9 @@ struct Prediction {
   std::vector<Eigen::Vector3d> position_m;
   double uncertainty_m{0.0};  ///< extra room its owner's uncertainty asks of others
   bool yielding{false};       ///< backing away to let a drone of higher priority pass
+  /// On the ground with its motors off (before takeoff, after landing): it will not move, and a
+  /// ceiling camera does not see its rotors, so horizontal separation does not apply to it.
+  bool parked{false};
   /// @return the position at `t_s`, interpolated; held beyond the ends.
   [[nodiscard]] Eigen::Vector3d at(double t_s) const;
   /// @return the largest speed between samples.
