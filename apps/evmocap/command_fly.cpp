@@ -15,6 +15,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "detector_run.hpp"
 #include "flight_outputs.hpp"
 #include "output_folder.hpp"
 #include "progress.hpp"
@@ -49,6 +50,7 @@ void run_fly(const FlyArguments& args) {
         }
   }
   if (args.seed >= 0) m.seed = static_cast<std::uint64_t>(args.seed);
+  if (m.detector == "cnn" && m.model.empty()) m.model = shipped_cnn_model();
   StagingFolder staging(args.out, args.force);
   const std::filesystem::path dir = staging.path();
   std::cout << "evmocap fly: " << m.name << ", " << m.drones.size() << " drones, mocap "

@@ -20,6 +20,10 @@ namespace {
 
 }  // namespace
 
+std::string shipped_cnn_model() {
+  return kShippedModel;
+}
+
 void add_detector_options(CLI::App& command, DetectorArguments& args, bool required) {
   command.add_option("events", args.events, "Event file")->required(required);
   command

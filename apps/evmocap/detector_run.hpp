@@ -44,6 +44,8 @@ struct DetectorArguments {
 /// Adds EVENTS, --camera, --detector, --model, --window-ms, --min-score and the reader options.
 /// `required`: EVENTS and --camera must be given.
 void add_detector_options(CLI::App& command, DetectorArguments& args, bool required = true);
+/// @return the trained CNN shipped in models/ (the default model of every command).
+[[nodiscard]] std::string shipped_cnn_model();
 
 struct DetectorRunStats {
   std::string detector;

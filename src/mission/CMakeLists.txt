@@ -12,4 +12,10 @@ if(EVMOCAP_BUILD_TESTS)
     SOURCES
       test/test_mission_yaml.cpp
       test/test_closed_loop.cpp)
+  target_compile_definitions(evmocap_mission_tests PRIVATE
+    EVMOCAP_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
+  if(EVMOCAP_WITH_TORCH)
+    target_compile_definitions(evmocap_mission_tests PRIVATE EVMOCAP_WITH_TORCH)
+    add_dependencies(evmocap_mission_tests evmocap_detect_cnn)
+  endif()
 endif()

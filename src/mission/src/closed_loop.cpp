@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <evmocap/core/assignment.hpp>
 #include <evmocap/core/error.hpp>
+#include <evmocap/detect/cnn_detector.hpp>
 #include <evmocap/detect/rotor_detector.hpp>
 #include <evmocap/fleet/tello_client.hpp>
 #include <evmocap/fleet/tello_emulator.hpp>
@@ -198,25 +199,41 @@ class MarkerlessMocap final : public Mocap {
                   std::function<double(std::size_t)> sigma_m)
       : simulator_(camera_scenario(mission, poses, false)),
         world_from_camera_(mission.camera.world_from_camera),
-        detector_([&] {
-          detect::RotorDetectorConfig config;
-          config.sensor = simulator_.geometry();
-          return config;
-        }()),
         height_m_(std::move(height_m)),
         expected_m_(std::move(expected_m)),
         sigma_m_(std::move(sigma_m)),
         drone_radius_m_(mission.drone_radius_m),
-        drones_(mission.drones.size()) {}
+        drones_(mission.drones.size()) {
+    if (mission.detector == "cnn") {
+      if (mission.model.empty()) throw ConfigError("model", "detector cnn needs a model file");
+      std::shared_ptr<detect::CnnModel> model;
+      try {
+        model = detect::load_cnn_model(mission.model);
+      } catch (const IoError& e) {
+        throw ConfigError("model", "cannot read '" + mission.model + "': " + e.message());
+      }
+      detect::CnnDetectorConfig config;
+      config.sensor = simulator_.geometry();
+      config.window_us = 20000;
+      cnn_ = std::make_unique<detect::CnnDetector>(std::move(model), config);
+    } else {
+      detect::RotorDetectorConfig config;
+      config.sensor = simulator_.geometry();
+      rotor_ = std::make_unique<detect::RotorDetector>(config);
+    }
+  }
   void advance_to(double t_s, std::vector<MocapFix>& fixes,
                   std::vector<std::vector<StampedPose>>& reported) override {
     while (simulator_.time_s() < t_s - 1e-9) {
       const bool more = simulator_.step(
           [&](EventSpan batch) {
             events_ += batch.size();
-            detector_.push(batch,
-                           [&](std::int64_t t_end_us, std::span<const detect::Detection> found,
-                               std::uint64_t) { on_window(t_end_us, found, fixes, reported); });
+            const auto window = [&](std::int64_t t_end_us, std::span<const detect::Detection> found,
+                                    std::uint64_t) { on_window(t_end_us, found, fixes, reported); };
+            if (cnn_)
+              cnn_->push(batch, window);
+            else
+              rotor_->push(batch, window);
           },
           nullptr);
       if (!more) break;
@@ -285,7 +302,8 @@ class MarkerlessMocap final : public Mocap {
 
   sim::Simulator simulator_;
   RigidTransform world_from_camera_;
-  detect::RotorDetector detector_;
+  std::unique_ptr<detect::RotorDetector> rotor_;  // one of the two
+  std::unique_ptr<detect::CnnDetector> cnn_;
   mot::KalmanTracker tracker_{};
   std::function<double(std::size_t)> height_m_;
   std::function<Vector3d(std::size_t)> expected_m_;
@@ -467,8 +485,6 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
       mocap = std::make_unique<MarkerMocap>(mission, pose_buffers);
       break;
     case MocapKind::kMarkerless:
-      if (mission.detector != "rotor")
-        throw ConfigError("detector", "the flight loop runs the rotor detector (cnn: not yet)");
       mocap = std::make_unique<MarkerlessMocap>(mission, pose_buffers, reported_height_m,
                                                 expected_m, expected_sigma_m);
       break;

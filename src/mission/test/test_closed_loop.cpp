@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <evmocap/core/error.hpp>
 #include <evmocap/fleet/tello_protocol.hpp>
 #include <evmocap/mission/closed_loop.hpp>
 
@@ -174,6 +175,19 @@ TEST(ClosedLoop, AWindStrongerThanTheSpeedLimitBlowsItOutButNotIntoAnother) {
 namespace evmocap::mission {
 namespace {
 
+/// The mocap's mean error over the flight; every drone must have been found in most windows.
+double mean_mocap_error_m(const FlightResult& r) {
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (const DroneFlight& d : r.drones) {
+    EXPECT_GT(d.estimate.size(), 100u) << d.name;  // a fix every 20 ms window it is found in
+    for (const double e : d.mocap_error_m) sum += e;
+    count += d.mocap_error_m.size();
+  }
+  EXPECT_GT(count, 0u);
+  return count ? sum / static_cast<double>(count) : 1e9;
+}
+
 // Slow (the camera simulator at VGA): left out of the sanitizer pass.
 TEST(ClosedLoopCamera, ThreeDronesOnTheMarkerlessMocapKeepDSafe) {
   // Crossing paths near the middle, two at one height (scripts/random_mission.py 3 3).
@@ -187,16 +201,33 @@ TEST(ClosedLoopCamera, ThreeDronesOnTheMarkerlessMocapKeepDSafe) {
   const FlightResult r = fly_mission(m);
   expect_safe(r, m);
   EXPECT_LE(r.figures.boundary_violation_rate(), 0.05);
-  double sum = 0.0;
-  std::size_t count = 0;
-  for (const DroneFlight& d : r.drones) {
-    EXPECT_GT(d.estimate.size(), 100u) << d.name;  // a fix every 20 ms window it is found in
-    for (const double e : d.mocap_error_m) sum += e;
-    count += d.mocap_error_m.size();
-  }
-  ASSERT_GT(count, 0u);
-  EXPECT_LT(sum / static_cast<double>(count), 0.05);
+  EXPECT_LT(mean_mocap_error_m(r), 0.05);
   EXPECT_GT(r.events, 1000000u);
+}
+
+TEST(ClosedLoopCamera, TheCnnDetectorFliesTwoDronesOnTheMarkerlessMocap) {
+#ifndef EVMOCAP_WITH_TORCH
+  GTEST_SKIP() << "built without libtorch";
+#endif
+  Mission m = crossing(MocapKind::kMarkerless, 2);
+  m.detector = "cnn";
+  m.model = EVMOCAP_MODEL_DIR "/drone-detector-vga.model";
+  const FlightResult r = fly_mission(m);
+  expect_safe(r, m);
+  EXPECT_LE(r.figures.boundary_violation_rate(), 0.02);
+  EXPECT_LT(mean_mocap_error_m(r), 0.03);
+}
+
+TEST(ClosedLoopCamera, ACnnModelThatIsNotThereIsAClearError) {
+  Mission m = crossing(MocapKind::kMarkerless, 2);
+  m.detector = "cnn";
+  m.model = "/nonexistent/detector.model";
+  try {
+    (void)fly_mission(m);
+    FAIL() << "flew without a model";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "model");
+  }
 }
 
 }  // namespace
