@@ -1,7 +1,7 @@
-// The planner's step, replayed: a 6-drone (and a 20-drone) crossing is flown once on the fleet's
-// quadrotor model, every planning problem on the way is kept (the planner's state, the drone's
-// estimate, its neighbours' predictions), and the benchmark solves them again. The counters give
-// the per-step p50 / p99 over one pass of them all.
+// The planner's step, replayed: a 6-drone (a 20-drone, a marker-less 6-drone) crossing is flown
+// once on the fleet's quadrotor model, every planning problem on the way is kept (the planner's
+// state, the drone's estimate, its neighbours' predictions), and the benchmark solves them again.
+// The counters give the per-step p50 / p99 over one pass of them all.
 
 #include <benchmark/benchmark.h>
 
@@ -26,8 +26,9 @@ struct Snapshot {
 };
 
 /// Drones on a circle fly across it through the middle; returns every planning step's problem.
-std::vector<Snapshot> record_crossing(int drones, double radius_m) {
+std::vector<Snapshot> record_crossing(int drones, double radius_m, double horizontal_m) {
   evmocap::plan::PlannerConfig config;
+  config.horizontal_clearance_m = horizontal_m;
   config.speed_limit_mps = 0.8;
   config.cruise_speed_mps = 0.6;
   config.d_safe_m = 0.3;
@@ -74,10 +75,10 @@ std::vector<Snapshot> record_crossing(int drones, double radius_m) {
   return snapshots;
 }
 
-void run(benchmark::State& state, int drones, double radius_m) {
-  static std::vector<std::vector<Snapshot>> recorded(32);
-  auto& snapshots = recorded[static_cast<std::size_t>(drones)];
-  if (snapshots.empty()) snapshots = record_crossing(drones, radius_m);
+void run(benchmark::State& state, int drones, double radius_m, double horizontal_m = 0.0) {
+  static std::vector<std::vector<Snapshot>> recorded(64);
+  auto& snapshots = recorded[static_cast<std::size_t>(drones + (horizontal_m > 0.0 ? 32 : 0))];
+  if (snapshots.empty()) snapshots = record_crossing(drones, radius_m, horizontal_m);
   std::size_t next = 0;
   for (auto _ : state) {
     Snapshot copy = snapshots[next];
@@ -104,9 +105,15 @@ void BM_Planner_SixCrossing(benchmark::State& state) {
 void BM_Planner_TwentyCrossing(benchmark::State& state) {
   run(state, 20, 2.5);
 }
+// Marker-less: each neighbour also kept three radii apart in the horizontal plane (twice the
+// separation constraints).
+void BM_Planner_SixCrossingMarkerless(benchmark::State& state) {
+  run(state, 6, 1.0, 3.0 * 0.088);
+}
 
 BENCHMARK(BM_Planner_SixCrossing)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Planner_TwentyCrossing)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Planner_SixCrossingMarkerless)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
