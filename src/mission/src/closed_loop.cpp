@@ -17,6 +17,7 @@
 #include <evmocap/plan/state_estimator.hpp>
 #include <evmocap/pose/body_tracker.hpp>
 #include <evmocap/sim/simulator.hpp>
+#include <exception>
 #include <map>
 #include <memory>
 #include <optional>
@@ -376,6 +377,40 @@ void send_now(DroneLoop& loop, const std::string& text, bool real_time) {
   if (!real_time) loop.emulator->wait_for_datagrams(before + 1, std::chrono::milliseconds(500));
 }
 
+/// Runs the planners that have a step to solve, spread over the machine's cores. Each reads only
+/// the shared predictions of the last step and writes only its own result, so the flight is the
+/// same whatever the number of threads.
+void plan_all(std::vector<DroneLoop>& loops,
+              const std::vector<std::optional<plan::DroneEstimate>>& to_plan,
+              const std::vector<plan::Prediction>& predictions,
+              std::vector<plan::PlanStep>& steps) {
+  std::vector<std::size_t> work;
+  for (std::size_t i = 0; i < loops.size(); ++i)
+    if (to_plan[i]) work.push_back(i);
+  const std::size_t threads =
+      std::min<std::size_t>(work.size(), std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<std::exception_ptr> failed(std::max<std::size_t>(threads, 1));
+  const auto solve = [&](std::size_t first) {
+    try {
+      for (std::size_t k = first; k < work.size(); k += threads) {
+        const std::size_t i = work[k];
+        steps[i] = loops[i].planner->plan(*to_plan[i], predictions);
+      }
+    } catch (...) {
+      failed[first] = std::current_exception();
+    }
+  };
+  if (threads <= 1) {
+    if (!work.empty()) solve(0);
+  } else {
+    std::vector<std::jthread> pool;
+    for (std::size_t w = 1; w < threads; ++w) pool.emplace_back(solve, w);
+    solve(0);
+  }  // the pool joins here
+  for (const std::exception_ptr& e : failed)
+    if (e) std::rethrow_exception(e);
+}
+
 }  // namespace
 
 FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
@@ -503,6 +538,7 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
   }
 
   std::vector<MocapFix> fixes(n);
+  std::vector<plan::PlanStep> steps(n);
   std::vector<double> used_fix_s(n, -1.0);
   std::vector<std::vector<StampedPose>> reported(n);
   std::vector<plan::Prediction> predictions(n);
@@ -678,6 +714,8 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
 
     // Estimates, then one planning step per drone on the others' last predictions.
     std::vector<plan::Prediction> next = predictions;
+    std::vector<std::optional<plan::DroneEstimate>> to_plan(n);
+    std::vector<std::optional<std::uint64_t>> sent_before(n);  // datagrams before its rc
     if (options.real_time) {
       const auto due = wall_start + std::chrono::duration_cast<Clock::duration>(
                                         std::chrono::duration<double>(t));
@@ -771,7 +809,17 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
         next[i] = loop.planner->hold_prediction(estimate);
         continue;
       }
-      const plan::PlanStep step = loop.planner->plan(estimate, predictions);
+      to_plan[i] = estimate;
+    }
+    // Each planner on the others' last predictions: decentralized, so they solve side by side,
+    // one thread per core; what they send goes out afterwards, in drone order.
+    plan_all(loops, to_plan, predictions, steps);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!to_plan[i]) continue;
+      DroneLoop& loop = loops[i];
+      const plan::StateEstimator& estimator = *loop.estimator;
+      const MocapFix& fix = fixes[i];
+      const plan::PlanStep& step = steps[i];
       result.drones[i].replan_ms.push_back(step.solve_ms);
       if (!step.feasible) {
         ++result.drones[i].infeasible_steps;
@@ -835,9 +883,7 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
             std::chrono::duration<double, std::milli>(Clock::now() - fix.produced).count());
         result.pose_age_ms.push_back((t - fix.t_s) * 1e3);
       }
-      // In simulated time the drone must have the command before it flies on.
-      if (!options.real_time)
-        loop.emulator->wait_for_datagrams(before + 1, std::chrono::milliseconds(200));
+      sent_before[i] = before;
       // What it will do (rc steps, clamps): the command in force for the estimate.
       loop.command_world = Vector3d(c * rc_forward / scale + s * rc_right / scale,
                                     s * rc_forward / scale - c * rc_right / scale, rc_up / scale);
@@ -846,6 +892,13 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
                                  -rc_yaw * firmware_config.rc_full_scale_yaw_radps / 100.0,
                                  fleet::format_rc(rc_right, rc_forward, rc_up, rc_yaw)});
     }
+    // In simulated time every drone must have its command before they fly on (waited for once
+    // all are sent, so one drone's wait does not hold up the next one's command).
+    if (!options.real_time)
+      for (std::size_t i = 0; i < n; ++i)
+        if (sent_before[i])
+          loops[i].emulator->wait_for_datagrams(*sent_before[i] + 1,
+                                                std::chrono::milliseconds(200));
     predictions = std::move(next);
 
     const bool all_landed = std::all_of(
