@@ -236,6 +236,12 @@ RecedingHorizonPlanner::RecedingHorizonPlanner(int drone, Corridor corridor, Pla
     throw ConfigError("horizon_steps", "must be 2..100");
   if (!(config_.command_delay_s >= 0.0)) throw ConfigError("command_delay_s", "must be >= 0");
   if (!(config_.margin_m >= 0.0)) throw ConfigError("margin_m", "must be >= 0");
+  require_positive(config_.stall_s, "stall_s");
+  require_positive(config_.yield_s, "yield_s");
+  if (!(config_.stall_progress_m >= 0.0)) throw ConfigError("stall_progress_m", "must be >= 0");
+  if (!(config_.yield_range_m >= 0.0)) throw ConfigError("yield_range_m", "must be >= 0");
+  if (!(config_.horizontal_clearance_m >= 0.0))
+    throw ConfigError("horizontal_clearance_m", "must be >= 0");
   config_.cruise_speed_mps = std::min(config_.cruise_speed_mps, config_.speed_limit_mps);
   precompute();
 }

@@ -223,6 +223,14 @@ TEST(Planner, ImpossibleSettingsNameTheKey) {
   } catch (const ConfigError& e) {
     EXPECT_EQ(e.key(), "horizon_steps");
   }
+  config = PlannerConfig{};
+  config.yield_s = -1.0;
+  try {
+    RecedingHorizonPlanner planner(0, corridor, config);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "yield_s");
+  }
 }
 
 }  // namespace
