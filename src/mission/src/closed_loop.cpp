@@ -931,9 +931,9 @@ FlightResult fly_mission(const Mission& mission, const FlightOptions& options) {
           flight.mocap_error_m.push_back((at->translation() - p.pose.translation()).norm());
     }
     result.drones[i].estimate = std::move(reported[i]);
-    result.drones[i].response = loops[i].identifier->best();
-    result.drones[i].response.delay_s = loops[i].planner->config().command_delay_s;
-    result.drones[i].response.response_time_s = loops[i].planner->config().response_time_s;
+    // The model it flew with last, and how well it fitted.
+    result.drones[i].response = mission.planner.identify_response ? loops[i].identifier->best()
+                                                                  : loops[i].identifier->assumed();
     result.mocap_poses += result.drones[i].estimate.size();
   }
   result.wall_s = std::chrono::duration<double>(Clock::now() - wall_start).count();
