@@ -16,13 +16,28 @@ build="$root/build/asan/fuzz"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 "$build/evmocap_fuzz_seeds" "$work/seeds"
-failed=0
-for target in "$work"/seeds/*; do
-  name="$(basename "$target")"
+# Two targets at a time (one per core); each writes its own log and result, reported in order.
+fuzz_one() {
+  local name="$1"
   mkdir -p "$work/corpus/$name"
   if "$build/$name" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
        -artifact_prefix="$work/$name-" -print_final_stats=1 \
-       "$work/corpus/$name" "$target" > "$work/$name.log" 2>&1; then
+       "$work/corpus/$name" "$work/seeds/$name" > "$work/$name.log" 2>&1; then
+    echo ok > "$work/$name.result"
+  else
+    echo failed > "$work/$name.result"
+  fi
+}
+jobs_at_once="$(nproc)"
+for target in "$work"/seeds/*; do
+  fuzz_one "$(basename "$target")" &
+  while [ "$(jobs -rp | wc -l)" -ge "$jobs_at_once" ]; do wait -n || true; done
+done
+wait
+failed=0
+for target in "$work"/seeds/*; do
+  name="$(basename "$target")"
+  if [ "$(cat "$work/$name.result" 2>/dev/null)" = ok ]; then
     runs="$(grep -m1 'stat::number_of_executed_units' "$work/$name.log" | awk '{print $2}')"
     echo "fuzz $name: ${runs:-?} runs in ${seconds} s, no failure"
   else
