@@ -2,6 +2,7 @@
 #include <cmath>
 #include <evmocap/core/error.hpp>
 #include <evmocap/plan/response_identifier.hpp>
+#include <vector>
 
 namespace evmocap::plan {
 
@@ -39,18 +40,19 @@ ResponseIdentifier::ResponseIdentifier(ResponseIdentifierConfig config)
     assumed_index_ = candidates_.size() - 1;
   } else {
     assumed_index_ = static_cast<std::size_t>(it - candidates_.begin());
+    // Exactly the mission's figures: planning with the assumption changes nothing.
+    it->delay_s = config_.assumed_delay_s;
+    it->response_time_s = config_.assumed_response_time_s;
   }
-  assumed_ = {config_.assumed_delay_s, config_.assumed_response_time_s, 0.0};
-  best_ = assumed_;
+  in_use_ = assumed_index_;
+  for (const Candidate& c : candidates_) longest_delay_s_ = std::max(longest_delay_s_, c.delay_s);
 }
 
 void ResponseIdentifier::command(double t_s, const Vector3d& velocity_mps) {
   if (!velocity_mps.allFinite()) return;
   commands_.emplace_back(t_s, velocity_mps);
   // Older than the longest delay plus a step, a command can no longer be in force.
-  double longest_s = 0.0;
-  for (const Candidate& c : candidates_) longest_s = std::max(longest_s, c.delay_s);
-  while (commands_.size() > 2 && commands_[1].first < t_s - longest_s - 2.0 * config_.step_s)
+  while (commands_.size() > 2 && commands_[1].first < t_s - longest_delay_s_ - 2.0 * config_.step_s)
     commands_.pop_front();
 }
 
@@ -124,36 +126,25 @@ bool ResponseIdentifier::judged() const {
 
 void ResponseIdentifier::choose() {
   if (!judged()) return;
-  const double assumed_energy = energy(candidates_[assumed_index_].residuals_m);
-  assumed_.rms_m = std::sqrt(assumed_energy);
+  std::vector<double> energies;
+  for (const Candidate& c : candidates_) energies.push_back(energy(c.residuals_m));
   std::size_t best = assumed_index_;
-  double best_energy = assumed_energy;
-  for (std::size_t i = 0; i < candidates_.size(); ++i) {
-    const double e = energy(candidates_[i].residuals_m);
-    if (e < best_energy) {
-      best_energy = e;
-      best = i;
-    }
-  }
+  for (std::size_t i = 0; i < energies.size(); ++i)
+    if (energies[i] < energies[best]) best = i;
+  assumed_rms_m_ = std::sqrt(energies[assumed_index_]);
+  in_use_rms_m_ = std::sqrt(energies[in_use_]);
+  if (best == in_use_) return;
   // The assumption is left only on clear evidence (in steady flight, or under mocap noise,
   // every candidate looks alike). Once it is left, the best fit is followed, with a little
   // hysteresis so the model in use does not flicker between near equals.
-  const bool assumed_in_use =
-      best_.delay_s == assumed_.delay_s && best_.response_time_s == assumed_.response_time_s;
-  const auto in_use = std::find_if(candidates_.begin(), candidates_.end(), [&](const Candidate& c) {
-    return c.delay_s == best_.delay_s && c.response_time_s == best_.response_time_s;
-  });
-  const double in_use_energy =
-      in_use == candidates_.end() ? assumed_energy : energy(in_use->residuals_m);
-  best_.rms_m = std::sqrt(in_use_energy);
-  if (best == static_cast<std::size_t>(in_use - candidates_.begin())) return;
-  if (assumed_in_use) {
-    if (std::sqrt(in_use_energy) < config_.min_rms_m) return;
-    if (best_energy > config_.switch_ratio * in_use_energy) return;
-  } else if (best_energy > kFollowRatio * in_use_energy) {
+  if (in_use_ == assumed_index_) {
+    if (in_use_rms_m_ < config_.min_rms_m) return;
+    if (energies[best] > config_.switch_ratio * energies[in_use_]) return;
+  } else if (energies[best] > kFollowRatio * energies[in_use_]) {
     return;
   }
-  best_ = {candidates_[best].delay_s, candidates_[best].response_time_s, std::sqrt(best_energy)};
+  in_use_ = best;
+  in_use_rms_m_ = std::sqrt(energies[best]);
 }
 
 }  // namespace evmocap::plan

@@ -51,8 +51,8 @@ class ResponseIdentifier {
   void reset();
 
   /// @return the model to plan with: the assumed one unless another fits clearly better.
-  [[nodiscard]] ResponseModel best() const { return best_; }
-  [[nodiscard]] const ResponseModel& assumed() const { return assumed_; }
+  [[nodiscard]] ResponseModel best() const { return model(in_use_, in_use_rms_m_); }
+  [[nodiscard]] ResponseModel assumed() const { return model(assumed_index_, assumed_rms_m_); }
   /// @return whether the window holds enough steps to judge.
   [[nodiscard]] bool judged() const;
 
@@ -64,17 +64,22 @@ class ResponseIdentifier {
     std::deque<Eigen::Vector3d> residuals_m;  // per step: measured minus modelled displacement
   };
   [[nodiscard]] Eigen::Vector3d command_at(double t_s) const;
+  [[nodiscard]] ResponseModel model(std::size_t index, double rms_m) const {
+    return {candidates_[index].delay_s, candidates_[index].response_time_s, rms_m};
+  }
   [[nodiscard]] static double energy(const std::deque<Eigen::Vector3d>& residuals);
   void choose();
 
   ResponseIdentifierConfig config_;
   std::vector<Candidate> candidates_;
   std::size_t assumed_index_{0};
+  std::size_t in_use_{0};  // the candidate planned with
+  double longest_delay_s_{0.0};
   std::deque<std::pair<double, Eigen::Vector3d>> commands_;  // sent at, world velocity
   double last_t_s_{-1.0};
   Eigen::Vector3d last_position_m_{Eigen::Vector3d::Zero()};
-  ResponseModel best_;
-  ResponseModel assumed_;
+  double in_use_rms_m_{0.0};
+  double assumed_rms_m_{0.0};
 };
 
 }  // namespace evmocap::plan
