@@ -77,6 +77,15 @@ TEST(MissionYaml, EveryBadKeyIsNamed) {
   EXPECT_EQ(key_of(with("drone: b, at_s", "drone: c, at_s")), "faults[0].drone");
   EXPECT_EQ(key_of(with("type: mocap_loss", "type: gremlins")), "faults[0].type");
   EXPECT_EQ(key_of(with("[[-0.8, 0.5, 0.9]]", "[[-0.8, 0.5, 0.05]]")), "drones[1].waypoints_m");
+  // The second vehicle and the identification: named like every other key.
+  EXPECT_EQ(key_of(with("mocap: markers", "mocap: markers\nvehicle: {dynamics: warp}")),
+            "vehicle.dynamics");
+  EXPECT_EQ(key_of(with("mocap: markers", "mocap: markers\nvehicle: {tilt_max_deg: 80}")),
+            "vehicle.tilt_max_deg");
+  EXPECT_EQ(key_of(with("mocap: markers", "mocap: markers\nvehicle: {unmodelled_delay_s: -1}")),
+            "vehicle.unmodelled_delay_s");
+  EXPECT_EQ(key_of(with("mocap: markers", "mocap: markers\nplanner: {identify_response: maybe}")),
+            "planner.identify_response");
   EXPECT_THROW((void)parse_mission("drones: [", "m.yaml", "."), FormatError);
 }
 
