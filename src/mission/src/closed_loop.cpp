@@ -212,6 +212,9 @@ class MarkerlessMocap final : public Mocap {
         model = detect::load_cnn_model(mission.model);
       } catch (const IoError& e) {
         throw ConfigError("model", "cannot read '" + mission.model + "': " + e.message());
+      } catch (const ConfigError& e) {  // no CNN library in this build: the mission's key
+        if (e.key() != "--detector") throw;
+        throw ConfigError("detector", e.detail());
       }
       detect::CnnDetectorConfig config;
       config.sensor = simulator_.geometry();

@@ -226,7 +226,11 @@ TEST(ClosedLoopCamera, ACnnModelThatIsNotThereIsAClearError) {
     (void)fly_mission(m);
     FAIL() << "flew without a model";
   } catch (const ConfigError& e) {
+#ifdef EVMOCAP_WITH_TORCH
     EXPECT_EQ(e.key(), "model");
+#else
+    EXPECT_EQ(e.key(), "detector");  // a build without libtorch has no CNN to load it with
+#endif
   }
 }
 
