@@ -2,8 +2,8 @@
 # The pose stage on a real tracker's kind of observations, as docs/pose.md reports it: flights
 # of `evmocap simulate-tracker` (seeds 1-5, 60 s each) with the tracker's noise alone and with
 # every fault, posed by the smoother (and by the frame-by-frame filter), with the true camera
-# and with one whose focal length is 10 % off; scored by `evmocap eval --align none` in the
-# camera frame. Prints one table row per case: translation and tilt and twist means, the share of
+# and with one whose focal length is 10 % off, and with gravity given (`--gravity`, as the
+# camera's mounting would tell it); scored by `evmocap eval --align none` in the camera frame. Prints one table row per case: translation and tilt and twist means, the share of
 # poses beyond 10 cm or 20 degrees, and the share of observation times with a pose within 20 ms.
 # Usage: scripts/pose_real_tracker.sh [SEEDS] [DURATION_S]
 set -euo pipefail
@@ -41,6 +41,7 @@ for seed in $seeds; do
       --faults "$faults" --force > /dev/null
   done
   d="$work/thesis"
+  gravity="$(python3 -c 'import json, sys; print(",".join(map(str, json.load(open(sys.argv[1]))["gravity_camera"])))' "$d/summary.json")"
   for faults in noise thesis; do
     o="$work/$faults/observations.csv"
     score "seed $seed, $faults, smoother" "$o" "$d/camera.yaml" "$d/markers.yaml" "$d/gt/ardrone_camera.tum"
@@ -48,5 +49,7 @@ for seed in $seeds; do
       --estimator filter
     score "seed $seed, $faults, smoother, f 10 % off" "$o" "$d/camera_wrong.yaml" "$d/markers.yaml" \
       "$d/gt/ardrone_camera.tum"
+    score "seed $seed, $faults, smoother, gravity given" "$o" "$d/camera.yaml" "$d/markers.yaml" \
+      "$d/gt/ardrone_camera.tum" --gravity "$gravity"
   done
 done

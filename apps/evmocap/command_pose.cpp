@@ -15,6 +15,7 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -47,6 +48,9 @@ struct PoseArguments {
   double angular_acceleration_density{pose::PoseSmootherConfig{}.angular_acceleration_density};
   double thrust_sigma_deg{pose::PoseSmootherConfig{}.thrust_sigma_deg};
   double yaw_acceleration_density{pose::PoseSmootherConfig{}.yaw_acceleration_density};
+  std::vector<double> gravity;  // the direction gravity points in the camera frame, if known
+  double gravity_sigma_deg{pose::PoseSmootherConfig{}.gravity_sigma_deg};
+  double bias_px{-1.0};  // negative: the smoother's default
   bool force{false};
 };
 
@@ -118,6 +122,21 @@ void run_pose(const PoseArguments& args) {
   if (args.motion_prior != "quadrotor" && args.motion_prior != "smooth")
     throw ConfigError("--motion-prior", "must be quadrotor or smooth");
   if (!(args.reject_px > 0.0)) throw ConfigError("--reject-px", "must be > 0");
+  std::optional<Eigen::Vector3d> gravity;
+  if (!args.gravity.empty()) {
+    if (args.gravity.size() != 3) throw ConfigError("--gravity", "must be three numbers: X,Y,Z");
+    const Eigen::Vector3d g(args.gravity[0], args.gravity[1], args.gravity[2]);
+    if (!(g.allFinite() && g.norm() > 1e-9))
+      throw ConfigError("--gravity", "must be a finite, non-zero direction");
+    gravity = g.normalized();
+  }
+  if (!(args.gravity_sigma_deg > 0.0 && args.gravity_sigma_deg <= 90.0))
+    throw ConfigError("--gravity-sigma-deg", "must be in (0, 90]");
+  if (!(args.bias_px >= 0.0 || args.bias_px == -1.0) || !(args.bias_px < 100.0))
+    throw ConfigError("--bias-px", "must be >= 0");
+  if ((gravity || args.bias_px >= 0.0) && args.estimator != "smoother")
+    throw ConfigError(gravity ? "--gravity" : "--bias-px",
+                      "is the smoother's (--estimator smoother)");
 
   StagingFolder staging(args.out, args.force);
   const std::filesystem::path dir = staging.path();
@@ -164,6 +183,9 @@ void run_pose(const PoseArguments& args) {
     smoother_config.angular_acceleration_density = args.angular_acceleration_density;
     smoother_config.thrust_sigma_deg = args.thrust_sigma_deg;
     smoother_config.yaw_acceleration_density = args.yaw_acceleration_density;
+    smoother_config.gravity_camera = gravity;
+    smoother_config.gravity_sigma_deg = args.gravity_sigma_deg;
+    if (args.bias_px >= 0.0) smoother_config.bias_sigma_px = args.bias_px;
     smoother_config.threads = static_cast<int>(std::max(2u, std::thread::hardware_concurrency()));
     smoother_config.motion_prior =
         args.motion_prior == "smooth" ? pose::MotionPrior::kSmooth : pose::MotionPrior::kQuadrotor;
@@ -204,6 +226,8 @@ void run_pose(const PoseArguments& args) {
           {"rms_px", s.rms_px},
           {"median_pose_rms_px", s.median_pose_rms_px},
           {"gravity_camera", {s.gravity_camera.x(), s.gravity_camera.y(), s.gravity_camera.z()}},
+          {"gravity_given", s.gravity_given},
+          {"bias_px", s.bias_sigma_px},
           {"thrust_axis_body",
            {s.thrust_axis_body.x(), s.thrust_axis_body.y(), s.thrust_axis_body.z()}}};
     }
@@ -302,6 +326,18 @@ void register_pose(CLI::App& app) {
   command->add_option("--thrust-sigma-deg", args->thrust_sigma_deg,
                       "How closely a quadrotor's thrust axis follows its acceleration minus "
                       "gravity, degrees (default 4)");
+  command
+      ->add_option("--gravity", args->gravity,
+                   "X,Y,Z: the direction gravity points in the camera frame, where the camera's "
+                   "mounting tells it (a level, its IMU); the smoother then also models the "
+                   "tracker's bias (default: estimated with the poses)")
+      ->delimiter(',')
+      ->expected(3);
+  command->add_option("--gravity-sigma-deg", args->gravity_sigma_deg,
+                      "How well --gravity is known, degrees (default 1)");
+  command->add_option("--bias-px", args->bias_px,
+                      "The tracker's slowly varying bias per LED and axis that the smoother "
+                      "models, pixels; 0 turns it off (default 0.25 with --gravity, else 0)");
   command->add_flag("--force", args->force, "Replace a non-empty output folder");
   command->callback([args] { run_pose(*args); });
 }

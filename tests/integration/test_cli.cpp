@@ -13,6 +13,7 @@
 #include <iomanip>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <random>
 #include <set>
 #include <sstream>
@@ -1084,6 +1085,61 @@ TEST(CliPose, ABodyOfThreeMarkersIsWarnedOfAsAmbiguous) {
     EXPECT_EQ(warned, layout == "three") << layout << ": " << run.err;
   }
   std::filesystem::remove_all(dir);
+}
+
+TEST(CliPose, GravityFromTheMountingIsUsedAndBadValuesAreOneClearError) {
+  const auto sim = fresh_folder("pose-gravity-sim");
+  ASSERT_EQ(evmocap({"simulate-tracker", "--out", sim.string(), "--duration", "8", "--seed", "4"})
+                .exit_code,
+            0);
+  const auto truth = nlohmann::json::parse(file_text(sim / "summary.json"))["gravity_camera"];
+  ASSERT_EQ(truth.size(), 3U);
+  const std::array<double, 3> given{truth[0].get<double>(), truth[1].get<double>(),
+                                    truth[2].get<double>()};
+  std::ostringstream gravity;
+  gravity << std::setprecision(9) << given[0] << "," << given[1] << "," << given[2];
+  const std::vector<std::string> pose = {"pose",
+                                         "--observations",
+                                         (sim / "observations.csv").string(),
+                                         "--camera",
+                                         (sim / "camera.yaml").string(),
+                                         "--markers",
+                                         (sim / "markers.yaml").string()};
+  const auto with = [&](std::vector<std::string> extra, const std::string& out) {
+    std::vector<std::string> arguments = pose;
+    arguments.insert(arguments.end(), {"--out", (sim / out).string()});
+    arguments.insert(arguments.end(), extra.begin(), extra.end());
+    return evmocap(arguments);
+  };
+  const CommandResult run = with({"--gravity", gravity.str()}, "given");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto body =
+      nlohmann::json::parse(file_text(sim / "given/summary.json"))["smoother"]["ardrone"];
+  EXPECT_TRUE(body["gravity_given"].get<bool>());
+  EXPECT_DOUBLE_EQ(body["bias_px"].get<double>(), 0.25);  // modelled where gravity is given
+  double cosine = 0.0;                                    // both are unit vectors
+  for (std::size_t i = 0; i < 3; ++i) cosine += body["gravity_camera"][i].get<double>() * given[i];
+  EXPECT_GT(std::abs(cosine), std::cos(3.0 * std::numbers::pi / 180.0));
+  EXPECT_FALSE(tum_rows(sim / "given/ardrone.tum").empty());
+  ASSERT_EQ(with({}, "estimated").exit_code, 0);
+  const auto estimated =
+      nlohmann::json::parse(file_text(sim / "estimated/summary.json"))["smoother"]["ardrone"];
+  EXPECT_FALSE(estimated["gravity_given"].get<bool>());
+  EXPECT_DOUBLE_EQ(estimated["bias_px"].get<double>(), 0.0);
+  // Bad values: one line naming the option, nothing written.
+  for (const auto& [extra, key] : std::vector<std::pair<std::vector<std::string>, std::string>>{
+           {{"--gravity", "0,0,0"}, "--gravity"},
+           {{"--gravity", "0,0,-1", "--estimator", "filter"}, "--gravity"},
+           {{"--gravity", "0,0,-1", "--gravity-sigma-deg", "0"}, "--gravity-sigma-deg"},
+           {{"--bias-px", "-2"}, "--bias-px"}}) {
+    const CommandResult bad = with(extra, "bad");
+    EXPECT_EQ(bad.exit_code, 1) << key;
+    EXPECT_NE(bad.err.find(key), std::string::npos) << bad.err;
+    EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+    EXPECT_FALSE(std::filesystem::exists(sim / "bad"));
+  }
+  EXPECT_NE(with({"--gravity", "0,1"}, "bad").exit_code, 0);  // not three numbers
+  std::filesystem::remove_all(sim);
 }
 
 TEST(CliPose, GroundTruthLedPixelsGiveTheGroundTruthPose) {

@@ -95,8 +95,9 @@ sim::TrackerFaultsConfig noise_only() {
 }
 
 Score smooth(const CameraModel& camera, const MarkerModel& model,
-             const std::vector<MarkerObservation>& observations, const Trajectory& truth) {
-  const pose::PoseSmoother smoother(camera, model);
+             const std::vector<MarkerObservation>& observations, const Trajectory& truth,
+             const pose::PoseSmootherConfig& config = {}) {
+  const pose::PoseSmoother smoother(camera, model, config);
   return score(smoother.smooth(observations).poses, truth, observations);
 }
 
@@ -120,13 +121,16 @@ const Recording& recording() {
   return r;
 }
 
-TEST(RealTracker, TheSmootherHoldsThroughTheTrackersFaults) {
+/// Smooths the recording with and without the faults: the issue's bar on real logs, and within
+/// 1.5x of the same noise without the faults.
+void expect_the_bar_through_the_faults(const pose::PoseSmootherConfig& config) {
   const Recording& r = recording();
-  const Score clean = smooth(r.flight.camera, r.flight.model, r.noisy, r.flight.camera_from_body);
-  const Score faulty = smooth(r.flight.camera, r.flight.model, r.faulty, r.flight.camera_from_body);
-  RecordProperty("noise_only", ::testing::PrintToString(clean));
-  RecordProperty("faulty", ::testing::PrintToString(faulty));
-  // The issue's bar on real logs, and within 1.5x of the same noise without the faults.
+  const Score clean =
+      smooth(r.flight.camera, r.flight.model, r.noisy, r.flight.camera_from_body, config);
+  const Score faulty =
+      smooth(r.flight.camera, r.flight.model, r.faulty, r.flight.camera_from_body, config);
+  ::testing::Test::RecordProperty("noise_only", ::testing::PrintToString(clean));
+  ::testing::Test::RecordProperty("faulty", ::testing::PrintToString(faulty));
   EXPECT_LT(faulty.translation_m, 0.03) << faulty;
   EXPECT_LT(faulty.tilt_deg, 8.0) << faulty;
   EXPECT_LT(faulty.yaw_deg, 1.5) << faulty;
@@ -134,6 +138,17 @@ TEST(RealTracker, TheSmootherHoldsThroughTheTrackersFaults) {
   EXPECT_LT(faulty.translation_m, 1.5 * clean.translation_m) << faulty << " / " << clean;
   EXPECT_LT(faulty.tilt_deg, 1.5 * clean.tilt_deg) << faulty << " / " << clean;
   EXPECT_LT(faulty.bad_share, clean.bad_share + 0.02) << faulty << " / " << clean;
+}
+
+TEST(RealTracker, TheSmootherHoldsThroughTheTrackersFaults) {
+  expect_the_bar_through_the_faults({});
+}
+
+TEST(RealTracker, GravityFromTheMountingHoldsThroughTheFaults) {
+  // The camera's mounting gives gravity (and the tracker's bias is then modelled).
+  pose::PoseSmootherConfig config;
+  config.gravity_camera = recording().flight.gravity_camera_mps2.normalized();
+  expect_the_bar_through_the_faults(config);
 }
 
 TEST(RealTracker, FrameByFrameTheTiltIsLost) {
@@ -195,11 +210,12 @@ struct ScenarioRows final : sim::GroundTruthSink {
 /// the faults where the noise-only ones are not (the issue asks for 2 %).
 struct ThesisCase {
   const char* scenario;
+  bool gravity_given;  // from the camera's mounting (the scenario's sensor pose)
   double newly_bad_share;
 };
 
 std::ostream& operator<<(std::ostream& out, const ThesisCase& c) {
-  return out << c.scenario;
+  return out << c.scenario << (c.gravity_given ? " (gravity given)" : "");
 }
 
 class ThesisScenario : public ::testing::TestWithParam<ThesisCase> {};
@@ -207,6 +223,10 @@ class ThesisScenario : public ::testing::TestWithParam<ThesisCase> {};
 TEST_P(ThesisScenario, ThroughTheSameFaults) {
   sim::Scenario scenario =
       sim::load_scenario(std::string(EVMOCAP_SCENARIO_DIR) + "/" + GetParam().scenario + ".yaml");
+  pose::PoseSmootherConfig config;
+  if (GetParam().gravity_given)
+    config.gravity_camera =
+        scenario.sensor.world_from_camera.rotation().conjugate() * Eigen::Vector3d(0.0, 0.0, -1.0);
   sim::Simulator simulator(std::move(scenario));
   ScenarioRows sink;
   simulator.run([](EventSpan) {}, &sink);
@@ -217,7 +237,7 @@ TEST_P(ThesisScenario, ThroughTheSameFaults) {
   const MarkerModel model = simulator.marker_model();
   const auto noisy = plain(sim::apply_tracker_faults(sink.rows, model, noise_only(), 2));
   const auto faulty = plain(sim::apply_tracker_faults(sink.rows, model, {}, 2));
-  const pose::PoseSmoother smoother(simulator.camera(), model);
+  const pose::PoseSmoother smoother(simulator.camera(), model, config);
   const auto clean_poses = smoother.smooth(noisy).poses;
   const auto faulty_poses = smoother.smooth(faulty).poses;
   const Score clean = score(clean_poses, truth, noisy);
@@ -240,24 +260,28 @@ TEST_P(ThesisScenario, ThroughTheSameFaults) {
   }
   const double newly_bad_share =
       static_cast<double>(newly_bad) / static_cast<double>(faulty_poses.size());
+  RecordProperty("noise_only", ::testing::PrintToString(clean));
+  RecordProperty("faulty", ::testing::PrintToString(with_faults));
   RecordProperty("newly_bad_share", ::testing::PrintToString(newly_bad_share));
   RecordProperty("clean_bad_share", ::testing::PrintToString(clean.bad_share));
   RecordProperty("faulty_bad_share", ::testing::PrintToString(with_faults.bad_share));
   EXPECT_LT(newly_bad_share, GetParam().newly_bad_share) << with_faults << " / " << clean;
 }
 
-// The hover meets the issue's 2 %. The flips cost more: the simulator's flips turn the drone
-// without the acceleration a flying drone's tilt brings, and where the faults leave three LEDs
-// or fewer at a flip's start or end, a pose and its mirror fit about equally (see
-// docs/pose.md). (thesis-hostile's LEDs fly thesis-flip's path; thesis-fast's are in view for
-// 0.16 s at a time, too short for a smoother.)
+// With gravity given, both meet the issue's 2 %. Without it, a hover tells gravity only through
+// the LEDs' mean tilt, which the tracker's bias moves by 10-16 degrees here, so the poses sit
+// near 20 degrees off and the flips' faults push 5.5 % of them over (see docs/pose.md).
+// (thesis-hostile's LEDs fly thesis-flip's path; thesis-fast's are in view for 0.16 s at a
+// time, too short for a smoother.)
 INSTANTIATE_TEST_SUITE_P(RealTracker, ThesisScenario,
-                         ::testing::Values(ThesisCase{"thesis-hover", 0.02},
-                                           ThesisCase{"thesis-flip", 0.06}),
+                         ::testing::Values(ThesisCase{"thesis-hover", false, 0.02},
+                                           ThesisCase{"thesis-flip", false, 0.06},
+                                           ThesisCase{"thesis-hover", true, 0.02},
+                                           ThesisCase{"thesis-flip", true, 0.02}),
                          [](const auto& test) {
                            std::string name = test.param.scenario;
                            std::replace(name.begin(), name.end(), '-', '_');
-                           return name;
+                           return name + (test.param.gravity_given ? "_gravity_given" : "");
                          });
 
 }  // namespace

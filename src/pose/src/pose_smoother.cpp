@@ -2,7 +2,9 @@
 #include <ceres/rotation.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdlib>
 #include <evmocap/core/error.hpp>
 #include <evmocap/pose/held_observations.hpp>
 #include <evmocap/pose/pose_smoother.hpp>
@@ -25,6 +27,8 @@ constexpr double kEdge_s = 0.06;              // a stretch's first rows, which m
 constexpr double kEdgeWeakening = 3.0;        // how much noisier they count in a first solve
 constexpr double kEdgeTurn_deg = 30.0;        // more turn than this from the settled pose: misread
 constexpr double kFlipRate_rad_s = 6.0;       // tilting faster, a drone flips rather than flies
+constexpr double kMaxTurnRate_rad_s = 40.0;   // no drone turns faster (a flip: up to ~20)
+constexpr double kMinTurnStep_s = 0.005;      // a turn is judged over this at least
 // The rotation prior's residuals beyond this many sigmas weigh less: a flip's start turns far
 // faster than flying does, and the LEDs must be free to follow it.
 constexpr double kTurnRobustness = 3.0;
@@ -37,6 +41,9 @@ constexpr double kBranchesMeet_deg = 20.0;  // a pose this near its mirror: wher
 // equally likely; where they lie more than kUndecided_deg apart, no pose is given.
 constexpr double kUndecidedCost = 2.0;
 constexpr double kUndecided_deg = 10.0;
+// The tracker's bias modelled where gravity is given: on the thesis' hover and flips and on a
+// real tracker's kind of flight this kept the tilt as good as or better than 0.5 px did.
+constexpr double kBiasWithGravity_px = 0.25;
 
 template <typename T>
 using Vector3 = Eigen::Matrix<T, 3, 1>;
@@ -78,6 +85,42 @@ struct LedCost {
                                        c.y() / z - T(normalized.y()));
     Eigen::Map<Eigen::Matrix<T, 2, 1>> r(residual);
     r = whiten.cast<T>() * error;
+    return true;
+  }
+};
+
+/// An LED's residual with its tracker's slowly varying bias added (the bias in pixels).
+struct BiasedLedCost {
+  LedCost led;
+  double bias_scale;  // pixels -> the residual's units
+  template <typename T>
+  bool operator()(const T* q, const T* x, const T* w, const T* bias, T* residual) const {
+    led(q, x, w, residual);
+    residual[0] += bias[0] * T(bias_scale);
+    residual[1] += bias[1] * T(bias_scale);
+    return true;
+  }
+};
+
+/// The bias' first value: zero, up to its sigma.
+struct BiasPrior {
+  double inverse_sigma;
+  template <typename T>
+  bool operator()(const T* bias, T* residual) const {
+    residual[0] = bias[0] * T(inverse_sigma);
+    residual[1] = bias[1] * T(inverse_sigma);
+    return true;
+  }
+};
+
+/// A Gauss-Markov step of the bias: b1 = decay b0, up to the innovation's sigma.
+struct BiasStep {
+  double decay;
+  double inverse_sigma;
+  template <typename T>
+  bool operator()(const T* b0, const T* b1, T* residual) const {
+    residual[0] = (b1[0] - T(decay) * b0[0]) * T(inverse_sigma);
+    residual[1] = (b1[1] - T(decay) * b0[1]) * T(inverse_sigma);
     return true;
   }
 };
@@ -194,7 +237,8 @@ struct BodyObservation {
   Eigen::Vector2d normalized{Eigen::Vector2d::Zero()};  // undistorted
   Eigen::Matrix2d whiten{Eigen::Matrix2d::Identity()};
   std::size_t knot{0};
-  bool valid{false};  // could be undistorted
+  std::size_t bias_segment{0};  // which piece of its LED's bias
+  bool valid{false};            // could be undistorted
   ObservationVerdict verdict{ObservationVerdict::kUsed};
   ceres::ResidualBlockId block{nullptr};
 };
@@ -276,6 +320,13 @@ PoseSmoother::PoseSmoother(CameraModel camera, MarkerModel model, PoseSmootherCo
   positive(config_.segment_gap_s, "segment_gap_s");
   positive(config_.max_rotation_sigma_deg, "max_rotation_sigma_deg");
   positive(config_.max_position_sigma_m, "max_position_sigma_m");
+  positive(config_.gravity_sigma_deg, "gravity_sigma_deg");
+  positive(config_.bias_correlation_s, "bias_correlation_s");
+  if (config_.bias_sigma_px && !(*config_.bias_sigma_px >= 0.0 && *config_.bias_sigma_px < 1e3))
+    throw ConfigError("bias_sigma_px", "must be >= 0");
+  if (config_.gravity_camera &&
+      !(config_.gravity_camera->allFinite() && config_.gravity_camera->norm() > 1e-9))
+    throw ConfigError("gravity_camera", "must be a finite, non-zero direction");
   if (!(config_.knot_s >= 0.0 && config_.knot_s < config_.segment_gap_s))
     throw ConfigError("knot_s", "must be in [0, segment_gap_s)");
   if (config_.max_iterations < 1) throw ConfigError("max_iterations", "must be >= 1");
@@ -299,6 +350,8 @@ class BodySmoother {
         pnp_(camera, model, pnp_config(config)) {
     planar_ = layout_plane(body_, plane_normal_, plane_centre_);
     pixel_sigma_px_ = config.pixel_sigma_px;
+    bias_sigma_px_ =
+        config.bias_sigma_px.value_or(config.gravity_camera ? kBiasWithGravity_px : 0.0);
   }
 
   /// Takes the body's observations (indices into the input) and its initial poses by time.
@@ -342,6 +395,16 @@ class BodySmoother {
       knots_.back().members.push_back(j);
     }
     stretch_starts_.push_back(knots_.size());
+    // The bias is constant over pieces of a third of its correlation time.
+    if (!observations_.empty() && bias_sigma_px_ > 0.0) {
+      const std::int64_t first_us = observations_.front().t_us;
+      const double piece_s = config_.bias_correlation_s / 3.0;
+      for (BodyObservation& o : observations_)
+        o.bias_segment = static_cast<std::size_t>(
+            std::floor(static_cast<double>(o.t_us - first_us) * 1e-6 / piece_s));
+      bias_pieces_ = observations_.back().bias_segment + 1;
+      bias_px_.assign(bias_pieces_ * body_.leds.size(), {0.0, 0.0});
+    }
     for (Knot& k : knots_)
       for (const std::size_t j : k.members) {
         const auto it = initial.find(observations_[j].t_us);
@@ -424,8 +487,12 @@ class BodySmoother {
     if (quadrotor) {
       const Eigen::Vector3d up = mean_axis();
       up_ = up;
-      const double evidence = gravity_sign_evidence(up);
-      gravity_ = evidence <= 0.0 ? Eigen::Vector3d(-up) : up;
+      if (config_.gravity_camera) {
+        gravity_ = config_.gravity_camera->normalized();
+      } else {
+        const double evidence = gravity_sign_evidence(up);
+        gravity_ = evidence <= 0.0 ? Eigen::Vector3d(-up) : up;
+      }
       gravity_prior_ = gravity_;
       thrust_axis_ = Eigen::Vector3d::UnitZ();
       retilt();
@@ -449,6 +516,7 @@ class BodySmoother {
       if (reject_far() == 0) break;
       run();
     }
+    if (reject_misread_edges() > 0) run();
     if (planar_) try_mirrors();
   }
 
@@ -612,6 +680,8 @@ class BodySmoother {
     summary.gravity_camera = gravity_.normalized();
     summary.thrust_axis_body = thrust_axis_.normalized();
     summary.pixel_sigma_px = pixel_sigma_px_;
+    summary.bias_sigma_px = bias_sigma_px_;
+    summary.gravity_given = config_.gravity_camera.has_value();
     std::vector<Eigen::Matrix<double, 6, 6>> covariance(knots_.size(),
                                                         Eigen::Matrix<double, 6, 6>::Zero());
     std::vector<char> posed(knots_.size(), 0);
@@ -619,7 +689,17 @@ class BodySmoother {
       if (!solvable_[s] || !problem_) continue;
       ++summary.stretches;
       marginals(s, covariance);
-      for (std::size_t k = stretch_starts_[s]; k < stretch_starts_[s + 1]; ++k) posed[k] = 1;
+      // Knots before a stretch's first observation fused, or after its last (a misread start
+      // left out whole), would be extrapolated through a turn the LEDs never showed: abstained.
+      std::size_t first = stretch_starts_[s + 1];
+      std::size_t last = stretch_starts_[s];
+      for (std::size_t k = stretch_starts_[s]; k < stretch_starts_[s + 1]; ++k)
+        if (std::any_of(knots_[k].members.begin(), knots_[k].members.end(),
+                        [&](std::size_t j) { return observations_[j].block != nullptr; })) {
+          first = std::min(first, k);
+          last = k;
+        }
+      for (std::size_t k = first; k <= last && k < stretch_starts_[s + 1]; ++k) posed[k] = 1;
     }
     double squared_sum = 0.0;
     std::size_t used = 0;
@@ -909,16 +989,36 @@ class BodySmoother {
     if (quadrotor) {
       problem.AddParameterBlock(gravity_.data(), 3, new ceres::SphereManifold<3>);
       problem.AddParameterBlock(thrust_axis_.data(), 3, new ceres::SphereManifold<3>);
-      // Gravity where the initial poses' mean axis puts it, a few degrees either way (the
-      // mirror poses of a small square bias that mean towards the line of sight).
+      // Gravity where the camera's mounting says, or else where the initial poses' mean axis
+      // puts it, a few degrees either way (the mirror poses of a small square bias that mean
+      // towards the line of sight).
+      const double gravity_sigma_deg =
+          config_.gravity_camera ? config_.gravity_sigma_deg : kGravitySigma_deg;
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AxisPrior, 3, 3>(new AxisPrior{
-                                   gravity_prior_, 1.0 / (kGravitySigma_deg * kDegree)}),
+                                   gravity_prior_, 1.0 / (gravity_sigma_deg * kDegree)}),
                                nullptr, gravity_.data());
       // The thrust axis is the body's z axis up to how the board sits on the drone.
       problem.AddResidualBlock(
           new ceres::AutoDiffCostFunction<AxisPrior, 3, 3>(
               new AxisPrior{Eigen::Vector3d::UnitZ(), 1.0 / (kThrustAxisSigma_deg * kDegree)}),
           nullptr, thrust_axis_.data());
+    }
+    if (bias_pieces_ > 0) {
+      const std::size_t leds = body_.leds.size();
+      const double decay = std::exp(-1.0 / 3.0);  // pieces a third of the correlation time
+      for (std::size_t piece = 0; piece < bias_pieces_; ++piece)
+        for (std::size_t led = 0; led < leds; ++led) {
+          double* bias = bias_px_[piece * leds + led].data();
+          if (piece == 0)
+            problem.AddResidualBlock(new ceres::AutoDiffCostFunction<BiasPrior, 2, 2>(
+                                         new BiasPrior{1.0 / bias_sigma_px_}),
+                                     nullptr, bias);
+          else
+            problem.AddResidualBlock(
+                new ceres::AutoDiffCostFunction<BiasStep, 2, 2, 2>(
+                    new BiasStep{decay, 1.0 / (bias_sigma_px_ * std::sqrt(1.0 - decay * decay))}),
+                nullptr, bias_px_[(piece - 1) * leds + led].data(), bias);
+        }
     }
     for (BodyObservation& o : observations_) o.block = nullptr;
     for (std::size_t s = 0; s + 1 < stretch_starts_.size(); ++s) {
@@ -961,12 +1061,18 @@ class BodySmoother {
     if (!o.valid || o.verdict != ObservationVerdict::kUsed) return;
     Knot& knot = knots_[o.knot];
     const double offset_s = static_cast<double>(o.t_us) * 1e-6 - knot.t_s;
-    o.block = problem_->AddResidualBlock(
-        new ceres::AutoDiffCostFunction<LedCost, 2, 4, 9, 3>(
-            new LedCost{body_.leds[o.led].position_m, o.normalized,
-                        o.whiten / (weakening * pixel_sigma_px_), offset_s}),
-        new ceres::CauchyLoss(std::max(config_.robust_px / pixel_sigma_px_, 1.0)), knot.q, knot.x,
-        knot.w);
+    const double scale = 1.0 / (weakening * pixel_sigma_px_);
+    const LedCost led{body_.leds[o.led].position_m, o.normalized, o.whiten * scale, offset_s};
+    auto* loss = new ceres::CauchyLoss(std::max(config_.robust_px / pixel_sigma_px_, 1.0));
+    if (bias_pieces_ > 0)
+      o.block =
+          problem_->AddResidualBlock(new ceres::AutoDiffCostFunction<BiasedLedCost, 2, 4, 9, 3, 2>(
+                                         new BiasedLedCost{led, scale}),
+                                     loss, knot.q, knot.x, knot.w, bias_of(o.bias_segment, o.led));
+    else
+      o.block = problem_->AddResidualBlock(
+          new ceres::AutoDiffCostFunction<LedCost, 2, 4, 9, 3>(new LedCost(led)), loss, knot.q,
+          knot.x, knot.w);
   }
 
   [[nodiscard]] double yaw_density() const {
@@ -991,23 +1097,83 @@ class BodySmoother {
     return options;
   }
 
+  [[nodiscard]] double* bias_of(std::size_t piece, std::size_t led) {
+    return bias_px_[piece * body_.leds.size() + led].data();
+  }
+
+  /// How far an observation lies from its LED's projection, the bias not taken off.
+  [[nodiscard]] double geometric_distance_px(const BodyObservation& o) const {
+    const Knot& knot = knots_[o.knot];
+    const RigidTransform pose = pose_after(knot, static_cast<double>(o.t_us) * 1e-6 - knot.t_s);
+    const auto pixel = camera_.project(pose * body_.leds[o.led].position_m);
+    if (!pixel) return std::numeric_limits<double>::infinity();
+    return (*pixel - o.pixel).norm();
+  }
+  /// How far an observation lies from where the pose (and the bias) puts LED `led`.
   [[nodiscard]] double distance_px(const BodyObservation& o, std::size_t led) const {
     const Knot& knot = knots_[o.knot];
     const RigidTransform pose = pose_after(knot, static_cast<double>(o.t_us) * 1e-6 - knot.t_s);
     const auto pixel = camera_.project(pose * body_.leds[led].position_m);
-    return pixel ? (*pixel - o.pixel).norm() : std::numeric_limits<double>::infinity();
+    if (!pixel) return std::numeric_limits<double>::infinity();
+    Eigen::Vector2d biased = *pixel;
+    if (bias_pieces_ > 0) {
+      const auto& b = bias_px_[o.bias_segment * body_.leds.size() + led];
+      biased += Eigen::Vector2d(b[0], b[1]);
+    }
+    return (biased - o.pixel).norm();
   }
 
   /// The pixel noise of the used observations, from the median of their distances from the
-  /// poses (a 2D Gaussian's median distance is 1.1774 sigma).
+  /// poses (a 2D Gaussian's median distance is 1.1774 sigma): all of it, the bias too, so that
+  /// an LED weighs no more for its bias being modelled.
   double residual_sigma_px() const {
     std::vector<double> d;
     for (const BodyObservation& o : observations_)
-      if (o.block) d.push_back(distance_px(o, o.led));
+      if (o.block) d.push_back(geometric_distance_px(o));
     if (d.size() < 10) return 0.0;
     const auto middle = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
     std::nth_element(d.begin(), middle, d.end());
     return *middle / 1.1774;
+  }
+
+  /// A stretch's first or last rows that the solve turns faster than any drone turns, from
+  /// the rest of the stretch: a tracker that locked on with its labels rotated (a consistent
+  /// square, turned) or wrongly for a few rows. Their observations are left out.
+  /// @return how many.
+  std::size_t reject_misread_edges() {
+    std::size_t rejected = 0;
+    const auto leave_out = [&](std::size_t from, std::size_t to) {  // knots [from, to)
+      for (std::size_t k = from; k < to; ++k)
+        for (const std::size_t j : knots_[k].members) {
+          BodyObservation& o = observations_[j];
+          if (!o.block) continue;
+          if (o.verdict == ObservationVerdict::kUsed) o.verdict = ObservationVerdict::kOutlier;
+          problem_->RemoveResidualBlock(o.block);
+          o.block = nullptr;
+          ++rejected;
+        }
+    };
+    const auto too_fast = [&](std::size_t a, std::size_t b) {
+      const double dt_s = std::max(knots_[b].t_s - knots_[a].t_s, kMinTurnStep_s);
+      return rotation_angle_between(knot_pose(knots_[a]).rotation(),
+                                    knot_pose(knots_[b]).rotation()) > kMaxTurnRate_rad_s * dt_s;
+    };
+    for (std::size_t s = 0; s + 1 < stretch_starts_.size(); ++s) {
+      if (!solvable_[s]) continue;
+      const std::size_t begin = stretch_starts_[s];
+      const std::size_t end = stretch_starts_[s + 1];
+      for (std::size_t k = begin; k + 1 < end && knots_[k].t_s - knots_[begin].t_s < kEdge_s; ++k)
+        if (too_fast(k, k + 1)) {
+          leave_out(begin, k + 1);
+          break;
+        }
+      for (std::size_t k = end - 1; k > begin && knots_[end - 1].t_s - knots_[k].t_s < kEdge_s; --k)
+        if (too_fast(k - 1, k)) {
+          leave_out(k, end);
+          break;
+        }
+    }
+    return rejected;
   }
 
   /// @return how many observations were left out.
@@ -1131,6 +1297,7 @@ class BodySmoother {
   const PoseSmootherConfig& config_;
   PnpSolver pnp_;
   double pixel_sigma_px_{1.0};
+  double bias_sigma_px_{0.0};  // the tracker's bias modelled, per LED and axis (0: not)
   bool planar_{false};
   Eigen::Vector3d plane_normal_{Eigen::Vector3d::UnitZ()};
   Eigen::Vector3d plane_centre_{Eigen::Vector3d::Zero()};
@@ -1140,6 +1307,8 @@ class BodySmoother {
   Eigen::Vector3d up_{Eigen::Vector3d::UnitZ()};  // the body's z axis, averaged over the start
   Eigen::Vector3d thrust_axis_{Eigen::Vector3d::UnitZ()};
   std::vector<BodyObservation> observations_;
+  std::size_t bias_pieces_{0};                  // pieces of each LED's bias (0: no bias model)
+  std::vector<std::array<double, 2>> bias_px_;  // [piece * leds + led]
   std::vector<Knot> knots_;
   std::vector<std::size_t> stretch_starts_;
   std::vector<bool> solvable_;

@@ -207,7 +207,9 @@ TEST(PoseSmoother, AFlipsStartIsNotLeftOnItsMirror) {
   }
   const PoseSmoother smoother(camera, model);
   const SmootherResult result = smoother.smooth(observations);
-  ASSERT_GT(result.poses.size(), 500u);
+  // Of 600 times, those the window cannot decide (and the rows the solve would turn faster
+  // than a drone turns, at the ends) are abstained from.
+  ASSERT_GT(result.poses.size(), 480u);
   std::size_t bad = 0;
   for (const PoseEstimate& p : result.poses) {
     const double t_s = static_cast<double>(p.t_us) * 1e-6;
@@ -226,6 +228,17 @@ TEST(PoseSmoother, RefusesBadSettingsAndObservationsOutOfOrder) {
   EXPECT_THROW(PoseSmoother(dvs128(), square(), bad), ConfigError);
   bad = {};
   bad.knot_s = 1.0;
+  EXPECT_THROW(PoseSmoother(dvs128(), square(), bad), ConfigError);
+  bad = {};
+  bad.gravity_camera = Eigen::Vector3d::Zero();
+  EXPECT_THROW(PoseSmoother(dvs128(), square(), bad), ConfigError);
+  bad.gravity_camera = Eigen::Vector3d(0.0, std::nan(""), 1.0);
+  EXPECT_THROW(PoseSmoother(dvs128(), square(), bad), ConfigError);
+  bad = {};
+  bad.bias_sigma_px = -0.1;
+  EXPECT_THROW(PoseSmoother(dvs128(), square(), bad), ConfigError);
+  bad = {};
+  bad.bias_correlation_s = 0.0;
   EXPECT_THROW(PoseSmoother(dvs128(), square(), bad), ConfigError);
   std::vector<MarkerObservation> observations = rows(0.5, 0.0);
   std::swap(observations.front(), observations.back());

@@ -27,6 +27,7 @@
 #include <evmocap/pose/body_tracker.hpp>
 #include <evmocap/pose/pnp.hpp>
 #include <functional>
+#include <optional>
 #include <span>
 #include <string_view>
 #include <vector>
@@ -44,16 +45,30 @@ enum class MotionPrior : std::uint8_t {
 
 struct PoseSmootherConfig {
   double pixel_sigma_px{1.0};  ///< an observation's noise (white and bias), pixels
-  double robust_px{2.0};       ///< residuals beyond this weigh less (Cauchy loss), pixels
-  double reject_px{4.0};       ///< after a solve, observations this far off are left out, pixels
-  double jerk_density{4.0};    ///< position's white jerk, m/s^3 per sqrt(Hz)
+  /// A tracker's slowly varying bias, per LED and axis, pixels (0: not modelled). Taken for
+  /// white noise, it is averaged over thousands of rows into a tilt of its own; modelled (a
+  /// Gauss-Markov process per LED, piecewise constant), the tilt rests on the physics. But in a
+  /// hover the LEDs' mean tilt is all that tells gravity, so unset it is modelled (0.25 px)
+  /// only where `gravity_camera` is given.
+  std::optional<double> bias_sigma_px;
+  double bias_correlation_s{1.5};  ///< the bias' correlation time
+  double robust_px{2.0};           ///< residuals beyond this weigh less (Cauchy loss), pixels
+  double reject_px{4.0};     ///< after a solve, observations this far off are left out, pixels
+  double jerk_density{4.0};  ///< position's white jerk, m/s^3 per sqrt(Hz)
   double angular_acceleration_density{15.0};  ///< rotation's, rad/s^2 per sqrt(Hz)
   /// A quadrotor's about its z axis (its heading, which turns gently), rad/s^2 per sqrt(Hz).
   double yaw_acceleration_density{2.0};
   MotionPrior motion_prior{MotionPrior::kQuadrotor};
   double thrust_sigma_deg{4.0};  ///< how closely the thrust axis follows acceleration - gravity
-  double segment_gap_s{0.2};     ///< a pause this long between observations breaks the chain
-  double knot_s{0.001};          ///< observations closer in time than this share one state
+  /// Which way gravity points in the camera frame, where the camera's mounting tells it (a
+  /// level, the camera's IMU). A small square's tilt is barely seen in its image, and a slowly
+  /// varying tracker bias of a few tenths of a pixel reads as a tilt of ten degrees or more;
+  /// over a hover the physics ties the tilt to gravity alone. Unset, gravity is estimated with
+  /// the poses (from the LEDs' mean tilt and the accelerations).
+  std::optional<Eigen::Vector3d> gravity_camera;
+  double gravity_sigma_deg{1.0};       ///< how well that direction is known
+  double segment_gap_s{0.2};           ///< a pause this long between observations breaks the chain
+  double knot_s{0.001};                ///< observations closer in time than this share one state
   double max_rotation_sigma_deg{8.0};  ///< a pose less certain than this is abstained from
   double max_position_sigma_m{0.08};
   bool detect_stale{true};  ///< leave out values repeated exactly from the row before
@@ -86,6 +101,8 @@ struct SmoothedBody {
   Eigen::Vector3d thrust_axis_body{Eigen::Vector3d::UnitZ()};  ///< unit, the body frame
   double rms_px{0.0};          ///< the used observations' RMS distance from the poses
   double pixel_sigma_px{0.0};  ///< the pixel noise the residuals showed, and the LEDs weighed by
+  double bias_sigma_px{0.0};   ///< the tracker's bias modelled, per LED and axis (0: not)
+  bool gravity_given{false};   ///< gravity_camera is the mounting's, not estimated
   /// The median over poses of their own LEDs' RMS distance from them: far above the pixel
   /// noise, the camera file does not fit the observations.
   double median_pose_rms_px{0.0};
