@@ -26,6 +26,9 @@ void require(bool ok, const char* key, const char* message) {
 /// less, so the assignment takes as many gated pairs as it can, then the cheapest.
 constexpr double kOutsideGate = 2000.0;
 
+/// Two drones whose sizes differ by this share of the larger are told apart by size.
+constexpr double kDistinctSize = 0.1;
+
 }  // namespace
 
 KalmanTracker::KalmanTracker(KalmanTrackerConfig config) : config_(config) {
@@ -74,7 +77,10 @@ void KalmanTracker::predict(Filter& f, double dt_s) const {
     noise(axis, axis + 2) = noise(axis + 2, axis) = q * std::pow(dt_s, 3) / 2.0;
     noise(axis + 2, axis + 2) = q * dt_s * dt_s;
   }
-  noise(4, 4) = noise(5, 5) = config_.size_rate_px_per_s * config_.size_rate_px_per_s * dt_s;
+  // A drone inside a box it shares keeps its size (its height changes slowly): unseen, the size
+  // is what tells it from the others when they part.
+  const double size_rate = f.shared_since_us >= 0 ? 0.0 : config_.size_rate_px_per_s;
+  noise(4, 4) = noise(5, 5) = size_rate * size_rate * dt_s;
   f.p = transition * f.p * transition.transpose() + noise;
   // A long coast would open the gate over the whole image and take another drone's boxes.
   const double cap_px = config_.max_position_sigma_boxes * std::max(f.x(4), f.x(5));
@@ -147,7 +153,8 @@ void KalmanTracker::assign(const std::vector<std::size_t>& filters,
   for (const std::size_t f : filters)
     for (const std::size_t d : open)
       problem.cost.push_back(gate(filters_[f], detections[d].box).second);
-  const std::vector<int> assigned = min_cost_assignment(problem);
+  std::vector<int> assigned = min_cost_assignment(problem);
+  part_by_size(filters, open, detections, assigned);
   for (std::size_t row = 0; row < filters.size(); ++row) {
     if (assigned[row] < 0) continue;
     const auto column = static_cast<std::size_t>(assigned[row]);
@@ -171,6 +178,45 @@ void KalmanTracker::assign(const std::vector<std::size_t>& filters,
     ++merged_windows_;
     correct_merged(group, detections[d], t_us);
   }
+}
+
+void KalmanTracker::part_by_size(const std::vector<std::size_t>& filters,
+                                 const std::vector<std::size_t>& open,
+                                 std::span<const ScoredBox> detections,
+                                 std::vector<int>& assigned) const {
+  // Drones that shared one box part with their places inside it unknown (the box held them at
+  // its middle or its edges, in an order their estimates gave): which box each takes is told by
+  // their sizes, which the shared box left as they were.
+  const auto size_miss = [&](const Filter& f, int column) {
+    const Measurement z = measure(detections[open[static_cast<std::size_t>(column)]].box);
+    const double dw = (z(2) - f.x(4)) / std::max(1.0, f.x(4));
+    const double dh = (z(3) - f.x(5)) / std::max(1.0, f.x(5));
+    return dw * dw + dh * dh;
+  };
+  // The shared box pinned them to places it could not tell: a box is theirs to swap where its
+  // centre lies within either's box (the gate, which trusts those places, may not hold it).
+  const auto near = [&](const Filter& fa, const Filter& fb, int column) {
+    const Measurement z = measure(detections[open[static_cast<std::size_t>(column)]].box);
+    const auto inside = [&](const ImageBox& b) {
+      return z(0) >= b.x_min_px && z(0) <= b.x_max_px && z(1) >= b.y_min_px && z(1) <= b.y_max_px;
+    };
+    return inside(box_of(fa.x)) || inside(box_of(fb.x));
+  };
+  for (std::size_t a = 0; a < filters.size(); ++a)
+    for (std::size_t b = a + 1; b < filters.size(); ++b) {
+      const Filter& fa = filters_[filters[a]];
+      const Filter& fb = filters_[filters[b]];
+      if (assigned[a] < 0 || assigned[b] < 0 || fa.shared_since_us < 0 || fb.shared_since_us < 0)
+        continue;
+      if (intersection_over_union(box_of(fa.x), box_of(fb.x)) <= 0.0) continue;  // other boxes
+      const double size_a = std::max(fa.x(4), fa.x(5));
+      const double size_b = std::max(fb.x(4), fb.x(5));
+      if (std::abs(size_a - size_b) < kDistinctSize * std::max(size_a, size_b)) continue;
+      const double kept = size_miss(fa, assigned[a]) + size_miss(fb, assigned[b]);
+      const double swapped = size_miss(fa, assigned[b]) + size_miss(fb, assigned[a]);
+      if (swapped < 0.5 * kept && near(fa, fb, assigned[a]) && near(fa, fb, assigned[b]))
+        std::swap(assigned[a], assigned[b]);
+    }
 }
 
 bool KalmanTracker::within(const ImageBox& inner, const ImageBox& outer, double fraction) {

@@ -1,9 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <evmocap/core/error.hpp>
 #include <evmocap/eval/track_eval.hpp>
 #include <evmocap/mot/idtrack.hpp>
 #include <evmocap/mot/kalman_tracker.hpp>
+#include <map>
+#include <set>
 
 #include "box_world.hpp"
 
@@ -67,6 +70,52 @@ TEST(KalmanTracker, SixCrossingDronesKeepTheirIdentities) {
     EXPECT_GE(r.score.idf1, 0.99) << "seed " << seed;
     EXPECT_GE(r.score.mota, 0.97) << "seed " << seed;
     EXPECT_EQ(r.identities, 6) << "seed " << seed;
+  }
+}
+
+TEST(KalmanTracker, DronesThatPartUnderOneBoxAreToldApartByTheirSize) {
+  // arena-6's tello3 and tello4: one flies in, stops under the other (which flies higher, so it
+  // looks larger) and leaves downwards; for 0.4 s they are one box, and the two tracks inside it
+  // end at one place with one speed. Only the sizes tell which is which when they part.
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    BoxWorldConfig world;
+    world.seed = seed;
+    world.duration_s = 2.0;
+    BoxDrone low;
+    low.name = "low";
+    low.size_px = 44.0;
+    low.centre = [](double t) {
+      if (t < 0.44) return Vec2{150.0 + 250.0 * t, 62.0};
+      if (t < 0.74) return Vec2{260.0, 62.0};
+      return Vec2{260.0, 62.0 + 150.0 * (t - 0.74)};
+    };
+    BoxDrone high;
+    high.name = "high";
+    high.size_px = 52.0;
+    high.height = 1;
+    high.centre = [](double t) { return Vec2{300.0 - 50.0 * t, 100.0 - 60.0 * t}; };
+    world.drones = {low, high};
+    // Each drone's identity before they meet (0.3 s) and after they part (1.5 s to the end).
+    std::map<std::string, std::int64_t> before;
+    std::map<std::string, std::set<std::int64_t>> after;
+    KalmanTracker tracker;
+    for (const auto& window : boxworld::generate_box_world(world)) {
+      const double t_s = static_cast<double>(window.t_us) * 1e-6;
+      for (const Track& t : tracker.update(window.t_us, window.detections))
+        for (const BoxDrone* d : {&low, &high}) {
+          const Vec2 c = d->centre(t_s);
+          const double dx = 0.5 * (t.box.x_min_px + t.box.x_max_px) - c.x;
+          const double dy = 0.5 * (t.box.y_min_px + t.box.y_max_px) - c.y;
+          if (std::hypot(dx, dy) > 10.0) continue;
+          if (std::abs(t_s - 0.3) < 1e-6) before[d->name] = t.id;
+          if (t_s >= 1.5) after[d->name].insert(t.id);
+        }
+    }
+    ASSERT_EQ(before.size(), 2U) << "seed " << seed;
+    EXPECT_NE(before["low"], before["high"]) << "seed " << seed;
+    for (const char* name : {"low", "high"})
+      EXPECT_EQ(after[name], std::set<std::int64_t>{before[name]}) << name << ", seed " << seed;
+    EXPECT_EQ(tracker.identities(), 2) << "seed " << seed;
   }
 }
 

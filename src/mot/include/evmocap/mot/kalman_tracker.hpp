@@ -135,6 +135,8 @@ class KalmanTracker final : public MultiTracker {
   [[nodiscard]] std::pair<double, double> gate(const Filter& filter, const ImageBox& box) const;
   void assign(const std::vector<std::size_t>& filters, std::span<const ScoredBox> detections,
               std::vector<char>& detection_taken, std::int64_t t_us);
+  void part_by_size(const std::vector<std::size_t>& filters, const std::vector<std::size_t>& open,
+                    std::span<const ScoredBox> detections, std::vector<int>& assigned) const;
   [[nodiscard]] bool is_ghost(const Filter& candidate) const;
   [[nodiscard]] static ImageBox box_of(const State& x);
 
