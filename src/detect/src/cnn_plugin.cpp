@@ -13,16 +13,16 @@ const Api& api() {
   static const Api* const loaded = []() -> const Api* {
     const std::string path = EVMOCAP_CNN_PLUGIN_PATH;
     if (path.empty())
-      throw ConfigError("--detector",
+      throw ConfigError("detector",
                         "this evmocap was built without libtorch (EVMOCAP_WITH_TORCH=OFF): "
-                        "--detector rotor needs no model");
+                        "the rotor detector needs no model");
     void* library = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
     if (library == nullptr)
-      throw ConfigError("--detector",
+      throw ConfigError("detector",
                         std::string("cannot load the CNN detector's library: ") + dlerror());
     const auto entry = reinterpret_cast<const Api* (*)()>(dlsym(library, "evmocap_detect_cnn_api"));
     if (entry == nullptr || entry()->version != kApiVersion)
-      throw ConfigError("--detector", "'" + path + "' is not this evmocap's CNN detector library");
+      throw ConfigError("detector", "'" + path + "' is not this evmocap's CNN detector library");
     return entry();
   }();
   return *loaded;
@@ -58,11 +58,10 @@ namespace {
 
 CnnInputConfig input_config(const CnnModelHeader& header, const CnnDetectorConfig& config) {
   if (config.sensor != header.sensor)
-    throw ConfigError("--model", "the model takes a " + std::to_string(header.sensor.width) +
-                                     " x " + std::to_string(header.sensor.height) +
-                                     " sensor; the camera is " +
-                                     std::to_string(config.sensor.width) + " x " +
-                                     std::to_string(config.sensor.height));
+    throw ConfigError("model", "the model takes a " + std::to_string(header.sensor.width) + " x " +
+                                   std::to_string(header.sensor.height) +
+                                   " sensor; the camera is " + std::to_string(config.sensor.width) +
+                                   " x " + std::to_string(config.sensor.height));
   if (config.window_us < 0) throw ConfigError("window_us", "must be positive (0: the model's)");
   if (!(config.min_score > 0.0 && config.min_score <= 1.0))
     throw ConfigError("min_score", "must lie in (0, 1]");

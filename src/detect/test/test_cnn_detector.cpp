@@ -207,7 +207,7 @@ TEST(CnnDetector, BadModelFilesAndAnotherSensorAreClearErrors) {
     CnnDetector detector(model, config);
     ADD_FAILURE() << "a VGA model ran on a DAVIS346";
   } catch (const ConfigError& e) {
-    EXPECT_EQ(e.key(), "--model");
+    EXPECT_EQ(e.key(), "model");
     EXPECT_NE(e.detail().find("640 x 480"), std::string::npos);
     EXPECT_NE(e.detail().find("346 x 260"), std::string::npos);
   }

@@ -72,7 +72,7 @@ Alignment alignment_from_name(const std::string& name) {
   if (name == "se3") return Alignment::kSe3;
   if (name == "sim3") return Alignment::kSim3;
   if (name == "l1") return Alignment::kL1;
-  throw ConfigError("--align", "unknown alignment '" + name + "' (none, se3, sim3 or l1)");
+  throw ConfigError("align", "unknown alignment '" + name + "' (none, se3, sim3 or l1)");
 }
 
 std::string alignment_name(Alignment alignment) {
@@ -209,14 +209,14 @@ double estimate_time_offset(const Trajectory& estimate, const Trajectory& refere
   if (estimate.size() < 3 || reference.size() < 3 ||
       estimate.t_last_s() - estimate.t_first_s() < 0.1 ||
       reference.t_last_s() - reference.t_first_s() < 0.1)
-    throw ConfigError("--sync", "time synchronisation needs at least 0.1 s of each trajectory");
+    throw ConfigError("sync", "time synchronisation needs at least 0.1 s of each trajectory");
   const SpeedProfile e = speed_profile(estimate);
   const SpeedProfile r = speed_profile(reference);
   // est(t) matches ref(t - offset): est index i meets ref index i - k, offset = base + k ms.
   const double base_s = e.t0_s - r.t0_s;
   const auto k_min = static_cast<long>(std::ceil((-max_offset_s - base_s) * 1e3));
   const auto k_max = static_cast<long>(std::floor((max_offset_s - base_s) * 1e3));
-  if (k_min > k_max) throw ConfigError("--sync", "no offset within the searched range");
+  if (k_min > k_max) throw ConfigError("sync", "no offset within the searched range");
   const auto e_size = static_cast<long>(e.speed.size());
   const auto r_size = static_cast<long>(r.speed.size());
   const long min_overlap = std::max(100L, std::min(e_size, r_size) / 4);
@@ -271,7 +271,7 @@ double estimate_time_offset(const Trajectory& estimate, const Trajectory& refere
   for (long k = fine_begin; k <= fine_end; ++k) scores.push_back(score_at(k, 1));
   const auto best = std::max_element(scores.begin(), scores.end());
   if (*best <= 0.0)
-    throw ConfigError("--sync", "the speed profiles do not correlate: do both trajectories move?");
+    throw ConfigError("sync", "the speed profiles do not correlate: do both trajectories move?");
   const auto index = static_cast<std::size_t>(best - scores.begin());
   double fraction = 0.0;
   if (index > 0 && index + 1 < scores.size()) {
@@ -284,13 +284,13 @@ double estimate_time_offset(const Trajectory& estimate, const Trajectory& refere
 }
 
 EvalResult evaluate(const std::vector<TrajectoryPair>& pairs, const EvalConfig& config) {
-  if (pairs.empty()) throw ConfigError("--est", "nothing to evaluate");
+  if (pairs.empty()) throw ConfigError("est", "nothing to evaluate");
   EvalResult result;
   std::vector<double> translations, rotations, rolls, pitches, yaws, tilts, twists, rpe_t, rpe_r;
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     const std::string which = pairs.size() > 1 ? "pair " + std::to_string(p + 1) + ": " : "";
     if (pairs[p].estimate.empty() || pairs[p].reference.empty())
-      throw ConfigError("--est", which + "a trajectory is empty");
+      throw ConfigError("est", which + "a trajectory is empty");
     Trajectory estimate = pairs[p].estimate;
     Trajectory reference = pairs[p].reference;
     if (config.zero_start) {
@@ -315,16 +315,16 @@ EvalResult evaluate(const std::vector<TrajectoryPair>& pairs, const EvalConfig& 
       ref_poses.push_back(*ref);
     }
     if (times.empty())
-      throw ConfigError("--ref", which + "the estimate [" + std::to_string(estimate.t_first_s()) +
-                                     ", " + std::to_string(estimate.t_last_s()) +
-                                     "] s and the reference [" +
-                                     std::to_string(reference.t_first_s()) + ", " +
-                                     std::to_string(reference.t_last_s()) +
-                                     "] s do not overlap in time (see --time-offset, --zero-start, "
-                                     "--sync auto)");
+      throw ConfigError("ref", which + "the estimate [" + std::to_string(estimate.t_first_s()) +
+                                   ", " + std::to_string(estimate.t_last_s()) +
+                                   "] s and the reference [" +
+                                   std::to_string(reference.t_first_s()) + ", " +
+                                   std::to_string(reference.t_last_s()) +
+                                   "] s do not overlap in time (see --time-offset, --zero-start, "
+                                   "--sync auto)");
     if (times.size() < 3)
-      throw ConfigError("--ref", which + "only " + std::to_string(times.size()) +
-                                     " estimate poses fall inside the reference: too few");
+      throw ConfigError("ref", which + "only " + std::to_string(times.size()) +
+                                   " estimate poses fall inside the reference: too few");
     if (times.size() * 2 < estimate.size())
       result.warnings.push_back(which + std::to_string(estimate.size() - times.size()) + " of " +
                                 std::to_string(estimate.size()) +

@@ -212,10 +212,7 @@ class MarkerlessMocap final : public Mocap {
         model = detect::load_cnn_model(mission.model);
       } catch (const IoError& e) {
         throw ConfigError("model", "cannot read '" + mission.model + "': " + e.message());
-      } catch (const ConfigError& e) {  // no CNN library in this build: the mission's key
-        if (e.key() != "--detector") throw;
-        throw ConfigError("detector", e.detail());
-      }
+      }  // no CNN library in this build: a ConfigError naming 'detector', the mission's key too
       detect::CnnDetectorConfig config;
       config.sensor = simulator_.geometry();
       config.window_us = 20000;
