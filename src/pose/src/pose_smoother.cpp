@@ -395,14 +395,22 @@ class BodySmoother {
       knots_.back().members.push_back(j);
     }
     stretch_starts_.push_back(knots_.size());
-    // The bias is constant over pieces of a third of its correlation time.
+    // The bias is constant over pieces of a third of its correlation time; only pieces with
+    // observations are kept (a recording with long pauses costs no more), each with how many
+    // pieces lie between it and the one before.
     if (!observations_.empty() && bias_sigma_px_ > 0.0) {
       const std::int64_t first_us = observations_.front().t_us;
       const double piece_s = config_.bias_correlation_s / 3.0;
-      for (BodyObservation& o : observations_)
-        o.bias_segment = static_cast<std::size_t>(
-            std::floor(static_cast<double>(o.t_us - first_us) * 1e-6 / piece_s));
-      bias_pieces_ = observations_.back().bias_segment + 1;
+      double previous = -1.0;
+      for (BodyObservation& o : observations_) {
+        const double piece = std::floor(static_cast<double>(o.t_us - first_us) * 1e-6 / piece_s);
+        if (piece != previous) {
+          bias_piece_steps_.push_back(previous < 0.0 ? 0.0 : piece - previous);
+          previous = piece;
+        }
+        o.bias_segment = bias_piece_steps_.size() - 1;
+      }
+      bias_pieces_ = bias_piece_steps_.size();
       bias_px_.assign(bias_pieces_ * body_.leds.size(), {0.0, 0.0});
     }
     for (Knot& k : knots_)
@@ -1005,8 +1013,9 @@ class BodySmoother {
     }
     if (bias_pieces_ > 0) {
       const std::size_t leds = body_.leds.size();
-      const double decay = std::exp(-1.0 / 3.0);  // pieces a third of the correlation time
-      for (std::size_t piece = 0; piece < bias_pieces_; ++piece)
+      for (std::size_t piece = 0; piece < bias_pieces_; ++piece) {
+        // Pieces are a third of the correlation time.
+        const double decay = std::exp(-bias_piece_steps_[piece] / 3.0);
         for (std::size_t led = 0; led < leds; ++led) {
           double* bias = bias_px_[piece * leds + led].data();
           if (piece == 0)
@@ -1019,6 +1028,7 @@ class BodySmoother {
                     new BiasStep{decay, 1.0 / (bias_sigma_px_ * std::sqrt(1.0 - decay * decay))}),
                 nullptr, bias_px_[(piece - 1) * leds + led].data(), bias);
         }
+      }
     }
     for (BodyObservation& o : observations_) o.block = nullptr;
     for (std::size_t s = 0; s + 1 < stretch_starts_.size(); ++s) {
@@ -1308,6 +1318,7 @@ class BodySmoother {
   Eigen::Vector3d thrust_axis_{Eigen::Vector3d::UnitZ()};
   std::vector<BodyObservation> observations_;
   std::size_t bias_pieces_{0};                  // pieces of each LED's bias (0: no bias model)
+  std::vector<double> bias_piece_steps_;        // per piece, pieces since the one before
   std::vector<std::array<double, 2>> bias_px_;  // [piece * leds + led]
   std::vector<Knot> knots_;
   std::vector<std::size_t> stretch_starts_;
