@@ -1111,22 +1111,16 @@ class BodySmoother {
     return bias_px_[piece * body_.leds.size() + led].data();
   }
 
-  /// How far an observation lies from its LED's projection, the bias not taken off.
-  [[nodiscard]] double geometric_distance_px(const BodyObservation& o) const {
-    const Knot& knot = knots_[o.knot];
-    const RigidTransform pose = pose_after(knot, static_cast<double>(o.t_us) * 1e-6 - knot.t_s);
-    const auto pixel = camera_.project(pose * body_.leds[o.led].position_m);
-    if (!pixel) return std::numeric_limits<double>::infinity();
-    return (*pixel - o.pixel).norm();
-  }
-  /// How far an observation lies from where the pose (and the bias) puts LED `led`.
-  [[nodiscard]] double distance_px(const BodyObservation& o, std::size_t led) const {
+  /// How far an observation lies from where the pose (and, unless told not to, the bias) puts
+  /// LED `led`.
+  [[nodiscard]] double distance_px(const BodyObservation& o, std::size_t led,
+                                   bool with_bias = true) const {
     const Knot& knot = knots_[o.knot];
     const RigidTransform pose = pose_after(knot, static_cast<double>(o.t_us) * 1e-6 - knot.t_s);
     const auto pixel = camera_.project(pose * body_.leds[led].position_m);
     if (!pixel) return std::numeric_limits<double>::infinity();
     Eigen::Vector2d biased = *pixel;
-    if (bias_pieces_ > 0) {
+    if (with_bias && bias_pieces_ > 0) {
       const auto& b = bias_px_[o.bias_segment * body_.leds.size() + led];
       biased += Eigen::Vector2d(b[0], b[1]);
     }
@@ -1139,7 +1133,7 @@ class BodySmoother {
   double residual_sigma_px() const {
     std::vector<double> d;
     for (const BodyObservation& o : observations_)
-      if (o.block) d.push_back(geometric_distance_px(o));
+      if (o.block) d.push_back(distance_px(o, o.led, false));
     if (d.size() < 10) return 0.0;
     const auto middle = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
     std::nth_element(d.begin(), middle, d.end());
