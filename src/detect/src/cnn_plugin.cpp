@@ -2,11 +2,16 @@
 
 #include <dlfcn.h>
 
+#include <algorithm>
+#include <cmath>
 #include <evmocap/core/error.hpp>
 #include <evmocap/detect/cnn_detector.hpp>
 #include <string>
 
 namespace evmocap::detect {
+namespace {
+constexpr double kRotorSpan = 0.5;  // of a box's width and height its rotor cells span at least
+}  // namespace
 namespace plugin {
 
 const Api& api() {
@@ -67,6 +72,9 @@ CnnInputConfig input_config(const CnnModelHeader& header, const CnnDetectorConfi
     throw ConfigError("min_score", "must lie in (0, 1]");
   if (config.threads < 1 || config.threads > 256)
     throw ConfigError("threads", "must lie in [1, 256]");
+  if (config.min_rotor_cells < 0) throw ConfigError("min_rotor_cells", "must be >= 0");
+  if (!(config.min_rotor_votes_per_20ms >= 0.0))
+    throw ConfigError("min_rotor_votes_per_20ms", "must be >= 0");
   CnnInputConfig input;
   input.sensor = header.sensor;
   input.downscale = header.downscale;
@@ -89,7 +97,42 @@ CnnDetector::~CnnDetector() = default;
 void CnnDetector::detect(const CnnFrame& frame) {
   plugin::api().detect(model_->handle(), frame, config_.min_score, boxes_);
   detections_.clear();
+  // The rotor channel holds log(1 + c) / log(256) of c votes a cell in 20 ms.
+  const double min_rotor_value = std::log1p(config_.min_rotor_votes_per_20ms) / std::log(256.0);
+  const double cell_px =
+      static_cast<double>(config_.sensor.width) / static_cast<double>(std::max(frame.width, 1));
+  const auto rotor_cells = [&](const ImageBox& b) {
+    const int column_min = std::clamp(static_cast<int>(b.x_min_px / cell_px), 0, frame.width - 1);
+    const int column_max =
+        std::clamp(static_cast<int>(std::ceil(b.x_max_px / cell_px)) - 1, 0, frame.width - 1);
+    const int row_min = std::clamp(static_cast<int>(b.y_min_px / cell_px), 0, frame.height - 1);
+    const int row_max =
+        std::clamp(static_cast<int>(std::ceil(b.y_max_px / cell_px)) - 1, 0, frame.height - 1);
+    int cells = 0;
+    int found_column_min = column_max + 1;
+    int found_column_max = column_min - 1;
+    int found_row_min = row_max + 1;
+    int found_row_max = row_min - 1;
+    for (int row = row_min; row <= row_max; ++row)
+      for (int column = column_min; column <= column_max; ++column)
+        if (frame.at(kRotorChannel, row, column) >= min_rotor_value) {
+          ++cells;
+          found_column_min = std::min(found_column_min, column);
+          found_column_max = std::max(found_column_max, column);
+          found_row_min = std::min(found_row_min, row);
+          found_row_max = std::max(found_row_max, row);
+        }
+    // A drone's rotors span most of its box; a small drone's inside a box many times its size
+    // is no evidence for that box.
+    const double width_cells = (b.x_max_px - b.x_min_px) / cell_px;
+    const double height_cells = (b.y_max_px - b.y_min_px) / cell_px;
+    if (found_column_max - found_column_min + 1 < kRotorSpan * width_cells - 1.0 ||
+        found_row_max - found_row_min + 1 < kRotorSpan * height_cells - 1.0)
+      return 0;
+    return cells;
+  };
   for (const ScoredBox& box : boxes_) {
+    if (config_.min_rotor_cells > 0 && rotor_cells(box.box) < config_.min_rotor_cells) continue;
     Detection d;
     d.t_us = frame.t_end_us;
     d.x_min_px = box.box.x_min_px;

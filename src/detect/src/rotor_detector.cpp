@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <evmocap/core/error.hpp>
 #include <evmocap/core/image_box.hpp>
@@ -10,12 +11,14 @@
 namespace evmocap::detect {
 namespace {
 
-constexpr double kSplitAspect = 1.15;  // a box this much longer than wide is two drones?
-constexpr double kSplitValley = 0.35;  // yes, where its votes across fall this low between them
-constexpr double kLastInside = 0.6;    // a last window's box this much inside a cluster is in it
-constexpr double kLastMinShare = 0.1;  // and a drone of it if it had this share of its votes
-constexpr std::uint32_t kLastMinAge = 25;  // and had been a box of its own this many windows
+constexpr double kSplitAspect = 1.15;   // a box this much longer than wide is two drones?
+constexpr double kSplitValley = 0.35;   // yes, where its votes across fall this low between them
+constexpr double kMinPartLength = 0.7;  // and each part is this long for its width
+constexpr double kLastInside = 0.6;     // a last window's box this much inside a cluster is in it
+constexpr double kLastMinShare = 0.1;   // and a drone of it if it had this share of its votes
+constexpr std::uint32_t kLastMinAge = 10;  // and had been a box of its own this many windows
 constexpr double kLastMaxAspect = 1.5;  // and about square, as a drone's box (not a piece of one)
+constexpr double kStackedShare = 0.75;  // two boxes overlapping this much: one drone over another
 
 [[nodiscard]] ImageBox image_box(const Detection& d) {
   return {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px};
@@ -51,6 +54,7 @@ RotorDetector::RotorDetector(RotorDetectorConfig config)
   const std::size_t cells =
       static_cast<std::size_t>(cell_columns_) * static_cast<std::size_t>(cell_rows_);
   votes_.assign(cells, 0);
+  voter_.assign(cells, kNoVoter);
   shown_votes_.assign(cells, 0);
   labels_.assign(cells, -1);
 }
@@ -72,10 +76,14 @@ void RotorDetector::close_window() {
   const int reach = 1 + static_cast<int>(config_.merge_gap_px / config_.cell_px);
   std::fill(labels_.begin(), labels_.end(), -1);
   const auto is_rotor = [&](std::size_t cell) { return votes_[cell] >= min_cell_votes_; };
+  // A cell whose votes all come from one pixel (a hot pixel blinking, or a disc's rim) joins
+  // only a cell it touches that many pixels voted in: hot pixels neither make a drone nor grow
+  // one's box across the gap.
+  const auto swept = [&](std::size_t cell) { return voter_[cell] == kManyVoters; };
   std::vector<std::pair<std::size_t, std::size_t>>& clusters = clusters_;
   clusters.clear();
   for (std::size_t seed = 0; seed < votes_.size(); ++seed) {
-    if (!is_rotor(seed) || labels_[seed] >= 0) continue;
+    if (!is_rotor(seed) || !swept(seed) || labels_[seed] >= 0) continue;
     const std::size_t first = members_.size();
     labels_[seed] = static_cast<std::int32_t>(clusters.size());
     stack_.assign(1, seed);
@@ -83,13 +91,15 @@ void RotorDetector::close_window() {
       const std::size_t cell = stack_.back();
       stack_.pop_back();
       members_.push_back(cell);
+      if (!swept(cell)) continue;
       const int column = static_cast<int>(cell % static_cast<std::size_t>(cell_columns_));
       const int row = static_cast<int>(cell / static_cast<std::size_t>(cell_columns_));
       for (int r = std::max(0, row - reach); r <= std::min(cell_rows_ - 1, row + reach); ++r)
         for (int c = std::max(0, column - reach); c <= std::min(cell_columns_ - 1, column + reach);
              ++c) {
           const auto other = static_cast<std::size_t>(r * cell_columns_ + c);
-          if (labels_[other] < 0 && is_rotor(other)) {
+          const bool touching = std::abs(r - row) <= 1 && std::abs(c - column) <= 1;
+          if (labels_[other] < 0 && is_rotor(other) && (swept(other) || touching)) {
             labels_[other] = labels_[seed];
             stack_.push_back(other);
           }
@@ -119,6 +129,7 @@ void RotorDetector::close_window() {
             [](const Detection& a, const Detection& b) { return a.score > b.score; });
   shown_votes_.swap(votes_);
   std::fill(votes_.begin(), votes_.end(), 0u);
+  std::fill(voter_.begin(), voter_.end(), kNoVoter);
   window_events_ = 0;
 }
 
@@ -157,7 +168,20 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
             kLastMaxAspect * std::min(d.x_max_px - d.x_min_px, d.y_max_px - d.y_min_px))
       inside_.push_back(i);
   }
-  if (inside_.size() < 2) {
+  // One drone mostly over another: which cells are whose is a guess that would go on from
+  // window to window; one box, the tracker's to part by their sizes.
+  bool stacked = false;
+  for (std::size_t i = 0; i < inside_.size(); ++i)
+    for (std::size_t k = i + 1; k < inside_.size(); ++k) {
+      const Detection& a = last_window_[inside_[i]];
+      const Detection& b = last_window_[inside_[k]];
+      const double w = std::min(a.x_max_px, b.x_max_px) - std::max(a.x_min_px, b.x_min_px);
+      const double h = std::min(a.y_max_px, b.y_max_px) - std::max(a.y_min_px, b.y_min_px);
+      const double smaller = std::min((a.x_max_px - a.x_min_px) * (a.y_max_px - a.y_min_px),
+                                      (b.x_max_px - b.x_min_px) * (b.y_max_px - b.y_min_px));
+      if (w > 0.0 && h > 0.0 && w * h >= kStackedShare * smaller) stacked = true;
+    }
+  if (inside_.size() < 2 || stacked) {
     emit(cells, 0);
     return;
   }
@@ -280,9 +304,29 @@ void RotorDetector::emit(std::span<std::size_t> cells, int depth) {
         return (along_columns ? column_of(c) : row_of(c)) - low < cut;
       });
       const auto split = static_cast<std::size_t>(middle - cells.begin());
-      emit(cells.first(split), depth + 1);
-      emit(cells.subspan(split), depth + 1);
-      return;
+      // Each part a drone, or drones in a row: at least about as long as it is wide. A valley
+      // that leaves a part much shorter than wide is a drone's own hub between its rotors.
+      const auto drone_like = [&](std::span<const std::size_t> part) {
+        int along_min = INT32_MAX;
+        int along_max = INT32_MIN;
+        int across_min = INT32_MAX;
+        int across_max = INT32_MIN;
+        for (const std::size_t c : part) {
+          const int along = along_columns ? column_of(c) : row_of(c);
+          const int across = along_columns ? row_of(c) : column_of(c);
+          along_min = std::min(along_min, along);
+          along_max = std::max(along_max, along);
+          across_min = std::min(across_min, across);
+          across_max = std::max(across_max, across);
+        }
+        return along_max - along_min + 1 >= kMinPartLength * (across_max - across_min + 1);
+      };
+      if (split > 0 && split < cells.size() && drone_like(cells.first(split)) &&
+          drone_like(cells.subspan(split))) {
+        emit(cells.first(split), depth + 1);
+        emit(cells.subspan(split), depth + 1);
+        return;
+      }
     }
   }
   const double score = 1.0 - std::exp(-static_cast<double>(votes) / config_.score_votes);

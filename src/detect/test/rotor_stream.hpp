@@ -5,6 +5,9 @@
 // of its own size, blade count and speed, flying straight lines across a 640 x 480 sensor;
 // every pixel a blade passes fires (or, a tenth of them, does not) with its own latency; the
 // hubs' moving edges, a large shadow sweeping the floor, and noise events at 2 Hz a pixel.
+// Its harder streams (RotorStreamOptions) add hexacopters, two drones whose paths cross, a
+// textured floor seen from a shaking camera, hot pixels blinking in the blade-pass band, and
+// more noise.
 
 #include <algorithm>
 #include <cmath>
@@ -29,19 +32,36 @@ struct StreamDrone {
   double arm_px;    ///< centre to rotor axis
   double rotor_px;  ///< rotor disc radius
   int blades;
+  int rotors{4};
   double revolutions_hz;
   double phase_rad;
 };
 
-inline RotorStream rotor_stream(std::uint64_t seed, int drones, double duration_s) {
+struct RotorStreamOptions {
+  int drones{5};
+  double duration_s{0.6};
+  double hexacopter_share{0.0};  ///< of the drones, six rotors at 60 degrees
+  bool crossing{false};          ///< two more drones whose paths cross at mid-stream
+  double shake_px{0.0};          ///< a textured floor and the camera shaking this much (7, 13 Hz)
+  int hot_pixels{0};             ///< pixels blinking on their own at 150-1500 Hz
+  double noise_hz{2.0};          ///< per pixel
+};
+
+inline RotorStream rotor_stream(std::uint64_t seed, const RotorStreamOptions& options) {
   RotorStream s;
   std::mt19937_64 random(seed);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   std::vector<StreamDrone> fleet;
+  const int drones = options.drones;
+  const double duration_s = options.duration_s;
   for (int i = 0; i < drones; ++i) {
     StreamDrone d;
     d.rotor_px = 4.0 + 10.0 * uniform(random);
     d.arm_px = d.rotor_px * (1.45 + 0.6 * uniform(random));  // discs about touching, or apart
+    if (options.hexacopter_share > 0.0 && uniform(random) < options.hexacopter_share) {
+      d.rotors = 6;  // neighbours 60 degrees apart: an arm of two radii or more keeps discs apart
+      d.arm_px = d.rotor_px * (2.0 + 0.4 * uniform(random));
+    }
     // Spread over the sensor in a grid so that boxes do not overlap at the start.
     d.x_px = 80.0 + 480.0 * ((i % 3) + 0.5) / 3.0 + 30.0 * (uniform(random) - 0.5);
     d.y_px = 60.0 + 360.0 * ((i / 3) % 2 + 0.5) / 2.0 + 30.0 * (uniform(random) - 0.5);
@@ -53,6 +73,73 @@ inline RotorStream rotor_stream(std::uint64_t seed, int drones, double duration_
     d.revolutions_hz = 80.0 + 220.0 * uniform(random);
     d.phase_rad = 2.0 * std::numbers::pi * uniform(random);
     fleet.push_back(d);
+  }
+  if (options.crossing) {
+    // Two more drones between the rows, flying at each other's paths: at 70 % of the stream
+    // their centres pass 6-16 px apart, one over the other.
+    const double meet_x = 200.0 + 240.0 * uniform(random);
+    const double meet_y = 240.0 + 20.0 * (uniform(random) - 0.5);
+    for (int k = 0; k < 2; ++k) {
+      StreamDrone d;
+      d.rotor_px = 6.0 + 6.0 * uniform(random);
+      d.arm_px = d.rotor_px * (1.45 + 0.5 * uniform(random));
+      const double speed = 80.0 + 40.0 * uniform(random);
+      const double heading = (k == 0 ? 0.0 : std::numbers::pi) + 0.5 * (uniform(random) - 0.5);
+      d.vx_px_s = speed * std::cos(heading);
+      d.vy_px_s = speed * std::sin(heading);
+      const double miss_px = (k == 0 ? 1.0 : -1.0) * (3.0 + 5.0 * uniform(random));
+      d.x_px = meet_x - d.vx_px_s * 0.7 * duration_s;
+      d.y_px = meet_y + miss_px - d.vy_px_s * 0.7 * duration_s;
+      d.blades = 2 + static_cast<int>(random() % 2);
+      d.revolutions_hz = 80.0 + 220.0 * uniform(random);
+      d.phase_rad = 2.0 * std::numbers::pi * uniform(random);
+      fleet.push_back(d);
+    }
+  }
+  // The camera's shake moves everything in the image; the floor is blobs of 8 px tiles.
+  const auto shake = [&](double t) {
+    const double w = 2.0 * std::numbers::pi;
+    return std::pair<double, double>{
+        options.shake_px * (0.6 * std::sin(w * 7.0 * t) + 0.4 * std::sin(w * 13.0 * t + 1.0)),
+        options.shake_px * (0.6 * std::cos(w * 7.0 * t + 0.5) + 0.4 * std::sin(w * 11.0 * t))};
+  };
+  constexpr int kTile_px = 8;
+  const int tiles_x = s.sensor.width / kTile_px + 8;
+  const int tiles_y = s.sensor.height / kTile_px + 8;
+  std::vector<float> tile(static_cast<std::size_t>(tiles_x) * static_cast<std::size_t>(tiles_y));
+  if (options.shake_px > 0.0)
+    for (float& v : tile) v = static_cast<float>(uniform(random));
+  const auto floor_dark = [&](double x, double y) {  // bilinear over the tiles, then a threshold
+    const double u = x / kTile_px + 4.0;
+    const double v = y / kTile_px + 4.0;
+    const int i = std::clamp(static_cast<int>(u), 0, tiles_x - 2);
+    const int j = std::clamp(static_cast<int>(v), 0, tiles_y - 2);
+    const double fu = u - i;
+    const double fv = v - j;
+    const auto at = [&](int a, int b) { return tile[static_cast<std::size_t>(b * tiles_x + a)]; };
+    const double value = (1 - fu) * (1 - fv) * at(i, j) + fu * (1 - fv) * at(i + 1, j) +
+                         (1 - fu) * fv * at(i, j + 1) + fu * fv * at(i + 1, j + 1);
+    return value < 0.5;
+  };
+  struct HotPixel {
+    std::size_t pixel;
+    double period_s;
+    double next_s;
+    bool on;
+  };
+  std::vector<HotPixel> hot;
+  for (int k = 0; k < options.hot_pixels; ++k) {
+    const double rate_hz = 150.0 * std::pow(10.0, uniform(random));
+    hot.push_back({static_cast<std::size_t>(random() % (s.sensor.width * s.sensor.height)),
+                   1.0 / rate_hz, uniform(random) / rate_hz, false});
+  }
+  std::vector<std::uint8_t> floor_state;
+  if (options.shake_px > 0.0) {
+    floor_state.resize(static_cast<std::size_t>(s.sensor.width) * s.sensor.height);
+    const auto [sx, sy] = shake(0.0);
+    for (std::size_t p = 0; p < floor_state.size(); ++p)
+      floor_state[p] = floor_dark(static_cast<double>(p % s.sensor.width) + sx,
+                                  static_cast<double>(p / s.sensor.width) + sy);
   }
   std::vector<std::uint8_t> covered(static_cast<std::size_t>(s.sensor.width) * s.sensor.height, 0);
   std::vector<float> latency_us(covered.size());
@@ -74,9 +161,10 @@ inline RotorStream rotor_stream(std::uint64_t seed, int drones, double duration_
   const double blade_width = 0.25;  // of the angle between blades
   for (double t = 0.0; t < duration_s; t += kStep_s) {
     now_list.clear();
+    const auto [shake_x, shake_y] = shake(t);
     for (const StreamDrone& d : fleet) {
-      const double cx = d.x_px + d.vx_px_s * t;
-      const double cy = d.y_px + d.vy_px_s * t;
+      const double cx = d.x_px + d.vx_px_s * t + shake_x;
+      const double cy = d.y_px + d.vy_px_s * t + shake_y;
       const double spin = d.phase_rad + 2.0 * std::numbers::pi * d.revolutions_hz * t;
       const double sector = 2.0 * std::numbers::pi / d.blades;
       // The hub: a dark square between the rotors.
@@ -84,8 +172,9 @@ inline RotorStream rotor_stream(std::uint64_t seed, int drones, double duration_
       for (int y = static_cast<int>(cy - hub); y <= static_cast<int>(cy + hub); ++y)
         for (int x = static_cast<int>(cx - hub); x <= static_cast<int>(cx + hub); ++x)
           if (x >= 0 && y >= 0 && x < s.sensor.width && y < s.sensor.height) cover(x, y);
-      for (int r = 0; r < 4; ++r) {
-        const double a = std::numbers::pi / 4.0 + r * std::numbers::pi / 2.0;
+      for (int r = 0; r < d.rotors; ++r) {
+        const double a = d.rotors == 4 ? std::numbers::pi / 4.0 + r * std::numbers::pi / 2.0
+                                       : r * std::numbers::pi / 3.0;
         const double rx = cx + d.arm_px * std::cos(a);
         const double ry = cy + d.arm_px * std::sin(a);
         const double direction = r % 2 == 0 ? 1.0 : -1.0;  // neighbours turn opposite ways
@@ -96,8 +185,8 @@ inline RotorStream rotor_stream(std::uint64_t seed, int drones, double duration_
             const double dx = x - rx;
             const double dy = y - ry;
             if (dx * dx + dy * dy > d.rotor_px * d.rotor_px || dx * dx + dy * dy < 2.0) continue;
-            const double angle =
-                std::fmod(direction * spin - std::atan2(dy, dx) + 64.0 * std::numbers::pi, sector);
+            double angle = std::fmod(direction * spin - std::atan2(dy, dx), sector);
+            if (angle < 0.0) angle += sector;  // fmod keeps the sign: reverse rotors turn too
             if (angle < blade_width * sector) cover(x, y);
           }
       }
@@ -120,8 +209,28 @@ inline RotorStream rotor_stream(std::uint64_t seed, int drones, double duration_
     for (const std::size_t p : now_list) covered[p] = 1;
     covered_list.swap(now_list);
     for (const std::size_t p : covered_list) now[p] = 0;
-    // Noise, 2 Hz a pixel.
-    const double noise_events = 2.0 * static_cast<double>(now.size()) * kStep_s;
+    // The floor's edges, where the shaking camera moves them (every millisecond).
+    if (options.shake_px > 0.0 && t_us % 1000 == 0) {
+      for (std::size_t p = 0; p < floor_state.size(); ++p) {
+        if (covered[p]) continue;
+        const bool dark = floor_dark(static_cast<double>(p % s.sensor.width) + shake_x,
+                                     static_cast<double>(p / s.sensor.width) + shake_y);
+        if (dark != static_cast<bool>(floor_state[p])) {
+          floor_state[p] = dark;
+          fire(p, dark ? kOff : kOn);
+        }
+      }
+    }
+    for (HotPixel& h : hot)
+      while (h.next_s <= t + kStep_s) {
+        h.on = !h.on;
+        s.events.push_back(
+            {std::llround(h.next_s * 1e6), static_cast<std::uint16_t>(h.pixel % s.sensor.width),
+             static_cast<std::uint16_t>(h.pixel / s.sensor.width), h.on ? kOn : kOff});
+        h.next_s += 0.5 * h.period_s * (0.95 + 0.1 * uniform(random));
+      }
+    // Noise, a few events a second a pixel.
+    const double noise_events = options.noise_hz * static_cast<double>(now.size()) * kStep_s;
     for (int k = 0; k < static_cast<int>(noise_events + uniform(random)); ++k)
       s.events.push_back({t_us + static_cast<std::int64_t>(50.0 * uniform(random)),
                           static_cast<std::uint16_t>(random() % s.sensor.width),
@@ -130,9 +239,15 @@ inline RotorStream rotor_stream(std::uint64_t seed, int drones, double duration_
     if (t_us % 20000 == 0) {
       std::vector<ImageBox>& list = s.boxes[t_us];
       for (const StreamDrone& d : fleet) {
-        const double reach = d.arm_px * std::numbers::sqrt2 / 2.0 + d.rotor_px;
-        ImageBox b{d.x_px + d.vx_px_s * t - reach, d.y_px + d.vy_px_s * t - reach,
-                   d.x_px + d.vx_px_s * t + reach, d.y_px + d.vy_px_s * t + reach};
+        // A quadrotor's rotors sit on the diagonals; a hexacopter's reach out along x.
+        const double reach_x =
+            (d.rotors == 4 ? d.arm_px * std::numbers::sqrt2 / 2.0 : d.arm_px) + d.rotor_px;
+        const double reach_y =
+            (d.rotors == 4 ? d.arm_px * std::numbers::sqrt2 / 2.0 : d.arm_px * std::sqrt(0.75)) +
+            d.rotor_px;
+        const double cx = d.x_px + d.vx_px_s * t + shake_x;
+        const double cy = d.y_px + d.vy_px_s * t + shake_y;
+        ImageBox b{cx - reach_x, cy - reach_y, cx + reach_x, cy + reach_y};
         b.x_min_px = std::max(0.0, b.x_min_px);
         b.y_min_px = std::max(0.0, b.y_min_px);
         b.x_max_px = std::min<double>(s.sensor.width, b.x_max_px);
@@ -144,6 +259,27 @@ inline RotorStream rotor_stream(std::uint64_t seed, int drones, double duration_
   std::stable_sort(s.events.begin(), s.events.end(),
                    [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
   return s;
+}
+
+inline RotorStream rotor_stream(std::uint64_t seed, int drones, double duration_s) {
+  RotorStreamOptions options;
+  options.drones = drones;
+  options.duration_s = duration_s;
+  return rotor_stream(seed, options);
+}
+
+/// The harder streams: hexacopters, a crossing pair, a shaking camera over a textured floor,
+/// hot pixels, and 5 Hz of noise a pixel.
+inline RotorStreamOptions harder_rotor_stream(int drones, double duration_s) {
+  RotorStreamOptions options;
+  options.drones = drones;
+  options.duration_s = duration_s;
+  options.hexacopter_share = 0.3;
+  options.crossing = true;
+  options.shake_px = 3.0;
+  options.hot_pixels = 40;
+  options.noise_hz = 5.0;
+  return options;
 }
 
 }  // namespace evmocap::detect::test

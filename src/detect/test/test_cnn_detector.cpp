@@ -211,6 +211,12 @@ TEST(CnnDetector, BadModelFilesAndAnotherSensorAreClearErrors) {
     EXPECT_NE(e.detail().find("640 x 480"), std::string::npos);
     EXPECT_NE(e.detail().find("346 x 260"), std::string::npos);
   }
+  config.sensor = {640, 480};
+  config.min_rotor_cells = -1;
+  EXPECT_THROW(CnnDetector(model, config), ConfigError);
+  config.min_rotor_cells = 2;
+  config.min_rotor_votes_per_20ms = -1.0;
+  EXPECT_THROW(CnnDetector(model, config), ConfigError);
 }
 
 const fs::path kShippedModel = fs::path(EVMOCAP_MODEL_DIR) / "drone-detector-vga.model";
@@ -252,11 +258,12 @@ TEST(CnnDetector, TheShippedModelFindsTheDronesOfTheArenasItNeverTrainedOn) {
   }
 }
 
-TEST(CnnDetector, TheShippedModelHoldsOnASecondGeneratorsDrones) {
-  // rotor_stream.hpp draws drones straight into events, unlike the simulator it was trained on.
+/// The shipped model on the second generator's streams of `options`, seeds 1-3, after 0.1 s:
+/// {precision, recall}, also recorded as the test's properties.
+std::pair<double, double> second_generator_score(const test::RotorStreamOptions& options) {
   std::size_t true_positives = 0, detections = 0, truths = 0;
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
-    const test::RotorStream stream = test::rotor_stream(seed, 5, 0.6);
+    const test::RotorStream stream = test::rotor_stream(seed, options);
     std::vector<TruthBox> boxes;
     for (const auto& [t_us, list] : stream.boxes)
       if (t_us >= 100000)
@@ -268,12 +275,32 @@ TEST(CnnDetector, TheShippedModelHoldsOnASecondGeneratorsDrones) {
   }
   const double precision = static_cast<double>(true_positives) / static_cast<double>(detections);
   const double recall = static_cast<double>(true_positives) / static_cast<double>(truths);
-  RecordProperty("precision", ::testing::PrintToString(precision));
-  RecordProperty("recall", ::testing::PrintToString(recall));
-  // Measured: precision 0.882, recall 0.710 (a model trained without the bands and rings of
+  ::testing::Test::RecordProperty("precision", ::testing::PrintToString(precision));
+  ::testing::Test::RecordProperty("recall", ::testing::PrintToString(recall));
+  return {precision, recall};
+}
+
+TEST(CnnDetector, TheShippedModelHoldsOnASecondGeneratorsDrones) {
+  // rotor_stream.hpp draws drones straight into events, unlike the simulator it was trained on.
+  const auto [precision, recall] = second_generator_score({});
+  // Measured: precision 0.944, recall 0.944 (a model trained without the bands and rings of
   // events that are not drones: 0.41 and 0.53, its boxes on the sweeping shadow).
-  EXPECT_GE(precision, 0.8) << true_positives << " of " << detections;
-  EXPECT_GE(recall, 0.65) << true_positives << " of " << truths;
+  EXPECT_GE(precision, 0.9);
+  EXPECT_GE(recall, 0.9);
+}
+
+TEST(CnnDetector, TheShippedModelOnTheSecondGeneratorsHarderStreams) {
+  // Hexacopters, a crossing pair, a textured floor under a shaking camera, hot pixels, more
+  // noise (rotor_stream.hpp).
+  const auto [precision, recall] = second_generator_score(test::harder_rotor_stream(5, 1.0));
+  // Measured: precision 0.704, recall 0.626. The network was never shown a floor of hard-edged
+  // blobs moving under it and draws large boxes there; without the rule that a box holds rotor
+  // cells spanning half of it, precision 0.417. Each fault alone, before that rule: the shaken
+  // floor 0.137 and 0.672, hot pixels 0.795 and 0.954, hexacopters 0.851 and 0.859, the
+  // crossing pair 0.926 and 0.880, 5 Hz of noise 0.849 and 0.845. The rotor detector holds on
+  // the same streams (0.980 and 0.933).
+  EXPECT_GE(precision, 0.65);
+  EXPECT_GE(recall, 0.58);
 }
 
 }  // namespace

@@ -111,15 +111,15 @@ Score run(const std::string& scenario_name, double duration_s, double warm_up_s)
 }
 
 TEST(RotorDetector, FindsTheSixDronesOfTheMarkerlessArena) {
-  // Measured: precision 0.98, recall 0.90. The misses are drones whose boxes touch in the image
+  // Measured: precision 1.0, recall 0.947. The misses are drones whose boxes touch in the image
   // (one flying under another) where no valley of votes parts them: one box (docs/detect.md).
   // Without cutting long clusters at their valleys: 0.95 and 0.84.
   const Score score = run("arena-6-markerless", 1.0, 0.1);
   RecordProperty("precision", ::testing::PrintToString(score.precision()));
   RecordProperty("recall", ::testing::PrintToString(score.recall()));
   EXPECT_GT(score.truths, 200u);
-  EXPECT_GE(score.precision(), 0.95) << score;
-  EXPECT_GE(score.recall(), 0.87) << score;
+  EXPECT_GE(score.precision(), 0.97) << score;
+  EXPECT_GE(score.recall(), 0.92) << score;
 }
 
 TEST(RotorDetector, HoveringDronesWithFewBodyEventsAreFound) {
@@ -132,21 +132,22 @@ TEST(RotorDetector, HoveringDronesWithFewBodyEventsAreFound) {
 
 TEST(RotorDetector, LowLightCostsSomePrecision) {
   // 20 lux: slower photoreceptors and more shot noise. Measured on this first second: precision
-  // 0.90, recall 0.98; on 4 s 0.97 and 0.99 (docs/detect.md).
+  // 1.0, recall 1.0; on 4 s 1.0 and 0.99 (docs/detect.md). Before a cut had to leave parts as
+  // long as wide (drones, not halves of one): 0.90 and 0.98.
   const Score score = run("arena-3-markerless-lowlight", 1.0, 0.1);
   RecordProperty("precision", ::testing::PrintToString(score.precision()));
   RecordProperty("recall", ::testing::PrintToString(score.recall()));
   EXPECT_GT(score.truths, 130u);
-  EXPECT_GE(score.precision(), 0.85) << score;
+  EXPECT_GE(score.precision(), 0.95) << score;
   EXPECT_GE(score.recall(), 0.95) << score;
 }
 
-TEST(RotorDetector, HoldsOnASecondGeneratorsDronesOfOtherSizesBladesAndSpeeds) {
-  // rotor_stream.hpp: drones drawn straight into events, 2 or 3 blades at 80-300 rev/s, discs of
-  // 4-14 px (boxes of 20-60 px), dead pixels, per-pixel latency, a sweeping shadow and noise.
+/// The rotor detector on the second generator's streams of `options`, seeds 1-3, scored after
+/// the first 0.1 s.
+Score second_generator_score(const test::RotorStreamOptions& options) {
   Score total;
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
-    const test::RotorStream stream = test::rotor_stream(seed, 5, 0.6);
+    const test::RotorStream stream = test::rotor_stream(seed, options);
     RotorDetectorConfig config;
     config.sensor = stream.sensor;
     RotorDetector detector(config);
@@ -165,13 +166,33 @@ TEST(RotorDetector, HoldsOnASecondGeneratorsDronesOfOtherSizesBladesAndSpeeds) {
     total.detections += score.detections;
     total.truths += score.truths;
   }
-  // Measured: precision 0.80, recall 0.90. With rotor cells grouped within 4 px instead of
-  // 12, a drone whose rotor discs lie apart split into four boxes: 0.33 and 0.51. What is left
-  // is mostly drones whose discs lie farther apart still (docs/detect.md).
+  return total;
+}
+
+TEST(RotorDetector, HoldsOnASecondGeneratorsDronesOfOtherSizesBladesAndSpeeds) {
+  // rotor_stream.hpp: drones drawn straight into events, 2 or 3 blades at 80-300 rev/s, discs of
+  // 4-14 px (boxes of 20-60 px), dead pixels, per-pixel latency, a sweeping shadow and noise.
+  const Score total = second_generator_score({});
+  // Measured: precision 1.0, recall 1.0. Cutting a small drone's box at the valley of votes
+  // between its rotors (its hub), with no check that the parts are drone-sized: 0.87 and 0.95.
   RecordProperty("precision", ::testing::PrintToString(total.precision()));
   RecordProperty("recall", ::testing::PrintToString(total.recall()));
-  EXPECT_GE(total.precision(), 0.75) << total;
-  EXPECT_GE(total.recall(), 0.85) << total;
+  EXPECT_GE(total.precision(), 0.97) << total;
+  EXPECT_GE(total.recall(), 0.97) << total;
+}
+
+TEST(RotorDetector, HoldsOnTheSecondGeneratorsHarderStreams) {
+  // Hexacopters, two drones whose paths cross (one passes over the other), a textured floor
+  // under a shaking camera, 40 hot pixels blinking at 150-1500 Hz and 5 Hz of noise a pixel;
+  // 1 s, seeds 1-3.
+  const Score total = second_generator_score(test::harder_rotor_stream(5, 1.0));
+  // Measured: precision 0.980, recall 0.933; the misses are mostly the crossing pair while one
+  // is over the other (one box), and small drones' boxes smeared by the shake. Without the
+  // voting-pixel rule, hot pixels grew boxes: 0.951 and 0.902.
+  RecordProperty("precision", ::testing::PrintToString(total.precision()));
+  RecordProperty("recall", ::testing::PrintToString(total.recall()));
+  EXPECT_GE(total.precision(), 0.95) << total;
+  EXPECT_GE(total.recall(), 0.9) << total;
 }
 
 TEST(RotorDetector, MovingEdgesAndNoiseWithoutRotorsGiveNoBox) {
@@ -210,6 +231,18 @@ TEST(RotorDetector, MovingEdgesAndNoiseWithoutRotorsGiveNoBox) {
   EXPECT_EQ(boxes, 0u);
 }
 
+/// The rotor detector's boxes of the last window it closed on `events`.
+std::vector<Detection> last_window_boxes(SensorGeometry sensor, std::span<const Event> events) {
+  RotorDetectorConfig config;
+  config.sensor = sensor;
+  RotorDetector detector(config);
+  std::vector<Detection> last;
+  detector.push(events, [&](std::int64_t, std::span<const Detection> d, std::size_t) {
+    last.assign(d.begin(), d.end());
+  });
+  return last;
+}
+
 TEST(RotorDetector, ASpinningRotorIsOneBoxClippedToTheSensor) {
   // A rotor disc of radius 8 px at the sensor's corner, its two blades passing every 2 ms
   // (250 rev/s): one box, inside the sensor, around the disc's visible part.
@@ -233,13 +266,7 @@ TEST(RotorDetector, ASpinningRotorIsOneBoxClippedToTheSensor) {
                             covered ? kOff : kOn});
       }
   }
-  RotorDetectorConfig config;
-  config.sensor = sensor;
-  RotorDetector detector(config);
-  std::vector<Detection> last;
-  detector.push(events, [&](std::int64_t, std::span<const Detection> d, std::size_t) {
-    last.assign(d.begin(), d.end());
-  });
+  const std::vector<Detection> last = last_window_boxes(sensor, events);
   ASSERT_EQ(last.size(), 1u);
   EXPECT_GE(last[0].x_min_px, 0.0);
   EXPECT_GE(last[0].y_min_px, 0.0);
@@ -277,6 +304,28 @@ std::vector<Event> spinning_discs(
         }
   }
   return events;
+}
+
+TEST(RotorDetector, HotPixelsMakeNoBoxAndDoNotGrowADronesBox) {
+  // A rotor disc at (24, 24), 8 px in radius; a hot pixel 10 px to its right (within the gap
+  // that joins a drone's discs) and two more close together in a corner, each blinking on its
+  // own at 500 Hz: periods that repeat, as a rotor's do, but from one pixel.
+  const SensorGeometry sensor{64, 48};
+  std::vector<Event> events = spinning_discs(sensor, [](std::int64_t) {
+    return std::vector<std::pair<int, int>>{{24, 24}};
+  });
+  for (std::int64_t t = 0; t < 100000; t += 1000)
+    for (const auto& [x, y] : {std::pair<int, int>{42, 24}, {55, 5}, {58, 8}})
+      events.push_back({t + 3, static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y),
+                        (t / 1000) % 2 == 0 ? kOff : kOn});
+  std::sort(events.begin(), events.end(),
+            [](const Event& a, const Event& b) { return a.t_us < b.t_us; });
+  const std::vector<Detection> last = last_window_boxes(sensor, events);
+  ASSERT_EQ(last.size(), 1u);
+  // The disc's cells end at x = 36 (the box at 37, its margin); the hot pixel's cell would
+  // put it at 45.
+  EXPECT_LE(last[0].x_max_px, 38.0) << "the hot pixel at x = 42 joined the disc's box";
+  EXPECT_GE(last[0].x_max_px, 32.0);
 }
 
 TEST(RotorDetector, ADronePartlyOutOfTheImageIsOneBoxNotCutAcrossTheEdge) {

@@ -35,6 +35,12 @@ struct CnnDetectorConfig {
   std::int64_t window_us{0};  ///< 0: the model's
   double min_score{0.3};
   int threads{1};  ///< libtorch's intra-op threads
+  /// A box stands only with a rotor in it: at least this many of its input cells with
+  /// `min_rotor_votes_per_20ms` repeated blade-pass periods (the rotor detector's rotor cells).
+  /// A textured floor under a shaking camera, or sensor noise, gives the network outlines but
+  /// no rotor. 0: every box the network scores.
+  int min_rotor_cells{2};
+  double min_rotor_votes_per_20ms{4.0};
 };
 
 /// @brief The CNN detector, window by window over a time-ordered stream: the same calls as

@@ -21,6 +21,7 @@
 namespace evmocap::detect {
 
 inline constexpr int kCnnInputChannels = 4;
+inline constexpr int kRotorChannel = 3;  ///< repeated blade-pass periods
 
 struct CnnInputConfig {
   SensorGeometry sensor{};

@@ -12,6 +12,7 @@
 /// two or more boxes that stood apart, about square, for the last half second (drones that now
 /// touch in the image, one flying under or beside another) is parted among them.
 
+#include <climits>
 #include <cstdint>
 #include <evmocap/core/event.hpp>
 #include <evmocap/detect/blade_pass.hpp>
@@ -80,7 +81,13 @@ class RotorDetector {
       }
       const std::size_t pixel = static_cast<std::size_t>(e.y) * config_.sensor.width + e.x;
       ++window_events_;
-      votes_[cell_of_pixel(e.x, e.y)] += blade_pass_.step(pixel, e.t_us, e.polarity).vote;
+      if (blade_pass_.step(pixel, e.t_us, e.polarity).vote) {
+        const std::size_t cell = cell_of_pixel(e.x, e.y);
+        ++votes_[cell];
+        // A rotor sweeps every pixel of its cell; a hot pixel blinks alone.
+        const auto voter = static_cast<std::uint32_t>(pixel);
+        if (voter_[cell] != voter) voter_[cell] = voter_[cell] == kNoVoter ? voter : kManyVoters;
+      }
     }
   }
 
@@ -124,8 +131,11 @@ class RotorDetector {
   std::vector<std::uint32_t> cell_column_of_x_;
   std::vector<std::uint32_t> cell_row_of_y_;  // cell row x cell columns
   std::vector<std::uint32_t> votes_;          // per cell, this window
-  std::vector<std::uint32_t> shown_votes_;    // per cell, the last window closed
-  std::vector<std::int32_t> labels_;          // per cell, clustering scratch
+  static constexpr std::uint32_t kNoVoter = UINT32_MAX;
+  static constexpr std::uint32_t kManyVoters = UINT32_MAX - 1;
+  std::vector<std::uint32_t> voter_;  // per cell, this window: its one voting pixel, or none, many
+  std::vector<std::uint32_t> shown_votes_;  // per cell, the last window closed
+  std::vector<std::int32_t> labels_;        // per cell, clustering scratch
   std::vector<std::size_t> stack_;
   /// A cluster's rotor cells, split among the last window's boxes that lie in it when there are
   /// two or more (drones apart then, touching now), each part to emit().
