@@ -111,15 +111,18 @@ Score run(const std::string& scenario_name, double duration_s, double warm_up_s)
 }
 
 TEST(RotorDetector, FindsTheSixDronesOfTheMarkerlessArena) {
-  // Measured: precision 1.0, recall 0.947. The misses are drones whose boxes touch in the image
-  // (one flying under another) where no valley of votes parts them: one box (docs/detect.md).
-  // Without cutting long clusters at their valleys: 0.95 and 0.84.
-  const Score score = run("arena-6-markerless", 1.0, 0.1);
+  // Measured on these 3 s: precision 0.959, recall 0.932 (boxes of drones partly out of the
+  // image count as false here). The misses are drones whose boxes touch in the image (one
+  // flying under another) where no valley of votes parts them: one box (docs/detect.md). With a
+  // touching drone's part free to stretch across the cluster (it took a smaller neighbour's
+  // cells, and its box grew from window to window): 0.950 and 0.910. On the first second alone,
+  // without cutting long clusters at their valleys: 0.95 and 0.84.
+  const Score score = run("arena-6-markerless", 3.0, 0.1);
   RecordProperty("precision", ::testing::PrintToString(score.precision()));
   RecordProperty("recall", ::testing::PrintToString(score.recall()));
-  EXPECT_GT(score.truths, 200u);
-  EXPECT_GE(score.precision(), 0.97) << score;
-  EXPECT_GE(score.recall(), 0.92) << score;
+  EXPECT_GT(score.truths, 800u);
+  EXPECT_GE(score.precision(), 0.955) << score;
+  EXPECT_GE(score.recall(), 0.925) << score;
 }
 
 TEST(RotorDetector, HoveringDronesWithFewBodyEventsAreFound) {

@@ -53,6 +53,10 @@ KalmanTracker::KalmanTracker(KalmanTrackerConfig config) : config_(config) {
           "must lie in [0, 1]");
   require(c.ghost_radius_boxes >= 0.0 && c.ghost_angle_deg >= 0.0 && c.still_px >= 0.0,
           "ghost_radius_boxes", "ghost settings must be at least 0");
+  require(c.one_drone_after_us >= 0, "one_drone_after_us", "must be at least 0");
+  require(c.whole_share > 0.0 && c.whole_share <= 1.0, "whole_share", "must lie in (0, 1]");
+  require(c.stacked_one_drone_after_us >= c.one_drone_after_us, "stacked_one_drone_after_us",
+          "must be at least one_drone_after_us");
 }
 
 ImageBox KalmanTracker::box_of(const State& x) {
@@ -279,18 +283,36 @@ void KalmanTracker::correct_merged(const std::vector<Filter*>& group, const Scor
   for (Filter* f : group) {
     f->detected = true;
     f->last_seen_us = t_us;
-    if (f->shared_since_us < 0) f->shared_since_us = t_us;
+    if (f->shared_since_us < 0) {
+      f->shared_since_us = t_us;
+      f->stacked = false;
+    }
+    // About the shared box's size: a whole drone under or over the others, not a piece.
+    if (f->x(4) >= config_.whole_share * (high[0] - low[0]) &&
+        f->x(5) >= config_.whole_share * (high[1] - low[1]))
+      f->stacked = true;
   }
   // Tracks that have shared one box for long are one drone (a drone the detector once saw in
   // pieces), not drones crossing: the oldest keeps its id on the box, the others are dropped.
+  // Tracks that have each been about the shared box's size are drones one over the other:
+  // they are joined only after longer.
+  const bool stacked =
+      std::all_of(group.begin(), group.end(), [](const Filter* f) { return f->stacked; });
+  const std::int64_t join_after_us =
+      stacked ? config_.stacked_one_drone_after_us : config_.one_drone_after_us;
   const bool long_shared = std::all_of(group.begin(), group.end(), [&](const Filter* f) {
-    return t_us - f->shared_since_us >= config_.one_drone_after_us;
+    return t_us - f->shared_since_us >= join_after_us;
   });
   if (!long_shared) return;
   Filter* oldest = *std::min_element(
       group.begin(), group.end(), [](const Filter* a, const Filter* b) { return a->id < b->id; });
+  // The others are set aside, not dropped: if the box parts again after all (drones side by
+  // side for long, not pieces), the one that comes out is found again under its identity.
   for (Filter* f : group)
-    if (f != oldest) f->dropped = true;
+    if (f != oldest) {
+      f->set_aside = true;
+      f->shared_since_us = -1;
+    }
   start(*oldest, detection, t_us);
   oldest->hits = config_.confirm_hits;
   oldest->shared_since_us = -1;
@@ -306,7 +328,8 @@ void KalmanTracker::take_merged_boxes(std::span<const ScoredBox> detections,
     const ImageBox& box = detections[d].box;
     std::vector<Filter*> group;
     for (Filter& f : filters_)
-      if (f.believed && !f.detected && mostly_inside(box_of(f.x), box)) group.push_back(&f);
+      if (f.believed && !f.set_aside && !f.detected && mostly_inside(box_of(f.x), box))
+        group.push_back(&f);
     if (group.size() < 2) continue;
     ++merged_windows_;
     detection_taken[d] = 1;
@@ -320,7 +343,7 @@ void KalmanTracker::take_split_boxes(std::span<const ScoredBox> detections,
   // took was born of several drones seen as one: it keeps its id on the box nearest its centre,
   // anew; the others are born.
   for (Filter& f : filters_) {
-    if (!f.believed || f.detected) continue;
+    if (!f.believed || f.set_aside || f.detected) continue;
     const ImageBox predicted = box_of(f.x);
     std::vector<std::size_t> inside;
     for (std::size_t d = 0; d < detections.size(); ++d) {
@@ -345,6 +368,30 @@ void KalmanTracker::take_split_boxes(std::span<const ScoredBox> detections,
     ++split_tracks_;
     detection_taken[nearest] = 1;
   }
+}
+
+bool KalmanTracker::find_set_aside(const ScoredBox& detection, std::int64_t t_us) {
+  // A box that would start a track, within a box size of a track set aside as one drone with
+  // another, and about as strong as it was: that drone, out of the shared box again.
+  const Measurement z = measure(detection.box);
+  Filter* nearest = nullptr;
+  double nearest_distance = 1e300;
+  for (Filter& f : filters_) {
+    if (!f.set_aside) continue;
+    const double distance = (z.head<2>() - f.x.head<2>()).norm();
+    const double mean_score = f.score_sum / std::max(1, f.hits);
+    if (distance <= std::max(f.x(4), f.x(5)) && detection.score >= 0.6 * mean_score &&
+        distance < nearest_distance) {
+      nearest = &f;
+      nearest_distance = distance;
+    }
+  }
+  if (nearest == nullptr) return false;
+  start(*nearest, detection, t_us);
+  nearest->set_aside = false;
+  nearest->hits = config_.confirm_hits;
+  ++found_set_aside_;
+  return true;
 }
 
 void KalmanTracker::correct_position(Filter& f, int axis, double centre_px, double size_px,
@@ -411,7 +458,7 @@ std::span<const Track> KalmanTracker::update(std::int64_t t_us,
   std::vector<std::size_t> believed;
   std::vector<std::size_t> tentative;
   for (std::size_t i = 0; i < filters_.size(); ++i)
-    (filters_[i].believed ? believed : tentative).push_back(i);
+    if (!filters_[i].set_aside) (filters_[i].believed ? believed : tentative).push_back(i);
   assign(believed, detections, taken, t_us);
   take_merged_boxes(detections, taken, t_us);
   take_split_boxes(detections, taken, t_us);
@@ -421,12 +468,13 @@ std::span<const Track> KalmanTracker::update(std::int64_t t_us,
   const std::size_t first_born = filters_.size();
   for (std::size_t d = 0; d < detections.size(); ++d) {
     if (taken[d] || detections[d].score < config_.min_birth_score) continue;
+    if (find_set_aside(detections[d], t_us)) continue;
     const ImageBox& box = detections[d].box;
     const bool on_a_track =
         config_.birth_overlap_iou > 0.0 &&
         std::any_of(filters_.begin(), filters_.begin() + static_cast<std::ptrdiff_t>(first_born),
                     [&](const Filter& f) {
-                      return f.believed &&
+                      return f.believed && !f.set_aside &&
                              intersection_over_union(box, box_of(f.x)) >= config_.birth_overlap_iou;
                     });
     if (on_a_track) continue;
@@ -479,7 +527,7 @@ std::span<const Track> KalmanTracker::update(std::int64_t t_us,
 
   reported_.clear();
   for (const Filter& f : filters_) {
-    if (!f.believed || t_us - f.last_detected_us > config_.coast_us) continue;
+    if (!f.believed || f.set_aside || t_us - f.last_detected_us > config_.coast_us) continue;
     Track track;
     track.id = f.id;
     track.box = box_of(f.x);

@@ -193,6 +193,75 @@ TEST(KalmanTracker, HoldsThroughCameraShake) {
   EXPECT_GE(r.score.idf1, 0.98);
 }
 
+struct StackRun {
+  std::set<std::int64_t> low_ids;   // after they part
+  std::set<std::int64_t> high_ids;  // after they part
+  std::int64_t identities{0};
+  std::uint64_t joined{0};
+  std::uint64_t found_set_aside{0};
+};
+
+/// One drone hovers while another, smaller (lower), flies in under it, stays there for 0.9 s
+/// (one box for both) and leaves downwards: five seeds under `config`.
+std::vector<StackRun> identities_after_a_long_stack(const KalmanTrackerConfig& config) {
+  std::vector<StackRun> runs;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    BoxWorldConfig world;
+    world.seed = seed;
+    world.duration_s = 3.0;
+    BoxDrone low;
+    low.size_px = 44.0;
+    low.centre = [](double t) {
+      if (t < 0.64) return Vec2{100.0 + 250.0 * t, 62.0};
+      if (t < 1.54) return Vec2{260.0, 62.0};
+      return Vec2{260.0, 62.0 + 150.0 * (t - 1.54)};
+    };
+    BoxDrone high;
+    high.size_px = 52.0;
+    high.height = 1;
+    high.centre = [](double) { return Vec2{264.0, 66.0}; };
+    world.drones = {low, high};
+    std::set<std::int64_t> low_ids;
+    std::set<std::int64_t> high_ids;
+    KalmanTracker tracker(config);
+    for (const auto& window : boxworld::generate_box_world(world)) {
+      const double t_s = static_cast<double>(window.t_us) * 1e-6;
+      for (const Track& t : tracker.update(window.t_us, window.detections)) {
+        if (t_s < 2.3) continue;
+        const double cx = 0.5 * (t.box.x_min_px + t.box.x_max_px);
+        const double cy = 0.5 * (t.box.y_min_px + t.box.y_max_px);
+        if (std::hypot(cx - low.centre(t_s).x, cy - low.centre(t_s).y) < 10.0) low_ids.insert(t.id);
+        if (std::hypot(cx - 264.0, cy - 66.0) < 10.0) high_ids.insert(t.id);
+      }
+    }
+    runs.push_back({low_ids, high_ids, tracker.identities(), tracker.joined_tracks(),
+                    tracker.found_set_aside()});
+  }
+  return runs;
+}
+
+TEST(KalmanTracker, DronesOneOverTheOtherForLongKeepTheirIdentities) {
+  // Two tracks that share a box for 0.6 s are taken for one drone seen in pieces, unless each
+  // has been about the box's size while sharing it: then drones, one over the other.
+  for (const StackRun& run : identities_after_a_long_stack({})) {
+    EXPECT_EQ(run.low_ids.size(), 1u);
+    EXPECT_EQ(run.high_ids.size(), 1u);
+    EXPECT_NE(run.low_ids, run.high_ids);
+    EXPECT_EQ(run.identities, 2);
+    EXPECT_EQ(run.joined, 0u);
+  }
+  // Joined after 0.6 s like pieces, the low drone's track is set aside, and found again when
+  // the drone comes out: its identity holds all the same.
+  KalmanTrackerConfig like_pieces;
+  like_pieces.stacked_one_drone_after_us = like_pieces.one_drone_after_us;
+  std::size_t found_again = 0;
+  for (const StackRun& run : identities_after_a_long_stack(like_pieces)) {
+    EXPECT_EQ(run.identities, 2);
+    found_again += run.joined > 0 && run.found_set_aside > 0;
+  }
+  EXPECT_GE(found_again, 3u);
+}
+
 TEST(KalmanTracker, ADroneFirstSeenInPiecesEndsWithOneIdentity) {
   // The detector gives a dim drone as three boxes of one score (its rotor discs apart) for
   // 0.4 s, then whole. The pieces become tracks (none is weaker than another: no ghosts); once
@@ -234,6 +303,12 @@ TEST(KalmanTracker, EmptyWindowsAndBadSettings) {
   KalmanTrackerConfig bad;
   bad.confirm_hits = 0;
   EXPECT_THROW(KalmanTracker{bad}, ConfigError);
+  KalmanTrackerConfig no_share;
+  no_share.whole_share = 0.0;
+  EXPECT_THROW(KalmanTracker{no_share}, ConfigError);
+  KalmanTrackerConfig stacked_sooner;
+  stacked_sooner.stacked_one_drone_after_us = stacked_sooner.one_drone_after_us - 1;
+  EXPECT_THROW(KalmanTracker{stacked_sooner}, ConfigError);
   bad = {};
   bad.forget_us = bad.coast_us - 1;
   EXPECT_THROW(KalmanTracker{bad}, ConfigError);

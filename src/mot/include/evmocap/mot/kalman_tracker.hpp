@@ -49,8 +49,13 @@ struct KalmanTrackerConfig {
   /// own, or all left without a box) is those drones seen as one.
   double merged_inside_fraction{0.6};
   /// Tracks that share one box for this long are one drone the detector once saw in pieces
-  /// (drones crossing share one for less): the oldest keeps its id.
+  /// (drones crossing share one for less): the oldest keeps its id. Tracks that have each been
+  /// about the shared box's size while sharing it (at least `whole_share` of its width and
+  /// height: drones, one over the other, not pieces of one) are joined only after
+  /// `stacked_one_drone_after_us`.
   std::int64_t one_drone_after_us{600000};
+  double whole_share{0.7};
+  std::int64_t stacked_one_drone_after_us{2400000};
   /// Ghosts: a candidate born within this many box sizes of another track (its parent), with a
   /// weaker mean score, that has moved with it over its last 12 windows (displacements within
   /// `ghost_angle_deg`, length ratio 0.2-1.5) or that both have stayed within `still_px`, is
@@ -75,6 +80,8 @@ class KalmanTracker final : public MultiTracker {
   [[nodiscard]] std::uint64_t split_tracks() const { return split_tracks_; }
   /// Groups of tracks found to be one drone (sharing one box for `one_drone_after_us`) so far.
   [[nodiscard]] std::uint64_t joined_tracks() const { return joined_tracks_; }
+  /// Tracks set aside when joined that came out of the shared box again, so far.
+  [[nodiscard]] std::uint64_t found_set_aside() const { return found_set_aside_; }
 
  private:
   using State = Eigen::Matrix<double, 6, 1>;  // cx, cy, vx, vy, w, h
@@ -87,7 +94,9 @@ class KalmanTracker final : public MultiTracker {
     std::int64_t last_detected_us{0};  // on a box of its own
     std::int64_t last_seen_us{0};      // on its own box or one it shared with other drones
     std::int64_t shared_since_us{-1};  // sharing boxes since, -1 while on its own
-    bool dropped{false};               // joined into another track
+    bool stacked{false};    // while sharing, it has been about the shared box's size: a drone
+    bool dropped{false};    // joined into another track
+    bool set_aside{false};  // joined into another, kept to be found again if it comes out
     double score{0.0};
     double score_sum{0.0};
     bool believed{false};
@@ -117,6 +126,8 @@ class KalmanTracker final : public MultiTracker {
                       std::int64_t t_us);
   void take_merged_boxes(std::span<const ScoredBox> detections, std::vector<char>& detection_taken,
                          std::int64_t t_us);
+  /// A would-be birth that is a set-aside track coming out again: that track, restarted.
+  bool find_set_aside(const ScoredBox& detection, std::int64_t t_us);
   void take_split_boxes(std::span<const ScoredBox> detections, std::vector<char>& detection_taken,
                         std::int64_t t_us);
   /// Whether `fraction` of `inner`'s area lies inside `outer`.
@@ -150,6 +161,7 @@ class KalmanTracker final : public MultiTracker {
   std::uint64_t merged_windows_{0};
   std::uint64_t split_tracks_{0};
   std::uint64_t joined_tracks_{0};
+  std::uint64_t found_set_aside_{0};
 };
 
 }  // namespace evmocap::mot
