@@ -29,6 +29,12 @@ constexpr double kOutsideGate = 2000.0;
 /// Two drones whose sizes differ by this share of the larger are told apart by size.
 constexpr double kDistinctSize = 0.1;
 
+/// Sizes that fit a box within this (summed log ratios of width and height) fit it alike.
+constexpr double kSameFit = 0.2;
+
+/// A set-aside track is found again by a would-be birth this many of its box sizes away.
+constexpr double kSetAsideReach = 1.5;
+
 }  // namespace
 
 KalmanTracker::KalmanTracker(KalmanTrackerConfig config) : config_(config) {
@@ -255,9 +261,16 @@ void KalmanTracker::correct_merged(const std::vector<Filter*>& group, const Scor
     // Along an axis where the box is about one drone long, all lie within it: about at its
     // middle.
     if (extent < 1.2 * largest) {
-      const double middle = 0.5 * (low[axis] + high[axis]);
-      const double slack_px = 0.5 * std::max(0.0, extent - smallest);
-      for (Filter* f : group) correct_position(*f, axis, middle, f->x(4 + axis), slack_px);
+      // Each lies somewhere inside: only one that its motion took out is put back on the edge
+      // (a pull to the middle would drag a small drone along with a large one over it).
+      for (Filter* f : group) {
+        const double half = 0.5 * f->x(4 + axis);
+        double inner_low = low[axis] + half;
+        double inner_high = high[axis] - half;
+        if (inner_low > inner_high) inner_low = inner_high = 0.5 * (low[axis] + high[axis]);
+        const double centre = std::clamp(f->x(axis), inner_low, inner_high);
+        if (centre != f->x(axis)) correct_position(*f, axis, centre, f->x(4 + axis), 0.0);
+      }
       continue;
     }
     // Otherwise the first drone along it holds the low edge and the last the high edge; those
@@ -304,18 +317,29 @@ void KalmanTracker::correct_merged(const std::vector<Filter*>& group, const Scor
     return t_us - f->shared_since_us >= join_after_us;
   });
   if (!long_shared) return;
-  Filter* oldest = *std::min_element(
-      group.begin(), group.end(), [](const Filter* a, const Filter* b) { return a->id < b->id; });
-  // The others are set aside, not dropped: if the box parts again after all (drones side by
-  // side for long, not pieces), the one that comes out is found again under its identity.
+  // The box goes to the track whose size fits it best (a large drone with a small one under
+  // it), the oldest among equals (pieces of one drone); the others are set aside, not dropped:
+  // if the box parts again after all (drones, not pieces), the one that comes out is found
+  // again under its identity.
+  const auto misfit = [&](const Filter* f) {
+    return std::abs(std::log(std::max(f->x(4), 1.0) / std::max(high[0] - low[0], 1.0))) +
+           std::abs(std::log(std::max(f->x(5), 1.0) / std::max(high[1] - low[1], 1.0)));
+  };
+  Filter* kept =
+      *std::min_element(group.begin(), group.end(), [&](const Filter* a, const Filter* b) {
+        const double fit_a = misfit(a);
+        const double fit_b = misfit(b);
+        if (std::abs(fit_a - fit_b) > kSameFit) return fit_a < fit_b;
+        return a->id < b->id;
+      });
   for (Filter* f : group)
-    if (f != oldest) {
+    if (f != kept) {
       f->set_aside = true;
       f->shared_since_us = -1;
     }
-  start(*oldest, detection, t_us);
-  oldest->hits = config_.confirm_hits;
-  oldest->shared_since_us = -1;
+  start(*kept, detection, t_us);
+  kept->hits = config_.confirm_hits;
+  kept->shared_since_us = -1;
   ++joined_tracks_;
 }
 
@@ -371,8 +395,9 @@ void KalmanTracker::take_split_boxes(std::span<const ScoredBox> detections,
 }
 
 bool KalmanTracker::find_set_aside(const ScoredBox& detection, std::int64_t t_us) {
-  // A box that would start a track, within a box size of a track set aside as one drone with
-  // another, and about as strong as it was: that drone, out of the shared box again.
+  // A box that would start a track, within 1.5 box sizes of a track set aside as one drone
+  // with another (its speed inside the shared box was a guess), and about as strong as it was:
+  // that drone, out of the shared box again.
   const Measurement z = measure(detection.box);
   Filter* nearest = nullptr;
   double nearest_distance = 1e300;
@@ -380,8 +405,8 @@ bool KalmanTracker::find_set_aside(const ScoredBox& detection, std::int64_t t_us
     if (!f.set_aside) continue;
     const double distance = (z.head<2>() - f.x.head<2>()).norm();
     const double mean_score = f.score_sum / std::max(1, f.hits);
-    if (distance <= std::max(f.x(4), f.x(5)) && detection.score >= 0.6 * mean_score &&
-        distance < nearest_distance) {
+    if (distance <= kSetAsideReach * std::max(f.x(4), f.x(5)) &&
+        detection.score >= 0.6 * mean_score && distance < nearest_distance) {
       nearest = &f;
       nearest_distance = distance;
     }

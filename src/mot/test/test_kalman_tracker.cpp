@@ -262,6 +262,43 @@ TEST(KalmanTracker, DronesOneOverTheOtherForLongKeepTheirIdentities) {
   EXPECT_GE(found_again, 3u);
 }
 
+TEST(KalmanTracker, ASmallDronePassingUnderALargeOneKeepsItsOwnMotion) {
+  // arena-6's tello1 under tello6: a drone of 34 px flies left under one of 76 px flying right;
+  // for about 0.4 s the detector sees one box, about the large one's. Inside it the small one's
+  // track keeps its own motion (the box says only that it lies within), and both keep their
+  // identities when they part.
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    BoxWorldConfig world;
+    world.seed = seed;
+    world.duration_s = 2.4;
+    BoxDrone small;
+    small.size_px = 34.0;
+    small.centre = [](double t) { return Vec2{340.0 - 50.0 * t, 100.0}; };
+    BoxDrone large;
+    large.size_px = 76.0;
+    large.height = 1;
+    large.centre = [](double t) { return Vec2{220.0 + 50.0 * t, 90.0}; };
+    world.drones = {small, large};
+    std::map<std::string, std::set<std::int64_t>> ids;  // before they meet, and after they part
+    KalmanTracker tracker;
+    for (const auto& window : boxworld::generate_box_world(world)) {
+      const double t_s = static_cast<double>(window.t_us) * 1e-6;
+      for (const Track& t : tracker.update(window.t_us, window.detections))
+        for (const auto& [name, drone] : {std::pair{"small", &small}, {"large", &large}}) {
+          const Vec2 c = drone->centre(t_s);
+          const double cx = 0.5 * (t.box.x_min_px + t.box.x_max_px);
+          const double cy = 0.5 * (t.box.y_min_px + t.box.y_max_px);
+          if ((t_s < 0.3 || t_s > 1.9) && std::hypot(cx - c.x, cy - c.y) < 10.0)
+            ids[name].insert(t.id);
+        }
+    }
+    EXPECT_EQ(ids["small"].size(), 1u) << "seed " << seed;
+    EXPECT_EQ(ids["large"].size(), 1u) << "seed " << seed;
+    EXPECT_NE(ids["small"], ids["large"]) << "seed " << seed;
+    EXPECT_EQ(tracker.identities(), 2) << "seed " << seed;
+  }
+}
+
 TEST(KalmanTracker, ADroneFirstSeenInPiecesEndsWithOneIdentity) {
   // The detector gives a dim drone as three boxes of one score (its rotor discs apart) for
   // 0.4 s, then whole. The pieces become tracks (none is weaker than another: no ghosts); once
