@@ -18,7 +18,6 @@ constexpr double kLastInside = 0.6;     // a last window's box this much inside 
 constexpr double kLastMinShare = 0.1;   // and a drone of it if it had this share of its votes
 constexpr std::uint32_t kLastMinAge = 10;  // and had been a box of its own this many windows
 constexpr double kLastMaxAspect = 1.5;  // and about square, as a drone's box (not a piece of one)
-constexpr double kPartGrowth_px = 4.0;  // a part's box grows no more than this a window
 constexpr double kStackedShare = 0.75;  // two boxes overlapping this much: one drone over another
 
 [[nodiscard]] ImageBox image_box(const Detection& d) {
@@ -225,17 +224,8 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
     if (detections_.size() > before) {
       Detection& part = detections_.back();
       const Detection& last = last_window_[inside_[k]];
-      // The part's centre of votes, for a part that spans the whole cluster.
-      double sum_x = 0.0;
-      double sum_y = 0.0;
-      double sum = 0.0;
-      for (const std::size_t c : cells.subspan(i, j - i)) {
-        sum_x += votes_[c] * (column_of(c) + 0.5) * cell;
-        sum_y += votes_[c] * (row_of(c) + 0.5) * cell;
-        sum += votes_[c];
-      }
       const auto place = [](double& low, double& high, double cluster_low, double cluster_high,
-                            double size, double centre) {
+                            double size) {
         const bool at_low = low <= cluster_low + 0.5;
         const bool at_high = high >= cluster_high - 0.5;
         if (at_low && !at_high) {
@@ -246,20 +236,12 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
           const double middle = 0.5 * (low + high);
           low = std::max(cluster_low, middle - 0.5 * size);
           high = std::min(cluster_high, middle + 0.5 * size);
-        } else if (high - low > size + kPartGrowth_px) {
-          // Across the whole cluster: some of the other drones' cells are taken for its own. A
-          // drone does not grow from one window to the next; its box stays its last size, at
-          // its votes' centre.
-          low = std::max(cluster_low, std::min(centre - 0.5 * size, cluster_high - size));
-          high = std::min(cluster_high, low + size);
         }
       };
       place(part.x_min_px, part.x_max_px, cluster_x_min, cluster_x_max,
-            last.x_max_px - last.x_min_px,
-            sum > 0.0 ? sum_x / sum : 0.5 * (part.x_min_px + part.x_max_px));
+            last.x_max_px - last.x_min_px);
       place(part.y_min_px, part.y_max_px, cluster_y_min, cluster_y_max,
-            last.y_max_px - last.y_min_px,
-            sum > 0.0 ? sum_y / sum : 0.5 * (part.y_min_px + part.y_max_px));
+            last.y_max_px - last.y_min_px);
     }
     i = j;
   }

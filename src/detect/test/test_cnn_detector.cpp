@@ -298,7 +298,7 @@ TEST(CnnDetector, TheShippedModelOnTheSecondGeneratorsHarderStreams) {
   // cells spanning half of it, precision 0.417. Each fault alone, before that rule: the shaken
   // floor 0.137 and 0.672, hot pixels 0.795 and 0.954, hexacopters 0.851 and 0.859, the
   // crossing pair 0.926 and 0.880, 5 Hz of noise 0.849 and 0.845. The rotor detector holds on
-  // the same streams (0.980 and 0.933).
+  // the same streams (0.980 and 0.931).
   EXPECT_GE(precision, 0.65);
   EXPECT_GE(recall, 0.58);
 }
