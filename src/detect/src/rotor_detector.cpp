@@ -173,13 +173,11 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
   bool stacked = false;
   for (std::size_t i = 0; i < inside_.size(); ++i)
     for (std::size_t k = i + 1; k < inside_.size(); ++k) {
-      const Detection& a = last_window_[inside_[i]];
-      const Detection& b = last_window_[inside_[k]];
-      const double w = std::min(a.x_max_px, b.x_max_px) - std::max(a.x_min_px, b.x_min_px);
-      const double h = std::min(a.y_max_px, b.y_max_px) - std::max(a.y_min_px, b.y_min_px);
-      const double smaller = std::min((a.x_max_px - a.x_min_px) * (a.y_max_px - a.y_min_px),
-                                      (b.x_max_px - b.x_min_px) * (b.y_max_px - b.y_min_px));
-      if (w > 0.0 && h > 0.0 && w * h >= kStackedShare * smaller) stacked = true;
+      const ImageBox a = image_box(last_window_[inside_[i]]);
+      const ImageBox b = image_box(last_window_[inside_[k]]);
+      const double shared = intersection_area_px2(a, b);
+      if (shared > 0.0 && shared >= kStackedShare * std::min(a.area_px2(), b.area_px2()))
+        stacked = true;
     }
   if (inside_.size() < 2 || stacked) {
     emit(cells, 0);

@@ -230,11 +230,8 @@ void KalmanTracker::part_by_size(const std::vector<std::size_t>& filters,
 }
 
 bool KalmanTracker::within(const ImageBox& inner, const ImageBox& outer, double fraction) {
-  const double w =
-      std::min(inner.x_max_px, outer.x_max_px) - std::max(inner.x_min_px, outer.x_min_px);
-  const double h =
-      std::min(inner.y_max_px, outer.y_max_px) - std::max(inner.y_min_px, outer.y_min_px);
-  return w > 0.0 && h > 0.0 && w * h >= fraction * inner.area_px2();
+  const double shared = intersection_area_px2(inner, outer);
+  return shared > 0.0 && shared >= fraction * inner.area_px2();
 }
 
 bool KalmanTracker::mostly_inside(const ImageBox& inner, const ImageBox& outer) const {
@@ -253,13 +250,9 @@ void KalmanTracker::correct_merged(const std::vector<Filter*>& group, const Scor
   for (int axis = 0; axis < 2; ++axis) {
     const double extent = high[axis] - low[axis];
     double largest = 0.0;
-    double smallest = 1e300;
     for (const Filter* f : group) {
       largest = std::max(largest, f->x(4 + axis));
-      smallest = std::min(smallest, f->x(4 + axis));
     }
-    // Along an axis where the box is about one drone long, all lie within it: about at its
-    // middle.
     if (extent < 1.2 * largest) {
       // Each lies somewhere inside: only one that its motion took out is put back on the edge
       // (a pull to the middle would drag a small drone along with a large one over it).
@@ -306,7 +299,7 @@ void KalmanTracker::correct_merged(const std::vector<Filter*>& group, const Scor
       f->stacked = true;
   }
   // Tracks that have shared one box for long are one drone (a drone the detector once saw in
-  // pieces), not drones crossing: the oldest keeps its id on the box, the others are dropped.
+  // pieces), not drones crossing: one keeps its id on the box (below).
   // Tracks that have each been about the shared box's size are drones one over the other:
   // they are joined only after longer.
   const bool stacked =
@@ -545,7 +538,6 @@ std::span<const Track> KalmanTracker::update(std::int64_t t_us,
     f.id = next_id_++;
   }
   std::erase_if(filters_, [&](const Filter& f) {
-    if (f.dropped) return true;
     const std::int64_t missed_us = t_us - f.last_detected_us;
     return f.believed ? missed_us > config_.forget_us : missed_us > config_.tentative_timeout_us;
   });

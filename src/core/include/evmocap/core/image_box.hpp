@@ -21,12 +21,17 @@ struct ImageBox {
   }
 };
 
-/// @return intersection over union, 0 for boxes apart (or empty).
-[[nodiscard]] inline double intersection_over_union(const ImageBox& a, const ImageBox& b) {
+/// @return the area two boxes share, 0 for boxes apart.
+[[nodiscard]] inline double intersection_area_px2(const ImageBox& a, const ImageBox& b) {
   const double w = std::min(a.x_max_px, b.x_max_px) - std::max(a.x_min_px, b.x_min_px);
   const double h = std::min(a.y_max_px, b.y_max_px) - std::max(a.y_min_px, b.y_min_px);
-  if (w <= 0.0 || h <= 0.0) return 0.0;
-  const double intersection = w * h;
+  return w > 0.0 && h > 0.0 ? w * h : 0.0;
+}
+
+/// @return intersection over union, 0 for boxes apart (or empty).
+[[nodiscard]] inline double intersection_over_union(const ImageBox& a, const ImageBox& b) {
+  const double intersection = intersection_area_px2(a, b);
+  if (intersection <= 0.0) return 0.0;
   return intersection / (a.area_px2() + b.area_px2() - intersection);
 }
 

@@ -49,8 +49,9 @@ struct KalmanTrackerConfig {
   /// own, or all left without a box) is those drones seen as one.
   double merged_inside_fraction{0.6};
   /// Tracks that share one box for this long are one drone the detector once saw in pieces
-  /// (drones crossing share one for less): the oldest keeps its id. Tracks that have each been
-  /// about the shared box's size while sharing it (at least `whole_share` of its width and
+  /// (drones crossing share one for less): the one whose size fits the box best keeps its id
+  /// (the oldest among equals), the others are set aside to be found again. Tracks that have each
+  /// been about the shared box's size while sharing it (at least `whole_share` of its width and
   /// height: drones, one over the other, not pieces of one) are joined only after
   /// `stacked_one_drone_after_us`.
   std::int64_t one_drone_after_us{600000};
@@ -95,7 +96,6 @@ class KalmanTracker final : public MultiTracker {
     std::int64_t last_seen_us{0};      // on its own box or one it shared with other drones
     std::int64_t shared_since_us{-1};  // sharing boxes since, -1 while on its own
     bool stacked{false};    // while sharing, it has been about the shared box's size: a drone
-    bool dropped{false};    // joined into another track
     bool set_aside{false};  // joined into another, kept to be found again if it comes out
     double score{0.0};
     double score_sum{0.0};
