@@ -27,6 +27,8 @@ add_executable(evmocap
   reporting.cpp)
 target_link_libraries(evmocap PRIVATE glog::glog evmocap::core evmocap::io evmocap::sim evmocap::markers evmocap::pose evmocap::detect evmocap::mot evmocap::eval evmocap::mission CLI11::CLI11 nlohmann_json::nlohmann_json)
 evmocap_target_flags(evmocap)
+# CLI11 and nlohmann/json cost about 5 and 3 s to parse in each of the commands' files.
+target_precompile_headers(evmocap PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp>)
 if(EVMOCAP_WITH_TORCH)
   add_dependencies(evmocap evmocap_detect_cnn)
   target_compile_definitions(evmocap PRIVATE EVMOCAP_WITH_TORCH)

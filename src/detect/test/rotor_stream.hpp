@@ -134,12 +134,30 @@ inline RotorStream rotor_stream(std::uint64_t seed, const RotorStreamOptions& op
                    1.0 / rate_hz, uniform(random) / rate_hz, false});
   }
   std::vector<std::uint8_t> floor_state;
+  // The pixels whose floor can turn from light to dark under the shake: those whose tile corners
+  // within the shake's reach are on both sides of the threshold (the bilinear value is a convex
+  // mix of them). Only they are looked at every millisecond.
+  std::vector<std::size_t> floor_edge_pixels;
   if (options.shake_px > 0.0) {
     floor_state.resize(static_cast<std::size_t>(s.sensor.width) * s.sensor.height);
     const auto [sx, sy] = shake(0.0);
-    for (std::size_t p = 0; p < floor_state.size(); ++p)
-      floor_state[p] = floor_dark(static_cast<double>(p % s.sensor.width) + sx,
-                                  static_cast<double>(p / s.sensor.width) + sy);
+    const auto tile_index = [&](double px, int tiles) {
+      return std::clamp(static_cast<int>(px / kTile_px + 4.0), 0, tiles - 2);
+    };
+    for (std::size_t p = 0; p < floor_state.size(); ++p) {
+      const auto x = static_cast<double>(p % s.sensor.width);
+      const auto y = static_cast<double>(p / s.sensor.width);
+      floor_state[p] = floor_dark(x + sx, y + sy);
+      bool dark_corner = false;
+      bool light_corner = false;
+      for (int j = tile_index(y - options.shake_px, tiles_y);
+           j <= tile_index(y + options.shake_px, tiles_y) + 1; ++j)
+        for (int i = tile_index(x - options.shake_px, tiles_x);
+             i <= tile_index(x + options.shake_px, tiles_x) + 1; ++i)
+          (tile[static_cast<std::size_t>(j * tiles_x + i)] < 0.5 ? dark_corner : light_corner) =
+              true;
+      if (dark_corner && light_corner) floor_edge_pixels.push_back(p);
+    }
   }
   std::vector<std::uint8_t> covered(static_cast<std::size_t>(s.sensor.width) * s.sensor.height, 0);
   std::vector<float> latency_us(covered.size());
@@ -158,7 +176,6 @@ inline RotorStream rotor_stream(std::uint64_t seed, const RotorStreamOptions& op
     now[p] = 1;
   };
   constexpr double kStep_s = 50e-6;
-  const double blade_width = 0.25;  // of the angle between blades
   for (double t = 0.0; t < duration_s; t += kStep_s) {
     now_list.clear();
     const auto [shake_x, shake_y] = shake(t);
@@ -166,7 +183,6 @@ inline RotorStream rotor_stream(std::uint64_t seed, const RotorStreamOptions& op
       const double cx = d.x_px + d.vx_px_s * t + shake_x;
       const double cy = d.y_px + d.vy_px_s * t + shake_y;
       const double spin = d.phase_rad + 2.0 * std::numbers::pi * d.revolutions_hz * t;
-      const double sector = 2.0 * std::numbers::pi / d.blades;
       // The hub: a dark square between the rotors.
       const double hub = 0.45 * d.arm_px;
       for (int y = static_cast<int>(cy - hub); y <= static_cast<int>(cy + hub); ++y)
@@ -178,6 +194,13 @@ inline RotorStream rotor_stream(std::uint64_t seed, const RotorStreamOptions& op
         const double rx = cx + d.arm_px * std::cos(a);
         const double ry = cy + d.arm_px * std::sin(a);
         const double direction = r % 2 == 0 ? 1.0 : -1.0;  // neighbours turn opposite ways
+        // A blade covers a quarter of the angle between blades. A pixel at angle phi is on one
+        // where (direction * spin - phi) mod (2 pi / blades), times blades, is below pi / 2: where
+        // e^{i blades direction spin} conj(dx + i dy)^blades lies in the first quadrant. No atan2
+        // or fmod per pixel; they were most of this generator's time.
+        const double turn = static_cast<double>(d.blades) * direction * spin;
+        const double turn_re = std::cos(turn);
+        const double turn_im = std::sin(turn);
         for (int y = static_cast<int>(ry - d.rotor_px); y <= static_cast<int>(ry + d.rotor_px); ++y)
           for (int x = static_cast<int>(rx - d.rotor_px); x <= static_cast<int>(rx + d.rotor_px);
                ++x) {
@@ -185,9 +208,16 @@ inline RotorStream rotor_stream(std::uint64_t seed, const RotorStreamOptions& op
             const double dx = x - rx;
             const double dy = y - ry;
             if (dx * dx + dy * dy > d.rotor_px * d.rotor_px || dx * dx + dy * dy < 2.0) continue;
-            double angle = std::fmod(direction * spin - std::atan2(dy, dx), sector);
-            if (angle < 0.0) angle += sector;  // fmod keeps the sign: reverse rotors turn too
-            if (angle < blade_width * sector) cover(x, y);
+            double power_re = dx;  // conj(dx + i dy)^blades
+            double power_im = -dy;
+            for (int k = 1; k < d.blades; ++k) {
+              const double re = power_re * dx + power_im * dy;
+              power_im = power_im * dx - power_re * dy;
+              power_re = re;
+            }
+            const double blade_re = turn_re * power_re - turn_im * power_im;
+            const double blade_im = turn_re * power_im + turn_im * power_re;
+            if (blade_re > 0.0 && blade_im >= 0.0) cover(x, y);
           }
       }
     }
@@ -211,7 +241,7 @@ inline RotorStream rotor_stream(std::uint64_t seed, const RotorStreamOptions& op
     for (const std::size_t p : covered_list) now[p] = 0;
     // The floor's edges, where the shaking camera moves them (every millisecond).
     if (options.shake_px > 0.0 && t_us % 1000 == 0) {
-      for (std::size_t p = 0; p < floor_state.size(); ++p) {
+      for (const std::size_t p : floor_edge_pixels) {
         if (covered[p]) continue;
         const bool dark = floor_dark(static_cast<double>(p % s.sensor.width) + shake_x,
                                      static_cast<double>(p / s.sensor.width) + shake_y);
