@@ -28,8 +28,8 @@ for scenario in $scenarios; do
   "$evmocap" eval-detections --detections "$sim/detect/detections.csv" --gt "$sim/gt/boxes.csv" \
     --out "$sim/eval-detect" > /dev/null
   for tracker in kalman idtrack; do
-    "$evmocap" mot --detections "$sim/detect/detections.csv" --tracker "$tracker" \
-      --out "$sim/mot-$tracker" > /dev/null
+    "$evmocap" mot --detections "$sim/detect/detections.csv" --camera "$sim/camera.yaml" \
+      --tracker "$tracker" --out "$sim/mot-$tracker" > /dev/null
     "$evmocap" eval-tracks --tracks "$sim/mot-$tracker/tracks.csv" --gt "$sim/gt/boxes.csv" \
       --out "$sim/eval-$tracker" > /dev/null
   done

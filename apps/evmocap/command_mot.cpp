@@ -45,11 +45,13 @@ struct MotArguments {
   bool force{false};
 };
 
-std::unique_ptr<mot::MultiTracker> make_tracker(const MotArguments& args) {
+std::unique_ptr<mot::MultiTracker> make_tracker(const MotArguments& args, SensorGeometry sensor) {
   if (args.tracker == "kalman") {
     if (args.chassis_width_px != 0.0)
       throw ConfigError("--chassis-width-px", "is IDTrack's; the kalman tracker takes none");
-    return std::make_unique<mot::KalmanTracker>();
+    mot::KalmanTrackerConfig config;
+    config.sensor = sensor;
+    return std::make_unique<mot::KalmanTracker>(config);
   }
   if (args.tracker == "idtrack") {
     mot::IdTrackConfig config;
@@ -169,7 +171,6 @@ void run_mot(const MotArguments& args) {
   if (!from_file && (args.detector.events.empty() || args.detector.camera.empty()))
     throw ConfigError("EVENTS", "give EVENTS and --camera, or --detections");
   const std::int64_t window_us = window_us_of(args.detector.window_ms);
-  std::unique_ptr<mot::MultiTracker> tracker = make_tracker(args);
   std::string placement_source;
   const std::optional<mot::WorldPlacement> placement = placement_of(args, placement_source);
   std::optional<CameraModel> camera;
@@ -193,6 +194,8 @@ void run_mot(const MotArguments& args) {
     sensor = {static_cast<std::uint16_t>(camera->config().width_px),
               static_cast<std::uint16_t>(camera->config().height_px)};
   }
+
+  std::unique_ptr<mot::MultiTracker> tracker = make_tracker(args, sensor);
 
   StagingFolder staging(args.out, args.force);
   const fs::path dir = staging.path();

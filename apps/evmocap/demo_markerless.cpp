@@ -89,7 +89,9 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
     for (const detect::Detection& d : boxes)
       cnn_boxes.push_back({t_end_us, {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px}, d.score});
   };
-  mot::KalmanTracker kalman;
+  mot::KalmanTrackerConfig kalman_config;
+  kalman_config.sensor = simulator.geometry();
+  mot::KalmanTracker kalman(kalman_config);
   mot::IdTrack idtrack;
   std::vector<detect::Detection> found_boxes;
   std::vector<ScoredBox> kalman_rows;

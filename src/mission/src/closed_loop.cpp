@@ -222,6 +222,9 @@ class MarkerlessMocap final : public Mocap {
       config.sensor = simulator_.geometry();
       rotor_ = std::make_unique<detect::RotorDetector>(config);
     }
+    mot::KalmanTrackerConfig tracking;
+    tracking.sensor = simulator_.geometry();
+    tracker_ = std::make_unique<mot::KalmanTracker>(tracking);
   }
   void advance_to(double t_s, std::vector<MocapFix>& fixes,
                   std::vector<std::vector<StampedPose>>& reported) override {
@@ -248,7 +251,7 @@ class MarkerlessMocap final : public Mocap {
     boxes_.clear();
     for (const detect::Detection& d : found)
       boxes_.push_back({t_us, {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px}, d.score, -1});
-    const std::span<const mot::Track> tracks = tracker_.update(t_us, boxes_);
+    const std::span<const mot::Track> tracks = tracker_->update(t_us, boxes_);
     const std::size_t n = drones_.size();
     // Tracks to drones: each track's place at each drone's height, against where that drone is
     // expected; the identities the tracker keeps make the pairs stick between windows.
@@ -305,7 +308,7 @@ class MarkerlessMocap final : public Mocap {
   RigidTransform world_from_camera_;
   std::unique_ptr<detect::RotorDetector> rotor_;  // one of the two
   std::unique_ptr<detect::CnnDetector> cnn_;
-  mot::KalmanTracker tracker_{};
+  std::unique_ptr<mot::KalmanTracker> tracker_;
   std::function<double(std::size_t)> height_m_;
   std::function<Vector3d(std::size_t)> expected_m_;
   std::function<double(std::size_t)> sigma_m_;

@@ -63,6 +63,15 @@ KalmanTracker::KalmanTracker(KalmanTrackerConfig config) : config_(config) {
   require(c.whole_share > 0.0 && c.whole_share <= 1.0, "whole_share", "must lie in (0, 1]");
   require(c.stacked_one_drone_after_us >= c.one_drone_after_us, "stacked_one_drone_after_us",
           "must be at least one_drone_after_us");
+  require(c.min_in_view >= 0.0 && c.min_in_view <= 1.0, "min_in_view", "must lie in [0, 1]");
+}
+
+ImageBox KalmanTracker::in_view(const ImageBox& box) const {
+  constexpr double kUnbounded = 1e300;
+  const double width = config_.sensor.width > 0 ? config_.sensor.width : kUnbounded;
+  const double height = config_.sensor.height > 0 ? config_.sensor.height : kUnbounded;
+  return {std::clamp(box.x_min_px, 0.0, width), std::clamp(box.y_min_px, 0.0, height),
+          std::clamp(box.x_max_px, 0.0, width), std::clamp(box.y_max_px, 0.0, height)};
 }
 
 ImageBox KalmanTracker::box_of(const State& x) {
@@ -544,10 +553,14 @@ std::span<const Track> KalmanTracker::update(std::int64_t t_us,
 
   reported_.clear();
   for (const Filter& f : filters_) {
-    if (!f.believed || f.set_aside || t_us - f.last_detected_us > config_.coast_us) continue;
+    // A track seen in a box it shares (under another drone) is not coasting.
+    if (!f.believed || f.set_aside || t_us - f.last_seen_us > config_.coast_us) continue;
+    const ImageBox box = box_of(f.x);
+    const ImageBox seen = in_view(box);
+    if (!f.detected && seen.area_px2() < config_.min_in_view * box.area_px2()) continue;
     Track track;
     track.id = f.id;
-    track.box = box_of(f.x);
+    track.box = seen;
     track.score = f.score;
     track.state = f.detected ? TrackState::kConfirmed : TrackState::kCoasting;
     track.vx_px_per_s = f.x(2);

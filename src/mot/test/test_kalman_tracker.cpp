@@ -199,6 +199,8 @@ struct StackRun {
   std::int64_t identities{0};
   std::uint64_t joined{0};
   std::uint64_t found_set_aside{0};
+  int stacked_windows{0};  // while one is under the other (0.7-1.5 s)
+  int both_reported{0};    // of those, with both tracks reported
 };
 
 /// One drone hovers while another, smaller (lower), flies in under it, stays there for 0.9 s
@@ -224,9 +226,16 @@ std::vector<StackRun> identities_after_a_long_stack(const KalmanTrackerConfig& c
     std::set<std::int64_t> low_ids;
     std::set<std::int64_t> high_ids;
     KalmanTracker tracker(config);
+    int stacked_windows = 0;
+    int both_reported = 0;
     for (const auto& window : boxworld::generate_box_world(world)) {
       const double t_s = static_cast<double>(window.t_us) * 1e-6;
-      for (const Track& t : tracker.update(window.t_us, window.detections)) {
+      const std::span<const Track> reported = tracker.update(window.t_us, window.detections);
+      if (t_s > 0.7 && t_s < 1.5) {
+        ++stacked_windows;
+        both_reported += reported.size() == 2;
+      }
+      for (const Track& t : reported) {
         if (t_s < 2.3) continue;
         const double cx = 0.5 * (t.box.x_min_px + t.box.x_max_px);
         const double cy = 0.5 * (t.box.y_min_px + t.box.y_max_px);
@@ -235,7 +244,7 @@ std::vector<StackRun> identities_after_a_long_stack(const KalmanTrackerConfig& c
       }
     }
     runs.push_back({low_ids, high_ids, tracker.identities(), tracker.joined_tracks(),
-                    tracker.found_set_aside()});
+                    tracker.found_set_aside(), stacked_windows, both_reported});
   }
   return runs;
 }
@@ -249,6 +258,9 @@ TEST(KalmanTracker, DronesOneOverTheOtherForLongKeepTheirIdentities) {
     EXPECT_NE(run.low_ids, run.high_ids);
     EXPECT_EQ(run.identities, 2);
     EXPECT_EQ(run.joined, 0u);
+    // Both are reported all the while: the one without a box of its own is seen in the shared
+    // one, not coasting (it had stopped being reported 0.5 s in, as a lost track would).
+    EXPECT_GE(run.both_reported, run.stacked_windows - 1);
   }
   // Joined after 0.6 s like pieces, the low drone's track is set aside, and found again when
   // the drone comes out: its identity holds all the same.
@@ -372,6 +384,54 @@ TEST(KalmanTracker, ATrackIsReportedOnlyOnceConfirmed) {
   ASSERT_EQ(coasting.size(), 1u);
   EXPECT_EQ(coasting[0].state, TrackState::kCoasting);
   EXPECT_TRUE(tracker.update(600000, {}).empty());  // beyond coast_us: no longer reported
+}
+
+TEST(KalmanTracker, ADroneLeavingTheImageIsNotReportedBeyondItsEdge) {
+  // A drone flies out over the image's bottom edge at 150 px/s; its boxes, clipped to the image,
+  // shrink until the detector loses it. The coasting track goes on beyond the edge, where no
+  // drone can be seen: with the image's size known it is not reported there, and no reported
+  // box reaches beyond the image. Without the size, it is reported for coast_us, off the image.
+  const auto run = [](SensorGeometry sensor) {
+    KalmanTrackerConfig config;
+    config.sensor = sensor;
+    KalmanTracker tracker(config);
+    int reported_after_loss = 0;
+    double lowest_edge_px = 0.0;
+    for (std::int64_t w = 0; w < 60; ++w) {
+      const std::int64_t t_us = w * 20000;
+      const double centre_y = 380.0 + 150.0 * static_cast<double>(t_us) * 1e-6;
+      ImageBox b{300.0, centre_y - 25.0, 350.0, std::min(480.0, centre_y + 25.0)};
+      std::vector<ScoredBox> seen;
+      if (b.y_max_px - b.y_min_px >= 10.0) seen.push_back({t_us, b, 0.9, -1});
+      for (const Track& t : tracker.update(t_us, seen)) {
+        lowest_edge_px = std::max(lowest_edge_px, t.box.y_max_px);
+        reported_after_loss += seen.empty();
+      }
+    }
+    return std::pair{reported_after_loss, lowest_edge_px};
+  };
+  const auto [known_after, known_edge_px] = run({640, 480});
+  EXPECT_LE(known_after, 4);
+  EXPECT_LE(known_edge_px, 480.0);
+  const auto [unknown_after, unknown_edge_px] = run({});
+  EXPECT_GE(unknown_after, 10);
+  EXPECT_GT(unknown_edge_px, 480.0);
+  // Out over the left edge, the image's edge at 0 is known without a size.
+  KalmanTracker tracker;
+  int reported_off_left = 0;
+  for (std::int64_t w = 0; w < 60; ++w) {
+    const std::int64_t t_us = w * 20000;
+    const double centre_x = 60.0 - 150.0 * static_cast<double>(t_us) * 1e-6;
+    const ImageBox b{std::max(0.0, centre_x - 25.0), 200.0, centre_x + 25.0, 250.0};
+    std::vector<ScoredBox> seen;
+    if (b.x_max_px - b.x_min_px >= 10.0) seen.push_back({t_us, b, 0.9, -1});
+    for (const Track& t : tracker.update(t_us, seen)) {
+      reported_off_left += seen.empty();
+      EXPECT_GE(t.box.x_min_px, 0.0);
+    }
+  }
+  EXPECT_LE(reported_off_left, 4);
+  EXPECT_THROW(KalmanTracker(KalmanTrackerConfig{.min_in_view = 1.5}), ConfigError);
 }
 
 }  // namespace

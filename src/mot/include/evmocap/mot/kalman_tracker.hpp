@@ -8,7 +8,9 @@
 ///   first, then tentative ones.
 /// - Life cycle: a new track is tentative until `confirm_hits` detections; a believed track not
 ///   detected coasts on its prediction (its speed kept for a crossing, then decaying) and is
-///   still reported for `coast_us`; it is kept for re-identification until `forget_us`.
+///   still reported for `coast_us` (a track in a box it shares with another drone is seen, not
+///   coasting), and not beyond the image's edges; it is kept for re-identification until
+///   `forget_us`.
 /// - Drones seen as one box (one passing under another, or side by side): a box that gates a
 ///   track and holds others (gated and smaller than it, or mostly inside it), or that no track
 ///   took and holds most of two or more tracks' boxes, gives each drone its outer edges. Tracks
@@ -20,6 +22,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <evmocap/core/event.hpp>
 #include <evmocap/mot/tracker.hpp>
 #include <vector>
 
@@ -40,7 +43,8 @@ struct KalmanTrackerConfig {
   double coast_speed_half_life_s{0.25};
   int confirm_hits{3};                       ///< detections that make a track believed
   std::int64_t tentative_timeout_us{60000};  ///< a tentative track missed this long is dropped
-  std::int64_t coast_us{500000};    ///< a believed track not detected is reported this long
+  /// A believed track seen neither on a box of its own nor in one it shares is reported this long.
+  std::int64_t coast_us{500000};
   std::int64_t forget_us{3000000};  ///< and kept to be found again this long
   double min_birth_score{0.2};      ///< a weaker detection starts no track
   /// A detection overlapping a believed track's box by at least this IoU starts no track.
@@ -64,6 +68,12 @@ struct KalmanTrackerConfig {
   double ghost_radius_boxes{4.0};
   double ghost_angle_deg{25.0};
   double still_px{4.0};
+  /// The image's size, when known (0 where not): a coasting track less than `min_in_view` of
+  /// whose box lies on the image has left the view and is not reported (it is kept to be found
+  /// again as any coasting track), and reported boxes are clipped to the image. Without a size,
+  /// only the image's left and top edges (0) are known.
+  SensorGeometry sensor{};
+  double min_in_view{0.5};
 };
 
 class KalmanTracker final : public MultiTracker {
@@ -134,6 +144,8 @@ class KalmanTracker final : public MultiTracker {
   [[nodiscard]] static bool within(const ImageBox& inner, const ImageBox& outer, double fraction);
   /// Whether `merged_inside_fraction` of `inner` lies inside `outer`.
   [[nodiscard]] bool mostly_inside(const ImageBox& inner, const ImageBox& outer) const;
+  /// The part of a box on the image (as far as its size is known).
+  [[nodiscard]] ImageBox in_view(const ImageBox& box) const;
   /// Whether `inner` is smaller than `outer` and overlaps it.
   [[nodiscard]] static bool fits_in(const ImageBox& inner, const ImageBox& outer);
   /// (Re)starts a filter on one box: its centre and size, speed unknown.
