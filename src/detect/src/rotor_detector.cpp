@@ -54,6 +54,7 @@ RotorDetector::RotorDetector(RotorDetectorConfig config)
   const std::size_t cells =
       static_cast<std::size_t>(cell_columns_) * static_cast<std::size_t>(cell_rows_);
   votes_.assign(cells, 0);
+  late_votes_.assign(cells, 0);
   voter_.assign(cells, kNoVoter);
   shown_votes_.assign(cells, 0);
   labels_.assign(cells, -1);
@@ -62,11 +63,13 @@ RotorDetector::RotorDetector(RotorDetectorConfig config)
 void RotorDetector::start(std::int64_t t_us) {
   started_ = true;
   window_end_us_ = floor_to(t_us, config_.window_us) + config_.window_us;
+  late_from_us_ = window_end_us_ - config_.window_us / 2;
 }
 
 void RotorDetector::move_to(std::int64_t t_us) {
   if (t_us >= window_end_us_)
     window_end_us_ = floor_to(t_us, config_.window_us) + config_.window_us;
+  late_from_us_ = window_end_us_ - config_.window_us / 2;
 }
 
 void RotorDetector::close_window() {
@@ -129,6 +132,7 @@ void RotorDetector::close_window() {
             [](const Detection& a, const Detection& b) { return a.score > b.score; });
   shown_votes_.swap(votes_);
   std::fill(votes_.begin(), votes_.end(), 0u);
+  std::fill(late_votes_.begin(), late_votes_.end(), 0u);
   std::fill(voter_.begin(), voter_.end(), kNoVoter);
   window_events_ = 0;
 }
@@ -330,6 +334,27 @@ void RotorDetector::emit(std::span<std::size_t> cells, int depth) {
   const double score = 1.0 - std::exp(-static_cast<double>(votes) / config_.score_votes);
   if (cells.size() < static_cast<std::size_t>(config_.min_cells) || score < config_.min_score)
     return;
+  // The box: the cells a rotor still swept in the window's second half, where there are any,
+  // so that a moving drone's box is not smeared back along its path.
+  if (config_.box_from_late_half) {
+    int late_column_min = cell_columns_;
+    int late_column_max = -1;
+    int late_row_min = cell_rows_;
+    int late_row_max = -1;
+    for (const std::size_t c : cells) {
+      if (late_votes_[c] == 0) continue;
+      late_column_min = std::min(late_column_min, column_of(c));
+      late_column_max = std::max(late_column_max, column_of(c));
+      late_row_min = std::min(late_row_min, row_of(c));
+      late_row_max = std::max(late_row_max, row_of(c));
+    }
+    if (late_column_max >= 0) {
+      column_min = late_column_min;
+      column_max = late_column_max;
+      row_min = late_row_min;
+      row_max = late_row_max;
+    }
+  }
   const double cell = config_.cell_px;
   Detection d;
   d.t_us = window_end_us_;

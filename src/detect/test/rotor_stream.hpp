@@ -45,6 +45,8 @@ struct RotorStreamOptions {
   double shake_px{0.0};          ///< a textured floor and the camera shaking this much (7, 13 Hz)
   int hot_pixels{0};             ///< pixels blinking on their own at 150-1500 Hz
   double noise_hz{2.0};          ///< per pixel
+  double min_speed_px_s{20.0};   ///< the drones' image speeds, drawn in this range
+  double max_speed_px_s{80.0};
 };
 
 inline RotorStream rotor_stream(std::uint64_t seed, const RotorStreamOptions& options) {
@@ -65,7 +67,8 @@ inline RotorStream rotor_stream(std::uint64_t seed, const RotorStreamOptions& op
     // Spread over the sensor in a grid so that boxes do not overlap at the start.
     d.x_px = 80.0 + 480.0 * ((i % 3) + 0.5) / 3.0 + 30.0 * (uniform(random) - 0.5);
     d.y_px = 60.0 + 360.0 * ((i / 3) % 2 + 0.5) / 2.0 + 30.0 * (uniform(random) - 0.5);
-    const double speed = 20.0 + 60.0 * uniform(random);
+    const double speed = options.min_speed_px_s +
+                         (options.max_speed_px_s - options.min_speed_px_s) * uniform(random);
     const double heading = 2.0 * std::numbers::pi * uniform(random);
     d.vx_px_s = speed * std::cos(heading);
     d.vy_px_s = speed * std::sin(heading);

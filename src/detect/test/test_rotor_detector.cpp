@@ -142,21 +142,29 @@ TEST(RotorDetector, LowLightCostsSomePrecision) {
   EXPECT_GE(score.recall(), 0.95) << score;
 }
 
+/// The rotor detector's boxes per window end on a second generator's stream.
+std::map<std::int64_t, std::vector<Detection>> detected(const test::RotorStream& stream,
+                                                        bool box_from_late_half = false) {
+  RotorDetectorConfig config;
+  config.sensor = stream.sensor;
+  config.box_from_late_half = box_from_late_half;
+  RotorDetector detector(config);
+  std::map<std::int64_t, std::vector<Detection>> found;
+  const auto keep = [&](std::int64_t t_end_us, std::span<const Detection> d, std::size_t) {
+    found[t_end_us].assign(d.begin(), d.end());
+  };
+  detector.push(stream.events, keep);
+  detector.flush(keep);
+  return found;
+}
+
 /// The rotor detector on the second generator's streams of `options`, seeds 1-3, scored after
 /// the first 0.1 s.
 Score second_generator_score(const test::RotorStreamOptions& options) {
   Score total;
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     const test::RotorStream stream = test::rotor_stream(seed, options);
-    RotorDetectorConfig config;
-    config.sensor = stream.sensor;
-    RotorDetector detector(config);
-    std::map<std::int64_t, std::vector<Detection>> found;
-    const auto keep = [&](std::int64_t t_end_us, std::span<const Detection> d, std::size_t) {
-      found[t_end_us].assign(d.begin(), d.end());
-    };
-    detector.push(stream.events, keep);
-    detector.flush(keep);
+    const std::map<std::int64_t, std::vector<Detection>> found = detected(stream);
     std::map<std::int64_t, std::vector<Box>> truths;
     for (const auto& [t_us, boxes] : stream.boxes)
       for (const ImageBox& b : boxes)
@@ -193,6 +201,48 @@ TEST(RotorDetector, HoldsOnTheSecondGeneratorsHarderStreams) {
   RecordProperty("recall", ::testing::PrintToString(total.recall()));
   EXPECT_GE(total.precision(), 0.95) << total;
   EXPECT_GE(total.recall(), 0.9) << total;
+}
+
+/// Drones at 250-400 px/s (arena-6's fastest flies 330 px/s) sweep 5-8 px of their path in a
+/// 20 ms window: the mean IoU of each true box's best detection, and the share found at 0.5.
+std::pair<double, double> fast_drone_boxes(bool box_from_late_half) {
+  test::RotorStreamOptions options;
+  options.drones = 4;
+  options.min_speed_px_s = 250.0;
+  options.max_speed_px_s = 400.0;
+  double iou_sum = 0.0;
+  std::size_t truths = 0;
+  std::size_t found_at_half = 0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const test::RotorStream stream = test::rotor_stream(seed, options);
+    std::map<std::int64_t, std::vector<Detection>> found = detected(stream, box_from_late_half);
+    for (const auto& [t_us, boxes] : stream.boxes) {
+      if (t_us < 100000) continue;
+      for (const ImageBox& b : boxes) {
+        double best = 0.0;
+        for (const Detection& d : found[t_us])
+          best = std::max(best, iou({d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px},
+                                    {b.x_min_px, b.y_min_px, b.x_max_px, b.y_max_px}));
+        iou_sum += best;
+        found_at_half += best >= 0.5;
+        ++truths;
+      }
+    }
+  }
+  return {iou_sum / static_cast<double>(truths),
+          static_cast<double>(found_at_half) / static_cast<double>(truths)};
+}
+
+TEST(RotorDetector, AFastDronesBoxFromTheWindowsLateHalfIsNotSmearedAlongItsPath) {
+  const auto [whole_iou, whole_recall] = fast_drone_boxes(false);
+  const auto [late_iou, late_recall] = fast_drone_boxes(true);
+  // Measured: mean IoU 0.681 and recall 0.984 over the whole window; 0.730 and 0.993 from its
+  // second half.
+  RecordProperty("mean_iou_whole_window", ::testing::PrintToString(whole_iou));
+  RecordProperty("mean_iou_late_half", ::testing::PrintToString(late_iou));
+  EXPECT_GE(whole_recall, 0.97);
+  EXPECT_GE(late_iou, whole_iou + 0.03);
+  EXPECT_GE(late_recall, 0.99);
 }
 
 TEST(RotorDetector, MovingEdgesAndNoiseWithoutRotorsGiveNoBox) {

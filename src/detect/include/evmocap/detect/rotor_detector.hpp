@@ -51,6 +51,11 @@ struct RotorDetectorConfig {
   /// votes in 20 ms (a score of 0.99 and more); 105 votes give 0.1.
   double score_votes{1000.0};
   double min_score{0.1};
+  /// The box from the cells a rotor still swept in the window's second half (where there are
+  /// any), not smeared back along a moving drone's path. Off by default: on arena-6 it raises
+  /// recall (4 s: 0.917 to 0.936) but its tighter boxes of two drones parting diagonally from
+  /// one box cost the Kalman tracker identities over 10 s (6 switches against 1).
+  bool box_from_late_half{false};
 };
 
 /// @brief The rotor-frequency detector, window by window over a time-ordered stream.
@@ -84,6 +89,7 @@ class RotorDetector {
       if (blade_pass_.step(pixel, e.t_us, e.polarity).vote) {
         const std::size_t cell = cell_of_pixel(e.x, e.y);
         ++votes_[cell];
+        late_votes_[cell] += static_cast<std::uint32_t>(e.t_us >= late_from_us_);
         // A rotor sweeps every pixel of its cell; a hot pixel blinks alone.
         const auto voter = static_cast<std::uint32_t>(pixel);
         if (voter_[cell] != voter) voter_[cell] = voter_[cell] == kNoVoter ? voter : kManyVoters;
@@ -131,6 +137,8 @@ class RotorDetector {
   std::vector<std::uint32_t> cell_column_of_x_;
   std::vector<std::uint32_t> cell_row_of_y_;  // cell row x cell columns
   std::vector<std::uint32_t> votes_;          // per cell, this window
+  std::vector<std::uint32_t> late_votes_;     // per cell, this window's second half
+  std::int64_t late_from_us_{0};
   static constexpr std::uint32_t kNoVoter = UINT32_MAX;
   static constexpr std::uint32_t kManyVoters = UINT32_MAX - 1;
   std::vector<std::uint32_t> voter_;  // per cell, this window: its one voting pixel, or none, many
