@@ -66,6 +66,21 @@ KalmanTracker::KalmanTracker(KalmanTrackerConfig config) : config_(config) {
   require(c.min_in_view >= 0.0 && c.min_in_view <= 1.0, "min_in_view", "must lie in [0, 1]");
 }
 
+bool KalmanTracker::off_image(const ImageBox& box) const {
+  return in_view(box).area_px2() < config_.min_in_view * box.area_px2();
+}
+
+bool KalmanTracker::at_image_edge(const ImageBox& box) const {
+  // A drone coming into view: its box is clipped at the edge (or about).
+  const double reach_px =
+      2.0 + 0.1 * std::max(box.x_max_px - box.x_min_px, box.y_max_px - box.y_min_px);
+  const bool near_right =
+      config_.sensor.width > 0 && box.x_max_px >= config_.sensor.width - reach_px;
+  const bool near_bottom =
+      config_.sensor.height > 0 && box.y_max_px >= config_.sensor.height - reach_px;
+  return box.x_min_px <= reach_px || box.y_min_px <= reach_px || near_right || near_bottom;
+}
+
 ImageBox KalmanTracker::in_view(const ImageBox& box) const {
   constexpr double kUnbounded = 1e300;
   const double width = config_.sensor.width > 0 ? config_.sensor.width : kUnbounded;
@@ -169,9 +184,14 @@ void KalmanTracker::assign(const std::vector<std::size_t>& filters,
   problem.cols = open.size();
   problem.max_cost = kOutsideGate / 2.0;
   problem.cost.reserve(problem.rows * problem.cols);
-  for (const std::size_t f : filters)
+  for (const std::size_t f : filters) {
+    // A drone that left the image comes back over its edge: deep inside, a box is another's.
+    const bool left_the_image = off_image(box_of(filters_[f].x));
     for (const std::size_t d : open)
-      problem.cost.push_back(gate(filters_[f], detections[d].box).second);
+      problem.cost.push_back(left_the_image && !at_image_edge(detections[d].box)
+                                 ? kOutsideGate
+                                 : gate(filters_[f], detections[d].box).second);
+  }
   std::vector<int> assigned = min_cost_assignment(problem);
   part_by_size(filters, open, detections, assigned);
   for (std::size_t row = 0; row < filters.size(); ++row) {
@@ -185,7 +205,7 @@ void KalmanTracker::assign(const std::vector<std::size_t>& filters,
     Filter& filter = filters_[filters[row]];
     std::vector<Filter*> group{&filter};
     for (std::size_t other = 0; other < filters.size(); ++other)
-      if (other != row && assigned[other] < 0 &&
+      if (other != row && assigned[other] < 0 && !off_image(box_of(filters_[filters[other]].x)) &&
           ((problem.cost[other * problem.cols + column] < kOutsideGate &&
             fits_in(box_of(filters_[filters[other]].x), detections[d].box)) ||
            mostly_inside(box_of(filters_[filters[other]].x), detections[d].box)))
@@ -354,7 +374,8 @@ void KalmanTracker::take_merged_boxes(std::span<const ScoredBox> detections,
     const ImageBox& box = detections[d].box;
     std::vector<Filter*> group;
     for (Filter& f : filters_)
-      if (f.believed && !f.set_aside && !f.detected && mostly_inside(box_of(f.x), box))
+      if (f.believed && !f.set_aside && !f.detected && !off_image(box_of(f.x)) &&
+          mostly_inside(box_of(f.x), box))
         group.push_back(&f);
     if (group.size() < 2) continue;
     ++merged_windows_;
@@ -556,11 +577,10 @@ std::span<const Track> KalmanTracker::update(std::int64_t t_us,
     // A track seen in a box it shares (under another drone) is not coasting.
     if (!f.believed || f.set_aside || t_us - f.last_seen_us > config_.coast_us) continue;
     const ImageBox box = box_of(f.x);
-    const ImageBox seen = in_view(box);
-    if (!f.detected && seen.area_px2() < config_.min_in_view * box.area_px2()) continue;
+    if (!f.detected && off_image(box)) continue;
     Track track;
     track.id = f.id;
-    track.box = seen;
+    track.box = in_view(box);
     track.score = f.score;
     track.state = f.detected ? TrackState::kConfirmed : TrackState::kCoasting;
     track.vx_px_per_s = f.x(2);

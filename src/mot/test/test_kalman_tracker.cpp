@@ -434,5 +434,44 @@ TEST(KalmanTracker, ADroneLeavingTheImageIsNotReportedBeyondItsEdge) {
   EXPECT_THROW(KalmanTracker(KalmanTrackerConfig{.min_in_view = 1.5}), ConfigError);
 }
 
+TEST(KalmanTracker, ADroneBackIntoViewOverTheEdgeKeepsItsIdentity) {
+  // arena-6's tello5: a drone flies out over the bottom edge, and 0.9 s later comes back in
+  // over it 80 px further left. Meanwhile another drone hovers inside the image, with weak small
+  // boxes of its parts beside it now and then. The track of the drone out of view takes none of
+  // them (a drone coming back comes over an edge), and is found again when it does.
+  for (const bool with_pieces : {false, true}) {
+    KalmanTrackerConfig config;
+    config.sensor = {640, 480};
+    KalmanTracker tracker(config);
+    std::set<std::int64_t> outer_ids;  // of the tracks on the outer drone
+    std::int64_t outer_id = 0;         // its first
+    int outer_id_deep_inside = 0;      // windows its track is reported away from it, inside
+    for (std::int64_t w = 0; w < 110; ++w) {
+      const std::int64_t t_us = w * 20000;
+      const double t_s = static_cast<double>(t_us) * 1e-6;
+      std::vector<ScoredBox> seen;
+      // Out at 150 px/s (gone by 0.9 s), back in from 1.8 s.
+      const double out_y = t_s < 1.3 ? 420.0 + 150.0 * t_s : 510.0 - 150.0 * (t_s - 1.8);
+      const double out_x = t_s < 1.3 ? 300.0 : 220.0;
+      const ImageBox outer{out_x - 25.0, out_y - 25.0, out_x + 25.0, std::min(480.0, out_y + 25.0)};
+      if (outer.y_max_px - outer.y_min_px >= 6.0) seen.push_back({t_us, outer, 0.9, -1});
+      seen.push_back({t_us, {250.0, 280.0, 300.0, 330.0}, 0.95, -1});  // hovering
+      if (with_pieces && w % 3 == 0) seen.push_back({t_us, {262.0, 335.0, 276.0, 341.0}, 0.12, -1});
+      for (const Track& t : tracker.update(t_us, seen)) {
+        const double cx = 0.5 * (t.box.x_min_px + t.box.x_max_px);
+        const double cy = 0.5 * (t.box.y_min_px + t.box.y_max_px);
+        if (std::abs(cx - out_x) < 12.0 && cy > 400.0) {
+          outer_ids.insert(t.id);
+          if (outer_id == 0) outer_id = t.id;
+        }
+        outer_id_deep_inside += t.id == outer_id && cy < 380.0;
+      }
+    }
+    EXPECT_EQ(outer_ids.size(), 1u) << "pieces " << with_pieces;
+    EXPECT_EQ(outer_id_deep_inside, 0) << "pieces " << with_pieces;
+    EXPECT_EQ(tracker.identities(), 2) << "pieces " << with_pieces;
+  }
+}
+
 }  // namespace
 }  // namespace evmocap::mot

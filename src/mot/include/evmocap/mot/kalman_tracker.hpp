@@ -146,6 +146,12 @@ class KalmanTracker final : public MultiTracker {
   [[nodiscard]] bool mostly_inside(const ImageBox& inner, const ImageBox& outer) const;
   /// The part of a box on the image (as far as its size is known).
   [[nodiscard]] ImageBox in_view(const ImageBox& box) const;
+  /// Less than `min_in_view` of it on the image: a drone that has left the view, which is
+  /// reported nowhere and joins no shared box.
+  [[nodiscard]] bool off_image(const ImageBox& box) const;
+  /// Touching an edge of the image, within a tenth of its size and 2 px (as far as the image's
+  /// size is known).
+  [[nodiscard]] bool at_image_edge(const ImageBox& box) const;
   /// Whether `inner` is smaller than `outer` and overlaps it.
   [[nodiscard]] static bool fits_in(const ImageBox& inner, const ImageBox& outer);
   /// (Re)starts a filter on one box: its centre and size, speed unknown.
