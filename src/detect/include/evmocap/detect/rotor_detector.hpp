@@ -54,7 +54,7 @@ struct RotorDetectorConfig {
   /// The box from the cells a rotor still swept in the window's second half (where there are
   /// any), not smeared back along a moving drone's path. Off by default: on arena-6 it raises
   /// recall (4 s: 0.917 to 0.936) but its tighter boxes of two drones parting diagonally from
-  /// one box cost the Kalman tracker identities over 10 s (6 switches against 1).
+  /// one box cost the Kalman tracker identities over 10 s (5 switches against none).
   bool box_from_late_half{false};
 };
 
