@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# The AddressSanitizer + UBSan build (clang): every test except "large", two accuracy runs (the
-# shaken camera and the VGA rig: four and one and a half minutes under ASan) and the whole demo
-# (two minutes; its simulation, tracking, evaluation and rendering run in their own tests), then
-# a short run of each libFuzzer target from generated seeds.
+# The AddressSanitizer + UBSan build (clang): every test except "large", the accuracy runs
+# (label pose_accuracy and the end-to-end accuracy tests the asan test preset in
+# CMakePresets.json names: under ASan each takes half a minute to four; the release pass runs
+# them) and the whole demo (two minutes; its simulation, tracking, evaluation and rendering run
+# in their own tests), then a short run of each libFuzzer target from generated seeds.
 # Usage: scripts/sanitize.sh [seconds per fuzz target]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
