@@ -19,9 +19,18 @@ constexpr double kLastMinShare = 0.1;   // and a drone of it if it had this shar
 constexpr std::uint32_t kLastMinAge = 10;  // and had been a box of its own this many windows
 constexpr double kLastMaxAspect = 1.5;  // and about square, as a drone's box (not a piece of one)
 constexpr double kStackedShare = 0.75;  // two boxes overlapping this much: one drone over another
+constexpr double kKeptMaxShare = 0.6;   // a hidden drone keeps a box only if this much smaller
+constexpr double kSpeedGain = 0.15;     // a known drone's speed follows its boxes this fast
+constexpr double kSameSize = 0.75;      // boxes whose areas differ less than this are one drone's
 
 [[nodiscard]] ImageBox image_box(const Detection& d) {
   return {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px};
+}
+
+[[nodiscard]] bool about_square(const Detection& d) {
+  const double w = d.x_max_px - d.x_min_px;
+  const double h = d.y_max_px - d.y_min_px;
+  return std::max(w, h) <= kLastMaxAspect * std::min(w, h);
 }
 
 }  // namespace
@@ -74,6 +83,7 @@ void RotorDetector::move_to(std::int64_t t_us) {
 
 void RotorDetector::close_window() {
   detections_.clear();
+  kept_from_.clear();
   members_.clear();
   // Drones: rotor cells at most `merge_gap_px` apart (a quadrotor's rotor discs about touch).
   const int reach = 1 + static_cast<int>(config_.merge_gap_px / config_.cell_px);
@@ -112,22 +122,7 @@ void RotorDetector::close_window() {
   }
   for (const auto& [first, last] : clusters)
     split_by_last_window(std::span(members_).subspan(first, last - first));
-  // How many windows each box has been seen as a drone of its own: its last window's box
-  // (overlapping it most) had one fewer.
-  ages_.assign(detections_.size(), 1);
-  for (std::size_t i = 0; i < detections_.size(); ++i) {
-    double best = 0.3;
-    for (std::size_t k = 0; k < last_window_.size(); ++k) {
-      const double overlap =
-          intersection_over_union(image_box(detections_[i]), image_box(last_window_[k]));
-      if (overlap > best) {
-        best = overlap;
-        ages_[i] = last_ages_[k] + 1;
-      }
-    }
-  }
-  last_window_ = detections_;
-  last_ages_.swap(ages_);
+  update_known_drones();
   std::sort(detections_.begin(), detections_.end(),
             [](const Detection& a, const Detection& b) { return a.score > b.score; });
   shown_votes_.swap(votes_);
@@ -135,6 +130,86 @@ void RotorDetector::close_window() {
   std::fill(late_votes_.begin(), late_votes_.end(), 0u);
   std::fill(voter_.begin(), voter_.end(), kNoVoter);
   window_events_ = 0;
+}
+
+Detection RotorDetector::predicted(const KnownDrone& drone) const {
+  Detection box = drone.box;
+  if (drone.hidden_since_us < 0) return box;
+  const double dt_s = static_cast<double>(window_end_us_ - drone.box.t_us) * 1e-6;
+  const double dx = drone.vx_px_s * dt_s;
+  const double dy = drone.vy_px_s * dt_s;
+  box.x_min_px += dx;
+  box.x_max_px += dx;
+  box.y_min_px += dy;
+  box.y_max_px += dy;
+  return box;
+}
+
+void RotorDetector::update_known_drones() {
+  next_known_.clear();
+  succeeded_.assign(known_.size(), 0);
+  for (std::size_t i = 0; i < detections_.size(); ++i) {
+    const Detection& d = detections_[i];
+    if (kept_from_[i] >= 0) {
+      const auto k = static_cast<std::size_t>(kept_from_[i]);
+      KnownDrone kept = known_[k];
+      if (kept.hidden_since_us < 0) kept.hidden_since_us = window_end_us_;
+      next_known_.push_back(kept);
+      succeeded_[k] = 1;
+      continue;
+    }
+    // The known drone it overlaps most: it had been a box of its own one window fewer.
+    KnownDrone next{d};
+    double best = 0.3;
+    std::size_t best_k = known_.size();
+    for (std::size_t k = 0; k < known_.size(); ++k) {
+      const double overlap = intersection_over_union(image_box(d), image_box(predicted(known_[k])));
+      if (overlap > best) {
+        best = overlap;
+        best_k = k;
+      }
+    }
+    if (best_k < known_.size()) {
+      const KnownDrone& from = known_[best_k];
+      next.age = from.age + 1;
+      next.vx_px_s = from.vx_px_s;
+      next.vy_px_s = from.vy_px_s;
+      // Its speed, from boxes of about one size (not from a box two drones make).
+      const double size_ratio =
+          image_box(d).area_px2() / std::max(1.0, image_box(from.box).area_px2());
+      const double dt_s = static_cast<double>(d.t_us - from.box.t_us) * 1e-6;
+      if (dt_s > 0.0 && size_ratio >= kSameSize && size_ratio <= 1.0 / kSameSize) {
+        const double vx =
+            0.5 * (d.x_min_px + d.x_max_px - from.box.x_min_px - from.box.x_max_px) / dt_s;
+        const double vy =
+            0.5 * (d.y_min_px + d.y_max_px - from.box.y_min_px - from.box.y_max_px) / dt_s;
+        next.vx_px_s += kSpeedGain * (vx - next.vx_px_s);
+        next.vy_px_s += kSpeedGain * (vy - next.vy_px_s);
+      }
+      succeeded_[best_k] = 1;
+    }
+    next_known_.push_back(next);
+  }
+  // A drone that had been a box of its own and has none now, inside another's box (under or
+  // over it, or merged with it): kept as hidden, moving at its last speed, while a box covers it.
+  if (config_.keep_hidden_us > 0)
+    for (std::size_t k = 0; k < known_.size(); ++k) {
+      const KnownDrone& drone = known_[k];
+      if (succeeded_[k] || drone.age < kLastMinAge || !about_square(drone.box)) continue;
+      const std::int64_t since =
+          drone.hidden_since_us >= 0 ? drone.hidden_since_us : window_end_us_;
+      if (window_end_us_ - since > config_.keep_hidden_us) continue;
+      const ImageBox box = image_box(predicted(drone));
+      const bool covered =
+          std::any_of(detections_.begin(), detections_.end(), [&](const Detection& d) {
+            return intersection_area_px2(box, image_box(d)) >= kLastInside * box.area_px2();
+          });
+      if (!covered) continue;
+      KnownDrone hidden = drone;
+      hidden.hidden_since_us = since;
+      next_known_.push_back(hidden);
+    }
+  known_.swap(next_known_);
 }
 
 void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
@@ -158,35 +233,82 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
     y_max = std::max(y_max, (row_of(c) + 1) * cell);
   }
   inside_.clear();
+  inside_boxes_.clear();
   const auto cluster_votes = static_cast<double>(total_votes(cells));
-  for (std::size_t i = 0; i < last_window_.size(); ++i) {
-    const Detection& d = last_window_[i];
+  for (std::size_t i = 0; i < known_.size(); ++i) {
+    const Detection d = predicted(known_[i]);
     const double w = std::min(d.x_max_px, x_max + config_.margin_px) -
                      std::max(d.x_min_px, x_min - config_.margin_px);
     const double h = std::min(d.y_max_px, y_max + config_.margin_px) -
                      std::max(d.y_min_px, y_min - config_.margin_px);
     const double area = (d.x_max_px - d.x_min_px) * (d.y_max_px - d.y_min_px);
+    // A hidden drone's votes are those it had when last seen: the cluster it is in now may be
+    // several drones' (a share of their votes says nothing of it).
+    const bool hidden = known_[i].hidden_since_us >= 0;
     if (w > 0.0 && h > 0.0 && w * h >= kLastInside * area &&
-        d.votes >= kLastMinShare * cluster_votes && last_ages_[i] >= kLastMinAge &&
-        std::max(d.x_max_px - d.x_min_px, d.y_max_px - d.y_min_px) <=
-            kLastMaxAspect * std::min(d.x_max_px - d.x_min_px, d.y_max_px - d.y_min_px))
+        (hidden || d.votes >= kLastMinShare * cluster_votes) && known_[i].age >= kLastMinAge &&
+        about_square(d)) {
       inside_.push_back(i);
+      inside_boxes_.push_back(d);
+    }
   }
-  // One drone mostly over another: which cells are whose is a guess that would go on from
-  // window to window; one box, the tracker's to part by their sizes.
-  bool stacked = false;
+  // One drone mostly under or over a larger one: which cells are whose is a guess that would go
+  // on from window to window. The larger one takes the cells; the smaller keeps a box of its
+  // own where it is much smaller (below), else the tracker parts them by their sizes.
+  under_.assign(inside_.size(), 0);
   for (std::size_t i = 0; i < inside_.size(); ++i)
     for (std::size_t k = i + 1; k < inside_.size(); ++k) {
-      const ImageBox a = image_box(last_window_[inside_[i]]);
-      const ImageBox b = image_box(last_window_[inside_[k]]);
+      const ImageBox a = image_box(inside_boxes_[i]);
+      const ImageBox b = image_box(inside_boxes_[k]);
       const double shared = intersection_area_px2(a, b);
       if (shared > 0.0 && shared >= kStackedShare * std::min(a.area_px2(), b.area_px2()))
-        stacked = true;
+        under_[a.area_px2() < b.area_px2() ? i : k] = 1;
     }
-  if (inside_.size() < 2 || stacked) {
+  const std::size_t first_box = detections_.size();
+  const auto parting = static_cast<std::size_t>(std::count(under_.begin(), under_.end(), 0));
+  if (parting < 2) {
     emit(cells, 0);
-    return;
+  } else {
+    part_among_known(cells, x_min, y_min, x_max, y_max);
   }
+  // A drone hidden under or over a much larger one keeps its box, moved at its last speed.
+  const std::size_t last_box = detections_.size();
+  for (std::size_t k = 0; k < inside_.size(); ++k) {
+    if (!under_[k] || config_.keep_hidden_us <= 0) continue;
+    const KnownDrone& drone = known_[inside_[k]];
+    if (drone.hidden_since_us >= 0 &&
+        window_end_us_ - drone.hidden_since_us > config_.keep_hidden_us)
+      continue;
+    const ImageBox box = image_box(inside_boxes_[k]);
+    const bool under_larger = std::any_of(
+        detections_.begin() + static_cast<std::ptrdiff_t>(first_box),
+        detections_.begin() + static_cast<std::ptrdiff_t>(last_box), [&](const Detection& d) {
+          const ImageBox other = image_box(d);
+          return intersection_area_px2(box, other) >= kLastInside * box.area_px2() &&
+                 box.area_px2() <= kKeptMaxShare * other.area_px2();
+        });
+    if (!under_larger) continue;
+    Detection kept = inside_boxes_[k];
+    kept.t_us = window_end_us_;
+    kept.x_min_px = std::max(0.0, kept.x_min_px);
+    kept.y_min_px = std::max(0.0, kept.y_min_px);
+    kept.x_max_px = std::min<double>(config_.sensor.width, kept.x_max_px);
+    kept.y_max_px = std::min<double>(config_.sensor.height, kept.y_max_px);
+    if (kept.x_max_px - kept.x_min_px < 1.0 || kept.y_max_px - kept.y_min_px < 1.0) continue;
+    detections_.push_back(kept);
+    kept_from_.push_back(static_cast<std::int32_t>(inside_[k]));
+  }
+}
+
+void RotorDetector::part_among_known(std::span<std::size_t> cells, double x_min, double y_min,
+                                     double x_max, double y_max) {
+  const auto column_of = [&](std::size_t c) {
+    return static_cast<int>(c % static_cast<std::size_t>(cell_columns_));
+  };
+  const auto row_of = [&](std::size_t c) {
+    return static_cast<int>(c / static_cast<std::size_t>(cell_columns_));
+  };
+  const double cell = config_.cell_px;
   // The cluster's box as emit() would draw it.
   const double cluster_x_min = std::max(0.0, x_min - config_.margin_px);
   const double cluster_y_min = std::max(0.0, y_min - config_.margin_px);
@@ -200,7 +322,8 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
     std::size_t best = 0;
     double best_distance = 1e300;
     for (std::size_t k = 0; k < inside_.size(); ++k) {
-      const Detection& d = last_window_[inside_[k]];
+      if (under_[k]) continue;
+      const Detection& d = inside_boxes_[k];
       const double size = std::max(d.x_max_px - d.x_min_px, d.y_max_px - d.y_min_px);
       const double dx = x - 0.5 * (d.x_min_px + d.x_max_px);
       const double dy = y - 0.5 * (d.y_min_px + d.y_max_px);
@@ -218,14 +341,14 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
     std::size_t j = i;
     const std::size_t k = owner(cells[i]);
     while (j < cells.size() && owner(cells[j]) == k) ++j;
-    // No further cut (the split is the last window's); the part's box keeps the last box's
+    // No further cut (the split is the known drones'); the part's box keeps the known box's
     // size and sits on the cluster's outer edges where the part reaches them: where two drones
     // overlap, which cells are whose is a guess.
     const std::size_t before = detections_.size();
     emit(cells.subspan(i, j - i), 3);
     if (detections_.size() > before) {
       Detection& part = detections_.back();
-      const Detection& last = last_window_[inside_[k]];
+      const Detection& last = inside_boxes_[k];
       const auto place = [](double& low, double& high, double cluster_low, double cluster_high,
                             double size) {
         const bool at_low = low <= cluster_low + 0.5;
@@ -365,6 +488,7 @@ void RotorDetector::emit(std::span<std::size_t> cells, int depth) {
   d.score = score;
   d.votes = static_cast<std::uint32_t>(std::min<std::uint64_t>(votes, UINT32_MAX));
   detections_.push_back(d);
+  kept_from_.push_back(-1);
 }
 
 }  // namespace evmocap::detect

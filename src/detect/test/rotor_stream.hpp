@@ -35,6 +35,7 @@ struct StreamDrone {
   int rotors{4};
   double revolutions_hz;
   double phase_rad;
+  double until_s{1e9};  ///< its rotors stop and it is gone from here on
 };
 
 struct RotorStreamOptions {
@@ -47,6 +48,7 @@ struct RotorStreamOptions {
   double noise_hz{2.0};          ///< per pixel
   double min_speed_px_s{20.0};   ///< the drones' image speeds, drawn in this range
   double max_speed_px_s{80.0};
+  std::vector<StreamDrone> given;  ///< drones as they are, after those drawn at random
 };
 
 inline RotorStream rotor_stream(std::uint64_t seed, const RotorStreamOptions& options) {
@@ -99,6 +101,7 @@ inline RotorStream rotor_stream(std::uint64_t seed, const RotorStreamOptions& op
       fleet.push_back(d);
     }
   }
+  fleet.insert(fleet.end(), options.given.begin(), options.given.end());
   // The camera's shake moves everything in the image; the floor is blobs of 8 px tiles.
   const auto shake = [&](double t) {
     const double w = 2.0 * std::numbers::pi;
@@ -183,6 +186,7 @@ inline RotorStream rotor_stream(std::uint64_t seed, const RotorStreamOptions& op
     now_list.clear();
     const auto [shake_x, shake_y] = shake(t);
     for (const StreamDrone& d : fleet) {
+      if (t >= d.until_s) continue;
       const double cx = d.x_px + d.vx_px_s * t + shake_x;
       const double cy = d.y_px + d.vy_px_s * t + shake_y;
       const double spin = d.phase_rad + 2.0 * std::numbers::pi * d.revolutions_hz * t;
@@ -272,6 +276,7 @@ inline RotorStream rotor_stream(std::uint64_t seed, const RotorStreamOptions& op
     if (t_us % 20000 == 0) {
       std::vector<ImageBox>& list = s.boxes[t_us];
       for (const StreamDrone& d : fleet) {
+        if (t >= d.until_s) continue;
         // A quadrotor's rotors sit on the diagonals; a hexacopter's reach out along x.
         const double reach_x =
             (d.rotors == 4 ? d.arm_px * std::numbers::sqrt2 / 2.0 : d.arm_px) + d.rotor_px;

@@ -143,11 +143,13 @@ TEST(RotorDetector, LowLightCostsSomePrecision) {
 }
 
 /// The rotor detector's boxes per window end on a second generator's stream.
-std::map<std::int64_t, std::vector<Detection>> detected(const test::RotorStream& stream,
-                                                        bool box_from_late_half = false) {
+std::map<std::int64_t, std::vector<Detection>> detected(
+    const test::RotorStream& stream, bool box_from_late_half = false,
+    std::int64_t keep_hidden_us = RotorDetectorConfig{}.keep_hidden_us) {
   RotorDetectorConfig config;
   config.sensor = stream.sensor;
   config.box_from_late_half = box_from_late_half;
+  config.keep_hidden_us = keep_hidden_us;
   RotorDetector detector(config);
   std::map<std::int64_t, std::vector<Detection>> found;
   const auto keep = [&](std::int64_t t_end_us, std::span<const Detection> d, std::size_t) {
@@ -243,6 +245,91 @@ TEST(RotorDetector, AFastDronesBoxFromTheWindowsLateHalfIsNotSmearedAlongItsPath
   EXPECT_GE(whole_recall, 0.97);
   EXPECT_GE(late_iou, whole_iou + 0.03);
   EXPECT_GE(late_recall, 0.99);
+}
+
+/// A large drone (a 56 px box) hovering at the sensor's middle and a small one (21 px) flying
+/// under it at 100 px/s, its box inside the large one's for about 0.35 s. From `vanish_at_s` on
+/// the small drone is gone.
+test::RotorStream under_a_large_drone(std::uint64_t seed, double vanish_at_s = 1e9) {
+  test::RotorStreamOptions options;
+  options.drones = 0;
+  options.duration_s = 2.0;
+  options.given.push_back({320.0, 240.0, 3.0, -2.0, 21.0, 13.0, 2, 4, 160.0, 0.3});
+  options.given.push_back({190.0, 240.0 + static_cast<double>(seed % 3) * 3.0 - 3.0, 100.0, 0.0,
+                           7.5, 5.0, 3, 4, 210.0, 1.1});
+  options.given.back().until_s = vanish_at_s;
+  test::RotorStream stream = test::rotor_stream(seed, options);
+  return stream;
+}
+
+/// Under a large drone (under_a_large_drone, seeds 1-3): the share of windows with the small
+/// drone's box inside the large one's where it is found at IoU 0.5, and the score of all boxes.
+std::pair<double, Score> small_drone_under_a_large_one(std::int64_t keep_hidden_us) {
+  std::size_t under = 0;
+  std::size_t found_under = 0;
+  Score total;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const test::RotorStream stream = under_a_large_drone(seed);
+    const std::map<std::int64_t, std::vector<Detection>> found =
+        detected(stream, false, keep_hidden_us);
+    std::map<std::int64_t, std::vector<Box>> truths;
+    for (const auto& [t_us, boxes] : stream.boxes) {
+      for (const ImageBox& b : boxes)
+        truths[t_us].push_back({b.x_min_px, b.y_min_px, b.x_max_px, b.y_max_px});
+      if (boxes.size() < 2) continue;
+      const ImageBox& large = boxes[boxes.size() - 2];
+      const ImageBox& small = boxes.back();
+      if (intersection_area_px2(small, large) < 0.9 * small.area_px2()) continue;
+      ++under;
+      const auto it = found.find(t_us);
+      if (it == found.end()) continue;
+      found_under += std::any_of(it->second.begin(), it->second.end(), [&](const Detection& d) {
+        return iou({d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px},
+                   {small.x_min_px, small.y_min_px, small.x_max_px, small.y_max_px}) >= 0.5;
+      });
+    }
+    const Score score = scored(found, truths, 0.1);
+    total.true_positives += score.true_positives;
+    total.detections += score.detections;
+    total.truths += score.truths;
+  }
+  EXPECT_GT(under, 30u);
+  return {static_cast<double>(found_under) / static_cast<double>(std::max<std::size_t>(under, 1)),
+          total};
+}
+
+TEST(RotorDetector, ASmallDroneUnderALargeOneKeepsABoxOfItsOwn) {
+  // While its box lies inside the large one's, the small drone's rotors are in the large one's
+  // cluster: one box, unless the detector keeps the box it knew, moved at its last speed.
+  const auto [kept_share, kept] = small_drone_under_a_large_one(1'000'000);
+  const auto [plain_share, plain] = small_drone_under_a_large_one(0);
+  // Measured: found in every such window kept (1.0), in none not (0.0); precision 1.0, recall
+  // 0.984 over the streams kept.
+  RecordProperty("found_under_share", ::testing::PrintToString(kept_share));
+  RecordProperty("found_under_share_not_kept", ::testing::PrintToString(plain_share));
+  RecordProperty("precision", ::testing::PrintToString(kept.precision()));
+  RecordProperty("recall", ::testing::PrintToString(kept.recall()));
+  EXPECT_GE(kept_share, 0.9);
+  EXPECT_LE(plain_share, 0.5);
+  EXPECT_GE(kept.precision(), 0.97) << kept;
+  EXPECT_GE(kept.recall(), plain.recall()) << kept << " " << plain;
+}
+
+TEST(RotorDetector, ADroneGoneUnderALargeOneIsNotKeptForLong) {
+  // Its rotors stop while it is under the large drone: its kept box ends within keep_hidden_us.
+  const std::int64_t keep_hidden_us = 1'000'000;
+  const test::RotorStream stream = under_a_large_drone(1, 1.3);
+  const std::map<std::int64_t, std::vector<Detection>> found =
+      detected(stream, false, keep_hidden_us);
+  std::int64_t last_small_us = 0;
+  for (const auto& [t_us, boxes] : found)
+    for (const Detection& d : boxes)
+      if (d.x_max_px - d.x_min_px < 30.0 &&
+          std::abs(0.5 * (d.y_min_px + d.y_max_px) - 240.0) < 12 &&
+          std::abs(0.5 * (d.x_min_px + d.x_max_px) - 320.0) < 40.0)
+        last_small_us = std::max(last_small_us, t_us);
+  EXPECT_GT(last_small_us, 1200000);
+  EXPECT_LE(last_small_us, 1300000 + keep_hidden_us + 20000);
 }
 
 TEST(RotorDetector, MovingEdgesAndNoiseWithoutRotorsGiveNoBox) {

@@ -9,8 +9,9 @@
 /// few pixels; per window, the cells with enough votes that lie within a small gap of each other
 /// are one drone (its rotor discs about touch), a cluster much longer than wide is cut in two at
 /// its valley of votes (two drones side by side), and each drone is one box. A cluster that holds
-/// two or more boxes that stood apart, about square, for the last half second (drones that now
-/// touch in the image, one flying under or beside another) is parted among them.
+/// two or more drones known from earlier windows, each about square and a box of its own for
+/// 0.2 s (drones that now touch in the image, one flying under or beside another), is parted
+/// among them; one hidden under a much larger one may keep its box (keep_hidden_us).
 
 #include <climits>
 #include <cstdint>
@@ -56,6 +57,13 @@ struct RotorDetectorConfig {
   /// recall (4 s: 0.917 to 0.936) but its tighter boxes of two drones parting diagonally from
   /// one box cost the Kalman tracker identities over 10 s (5 switches against none).
   bool box_from_late_half{false};
+  /// A drone that had a box of its own for 0.2 s and is then hidden under or over a larger one
+  /// (its rotors inside the other's cluster) keeps a box, moved at its last speed, for this
+  /// long while that cluster still covers it (1 s is a good value); 0, the default, turns this
+  /// off. On arena-6 it raises recall (10 s: 0.932 to 0.965) but the box the larger drone's
+  /// cluster then makes alone still holds the hidden one's cells, and the Kalman tracker, which
+  /// parts a shared box by the tracks' sizes, takes it whole: 2 switches against none.
+  std::int64_t keep_hidden_us{0};
 };
 
 /// @brief The rotor-frequency detector, window by window over a time-ordered stream.
@@ -145,15 +153,36 @@ class RotorDetector {
   std::vector<std::uint32_t> shown_votes_;  // per cell, the last window closed
   std::vector<std::int32_t> labels_;        // per cell, clustering scratch
   std::vector<std::size_t> stack_;
-  /// A cluster's rotor cells, split among the last window's boxes that lie in it when there are
+  /// A cluster's rotor cells, split among the known drones that lie in it when there are
   /// two or more (drones apart then, touching now), each part to emit().
   void split_by_last_window(std::span<std::size_t> cells);
+  /// The cells of a cluster spanning [x_min, x_max) x [y_min, y_max) px, parted among the known
+  /// drones in it (inside_, but for those under_ a larger one), one box each.
+  void part_among_known(std::span<std::size_t> cells, double x_min, double y_min, double x_max,
+                        double y_max);
+  std::vector<Detection> inside_boxes_;  // per entry of inside_: its known drone's box now
   [[nodiscard]] std::uint64_t total_votes(std::span<const std::size_t> cells) const;
   /// One box from `cells` (a cluster's rotor cells), or two if it is two drones side by side.
   void emit(std::span<std::size_t> cells, int depth);
-  std::vector<Detection> last_window_;    // the boxes of the window closed last
-  std::vector<std::uint32_t> last_ages_;  // per box of it: windows it has been a box of its own
-  std::vector<std::uint32_t> ages_;
+  /// A drone the detector knows from earlier windows: its last box of its own (at box.t_us),
+  /// or a box it keeps for it while it is hidden under or over another.
+  struct KnownDrone {
+    Detection box;
+    std::uint32_t age{1};  ///< windows it has been a box of its own
+    double vx_px_s{0.0};
+    double vy_px_s{0.0};
+    std::int64_t hidden_since_us{-1};  ///< the first window end it was not seen in; -1: seen
+  };
+  /// Its box at the open window's end: as last seen, or moved at its speed while hidden.
+  [[nodiscard]] Detection predicted(const KnownDrone& drone) const;
+  /// Each box of the window closed now takes the known drone it continues (or was kept for);
+  /// known drones without one that a box still covers are kept as hidden.
+  void update_known_drones();
+  std::vector<KnownDrone> known_;  // as of the window closed last
+  std::vector<KnownDrone> next_known_;
+  std::vector<std::int32_t> kept_from_;  // per box of this window: the known drone it keeps, or -1
+  std::vector<char> succeeded_;          // per known drone: a box of this window continues it
+  std::vector<char> under_;              // per entry of inside_: mostly under or over a larger one
   std::vector<std::size_t> inside_;
   std::vector<std::size_t> members_;  // clusters' cells, one cluster after the other
   std::vector<std::pair<std::size_t, std::size_t>> clusters_;  // [first, last) into members_
