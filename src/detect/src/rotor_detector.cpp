@@ -178,7 +178,8 @@ void RotorDetector::update_known_drones() {
       const double size_ratio =
           image_box(d).area_px2() / std::max(1.0, image_box(from.box).area_px2());
       const double dt_s = static_cast<double>(d.t_us - from.box.t_us) * 1e-6;
-      if (dt_s > 0.0 && size_ratio >= kSameSize && size_ratio <= 1.0 / kSameSize) {
+      const bool same_size = size_ratio >= kSameSize && size_ratio <= 1.0 / kSameSize;
+      if (dt_s > 0.0 && same_size) {
         const double vx =
             0.5 * (d.x_min_px + d.x_max_px - from.box.x_min_px - from.box.x_max_px) / dt_s;
         const double vy =

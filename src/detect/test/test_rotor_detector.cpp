@@ -111,15 +111,16 @@ Score run(const std::string& scenario_name, double duration_s, double warm_up_s)
 }
 
 TEST(RotorDetector, FindsTheSixDronesOfTheMarkerlessArena) {
-  // Measured: precision 1.0, recall 0.947. The misses are drones whose boxes touch in the image
-  // (one flying under another) where no valley of votes parts them: one box (docs/detect.md).
-  // Without cutting long clusters at their valleys: 0.95 and 0.84.
+  // Measured: precision 0.977, recall 0.977 (without the boxes kept for hidden drones: 1.0 and
+  // 0.947). The misses are drones whose boxes touch in the image (one flying under another)
+  // where no valley of votes parts them: one box (docs/detect.md). Without cutting long clusters
+  // at their valleys: 0.95 and 0.84.
   const Score score = run("arena-6-markerless", 1.0, 0.1);
   RecordProperty("precision", ::testing::PrintToString(score.precision()));
   RecordProperty("recall", ::testing::PrintToString(score.recall()));
   EXPECT_GT(score.truths, 200u);
   EXPECT_GE(score.precision(), 0.97) << score;
-  EXPECT_GE(score.recall(), 0.92) << score;
+  EXPECT_GE(score.recall(), 0.95) << score;
 }
 
 TEST(RotorDetector, HoveringDronesWithFewBodyEventsAreFound) {

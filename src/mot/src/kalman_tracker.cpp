@@ -34,6 +34,8 @@ constexpr double kSameFit = 0.2;
 
 /// A set-aside track is found again by a would-be birth this many of its box sizes away.
 constexpr double kSetAsideReach = 1.5;
+constexpr double kNestedShare = 0.6;    // a box this much smaller than another, and
+constexpr double kNestedInside = 0.75;  // this much inside it, is a drone under or over it
 
 }  // namespace
 
@@ -210,6 +212,15 @@ void KalmanTracker::assign(const std::vector<std::size_t>& filters,
             fits_in(box_of(filters_[filters[other]].x), detections[d].box)) ||
            mostly_inside(box_of(filters_[filters[other]].x), detections[d].box)))
         group.push_back(&filters_[filters[other]]);
+    // A drone the detector keeps a box for inside this one (hidden under or over it): this box
+    // still holds that drone's rotors, so it is shared with it.
+    for (std::size_t other = 0; other < filters.size(); ++other) {
+      if (other == row || assigned[other] < 0) continue;
+      const ImageBox& inner = detections[open[static_cast<std::size_t>(assigned[other])]].box;
+      if (inner.area_px2() <= kNestedShare * detections[d].box.area_px2() &&
+          within(inner, detections[d].box, kNestedInside))
+        group.push_back(&filters_[filters[other]]);
+    }
     if (group.size() == 1) {
       correct(filter, detections[d], t_us);
       continue;

@@ -7,6 +7,8 @@
 #include <evmocap/mot/kalman_tracker.hpp>
 #include <map>
 #include <set>
+#include <string>
+#include <vector>
 
 #include "box_world.hpp"
 
@@ -309,6 +311,51 @@ TEST(KalmanTracker, ASmallDronePassingUnderALargeOneKeepsItsOwnMotion) {
     EXPECT_NE(ids["small"], ids["large"]) << "seed " << seed;
     EXPECT_EQ(tracker.identities(), 2) << "seed " << seed;
   }
+}
+
+TEST(KalmanTracker, ABoxHoldingAKeptBoxIsSharedWithItsDrone) {
+  // A 40 px drone flying right over a 34 px one hovering: for 0.3 s the detector gives one box
+  // of both and keeps a box for the small one inside it (RotorDetectorConfig::keep_hidden_us).
+  // The large box is the large drone's and the small one's: the large drone's track keeps its
+  // own size, and each drone its identity.
+  KalmanTracker tracker;
+  std::map<std::string, std::set<std::int64_t>> ids;
+  double widest_large_px = 0.0;
+  for (std::int64_t t_us = 20000; t_us <= 1600000; t_us += 20000) {
+    const double t_s = static_cast<double>(t_us) * 1e-6;
+    const double large_x = 120.0 + 100.0 * t_s;  // centre
+    const ImageBox large{large_x - 20.0, 60.0, large_x + 20.0, 100.0};
+    const ImageBox small{183.0, 83.0, 217.0, 117.0};
+    std::vector<ScoredBox> boxes;
+    const bool together = t_s >= 0.6 && t_s < 0.9;
+    if (together) {
+      boxes.push_back({t_us,
+                       {std::min(large.x_min_px, small.x_min_px), large.y_min_px,
+                        std::max(large.x_max_px, small.x_max_px), small.y_max_px},
+                       1.0});
+      boxes.push_back({t_us, small, 0.99});
+    } else {
+      boxes.push_back({t_us, large, 1.0});
+      boxes.push_back({t_us, small, 0.99});
+    }
+    for (const Track& t : tracker.update(t_us, boxes)) {
+      const double cx = 0.5 * (t.box.x_min_px + t.box.x_max_px);
+      const double cy = 0.5 * (t.box.y_min_px + t.box.y_max_px);
+      if (std::abs(cy - 100.0) < 6.0 && std::abs(cx - 200.0) < 6.0 && !together) {
+        ids["small"].insert(t.id);
+      } else if (std::abs(cx - large_x) < 12.0 && std::abs(cy - 80.0) < 12.0) {
+        ids["large"].insert(t.id);
+        if (together) widest_large_px = std::max(widest_large_px, t.box.x_max_px - t.box.x_min_px);
+      }
+    }
+  }
+  EXPECT_EQ(ids["small"].size(), 1u);
+  EXPECT_EQ(ids["large"].size(), 1u);
+  EXPECT_NE(ids["small"], ids["large"]);
+  // Measured: 40 px wide at most; taken whole, the shared box made it 50.1 px.
+  RecordProperty("widest_large_px", ::testing::PrintToString(widest_large_px));
+  EXPECT_LE(widest_large_px, 46.0);
+  EXPECT_EQ(tracker.identities(), 2);
 }
 
 TEST(KalmanTracker, ADroneFirstSeenInPiecesEndsWithOneIdentity) {

@@ -57,13 +57,10 @@ struct RotorDetectorConfig {
   /// recall (4 s: 0.917 to 0.936) but its tighter boxes of two drones parting diagonally from
   /// one box cost the Kalman tracker identities over 10 s (5 switches against none).
   bool box_from_late_half{false};
-  /// A drone that had a box of its own for 0.2 s and is then hidden under or over a larger one
-  /// (its rotors inside the other's cluster) keeps a box, moved at its last speed, for this
-  /// long while that cluster still covers it (1 s is a good value); 0, the default, turns this
-  /// off. On arena-6 it raises recall (10 s: 0.932 to 0.965) but the box the larger drone's
-  /// cluster then makes alone still holds the hidden one's cells, and the Kalman tracker, which
-  /// parts a shared box by the tracks' sizes, takes it whole: 2 switches against none.
-  std::int64_t keep_hidden_us{0};
+  /// A drone that had a box of its own for 0.2 s and is then hidden under or over a much larger
+  /// one (its rotors inside the other's cluster) keeps a box, moved at its last speed, for this
+  /// long while that cluster still covers it; 0 turns this off.
+  std::int64_t keep_hidden_us{1'000'000};
 };
 
 /// @brief The rotor-frequency detector, window by window over a time-ordered stream.
