@@ -46,6 +46,7 @@ RotorDetector::RotorDetector(RotorDetectorConfig config)
   if (config_.cell_px <= 0) throw ConfigError("cell_px", "must be positive");
   if (!(config_.merge_gap_px >= 0.0)) throw ConfigError("merge_gap_px", "must be >= 0");
   if (!(config_.score_votes > 0.0)) throw ConfigError("score_votes", "must be positive");
+  if (config_.keep_hidden_us < 0) throw ConfigError("keep_hidden_us", "must be >= 0 (0: off)");
   if (!(config_.min_score >= 0.0 && config_.min_score <= 1.0))
     throw ConfigError("min_score", "must lie in [0, 1]");
   min_cell_votes_ = static_cast<std::uint32_t>(

@@ -535,6 +535,7 @@ TEST(RotorDetector, RefusesSettingsOutOfRange) {
   refused([](RotorDetectorConfig& c) { c.period_tolerance = 1.5; });
   refused([](RotorDetectorConfig& c) { c.cell_px = 0; });
   refused([](RotorDetectorConfig& c) { c.min_score = 2.0; });  // no box could pass
+  refused([](RotorDetectorConfig& c) { c.keep_hidden_us = -1; });
 }
 
 }  // namespace
