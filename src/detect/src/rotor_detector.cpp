@@ -217,22 +217,16 @@ void RotorDetector::update_known_drones() {
 void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
   // Drones that were apart in the last window and now make one cluster (one flying under or
   // beside another): the cluster's cells go to the nearest of their last boxes, each a drone.
-  const auto column_of = [&](std::size_t c) {
-    return static_cast<int>(c % static_cast<std::size_t>(cell_columns_));
-  };
-  const auto row_of = [&](std::size_t c) {
-    return static_cast<int>(c / static_cast<std::size_t>(cell_columns_));
-  };
   double x_min = 1e300;
   double y_min = 1e300;
   double x_max = -1e300;
   double y_max = -1e300;
   const double cell = config_.cell_px;
   for (const std::size_t c : cells) {
-    x_min = std::min(x_min, column_of(c) * cell);
-    y_min = std::min(y_min, row_of(c) * cell);
-    x_max = std::max(x_max, (column_of(c) + 1) * cell);
-    y_max = std::max(y_max, (row_of(c) + 1) * cell);
+    x_min = std::min(x_min, cell_column(c) * cell);
+    y_min = std::min(y_min, cell_row(c) * cell);
+    x_max = std::max(x_max, (cell_column(c) + 1) * cell);
+    y_max = std::max(y_max, (cell_row(c) + 1) * cell);
   }
   inside_.clear();
   inside_boxes_.clear();
@@ -304,12 +298,6 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
 
 void RotorDetector::part_among_known(std::span<std::size_t> cells, double x_min, double y_min,
                                      double x_max, double y_max) {
-  const auto column_of = [&](std::size_t c) {
-    return static_cast<int>(c % static_cast<std::size_t>(cell_columns_));
-  };
-  const auto row_of = [&](std::size_t c) {
-    return static_cast<int>(c / static_cast<std::size_t>(cell_columns_));
-  };
   const double cell = config_.cell_px;
   // The cluster's box as emit() would draw it.
   const double cluster_x_min = std::max(0.0, x_min - config_.margin_px);
@@ -319,8 +307,8 @@ void RotorDetector::part_among_known(std::span<std::size_t> cells, double x_min,
   // Nearest in units of each box's size, so that a small drone beside a large one keeps its
   // own cells.
   const auto owner = [&](std::size_t c) {
-    const double x = (column_of(c) + 0.5) * cell;
-    const double y = (row_of(c) + 0.5) * cell;
+    const double x = (cell_column(c) + 0.5) * cell;
+    const double y = (cell_row(c) + 0.5) * cell;
     std::size_t best = 0;
     double best_distance = 1e300;
     for (std::size_t k = 0; k < inside_.size(); ++k) {
@@ -386,17 +374,11 @@ void RotorDetector::emit(std::span<std::size_t> cells, int depth) {
   int row_min = cell_rows_;
   int row_max = -1;
   std::uint64_t votes = 0;
-  const auto column_of = [&](std::size_t c) {
-    return static_cast<int>(c % static_cast<std::size_t>(cell_columns_));
-  };
-  const auto row_of = [&](std::size_t c) {
-    return static_cast<int>(c / static_cast<std::size_t>(cell_columns_));
-  };
   for (const std::size_t c : cells) {
-    column_min = std::min(column_min, column_of(c));
-    column_max = std::max(column_max, column_of(c));
-    row_min = std::min(row_min, row_of(c));
-    row_max = std::max(row_max, row_of(c));
+    column_min = std::min(column_min, cell_column(c));
+    column_max = std::max(column_max, cell_column(c));
+    row_min = std::min(row_min, cell_row(c));
+    row_max = std::max(row_max, cell_row(c));
     votes += votes_[c];
   }
   const int width = column_max - column_min + 1;
@@ -415,7 +397,7 @@ void RotorDetector::emit(std::span<std::size_t> cells, int depth) {
     const int length = std::max(width, height);
     profile_.assign(static_cast<std::size_t>(length), 0.0);
     for (const std::size_t c : cells)
-      profile_[static_cast<std::size_t>((along_columns ? column_of(c) : row_of(c)) - low)] +=
+      profile_[static_cast<std::size_t>((along_columns ? cell_column(c) : cell_row(c)) - low)] +=
           votes_[c];
     int cut = -1;
     double cut_votes = 0.0;
@@ -428,7 +410,7 @@ void RotorDetector::emit(std::span<std::size_t> cells, int depth) {
     const double right_peak = *std::max_element(profile_.begin() + cut + 1, profile_.end());
     if (cut > 0 && cut_votes <= kSplitValley * std::min(left_peak, right_peak)) {
       const auto middle = std::partition(cells.begin(), cells.end(), [&](std::size_t c) {
-        return (along_columns ? column_of(c) : row_of(c)) - low < cut;
+        return (along_columns ? cell_column(c) : cell_row(c)) - low < cut;
       });
       const auto split = static_cast<std::size_t>(middle - cells.begin());
       // Each part a drone, or drones in a row: at least about as long as it is wide. A valley
@@ -439,8 +421,8 @@ void RotorDetector::emit(std::span<std::size_t> cells, int depth) {
         int across_min = INT32_MAX;
         int across_max = INT32_MIN;
         for (const std::size_t c : part) {
-          const int along = along_columns ? column_of(c) : row_of(c);
-          const int across = along_columns ? row_of(c) : column_of(c);
+          const int along = along_columns ? cell_column(c) : cell_row(c);
+          const int across = along_columns ? cell_row(c) : cell_column(c);
           along_min = std::min(along_min, along);
           along_max = std::max(along_max, along);
           across_min = std::min(across_min, across);
@@ -468,10 +450,10 @@ void RotorDetector::emit(std::span<std::size_t> cells, int depth) {
     int late_row_max = -1;
     for (const std::size_t c : cells) {
       if (late_votes_[c] == 0) continue;
-      late_column_min = std::min(late_column_min, column_of(c));
-      late_column_max = std::max(late_column_max, column_of(c));
-      late_row_min = std::min(late_row_min, row_of(c));
-      late_row_max = std::max(late_row_max, row_of(c));
+      late_column_min = std::min(late_column_min, cell_column(c));
+      late_column_max = std::max(late_column_max, cell_column(c));
+      late_row_min = std::min(late_row_min, cell_row(c));
+      late_row_max = std::max(late_row_max, cell_row(c));
     }
     if (late_column_max >= 0) {
       column_min = late_column_min;

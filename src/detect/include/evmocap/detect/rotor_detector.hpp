@@ -116,6 +116,12 @@ class RotorDetector {
   [[nodiscard]] int cell_rows() const { return cell_rows_; }
 
  private:
+  [[nodiscard]] int cell_column(std::size_t cell) const {
+    return static_cast<int>(cell % static_cast<std::size_t>(cell_columns_));
+  }
+  [[nodiscard]] int cell_row(std::size_t cell) const {
+    return static_cast<int>(cell / static_cast<std::size_t>(cell_columns_));
+  }
   [[nodiscard]] std::size_t cell_of_pixel(std::uint16_t x, std::uint16_t y) const {
     return static_cast<std::size_t>(cell_row_of_y_[y]) + cell_column_of_x_[x];
   }
