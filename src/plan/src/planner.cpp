@@ -317,9 +317,18 @@ void RecedingHorizonPlanner::update_yield(const DroneEstimate& self,
                                           std::span<const Prediction> neighbours,
                                           double uncertainty_m, PlanStep& step) {
   if (self.t_s < yield_until_s_) {
-    step.yielding = true;
-    step.yielding_to = yielding_to_;
-    return;
+    // The drone this one backs away for yields to it in turn (this one is cornered): go on.
+    const bool given_way =
+        std::any_of(neighbours.begin(), neighbours.end(), [&](const Prediction& other) {
+          return other.drone == yielding_to_ && other.yielding && other.yielding_to == drone_;
+        });
+    if (!given_way) {
+      step.yielding = true;
+      step.yielding_to = yielding_to_;
+      step.cornered = arc_m_ <= config_.stall_progress_m;
+      return;
+    }
+    yield_until_s_ = 0.0;  // ended below
   }
   if (yield_until_s_ >= 0.0) {  // a yield just ended: progress is counted afresh
     yield_until_s_ = -1.0;
@@ -333,14 +342,16 @@ void RecedingHorizonPlanner::update_yield(const DroneEstimate& self,
   }
   if (self.t_s - stall_window_start_s_ < config_.stall_s) return;
   // Stalled. The nearest drone of higher priority within reach, not itself backing away, is
-  // let through; with none, this drone is the one the others make way for.
+  // let through; with none, this drone is the one the others make way for. A drone that yields
+  // to this one from its path's start cannot back away: it is let through instead, whatever its
+  // priority (else a goal above another's takeoff spot blocks both for good).
   const double reach_m =
       config_.d_safe_m + config_.margin_m + uncertainty_m + config_.yield_range_m;
   double nearest_m = std::numeric_limits<double>::infinity();
   for (const Prediction& other : neighbours) {
-    if (other.drone == drone_ || other.t_s.empty() || other.yielding || other.parked ||
-        !outranks(other))
-      continue;
+    if (other.drone == drone_ || other.t_s.empty() || other.parked) continue;
+    const bool cornered_by_this = other.cornered && other.yielding_to == drone_;
+    if (!cornered_by_this && (other.yielding || !outranks(other))) continue;
     Vector3d d = other.at(self.t_s) - self.position_m;
     if (config_.horizontal_clearance_m > 0.0) d.z() = 0.0;
     const double gap_m = d.norm() - std::min(other.uncertainty_m, 0.3);
@@ -356,6 +367,7 @@ void RecedingHorizonPlanner::update_yield(const DroneEstimate& self,
   step.yielding = true;
   step.started_yielding = true;
   step.yielding_to = yielding_to_;
+  step.cornered = arc_m_ <= config_.stall_progress_m;
 }
 
 PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
@@ -584,6 +596,8 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
   step.prediction.priority = config_.priority;
   step.prediction.uncertainty_m = uncertainty_m;
   step.prediction.yielding = step.yielding;
+  step.prediction.yielding_to = step.yielding_to;
+  step.prediction.cornered = step.cornered;
   step.prediction.t_s.push_back(self.t_s);
   step.prediction.position_m.push_back(self.position_m);
   step.prediction.t_s.push_back(self.t_s + delay);

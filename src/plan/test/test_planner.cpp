@@ -172,6 +172,21 @@ TEST(Planner, AStalledCrowdYieldsByPriorityAndEveryoneArrives) {
   EXPECT_LT(arrived_without_yields, 6);
 }
 
+// A drone whose goal lies above another's takeoff spot, the other's way out through it, kept
+// apart as cylinders: the drone of lower priority yields back to its path's start and can back no
+// farther, so the one of higher priority, stalled short of its goal, yields to it in turn.
+TEST(Planner, ADroneCorneredAtItsStartIsLetOut) {
+  const std::vector<Vector3d> to_the_spot{{-1.0, 0.0, 0.9}, {1.0, 0.0, 0.9}, {1.0, 0.0, 0.3}};
+  const std::vector<Vector3d> from_the_spot{{1.02, 0.0, 0.9}, {0.0, 0.0, 0.9}, {0.0, -1.2, 0.9}};
+  PlannerConfig config = slow_config();
+  config.horizontal_clearance_m = 0.264;
+  const FlightFigures f = fly({to_the_spot, from_the_spot}, config, 0.12, 60.0);
+  EXPECT_GE(f.min_separation_m, config.d_safe_m);
+  EXPECT_GE(f.finished_s[0], 0.0) << "yields " << f.yields;
+  EXPECT_GE(f.finished_s[1], 0.0) << "yields " << f.yields;  // without the rule: neither
+  EXPECT_LT(std::max(f.finished_s[0], f.finished_s[1]), 45.0);
+}
+
 TEST(Planner, AStepWithNoFeasibleSolutionHoldsAndStepsAway) {
   const Corridor corridor({{0, 0, 1}, {3, 0, 1}}, 0.3);
   RecedingHorizonPlanner planner(1, corridor, slow_config());

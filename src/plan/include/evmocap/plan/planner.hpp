@@ -33,7 +33,8 @@ struct PlannerConfig {
   /// A drone that has come less than stall_progress_m along its path in stall_s is stalled (a
   /// crowd that blocks itself: decentralized planners can deadlock). A stalled drone near a
   /// drone of higher priority yields: it backs along its own path for yield_s, so the other
-  /// passes, then tries again. The drone of highest priority in a crowd never yields.
+  /// passes, then tries again. The drone of highest priority in a crowd yields only to a drone
+  /// that is yielding at its path's start (cornered) and so cannot make way.
   double stall_s{2.0};
   double stall_progress_m{0.15};
   double yield_s{2.0};
@@ -71,6 +72,10 @@ struct Prediction {
   std::vector<Eigen::Vector3d> position_m;
   double uncertainty_m{0.0};  ///< extra room its owner's uncertainty asks of others
   bool yielding{false};       ///< backing away to let a drone of higher priority pass
+  /// Yielding at its path's start: it cannot back any farther, so the drone it yields to (whose
+  /// way it may still block: a goal above its takeoff spot) yields to it in turn.
+  bool cornered{false};
+  int yielding_to{-1};  ///< the drone it yields to
   /// On the ground with its motors off (before takeoff, after landing): it will not move, and a
   /// ceiling camera does not see its rotors, so horizontal separation does not apply to it.
   bool parked{false};
@@ -93,6 +98,7 @@ struct PlanStep {
   bool yielding{false};          ///< stalled: backing away for a drone of higher priority
   bool started_yielding{false};  ///< this step began a yield
   int yielding_to{-1};           ///< that drone's index
+  bool cornered{false};          ///< yielding, with no path left behind it to back along
 };
 
 class RecedingHorizonPlanner {
