@@ -305,7 +305,8 @@ void RotorDetector::part_among_known(std::span<std::size_t> cells, double x_min,
   const double cluster_x_max = std::min<double>(config_.sensor.width, x_max + config_.margin_px);
   const double cluster_y_max = std::min<double>(config_.sensor.height, y_max + config_.margin_px);
   // Nearest in units of each box's size, so that a small drone beside a large one keeps its
-  // own cells.
+  // own cells. The size is the box's shorter side: a box smeared along its drone's path (it took
+  // a neighbour's edge cells) would otherwise reach farther each window and go on stretching.
   const auto owner = [&](std::size_t c) {
     const double x = (cell_column(c) + 0.5) * cell;
     const double y = (cell_row(c) + 0.5) * cell;
@@ -314,7 +315,7 @@ void RotorDetector::part_among_known(std::span<std::size_t> cells, double x_min,
     for (std::size_t k = 0; k < inside_.size(); ++k) {
       if (under_[k]) continue;
       const Detection& d = inside_boxes_[k];
-      const double size = std::max(d.x_max_px - d.x_min_px, d.y_max_px - d.y_min_px);
+      const double size = std::min(d.x_max_px - d.x_min_px, d.y_max_px - d.y_min_px);
       const double dx = x - 0.5 * (d.x_min_px + d.x_max_px);
       const double dy = y - 0.5 * (d.y_min_px + d.y_max_px);
       const double distance = std::sqrt(dx * dx + dy * dy) / std::max(size, 1.0);

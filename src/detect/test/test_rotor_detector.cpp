@@ -316,6 +316,45 @@ TEST(RotorDetector, ASmallDroneUnderALargeOneKeepsABoxOfItsOwn) {
   EXPECT_GE(kept.recall(), plain.recall()) << kept << " " << plain;
 }
 
+TEST(RotorDetector, ADroneBrushingPastAHoveringOneKeepsItsOwnSize) {
+  // A 40 px drone flies past a hovering 34 px one, their boxes just touching: the cluster they
+  // make is parted between the boxes they had. The moving drone's box must not take the hovering
+  // one's edge cells and then, anchored there, stretch along its path window after window.
+  std::size_t passing = 0;
+  std::size_t found_passing = 0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    test::RotorStreamOptions options;
+    options.drones = 0;
+    options.duration_s = 1.0;
+    const double touch_px = 0.5 + static_cast<double>(seed);  // how far their boxes overlap
+    options.given.push_back({300.0, 260.0, 0.0, 0.0, 13.0, 7.8, 2, 4, 170.0, 0.4});
+    options.given.push_back(
+        {150.0, 260.0 - 17.0 - 20.0 + touch_px, 330.0, 0.0, 15.0, 9.4, 2, 4, 190.0, 1.3});
+    const test::RotorStream stream = test::rotor_stream(seed, options);
+    const std::map<std::int64_t, std::vector<Detection>> found = detected(stream);
+    for (const auto& [t_us, boxes] : stream.boxes) {
+      if (boxes.size() < 2) continue;
+      const ImageBox& hovering = boxes[0];
+      const ImageBox& moving = boxes[1];
+      // From when it reaches the hovering drone to 0.15 s after it left it.
+      if (moving.x_max_px < hovering.x_min_px || moving.x_min_px > hovering.x_max_px + 50.0)
+        continue;
+      ++passing;
+      const auto it = found.find(t_us);
+      if (it == found.end()) continue;
+      found_passing += std::any_of(it->second.begin(), it->second.end(), [&](const Detection& d) {
+        return iou({d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px},
+                   {moving.x_min_px, moving.y_min_px, moving.x_max_px, moving.y_max_px}) >= 0.5;
+      });
+    }
+  }
+  const double share = static_cast<double>(found_passing) / static_cast<double>(passing);
+  // Measured: 1.0; parting by each box's longer side, 0.83.
+  RecordProperty("found_passing_share", ::testing::PrintToString(share));
+  EXPECT_GT(passing, 40u);
+  EXPECT_GE(share, 0.9);
+}
+
 TEST(RotorDetector, ADroneGoneUnderALargeOneIsNotKeptForLong) {
   // Its rotors stop while it is under the large drone: its kept box ends within keep_hidden_us.
   const std::int64_t keep_hidden_us = 1'000'000;
