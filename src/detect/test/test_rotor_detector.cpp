@@ -263,6 +263,17 @@ test::RotorStream under_a_large_drone(std::uint64_t seed, double vanish_at_s = 1
   return stream;
 }
 
+/// Whether a box of the window ending at `t_us` overlaps `truth` by IoU 0.5 or more.
+bool found_at_half_iou(const std::map<std::int64_t, std::vector<Detection>>& found,
+                       std::int64_t t_us, const ImageBox& truth) {
+  const auto it = found.find(t_us);
+  if (it == found.end()) return false;
+  return std::any_of(it->second.begin(), it->second.end(), [&](const Detection& d) {
+    return iou({d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px},
+               {truth.x_min_px, truth.y_min_px, truth.x_max_px, truth.y_max_px}) >= 0.5;
+  });
+}
+
 /// Under a large drone (under_a_large_drone, seeds 1-3): the share of windows with the small
 /// drone's box inside the large one's where it is found at IoU 0.5, and the score of all boxes.
 std::pair<double, Score> small_drone_under_a_large_one(std::int64_t keep_hidden_us) {
@@ -282,12 +293,7 @@ std::pair<double, Score> small_drone_under_a_large_one(std::int64_t keep_hidden_
       const ImageBox& small = boxes.back();
       if (intersection_area_px2(small, large) < 0.9 * small.area_px2()) continue;
       ++under;
-      const auto it = found.find(t_us);
-      if (it == found.end()) continue;
-      found_under += std::any_of(it->second.begin(), it->second.end(), [&](const Detection& d) {
-        return iou({d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px},
-                   {small.x_min_px, small.y_min_px, small.x_max_px, small.y_max_px}) >= 0.5;
-      });
+      found_under += found_at_half_iou(found, t_us, small) ? 1u : 0u;
     }
     const Score score = scored(found, truths, 0.1);
     total.true_positives += score.true_positives;
@@ -340,12 +346,7 @@ TEST(RotorDetector, ADroneBrushingPastAHoveringOneKeepsItsOwnSize) {
       if (moving.x_max_px < hovering.x_min_px || moving.x_min_px > hovering.x_max_px + 50.0)
         continue;
       ++passing;
-      const auto it = found.find(t_us);
-      if (it == found.end()) continue;
-      found_passing += std::any_of(it->second.begin(), it->second.end(), [&](const Detection& d) {
-        return iou({d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px},
-                   {moving.x_min_px, moving.y_min_px, moving.x_max_px, moving.y_max_px}) >= 0.5;
-      });
+      found_passing += found_at_half_iou(found, t_us, moving) ? 1u : 0u;
     }
   }
   const double share = static_cast<double>(found_passing) / static_cast<double>(passing);

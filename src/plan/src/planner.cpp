@@ -325,7 +325,6 @@ void RecedingHorizonPlanner::update_yield(const DroneEstimate& self,
     if (!given_way) {
       step.yielding = true;
       step.yielding_to = yielding_to_;
-      step.cornered = arc_m_ <= config_.stall_progress_m;
       return;
     }
     yield_until_s_ = 0.0;  // ended below
@@ -367,7 +366,6 @@ void RecedingHorizonPlanner::update_yield(const DroneEstimate& self,
   step.yielding = true;
   step.started_yielding = true;
   step.yielding_to = yielding_to_;
-  step.cornered = arc_m_ <= config_.stall_progress_m;
 }
 
 PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
@@ -412,6 +410,7 @@ PlanStep RecedingHorizonPlanner::plan(const DroneEstimate& self,
                                       0.3 * corridor_.half_width_m());
   PlanStep step;
   update_yield(self, neighbours, uncertainty_m, step);
+  step.cornered = step.yielding && arc_m_ <= config_.stall_progress_m;
   // Yielding, the carrot runs back along the path (never before its start).
   const double carrot_speed_mps =
       step.yielding ? -config_.cruise_speed_mps : config_.cruise_speed_mps;
