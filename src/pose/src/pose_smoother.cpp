@@ -24,6 +24,7 @@ constexpr int kTangent = 15;                  // a knot's tangent: rotation 3, [
 constexpr double kThrustAxisSigma_deg = 3.0;  // the thrust axis off the body's z axis
 constexpr double kGravitySigma_deg = 5.0;     // gravity off the initial poses' mean axis
 constexpr double kEdge_s = 0.06;              // a stretch's first rows, which may be misread
+constexpr std::size_t kEdgeRows = 6;          // ... and at least this many (a pause among them)
 constexpr double kEdgeWeakening = 3.0;        // how much noisier they count in a first solve
 constexpr double kEdgeTurn_deg = 30.0;        // more turn than this from the settled pose: misread
 constexpr double kFlipRate_rad_s = 6.0;       // tilting faster, a drone flips rather than flies
@@ -226,6 +227,8 @@ struct Knot {
   bool measured{false};              // its initial pose is the filter's, not filled in
   bool upright{true};                // flying, not flipping: its thrust follows its acceleration
   bool undecided{false};             // a mirror solution fits as well: the window cannot decide
+  bool first_rows{false};            // among a stretch's first rows, which a lock-on may misread
+  bool last_rows{false};             // ... or its last (kEdge_s, and kEdgeRows at least)
   std::vector<std::size_t> members;  // indices into the body's observations
 };
 
@@ -395,6 +398,19 @@ class BodySmoother {
       knots_.back().members.push_back(j);
     }
     stretch_starts_.push_back(knots_.size());
+    // A stretch's edges: its first and last kEdge_s, and at least kEdgeRows rows each, so that a
+    // pause among a lock-on's few misread rows does not end them.
+    for (std::size_t s = 0; s + 1 < stretch_starts_.size(); ++s) {
+      const std::size_t begin = stretch_starts_[s];
+      const std::size_t end = stretch_starts_[s + 1];
+      for (std::size_t k = begin;
+           k < end && (k - begin < kEdgeRows || knots_[k].t_s - knots_[begin].t_s < kEdge_s); ++k)
+        knots_[k].first_rows = true;
+      for (std::size_t k = end;
+           k > begin && (end - k < kEdgeRows || knots_[end - 1].t_s - knots_[k - 1].t_s < kEdge_s);
+           --k)
+        knots_[k - 1].last_rows = true;
+    }
     // The bias is constant over pieces of a third of its correlation time; only pieces with
     // observations are kept (a recording with long pauses costs no more), each with how many
     // pieces lie between it and the one before.
@@ -454,8 +470,7 @@ class BodySmoother {
       // A stretch's first rows may be misread (a wrong lock after the gap): where the filter's
       // pose there is far from the one it settles on, they start from that one.
       std::size_t settled = begin;
-      while (settled + 1 < end &&
-             (knots_[settled].t_s - knots_[begin].t_s < kEdge_s || !knots_[settled].measured))
+      while (settled + 1 < end && (knots_[settled].first_rows || !knots_[settled].measured))
         ++settled;
       for (std::size_t k = begin; k < settled; ++k) {
         const RigidTransform edge = knot_pose(knots_[k]);
@@ -1035,7 +1050,7 @@ class BodySmoother {
       if (!solvable_[s]) continue;
       for (std::size_t k = stretch_starts_[s]; k < stretch_starts_[s + 1]; ++k) {
         Knot& knot = knots_[k];
-        const bool edge = weak_edges && knot.t_s - knots_[stretch_starts_[s]].t_s < kEdge_s;
+        const bool edge = weak_edges && knot.first_rows;
         for (const std::size_t j : knot.members) add_led(j, edge ? kEdgeWeakening : 1.0);
         std::vector<ceres::ResidualBlockId>& priors = prior_blocks_[s];
         if (k + 1 < stretch_starts_[s + 1]) {
@@ -1166,12 +1181,12 @@ class BodySmoother {
       if (!solvable_[s]) continue;
       const std::size_t begin = stretch_starts_[s];
       const std::size_t end = stretch_starts_[s + 1];
-      for (std::size_t k = begin; k + 1 < end && knots_[k].t_s - knots_[begin].t_s < kEdge_s; ++k)
+      for (std::size_t k = begin; k + 1 < end && knots_[k].first_rows; ++k)
         if (too_fast(k, k + 1)) {
           leave_out(begin, k + 1);
           break;
         }
-      for (std::size_t k = end - 1; k > begin && knots_[end - 1].t_s - knots_[k].t_s < kEdge_s; --k)
+      for (std::size_t k = end - 1; k > begin && knots_[k].last_rows; --k)
         if (too_fast(k - 1, k)) {
           leave_out(k, end);
           break;
@@ -1192,10 +1207,13 @@ class BodySmoother {
             distance_px(observations_[i], observations_[i].led) > config_.reject_px)
           far.push_back(i);
       // A row with all but one of three or more LEDs far off is a wrong lock: its last one is
-      // no more to be trusted than the others.
+      // no more to be trusted than the others. Among a stretch's first rows, where a tracker
+      // locks on, half of them far off is enough (a wrong lock's LEDs may land near others').
       std::size_t in_row = 0;
       for (std::size_t i = j; i < end; ++i) in_row += observations_[i].block != nullptr;
-      const bool misread_row = in_row >= 3 && far.size() + 1 >= in_row;
+      const bool lock_on = knots_[observations_[j].knot].first_rows;
+      const bool misread_row =
+          in_row >= 3 && (far.size() + 1 >= in_row || (lock_on && 2 * far.size() >= in_row));
       // Two far off that fit each other's LED: their labels were exchanged.
       for (std::size_t a = 0; a < far.size(); ++a)
         for (std::size_t b = a + 1; b < far.size(); ++b) {

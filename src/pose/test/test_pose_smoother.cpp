@@ -151,6 +151,50 @@ TEST(PoseSmoother, StaleRepeatsSwapsAndJumpsAreLeftOut) {
   }
 }
 
+TEST(PoseSmoother, AWrongLockAfterAGapIsLeftOutThoughItsRowsArePaused) {
+  // After a gap, a tracker may lock on wrongly for a few rows. Here, after 0.3 s without
+  // observations, two rows come with the labels cycled (a consistent square, turned by 90
+  // degrees), then a pause of 0.1 s, then two more such rows; after another gap, two rows
+  // whose LEDs are all off, two of them by less than the rejection distance.
+  std::vector<MarkerObservation> all = rows(4.0, 0.3, 7);
+  std::vector<MarkerObservation> observations;
+  const auto row_of = [](const MarkerObservation& o) {
+    return static_cast<int>(std::lround(static_cast<double>(o.t_us) * 1e-4));
+  };
+  std::vector<std::size_t> misread;  // indices into observations
+  for (std::size_t i = 0; i < all.size(); i += 4) {
+    const int row = row_of(all[i]);
+    if ((row >= 150 && row < 180) || (row >= 182 && row < 192) || (row >= 250 && row < 280))
+      continue;
+    const bool cycled = row == 180 || row == 181 || row == 192 || row == 193;
+    const bool off = row == 280 || row == 281;
+    for (int led = 0; led < 4; ++led) {
+      MarkerObservation o = all[i + static_cast<std::size_t>(led)];
+      if (cycled) {
+        const MarkerObservation& next = all[i + static_cast<std::size_t>((led + 1) % 4)];
+        o.u_px = next.u_px;
+        o.v_px = next.v_px;
+      }
+      if (off) {
+        o.u_px += led % 2 == 0 ? 3.0 : 9.0;
+        o.v_px += led % 2 == 0 ? -1.5 : 4.0;
+      }
+      if (cycled || off) misread.push_back(observations.size());
+      observations.push_back(o);
+    }
+  }
+  const PoseSmoother smoother(dvs128(), square());
+  const SmootherResult result = smoother.smooth(observations);
+  for (const std::size_t i : misread)
+    EXPECT_NE(result.verdicts[i], ObservationVerdict::kUsed) << "row " << row_of(observations[i]);
+  for (const PoseEstimate& p : result.poses) {
+    const RigidTransform truth = circling(static_cast<double>(p.t_us) * 1e-6);
+    EXPECT_LT(rotation_angle_between(p.camera_from_body.rotation(), truth.rotation()) / kDegree,
+              10.0)
+        << "row " << p.t_us / 10000;
+  }
+}
+
 TEST(PoseSmoother, AbstainsWhereTheWindowCannotDecide) {
   // A lone row of two LEDs, far from any other: no pose can be decided from it.
   std::vector<MarkerObservation> observations = rows(2.0, 0.3, 7);
