@@ -42,6 +42,7 @@ struct MotArguments {
   std::string scenario;
   double plane_z_m{NAN};
   double drone_width_m{NAN};
+  bool live{false};
   bool force{false};
 };
 
@@ -51,6 +52,7 @@ std::unique_ptr<mot::MultiTracker> make_tracker(const MotArguments& args, Sensor
       throw ConfigError("--chassis-width-px", "is IDTrack's; the kalman tracker takes none");
     mot::KalmanTrackerConfig config;
     config.sensor = sensor;
+    config.history_us = args.live ? 0 : mot::kOfflineHistory_us;
     return std::make_unique<mot::KalmanTracker>(config);
   }
   if (args.tracker == "idtrack") {
@@ -122,6 +124,34 @@ class TrackWriter {
                            "vy_px_per_s") +
                (metres ? ",x_m,y_m,z_m\n" : "\n"));
   }
+  /// Holds a row until write_before() passes its time: rows of a window may come late (a
+  /// track's tentative windows, once it is confirmed).
+  void add(std::int64_t t_us, const mot::Track& t, const std::optional<Eigen::Vector3d>& at) {
+    pending_.push_back({t_us, t, at});
+  }
+  /// Writes the rows held before `t_us` in time order (and by id within a window).
+  void write_before(std::int64_t t_us) {
+    std::sort(pending_.begin(), pending_.end(), [](const Row& a, const Row& b) {
+      return a.t_us != b.t_us ? a.t_us < b.t_us : a.track.id < b.track.id;
+    });
+    const auto end = std::find_if(pending_.begin(), pending_.end(),
+                                  [&](const Row& r) { return r.t_us >= t_us; });
+    for (auto r = pending_.begin(); r != end; ++r) write(r->t_us, r->track, r->at);
+    pending_.erase(pending_.begin(), end);
+  }
+  void close() {
+    write_before(INT64_MAX);
+    csv_.close();
+  }
+  [[nodiscard]] std::uint64_t rows() const { return rows_; }
+
+ private:
+  struct Row {
+    std::int64_t t_us;
+    mot::Track track;
+    std::optional<Eigen::Vector3d> at;
+  };
+
   void write(std::int64_t t_us, const mot::Track& t, const std::optional<Eigen::Vector3d>& at) {
     CsvLine line(csv_);
     line.fixed(static_cast<double>(t_us) * 1e-6, 6)
@@ -144,10 +174,8 @@ class TrackWriter {
     line.end();
     ++rows_;
   }
-  void close() { csv_.close(); }
-  [[nodiscard]] std::uint64_t rows() const { return rows_; }
 
- private:
+  std::vector<Row> pending_;
   io::TextFileWriter csv_;
   bool metres_;
   std::uint64_t rows_{0};
@@ -217,12 +245,15 @@ void run_mot(const MotArguments& args) {
             .count());
     ++windows;
     const auto write_start = std::chrono::steady_clock::now();
-    for (mot::Track t : reported) {
+    const auto add = [&](std::int64_t row_t_us, mot::Track t) {
       if (sensor.width > 0) t.box = clipped(t.box, sensor);
       std::optional<Eigen::Vector3d> at;
       if (placement) at = mot::box_to_world(*camera, *placement, t.box);
-      tracks.write(t_us, t, at);
-    }
+      tracks.add(row_t_us, t, at);
+    };
+    for (const mot::Track& t : reported) add(t_us, t);
+    for (const mot::PastTrack& past : tracker->confirmed_history()) add(past.t_us, past.track);
+    tracks.write_before(t_us - mot::kOfflineHistory_us);
     writing_s +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count();
   };
@@ -311,6 +342,9 @@ void register_mot(CLI::App& app) {
       "--drone-width-m", args->drone_width_m,
       "Or their width: the range comes from the box size (default with a scenario: its "
       "drones' width)");
+  command->add_flag("--live", args->live,
+                    "Rows as a live tracker gives them: a kalman track's start at its "
+                    "confirmation (default: at its first detection, written once confirmed)");
   command->add_flag("--force", args->force, "Replace a non-empty output folder");
   command->callback([args] { run_mot(*args); });
 }

@@ -91,6 +91,7 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
   };
   mot::KalmanTrackerConfig kalman_config;
   kalman_config.sensor = simulator.geometry();
+  kalman_config.history_us = mot::kOfflineHistory_us;
   mot::KalmanTracker kalman(kalman_config);
   mot::IdTrack idtrack;
   std::vector<detect::Detection> found_boxes;
@@ -108,6 +109,8 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
     found_boxes.insert(found_boxes.end(), boxes.begin(), boxes.end());
     for (const mot::Track& t : kalman.update(t_end_us, window))
       kalman_rows.push_back({t_end_us, t.box, t.score, t.id});
+    for (const mot::PastTrack& past : kalman.confirmed_history())
+      kalman_rows.push_back({past.t_us, past.track.box, past.track.score, past.track.id});
     for (const mot::Track& t : idtrack.update(t_end_us, window))
       idtrack_rows.push_back({t_end_us, t.box, t.score, t.id});
   };
@@ -151,6 +154,9 @@ MarkerlessDemoResult run_markerless_demo(const fs::path& scenario_path, double d
     for (const detect::Detection& d : found_boxes) write_detection(csv, d.t_us, d);
     csv.close();
   }
+  std::sort(kalman_rows.begin(), kalman_rows.end(), [](const ScoredBox& a, const ScoredBox& b) {
+    return a.t_us != b.t_us ? a.t_us < b.t_us : a.id < b.id;
+  });
   write_tracks(dir / "tracks.csv", kalman_rows);
   write_tracks(dir / "idtrack_tracks.csv", idtrack_rows);
   Overlays overlays;

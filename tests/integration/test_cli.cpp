@@ -1548,7 +1548,20 @@ TEST(CliMot, TracksAGivenDetectionsFileWithEitherTracker) {
     const auto summary = nlohmann::json::parse(file_text(out / "summary.json"));
     EXPECT_EQ(summary["identities"].get<int>(), 2) << tracker;
     EXPECT_EQ(summary["tracked_windows"].get<int>(), 25) << tracker;  // the gap stepped through
+    // Every detected window has its drones' rows (a kalman track's first two, tentative, are
+    // written once it is confirmed), in time order; with --live, they start at confirmation.
+    const std::string rows = file_text(out / "tracks.csv");
+    EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 1 + 2 * 24 + 2) << tracker;
+    EXPECT_EQ(rows.find("0.020000,"), rows.find('\n') + 1) << tracker;
   }
+  const auto live = dir / "live";
+  ASSERT_EQ(
+      evmocap({"mot", "--detections", (dir / "det.csv").string(), "--out", live.string(), "--live"})
+          .exit_code,
+      0);
+  const std::string rows = file_text(live / "tracks.csv");
+  EXPECT_EQ(std::count(rows.begin(), rows.end(), '\n'), 1 + 2 * 24 + 2 - 4);
+  EXPECT_EQ(rows.find("0.060000,"), rows.find('\n') + 1);
 }
 
 TEST(CliMot, BadOptionsAreOneClearError) {

@@ -53,6 +53,7 @@ KalmanTracker::KalmanTracker(KalmanTrackerConfig config) : config_(config) {
   require(c.max_position_sigma_boxes > 0.0, "max_position_sigma_boxes", "must be above 0");
   require(c.coast_speed_half_life_s > 0.0, "coast_speed_half_life_s", "must be above 0");
   require(c.confirm_hits >= 1, "confirm_hits", "must be at least 1");
+  require(c.history_us >= 0, "history_us", "must be >= 0 (0: none)");
   require(c.tentative_timeout_us >= 0 && c.coast_us >= 0, "coast_us", "must be at least 0");
   require(c.forget_us >= c.coast_us, "forget_us", "must be at least coast_us");
   require(c.min_birth_score >= 0.0 && c.min_birth_score <= 1.0, "min_birth_score",
@@ -569,6 +570,7 @@ std::span<const Track> KalmanTracker::update(std::int64_t t_us,
     f.trail_next = (f.trail_next + 1) % f.trail.size();
     f.trail_size = std::min(f.trail_size + 1, f.trail.size());
   }
+  confirmed_history_.clear();
   for (Filter& f : filters_) {
     if (f.believed || !f.detected || f.hits < config_.confirm_hits) continue;
     if (is_ghost(f)) {
@@ -577,7 +579,31 @@ std::span<const Track> KalmanTracker::update(std::int64_t t_us,
     }
     f.believed = true;
     f.id = next_id_++;
+    for (PastTrack& past : f.history) {
+      past.track.id = f.id;
+      confirmed_history_.push_back(past);
+    }
+    f.history.clear();
   }
+  std::sort(confirmed_history_.begin(), confirmed_history_.end(),
+            [](const PastTrack& a, const PastTrack& b) {
+              return a.t_us != b.t_us ? a.t_us < b.t_us : a.track.id < b.track.id;
+            });
+  // The tentative tracks' detections, to be given back if they are confirmed.
+  if (config_.history_us > 0)
+    for (Filter& f : filters_) {
+      if (f.believed || !f.detected) continue;
+      std::erase_if(f.history,
+                    [&](const PastTrack& past) { return t_us - past.t_us > config_.history_us; });
+      Track track;
+      track.box = in_view(box_of(f.x));
+      track.score = f.score;
+      track.state = TrackState::kTentative;
+      track.vx_px_per_s = f.x(2);
+      track.vy_px_per_s = f.x(3);
+      track.last_detected_us = t_us;
+      f.history.push_back({t_us, track});
+    }
   std::erase_if(filters_, [&](const Filter& f) {
     const std::int64_t missed_us = t_us - f.last_detected_us;
     return f.believed ? missed_us > config_.forget_us : missed_us > config_.tentative_timeout_us;

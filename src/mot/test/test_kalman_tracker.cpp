@@ -433,6 +433,38 @@ TEST(KalmanTracker, ATrackIsReportedOnlyOnceConfirmed) {
   EXPECT_TRUE(tracker.update(600000, {}).empty());  // beyond coast_us: no longer reported
 }
 
+TEST(KalmanTracker, OfflineATracksTentativeWindowsAreGivenBackOnceConfirmed) {
+  // A drone moving right, detected from window 0: live, its track starts at window 2 (its
+  // confirmation); with history_us, windows 0 and 1 come back then, under its identity.
+  for (const bool offline : {false, true}) {
+    KalmanTrackerConfig config;
+    config.history_us = offline ? kOfflineHistory_us : 0;
+    KalmanTracker tracker(config);
+    std::vector<PastTrack> history;
+    for (int w = 0; w < 4; ++w) {
+      const ScoredBox at{w * 20000, {100.0 + 3 * w, 100, 130.0 + 3 * w, 130}, 0.9, -1};
+      const auto tracks = tracker.update(at.t_us, std::span(&at, 1));
+      EXPECT_EQ(tracks.size(), w < 2 ? 0u : 1u) << w;
+      for (const PastTrack& past : tracker.confirmed_history()) history.push_back(past);
+    }
+    if (!offline) {
+      EXPECT_TRUE(history.empty());
+      continue;
+    }
+    ASSERT_EQ(history.size(), 2u);
+    for (int w = 0; w < 2; ++w) {
+      const PastTrack& past = history[static_cast<std::size_t>(w)];
+      EXPECT_EQ(past.t_us, w * 20000);
+      EXPECT_EQ(past.track.id, 1);
+      EXPECT_EQ(past.track.state, TrackState::kTentative);
+      EXPECT_NEAR(past.track.box.x_min_px, 100.0 + 3 * w, 1.0);
+    }
+  }
+  KalmanTrackerConfig bad;
+  bad.history_us = -1;
+  EXPECT_THROW(KalmanTracker{bad}, ConfigError);
+}
+
 TEST(KalmanTracker, ADroneLeavingTheImageIsNotReportedBeyondItsEdge) {
   // A drone flies out over the image's bottom edge at 150 px/s; its boxes, clipped to the image,
   // shrink until the detector loses it. The coasting track goes on beyond the edge, where no

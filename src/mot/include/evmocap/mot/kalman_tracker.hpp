@@ -28,6 +28,11 @@
 
 namespace evmocap::mot {
 
+/// Offline (tracking a file), the span of a tentative track's detections to keep and report
+/// once it is confirmed (KalmanTrackerConfig::history_us): a track's rows then start at its
+/// first detection.
+inline constexpr std::int64_t kOfflineHistory_us = 500000;
+
 struct KalmanTrackerConfig {
   double acceleration_px_per_s2{2500.0};  ///< process noise: white acceleration, one sigma
   double size_rate_px_per_s{40.0};        ///< process noise of the width and height
@@ -43,6 +48,10 @@ struct KalmanTrackerConfig {
   double coast_speed_half_life_s{0.25};
   int confirm_hits{3};                       ///< detections that make a track believed
   std::int64_t tentative_timeout_us{60000};  ///< a tentative track missed this long is dropped
+  /// A tentative track's detections over this span are kept and, once it is confirmed, given
+  /// back by confirmed_history() (offline, a track then starts at its first detection, not its
+  /// confirmation); 0 keeps none, as live.
+  std::int64_t history_us{0};
   /// A believed track seen neither on a box of its own nor in one it shares is reported this long.
   std::int64_t coast_us{500000};
   std::int64_t forget_us{3000000};  ///< and kept to be found again this long
@@ -81,6 +90,9 @@ class KalmanTracker final : public MultiTracker {
   /// @throws ConfigError for a setting out of range.
   explicit KalmanTracker(KalmanTrackerConfig config = {});
   std::span<const Track> update(std::int64_t t_us, std::span<const ScoredBox> detections) override;
+  [[nodiscard]] std::span<const PastTrack> confirmed_history() const override {
+    return confirmed_history_;
+  }
   [[nodiscard]] std::string_view name() const override { return "kalman"; }
   [[nodiscard]] std::int64_t identities() const override { return next_id_ - 1; }
   /// Candidates held back as another track's ghost so far (window by window).
@@ -120,6 +132,7 @@ class KalmanTracker final : public MultiTracker {
       double parent_x_px{0.0};
       double parent_y_px{0.0};
     };
+    std::vector<PastTrack> history;  // while tentative, its windows detected (history_us)
     std::array<TrailPoint, 12> trail{};
     std::size_t trail_next{0};
     std::size_t trail_size{0};
@@ -172,6 +185,7 @@ class KalmanTracker final : public MultiTracker {
   KalmanTrackerConfig config_;
   std::vector<Filter> filters_;
   std::vector<Track> reported_;
+  std::vector<PastTrack> confirmed_history_;
   std::int64_t next_id_{1};
   std::int64_t last_t_us_{INT64_MIN};
   std::uint64_t next_key_{1};

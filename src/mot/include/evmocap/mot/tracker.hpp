@@ -41,6 +41,12 @@ struct Track {
   std::int64_t last_detected_us{0};
 };
 
+/// @brief A window a track was tentative in, reported once the track is confirmed.
+struct PastTrack {
+  std::int64_t t_us{0};
+  Track track;
+};
+
 class MultiTracker {
  public:
   virtual ~MultiTracker() = default;
@@ -49,6 +55,10 @@ class MultiTracker {
   /// @throws ConfigError for a time before the last call's.
   virtual std::span<const Track> update(std::int64_t t_us,
                                         std::span<const ScoredBox> detections) = 0;
+  /// The windows that the tracks confirmed in the last update() were detected in while they
+  /// were tentative, oldest first (for offline use: a live tracker cannot report the past);
+  /// empty for a tracker that does not keep them. Valid until the next call.
+  [[nodiscard]] virtual std::span<const PastTrack> confirmed_history() const { return {}; }
   [[nodiscard]] virtual std::string_view name() const = 0;
   /// Identities given so far.
   [[nodiscard]] virtual std::int64_t identities() const = 0;
