@@ -580,6 +580,8 @@ std::span<const Track> KalmanTracker::update(std::int64_t t_us,
     f.believed = true;
     f.id = next_id_++;
     for (PastTrack& past : f.history) {
+      // Missed windows since its last detection may have aged its oldest beyond the span.
+      if (t_us - past.t_us > config_.history_us) continue;
       past.track.id = f.id;
       confirmed_history_.push_back(past);
     }

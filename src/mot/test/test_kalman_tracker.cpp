@@ -460,6 +460,17 @@ TEST(KalmanTracker, OfflineATracksTentativeWindowsAreGivenBackOnceConfirmed) {
       EXPECT_NEAR(past.track.box.x_min_px, 100.0 + 3 * w, 1.0);
     }
   }
+  // A window missed before its confirmation: none older than the span comes back.
+  KalmanTrackerConfig short_span;
+  short_span.history_us = 50000;
+  KalmanTracker tracker(short_span);
+  for (const int w : {0, 1, 3}) {
+    const ScoredBox at{w * 20000, {100.0 + 3 * w, 100, 130.0 + 3 * w, 130}, 0.9, -1};
+    (void)tracker.update(at.t_us, std::span(&at, 1));
+    if (w == 1) (void)tracker.update(40000, {});
+  }
+  ASSERT_EQ(tracker.confirmed_history().size(), 1u);
+  EXPECT_EQ(tracker.confirmed_history()[0].t_us, 20000);
   KalmanTrackerConfig bad;
   bad.history_us = -1;
   EXPECT_THROW(KalmanTracker{bad}, ConfigError);

@@ -56,8 +56,9 @@ class MultiTracker {
   virtual std::span<const Track> update(std::int64_t t_us,
                                         std::span<const ScoredBox> detections) = 0;
   /// The windows that the tracks confirmed in the last update() were detected in while they
-  /// were tentative, oldest first (for offline use: a live tracker cannot report the past);
-  /// empty for a tracker that does not keep them. Valid until the next call.
+  /// were tentative, oldest first and none older than the tracker's history span before that
+  /// update (for offline use: a live tracker cannot report the past); empty for a tracker that
+  /// does not keep them. Valid until the next call.
   [[nodiscard]] virtual std::span<const PastTrack> confirmed_history() const { return {}; }
   [[nodiscard]] virtual std::string_view name() const = 0;
   /// Identities given so far.
