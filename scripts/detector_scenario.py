@@ -2,12 +2,14 @@
 # A randomised marker-less scenario for training and testing the CNN detector (domain
 # randomisation): a Prophesee VGA sensor 2-3.6 m above the floor, tilted up to about 10 deg and
 # turned any way, its focal length 0.8-1.3 times the preset's, sometimes with barrel distortion;
-# 15-1500 lux, sometimes 100 Hz mains flicker; a noise, checker or uniform floor of any albedo
-# and contrast; more or less sensor noise and hot pixels; a shaking mount in a fifth of them; 1-10 drones
-# of random size (arms 4-12 cm, propellers 0.55-0.9 arm lengths; with `wide`, arms 3-14 cm and
-# propellers 0.35-0.9 arm lengths, their discs well apart; 2 or 3 blades at 80-320 rev/s) and
-# brightness at distinct heights, flying circles, figure-8s, polylines, lawnmowers, splines or
-# hovering; in a third of the scenarios every drone also carries four blinking LEDs.
+# 15-1500 lux, sometimes 100 Hz mains flicker; a noise, checker, hard-edged blobs or uniform floor
+# of any albedo and contrast; more or less sensor noise (up to 5 Hz a pixel) and hot pixels
+# blinking at 150-1500 Hz; a shaking mount (1-14 Hz) in a third of them; 1-10 drones of random
+# size (arms 4-12 cm, propellers 0.55-0.9 arm lengths; with `wide`, arms 3-14 cm and propellers
+# 0.35-0.9 arm lengths, their discs well apart; 2 or 3 blades at 80-320 rev/s; a fifth of them
+# hexacopters, a few octocopters) and brightness at distinct heights, flying circles, figure-8s,
+# polylines, lawnmowers, splines or hovering; in a third of the scenarios every drone also carries
+# four blinking LEDs.
 # Usage: detector_scenario.py SEED [DURATION_S (3)] [wide] > scenario.yaml
 # Standard library only.
 import random
@@ -54,15 +56,16 @@ def main():
     w(f"    look_at_m: {vec([tilt * math.cos(angle), tilt * math.sin(angle), 0.0])}")
     turn = u(0, 6.2832)
     w(f"    up: {vec([math.cos(turn), math.sin(turn), 0.0])}")
-    if r.random() < 0.2:
+    if r.random() < 0.33:
         w("  motion:")
         w(f"    amplitude_deg: {u(0.1, 0.6):.2f}")
         w(f"    amplitude_m: {u(0.0, 0.004):.4f}")
-        w(f"    frequency_hz: {u(1.0, 8.0):.2f}")
+        w(f"    frequency_hz: {u(1.0, 14.0):.2f}")
     w("  noise:")
-    w(f"    leak_hz: {log_uniform(0.05, 2.0):.3f}")
+    w(f"    leak_hz: {log_uniform(0.05, 4.0):.3f}")
     w(f"    shot_hz: {log_uniform(0.05, 1.0):.3f}")
-    w(f"    hot_pixels: {r.choice([0, 0, 5, 20, 60])}")
+    w(f"    hot_pixels: {r.choice([0, 0, 5, 20, 60, 150])}")
+    w(f"    hot_pixel_hz: {log_uniform(150, 1500):.0f}")
     w("lighting:")
     w(f"  ambient_lux: {log_uniform(15, 1500):.1f}")
     if r.random() < 0.15:
@@ -70,9 +73,10 @@ def main():
         w(f"  flicker_depth: {u(0.03, 0.12):.3f}")
     w("background:")
     w("  plane_z_m: 0.0")
-    w(f"  texture: {r.choice(['noise', 'checker', 'uniform'])}")
+    texture = r.choice(['noise', 'checker', 'blobs', 'blobs', 'uniform'])
+    w(f"  texture: {texture}")
     w(f"  albedo: {u(0.15, 0.9):.2f}")
-    w(f"  contrast: {u(0.0, 0.4):.2f}")
+    w(f"  contrast: {u(0.0, 0.6 if texture == 'blobs' else 0.4):.2f}")
     w(f"  tile_m: {log_uniform(0.03, 0.8):.3f}")
     w("ground_truth:")
     w("  box_rate_hz: 50")
@@ -87,6 +91,7 @@ def main():
         arm = u(0.03, 0.14) if wide else u(0.04, 0.12)
         w(f"  - name: drone{i + 1}")
         w("    frame:")
+        w(f"      rotors: {r.choice([4] * 15 + [6] * 4 + [8])}")
         w(f"      arm_length_m: {arm:.3f}")
         w(f"      arm_width_m: {u(0.008, 0.02):.3f}")
         w(f"      hub_radius_m: {u(0.5, 0.9) * arm:.3f}")

@@ -34,6 +34,7 @@ struct TrainArguments {
   std::vector<std::string> data;
   std::vector<std::string> validation;
   std::string out;
+  std::string init;
   detect::CnnTrainingConfig training;
   int downscale{4};
   double window_ms{20.0};
@@ -128,6 +129,11 @@ void run_train(TrainArguments args) {
     throw ConfigError("--out", "'" + args.out + "' exists; --force replaces it");
   if (!out.parent_path().empty() && !fs::is_directory(out.parent_path()))
     throw ConfigError("--out", "the folder of '" + args.out + "' does not exist");
+  if (!args.init.empty()) {
+    if (!fs::is_regular_file(args.init))
+      throw ConfigError("--init", "'" + args.init + "' is not a model file");
+    args.training.init_model = args.init;
+  }
   const auto start = std::chrono::steady_clock::now();
   const detect::CnnDataset train = read_recordings(args.data, args, "training on");
   const detect::CnnDataset validation = read_recordings(args.validation, args, "validating on");
@@ -143,6 +149,7 @@ void run_train(TrainArguments args) {
   training["epochs"] = args.training.epochs;
   training["batch"] = args.training.batch;
   training["learning_rate"] = args.training.learning_rate;
+  if (!args.init.empty()) training["init"] = args.init;
   args.training.training_json = training.dump();
 
   ProgressBar progress("training");
@@ -222,6 +229,8 @@ void register_train_detector(CLI::App& app) {
   command->add_option("--threads", args->training.threads, "Threads (default 2)");
   command->add_option("--width", args->training.width,
                       "Channels of the network's first layer (default 24: 430,000 parameters)");
+  command->add_option("--init", args->init,
+                      "Start from this model's weights (fine-tuning; its width replaces --width)");
   command->add_option("--downscale", args->downscale,
                       "Input cells of N x N pixels (default 4: 160 x 120 for VGA)");
   command->add_option("--window-ms", args->window_ms, "Window length (default 20 ms)");

@@ -1376,6 +1376,27 @@ TEST(CliTrainDetector, ATinyTrainingMakesAModelThatDetectAndMotRun) {
   const CommandResult again = evmocap({"train-detector", "--data", train.string(), "--validation",
                                        validation.string(), "--out", model});
   EXPECT_NE(again.err.find("exists; --force replaces it"), std::string::npos) << again.err;
+  // Fine-tuning from it: its weights and its width (8), whatever --width says.
+  const std::string tuned = (dir / "tuned.model").string();
+  const CommandResult fine = evmocap({"train-detector", "--data", train.string(), "--validation",
+                                      validation.string(), "--out", tuned, "--init", model,
+                                      "--max-steps", "2", "--batch", "4", "--width", "16"});
+  ASSERT_EQ(fine.exit_code, 0) << fine.err;
+  const std::string tuned_text = file_text(tuned);
+  EXPECT_NE(tuned_text.find("\"width\":8,"), std::string::npos);
+  EXPECT_NE(tuned_text.find("\"init\":\"" + model + "\""), std::string::npos);
+  EXPECT_NE(tuned_text, file_text(model));
+  std::ofstream(dir / "text.init") << "not a model\n";
+  const CommandResult not_a_model =
+      evmocap({"train-detector", "--data", train.string(), "--validation", validation.string(),
+               "--out", (dir / "never.model").string(), "--init", (dir / "text.init").string()});
+  EXPECT_NE(not_a_model.exit_code, 0);
+  EXPECT_NE(not_a_model.err.find("text.init"), std::string::npos) << not_a_model.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "never.model"));
+  const CommandResult no_init = evmocap(
+      {"train-detector", "--data", train.string(), "--validation", validation.string(), "--out",
+       (dir / "never.model").string(), "--init", (dir / "missing.model").string()});
+  EXPECT_NE(no_init.err.find("'--init': '"), std::string::npos) << no_init.err;
   const CommandResult one =
       evmocap({"train-detector", "--data", train.string(), "--out", (dir / "one.model").string()});
   EXPECT_NE(one.err.find("'--validation': is needed with a single --data folder"),

@@ -276,6 +276,20 @@ CnnTrainingReport train(const CnnDataset& train, const CnnDataset& validation,
   header.width = config.width;
   header.training_json = config.training_json;
   cnn::CentreNetLite network(kCnnInputChannels, config.width);
+  if (!config.init_model.empty()) {
+    auto [init_header, init_network] = cnn::load_model(config.init_model);
+    const std::string init = "init model '" + config.init_model.string() + "'";
+    if (init_header.sensor != train.sensor || init_header.downscale != train.downscale ||
+        init_header.window_us != train.window_us)
+      throw ConfigError(init, "was made for " + std::to_string(init_header.sensor.width) + " x " +
+                                  std::to_string(init_header.sensor.height) + " pixels, cells of " +
+                                  std::to_string(init_header.downscale) + ", windows of " +
+                                  std::to_string(init_header.window_us) +
+                                  " us: not the training data's frames");
+    header.width = init_header.width;
+    header.size_scale_px = init_header.size_scale_px;
+    network = std::move(init_network);
+  }
   network->train();
   torch::optim::AdamW optimiser(
       network->parameters(),

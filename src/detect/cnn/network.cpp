@@ -2,6 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <evmocap/core/error.hpp>
+#include <evmocap/detect/cnn_input.hpp>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <utility>
 
 namespace evmocap::detect::cnn {
 namespace F = torch::nn::functional;
@@ -196,6 +202,46 @@ std::array<torch::Tensor, 3> loss(const torch::Tensor& output, const Targets& ta
   const torch::Tensor box_loss =
       (torch::abs(output.narrow(1, 1, 4) - targets.regression) * targets.mask).sum() / objects;
   return {heat_loss + box_loss, heat_loss, box_loss};
+}
+
+std::pair<CnnModelHeader, CentreNetLite> load_model(const std::filesystem::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw IoError("cannot open the model", path.string());
+  const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  if (file.bad()) throw IoError("cannot read the model", path.string());
+  std::size_t weights_offset = 0;
+  CnnModelHeader header = parse_cnn_model_header(bytes, path.string(), weights_offset);
+  if (header.input_channels != kCnnInputChannels)
+    throw FormatError("the model takes " + std::to_string(header.input_channels) +
+                          " input channels; this evmocap makes " +
+                          std::to_string(kCnnInputChannels),
+                      path.string(), 0);
+  CentreNetLite network(header.input_channels, header.width);
+  // libtorch's load takes a stored tensor of any shape: the shapes are checked after it.
+  std::vector<std::vector<std::int64_t>> shapes;
+  for (const auto& item : network->named_parameters()) shapes.push_back(item.value().sizes().vec());
+  for (const auto& item : network->named_buffers()) shapes.push_back(item.value().sizes().vec());
+  try {
+    std::istringstream weights(bytes.substr(weights_offset));
+    torch::serialize::InputArchive archive;
+    archive.load_from(weights);
+    network->load(archive);
+  } catch (const c10::Error& e) {
+    std::string what = e.what_without_backtrace();
+    if (const std::size_t line = what.find('\n'); line != std::string::npos) what.resize(line);
+    throw FormatError("the model's weights cannot be read: " + what, path.string(), weights_offset);
+  }
+  std::size_t index = 0;
+  bool fits = true;
+  for (const auto& item : network->named_parameters())
+    fits = fits && item.value().sizes().vec() == shapes[index++];
+  for (const auto& item : network->named_buffers())
+    fits = fits && item.value().sizes().vec() == shapes[index++];
+  if (!fits)
+    throw FormatError("the model's weights do not fit the network its header describes (width " +
+                          std::to_string(header.width) + ")",
+                      path.string(), weights_offset);
+  return {std::move(header), std::move(network)};
 }
 
 }  // namespace evmocap::detect::cnn

@@ -13,6 +13,8 @@
 #include <cstdint>
 #include <evmocap/core/image_box.hpp>
 #include <evmocap/detect/cnn_model_file.hpp>
+#include <filesystem>
+#include <utility>
 #include <vector>
 
 namespace evmocap::detect::cnn {
@@ -71,5 +73,11 @@ struct Targets {
 /// each per object. @return {total, heat part, box part}
 [[nodiscard]] std::array<torch::Tensor, 3> loss(const torch::Tensor& output,
                                                 const Targets& targets);
+
+/// @brief A model file's header and its network, the weights read into it (in training mode).
+/// @throws IoError when the file cannot be read; FormatError for a file that is not a model, of
+/// another format version or input channels, or whose weights do not fit its header.
+[[nodiscard]] std::pair<CnnModelHeader, CentreNetLite> load_model(
+    const std::filesystem::path& path);
 
 }  // namespace evmocap::detect::cnn

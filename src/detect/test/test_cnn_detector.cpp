@@ -133,6 +133,39 @@ TEST(CnnDetector, ATinyTrainingWritesAModelThatLoadsAndRunsOnEvents) {
   EXPECT_LE(boxes, windows * 64u);
 }
 
+TEST(CnnDetector, FineTuningStartsFromAModelMadeForTheSameFrames) {
+  const Recording recording = simulate("arena-3-markerless", 0.2, 7);
+  const auto frames = [&](int downscale) {
+    CnnDataset data;
+    CnnInputConfig input;
+    input.sensor = recording.sensor;
+    input.downscale = downscale;
+    CnnDatasetBuilder builder(data, input, recording.truths);
+    builder.push(recording.events);
+    builder.flush();
+    return data;
+  };
+  CnnTrainingConfig config;
+  config.batch = 4;
+  config.width = 16;  // the init model's 8 is taken instead
+  config.max_steps = 2;
+  config.init_model = tiny_model();
+  const CnnDataset same = frames(4);
+  const fs::path tuned = temporary("tuned.model");
+  (void)train_cnn_detector(same, same, config, tuned);
+  const auto model = load_cnn_model(tuned);
+  EXPECT_EQ(model_header(*model).width, 8);
+  EXPECT_EQ(model_parameters(*load_cnn_model(tiny_model())), model_parameters(*model));
+  const CnnDataset coarser = frames(8);
+  try {
+    (void)train_cnn_detector(coarser, coarser, config, temporary("never.model"));
+    ADD_FAILURE() << "a model for cells of 4 px fine-tuned on cells of 8 px";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("cells of 4"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(temporary("never.model")));
+}
+
 TEST(CnnDetector, AWindowWithoutEventsGivesNoDetection) {
   const auto model = load_cnn_model(tiny_model());
   CnnDetectorConfig config;

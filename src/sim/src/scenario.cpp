@@ -126,8 +126,9 @@ void validate(const Scenario& s) {
           "lighting.strobe_duration_us", "the strobe would never switch off");
   require(l.strobe_lux >= 0.0, "lighting.strobe_lux", "must be >= 0");
   const BackgroundConfig& b = s.background;
-  require(b.texture == "noise" || b.texture == "checker" || b.texture == "uniform",
-          "background.texture", "must be noise, checker or uniform");
+  require(b.texture == "noise" || b.texture == "checker" || b.texture == "blobs" ||
+              b.texture == "uniform",
+          "background.texture", "must be noise, checker, blobs or uniform");
   require(b.albedo >= 0.0 && b.albedo <= 1.0, "background.albedo", "must be in [0, 1]");
   require(b.contrast >= 0.0 && b.contrast <= 1.0, "background.contrast", "must be in [0, 1]");
   require(b.tile_m > 0.0, "background.tile_m", "must be > 0");
@@ -143,6 +144,8 @@ void validate(const Scenario& s) {
     require(names.insert(body.name).second, key + ".name", "'" + body.name + "' is used twice");
     require(body.motion != nullptr, key + ".motion", "missing");
     const FrameConfig& f = body.frame;
+    require(f.rotors == 4 || f.rotors == 6 || f.rotors == 8, key + ".frame.rotors",
+            "must be 4, 6 or 8");
     require(f.arm_length_m > 0.0 && f.arm_length_m < 5.0, key + ".frame.arm_length_m",
             "must be in (0, 5)");
     require(f.arm_width_m > 0.0 && f.arm_width_m < f.arm_length_m, key + ".frame.arm_width_m",

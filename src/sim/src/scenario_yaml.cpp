@@ -163,6 +163,7 @@ LedConfig read_led(YamlFields f) {
 }
 
 void read_frame(YamlFields f, FrameConfig& c) {
+  c.rotors = static_cast<int>(f.integer_or("rotors", c.rotors, 4, 8));
   c.arm_length_m = f.number_or("arm_length_m", c.arm_length_m, 1e-3, 5.0);
   c.arm_width_m = f.number_or("arm_width_m", c.arm_width_m, 1e-4, 1.0);
   c.hub_radius_m = f.number_or("hub_radius_m", c.hub_radius_m, 0.0, 2.0);
@@ -277,7 +278,7 @@ Scenario parse_scenario(const std::string& text, const std::string& file,
     BackgroundConfig& c = s.background;
     c.enabled = b.boolean_or("enabled", true);
     c.plane_z_m = b.number_or("plane_z_m", c.plane_z_m, -1e4, 1e4);
-    c.texture = b.choice_or("texture", c.texture, {"noise", "checker", "uniform"});
+    c.texture = b.choice_or("texture", c.texture, {"noise", "checker", "blobs", "uniform"});
     c.albedo = b.number_or("albedo", c.albedo, 0.0, 1.0);
     c.contrast = b.number_or("contrast", c.contrast, 0.0, 1.0);
     c.tile_m = b.number_or("tile_m", c.tile_m, 1e-4, 1e3);

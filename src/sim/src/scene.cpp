@@ -56,11 +56,15 @@ void periodic_edges(double frequency_hz, double start_fraction, double duty, dou
 }  // namespace
 
 BodyShape::BodyShape(const FrameConfig& frame) : frame_(frame) {
-  const double r = frame_.arm_length_m / std::numbers::sqrt2;
-  rotors_[0] = {r, r};
-  rotors_[1] = {-r, r};
-  rotors_[2] = {-r, -r};
-  rotors_[3] = {r, -r};
+  if (frame_.rotors == 4) {
+    const double r = frame_.arm_length_m / std::numbers::sqrt2;
+    rotors_ = {{r, r}, {-r, r}, {-r, -r}, {r, -r}};
+  } else {
+    for (int k = 0; k < frame_.rotors; ++k) {
+      const double a = std::numbers::pi * (2.0 * k + 1.0) / frame_.rotors;
+      rotors_.emplace_back(frame_.arm_length_m * std::cos(a), frame_.arm_length_m * std::sin(a));
+    }
+  }
   constexpr int kSamples = 8;
   for (int k = 0; k < kSamples; ++k) {
     const double a = kTwoPi * k / kSamples;
@@ -89,8 +93,19 @@ double BodyShape::frame_distance(double x, double y) const {
   const double v = std::abs((y - x) * (1.0 / std::numbers::sqrt2));
   const double half_width = frame_.arm_width_m / 2.0;
   const double length = frame_.arm_length_m;
-  distance = std::min(distance, std::max(v - half_width, u - length));
-  distance = std::min(distance, std::max(u - half_width, v - length));
+  if (frame_.rotors == 4) {
+    distance = std::min(distance, std::max(v - half_width, u - length));
+    distance = std::min(distance, std::max(u - half_width, v - length));
+  } else {
+    // Each arm a rectangle from the centre out along its rotor's direction.
+    for (const Eigen::Vector2d& rotor : rotors_) {
+      const Eigen::Vector2d along = rotor / length;
+      const double s = x * along.x() + y * along.y();
+      const double across = std::abs(y * along.x() - x * along.y());
+      distance = std::min(distance,
+                          std::max(across - half_width, std::abs(s - length / 2.0) - length / 2.0));
+    }
+  }
   for (const Eigen::Vector2d& rotor : rotors_) {
     const double dx = x - rotor.x();
     const double dy = y - rotor.y();
@@ -118,9 +133,10 @@ std::optional<BodyShape::RotorHit> BodyShape::hit_rotor(const Eigen::Vector3d& o
   const double r2 = frame_.propeller_radius_m * frame_.propeller_radius_m;
   const double reach = frame_.arm_length_m + frame_.propeller_radius_m;
   if (p.x() * p.x() + p.y() * p.y() > reach * reach) return std::nullopt;
-  for (int k = 0; k < 4; ++k) {
+  for (std::size_t k = 0; k < rotors_.size(); ++k) {
     const Eigen::Vector2d offset = p.head<2>() - rotors_[k];
-    if (offset.squaredNorm() <= r2) return RotorHit{s, k, std::atan2(offset.y(), offset.x())};
+    if (offset.squaredNorm() <= r2)
+      return RotorHit{s, static_cast<int>(k), std::atan2(offset.y(), offset.x())};
   }
   return std::nullopt;
 }
@@ -169,6 +185,14 @@ double texture_albedo(const BackgroundConfig& background, double x_m, double y_m
     const auto i = static_cast<std::int64_t>(std::floor(x_m / background.tile_m));
     const auto j = static_cast<std::int64_t>(std::floor(y_m / background.tile_m));
     variation = ((i + j) % 2 == 0) ? 1.0 : -1.0;
+  } else if (background.texture == "blobs") {
+    // Patches of two reflectances with hard edges: the noise texture thresholded at its mean.
+    const double x = x_m / background.tile_m;
+    const double y = y_m / background.tile_m;
+    variation =
+        (0.7 * value_noise(x, y, seed) + 0.3 * value_noise(2.3 * x, 2.3 * y, seed + 1)) >= 0.0
+            ? 1.0
+            : -1.0;
   } else if (background.texture == "noise") {
     const double x = x_m / background.tile_m;
     const double y = y_m / background.tile_m;

@@ -2,6 +2,7 @@
 
 // Internal: the geometry and light of the scene, shared by the renderer and the ground truth.
 
+#include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
 #include <evmocap/sim/scenario.hpp>
@@ -10,7 +11,7 @@
 
 namespace evmocap::sim::detail {
 
-/// A quadrotor silhouette in its body frame: hub, four arms and motors in the plane z = 0,
+/// A multirotor's silhouette in its body frame: hub, arms and motors in the plane z = 0,
 /// propeller discs in the plane z = propeller_height_m.
 class BodyShape {
  public:
@@ -41,7 +42,7 @@ class BodyShape {
 
  private:
   FrameConfig frame_;
-  Eigen::Vector2d rotors_[4];
+  std::vector<Eigen::Vector2d> rotors_;  // rotor axes in the frame plane
   std::vector<Eigen::Vector3d> outline_;
   double radius_m_{0.0};
   double motor_radius_m_{0.0};

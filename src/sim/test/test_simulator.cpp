@@ -6,8 +6,11 @@
 #include <evmocap/sim/scenario_yaml.hpp>
 #include <evmocap/sim/simulator.hpp>
 #include <map>
+#include <numbers>
 #include <string>
 #include <vector>
+
+#include "../src/scene.hpp"
 
 namespace evmocap::sim {
 namespace {
@@ -255,6 +258,63 @@ TEST(Simulator, PropellersMakeEventsAtTheBladePassRate) {
   const auto peak =
       static_cast<std::size_t>(std::max_element(counts.begin(), counts.end()) - counts.begin());
   EXPECT_NEAR(histogram.centre_hz(peak), 160.0, 10.0);  // 80 Hz x 2 blades
+}
+
+TEST(Simulator, AHexacoptersSixRotorsEachMakeEvents) {
+  // Arms at 30, 90, ... 330 degrees; between two rotors (at 0, 60, ... degrees) there is none.
+  Scenario s = from_yaml(base_yaml(
+      "bodies:\n  - name: h\n    frame: {rotors: 6, arm_length_m: 0.12, propeller_radius_m: "
+      "0.04, hub_radius_m: 0.03, rotor_hz: 90}\n    motion: {type: hover, position_m: [0, 0, "
+      "1], drift_m: 0, tilt: false}\n"));
+  s.duration_s = 0.2;
+  Simulator simulator(std::move(s));
+  Recorder truth;
+  const auto events = run(simulator, &truth);
+  ASSERT_FALSE(truth.camera_poses.empty());
+  const RigidTransform& camera_from_body = truth.camera_poses.front().second;
+  // Events within a ring from a point 12 cm out at this angle (a rotor's motor hides its hub).
+  const auto events_near = [&](double angle_deg, double from_px, double to_px) {
+    const double a = angle_deg * std::numbers::pi / 180.0;
+    const auto centre = simulator.camera().project(
+        camera_from_body * Eigen::Vector3d(0.12 * std::cos(a), 0.12 * std::sin(a), 0.015));
+    EXPECT_TRUE(centre.has_value());
+    if (!centre) return std::size_t{0};
+    return static_cast<std::size_t>(
+        std::count_if(events.begin(), events.end(), [&](const Event& e) {
+          const double distance = std::hypot(e.x - centre->x(), e.y - centre->y());
+          return distance >= from_px && distance < to_px;
+        }));
+  };
+  for (int k = 0; k < 6; ++k) {
+    const std::size_t on_rotor = events_near(30.0 + 60.0 * k, 2.5, 4.5);
+    const std::size_t between = events_near(60.0 * k, 0.0, 2.0);
+    EXPECT_GT(on_rotor, 200u) << "rotor " << k;
+    EXPECT_LT(between, on_rotor / 10) << "rotor " << k;
+  }
+  EXPECT_THROW((void)from_yaml(base_yaml("bodies:\n  - name: h\n    frame: {rotors: 5}\n    "
+                                         "motion: {type: hover, position_m: [0, 0, 1]}\n")),
+               ConfigError);
+}
+
+TEST(Simulator, ABlobsFloorHasTwoReflectancesWithHardEdges) {
+  BackgroundConfig blobs;
+  blobs.texture = "blobs";
+  blobs.albedo = 0.5;
+  blobs.contrast = 0.4;
+  blobs.tile_m = 0.2;
+  std::map<long, int> values;
+  int edges = 0;
+  double previous = -1.0;
+  for (int i = 0; i < 4000; ++i) {
+    const double albedo = detail::texture_albedo(blobs, 0.001 * i, 0.37, 5);
+    ++values[std::lround(albedo * 1000.0)];
+    edges += previous >= 0.0 && albedo != previous;
+    previous = albedo;
+  }
+  ASSERT_EQ(values.size(), 2u);  // 0.3 and 0.7, nothing in between
+  EXPECT_EQ(values.begin()->first, 300);
+  EXPECT_EQ(values.rbegin()->first, 700);
+  EXPECT_GT(edges, 4);  // 4 m of floor crosses several patches
 }
 
 TEST(Simulator, BoxesContainTheLeds) {

@@ -27,7 +27,10 @@ struct CnnTrainingConfig {
   int patience{5};             ///< epochs without a better validation F1 before stopping
   std::int64_t max_steps{-1};  ///< stop after this many steps in all (-1: no limit)
   int threads{2};
-  int width{24};                    ///< the network's first-layer channels
+  int width{24};  ///< the network's first-layer channels
+  /// A model to start from (fine-tuning): its weights, and its width instead of `width`; its
+  /// sensor, downscale and window must be the data's. Empty: random weights.
+  std::filesystem::path init_model{};
   double min_score{0.3};            ///< for the validation figures
   std::string training_json{"{}"};  ///< stored in the model's header
 };
@@ -61,8 +64,9 @@ struct CnnTrainingReport {
 
 /// @brief Trains a network on `train`, scores it on `validation` after each epoch, and writes the
 /// best epoch's model to `model_path` (written again whenever an epoch beats the ones before).
-/// @throws ConfigError for empty or mismatched datasets and settings out of range; IoError when
-/// the model cannot be written.
+/// @throws ConfigError for empty or mismatched datasets, settings out of range, or an init_model
+/// made for other frames; IoError when the model cannot be read or written; FormatError for an
+/// init_model that is not one.
 CnnTrainingReport train_cnn_detector(
     const CnnDataset& train, const CnnDataset& validation, const CnnTrainingConfig& config,
     const std::filesystem::path& model_path,

@@ -81,7 +81,7 @@ struct LightingConfig {
 struct BackgroundConfig {
   bool enabled{true};
   double plane_z_m{0.0};         ///< the plane z = plane_z_m of the world frame
-  std::string texture{"noise"};  ///< noise | checker | uniform
+  std::string texture{"noise"};  ///< noise | checker | blobs (hard-edged patches) | uniform
   double albedo{0.5};            ///< mean reflectance
   double contrast{0.3};          ///< relative reflectance variation of the texture
   double tile_m{0.1};            ///< texture scale
@@ -102,8 +102,10 @@ struct LedConfig {
   double spot_sigma_px{0.7};      ///< optical blur of the LED's image
 };
 
-/// @brief The silhouette of a quadrotor in its body frame (z up, X configuration).
+/// @brief The silhouette of a multirotor in its body frame (z up; a quadrotor in X
+/// configuration, a hexa- or octocopter with its arms spread evenly the same way).
 struct FrameConfig {
+  int rotors{4};             ///< 4, 6 or 8 arms, the first at 180 / rotors degrees from x
   double arm_length_m{0.1};  ///< centre to rotor axis
   double arm_width_m{0.015};
   double hub_radius_m{0.04};
