@@ -59,12 +59,24 @@ Recording simulate(const std::string& scenario_name, double duration_s, std::uin
   return recording;
 }
 
-fs::path temporary(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("evmocap-cnn-test-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir / name;
+fs::path temporary_folder() {
+  return fs::temp_directory_path() / ("evmocap-cnn-test-" + std::to_string(::getpid()));
 }
+
+fs::path temporary(const std::string& name) {
+  fs::create_directories(temporary_folder());
+  return temporary_folder() / name;
+}
+
+/// Removes the models the tests wrote once they have all run.
+struct TemporaryFolderCleanup final : ::testing::Environment {
+  void TearDown() override {
+    std::error_code ignored;
+    fs::remove_all(temporary_folder(), ignored);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kCleanup =
+    ::testing::AddGlobalTestEnvironment(new TemporaryFolderCleanup);
 
 void write_file(const fs::path& path, const std::string& bytes) {
   std::ofstream file(path, std::ios::binary);
