@@ -17,11 +17,14 @@ constexpr double kMinPartLength = 0.7;  // and each part is this long for its wi
 constexpr double kLastInside = 0.6;     // a last window's box this much inside a cluster is in it
 constexpr double kLastMinShare = 0.1;   // and a drone of it if it had this share of its votes
 constexpr std::uint32_t kLastMinAge = 10;  // and had been a box of its own this many windows
-constexpr double kLastMaxAspect = 1.5;  // and about square, as a drone's box (not a piece of one)
-constexpr double kStackedShare = 0.75;  // two boxes overlapping this much: one drone over another
-constexpr double kKeptMaxShare = 0.6;   // a hidden drone keeps a box only if this much smaller
-constexpr double kSpeedGain = 0.15;     // a known drone's speed follows its boxes this fast
-constexpr double kSameSize = 0.75;      // boxes whose areas differ less than this are one drone's
+constexpr double kLastMaxAspect = 1.5;    // and about square, as a drone's box (not a piece of one)
+constexpr double kStackedShare = 0.75;    // two boxes overlapping this much: one drone over another
+constexpr double kKeptMaxShare = 0.6;     // a drone under one this much larger keeps a box
+constexpr double kDistinctIou = 0.85;     // or one of its size, their boxes no closer than this
+constexpr double kRepeatIou = 0.8;        // a kept box this close to another box repeats it
+constexpr double kEmergingAspect = 1.25;  // a cluster this long holds a drone coming out from under
+constexpr double kSpeedGain = 0.15;       // a known drone's speed follows its boxes this fast
+constexpr double kSameSize = 0.75;        // boxes whose areas differ less than this are one drone's
 
 [[nodiscard]] ImageBox image_box(const Detection& d) {
   return {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px};
@@ -207,6 +210,12 @@ void RotorDetector::update_known_drones() {
             return intersection_area_px2(box, image_box(d)) >= kLastInside * box.area_px2();
           });
       if (!covered) continue;
+      const bool repeats =
+          std::any_of(next_known_.begin(), next_known_.end(), [&](const KnownDrone& other) {
+            return other.hidden_since_us >= 0 &&
+                   intersection_over_union(box, image_box(predicted(other))) > kRepeatIou;
+          });
+      if (repeats) continue;
       KnownDrone hidden = drone;
       hidden.hidden_since_us = since;
       next_known_.push_back(hidden);
@@ -257,8 +266,16 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
       const ImageBox a = image_box(inside_boxes_[i]);
       const ImageBox b = image_box(inside_boxes_[k]);
       const double shared = intersection_area_px2(a, b);
-      if (shared > 0.0 && shared >= kStackedShare * std::min(a.area_px2(), b.area_px2()))
-        under_[a.area_px2() < b.area_px2() ? i : k] = 1;
+      if (shared > 0.0 && shared >= kStackedShare * std::min(a.area_px2(), b.area_px2())) {
+        // The smaller is under (1); under one of about its size whose box is not its own (two
+        // known boxes of one drone are about one box), it keeps a box too (2).
+        const std::size_t smaller = a.area_px2() < b.area_px2() ? i : k;
+        under_[smaller] = 1;
+        const double larger_area = std::max(a.area_px2(), b.area_px2());
+        if (std::min(a.area_px2(), b.area_px2()) > kKeptMaxShare * larger_area &&
+            intersection_over_union(a, b) < kDistinctIou)
+          under_[smaller] = 2;
+      }
     }
   const std::size_t first_box = detections_.size();
   const auto parting = static_cast<std::size_t>(std::count(under_.begin(), under_.end(), 0));
@@ -281,7 +298,7 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
         detections_.begin() + static_cast<std::ptrdiff_t>(last_box), [&](const Detection& d) {
           const ImageBox other = image_box(d);
           return intersection_area_px2(box, other) >= kLastInside * box.area_px2() &&
-                 box.area_px2() <= kKeptMaxShare * other.area_px2();
+                 (under_[k] == 2 || box.area_px2() <= kKeptMaxShare * other.area_px2());
         });
     if (!under_larger) continue;
     Detection kept = inside_boxes_[k];
@@ -291,6 +308,36 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
     kept.x_max_px = std::min<double>(config_.sensor.width, kept.x_max_px);
     kept.y_max_px = std::min<double>(config_.sensor.height, kept.y_max_px);
     if (kept.x_max_px - kept.x_min_px < 1.0 || kept.y_max_px - kept.y_min_px < 1.0) continue;
+    const bool repeats =
+        std::any_of(detections_.begin(), detections_.end(), [&](const Detection& d) {
+          return intersection_over_union(image_box(d), image_box(kept)) > kRepeatIou;
+        });
+    if (repeats) continue;
+    {
+      // One drone coming out from under another: the cluster's box is both, longer than wide;
+      // the other drone is the square at its end away from this one.
+      auto cover = detections_.begin() + static_cast<std::ptrdiff_t>(first_box);
+      for (auto d = cover; d != detections_.begin() + static_cast<std::ptrdiff_t>(last_box); ++d)
+        if (intersection_area_px2(box, image_box(*d)) >
+            intersection_area_px2(box, image_box(*cover)))
+          cover = d;
+      Detection& c = *cover;
+      const double w = c.x_max_px - c.x_min_px;
+      const double h = c.y_max_px - c.y_min_px;
+      if (std::max(w, h) >= kEmergingAspect * std::min(w, h)) {
+        if (w > h) {
+          if (0.5 * (kept.x_min_px + kept.x_max_px) > 0.5 * (c.x_min_px + c.x_max_px))
+            c.x_max_px = c.x_min_px + h;
+          else
+            c.x_min_px = c.x_max_px - h;
+        } else {
+          if (0.5 * (kept.y_min_px + kept.y_max_px) > 0.5 * (c.y_min_px + c.y_max_px))
+            c.y_max_px = c.y_min_px + w;
+          else
+            c.y_min_px = c.y_max_px - w;
+        }
+      }
+    }
     detections_.push_back(kept);
     kept_from_.push_back(static_cast<std::int32_t>(inside_[k]));
   }

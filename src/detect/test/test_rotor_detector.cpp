@@ -111,16 +111,15 @@ Score run(const std::string& scenario_name, double duration_s, double warm_up_s)
 }
 
 TEST(RotorDetector, FindsTheSixDronesOfTheMarkerlessArena) {
-  // Measured: precision 0.977, recall 0.977 (without the boxes kept for hidden drones: 1.0 and
-  // 0.947). The misses are drones whose boxes touch in the image (one flying under another)
-  // where no valley of votes parts them: one box (docs/detect.md). Without cutting long clusters
-  // at their valleys: 0.95 and 0.84.
+  // Measured: precision 0.985, recall 0.985 (without a box kept for a drone under one of about
+  // its size: 0.977 and 0.977; without the boxes kept for hidden drones at all: 1.0 and 0.947).
+  // Without cutting long clusters at their valleys: 0.95 and 0.84.
   const Score score = run("arena-6-markerless", 1.0, 0.1);
   RecordProperty("precision", ::testing::PrintToString(score.precision()));
   RecordProperty("recall", ::testing::PrintToString(score.recall()));
   EXPECT_GT(score.truths, 200u);
-  EXPECT_GE(score.precision(), 0.97) << score;
-  EXPECT_GE(score.recall(), 0.95) << score;
+  EXPECT_GE(score.precision(), 0.98) << score;
+  EXPECT_GE(score.recall(), 0.98) << score;
 }
 
 TEST(RotorDetector, HoveringDronesWithFewBodyEventsAreFound) {
@@ -197,13 +196,40 @@ TEST(RotorDetector, HoldsOnTheSecondGeneratorsHarderStreams) {
   // under a shaking camera, 40 hot pixels blinking at 150-1500 Hz and 5 Hz of noise a pixel;
   // 1 s, seeds 1-3.
   const Score total = second_generator_score(test::harder_rotor_stream(5, 1.0));
-  // Measured: precision 0.980, recall 0.931; the misses are mostly the crossing pair while one
-  // is over the other (one box), and small drones' boxes smeared by the shake. Without the
-  // voting-pixel rule, hot pixels grew boxes: 0.951 and 0.902.
+  // Measured: precision 0.983, recall 0.983. With one box for the crossing pair while one is
+  // over the other: 0.980 and 0.931. Without the voting-pixel rule, hot pixels grew boxes: 0.951
+  // and 0.902.
   RecordProperty("precision", ::testing::PrintToString(total.precision()));
   RecordProperty("recall", ::testing::PrintToString(total.recall()));
-  EXPECT_GE(total.precision(), 0.95) << total;
-  EXPECT_GE(total.recall(), 0.9) << total;
+  EXPECT_GE(total.precision(), 0.97) << total;
+  EXPECT_GE(total.recall(), 0.97) << total;
+}
+
+TEST(RotorDetector, TwoDronesOfOneSizePassingOverEachOtherAreTwoBoxesAgainSoon) {
+  // The second generator's crossing pair alone: two drones of about one size (discs of 6-12 px)
+  // whose centres pass 3-8 px apart, one over the other, at 80-120 px/s each; seeds 1-8, 1 s.
+  test::RotorStreamOptions options;
+  options.drones = 0;
+  options.crossing = true;
+  options.duration_s = 1.0;
+  Score total;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    const test::RotorStream stream = test::rotor_stream(seed, options);
+    std::map<std::int64_t, std::vector<Box>> truths;
+    for (const auto& [t_us, boxes] : stream.boxes)
+      for (const ImageBox& b : boxes)
+        truths[t_us].push_back({b.x_min_px, b.y_min_px, b.x_max_px, b.y_max_px});
+    const Score score = scored(detected(stream), truths, 0.1);
+    total.true_positives += score.true_positives;
+    total.detections += score.detections;
+    total.truths += score.truths;
+  }
+  // Measured: precision 0.982, recall 0.969. With one box for both while they overlap and the
+  // cluster's box for the one coming out: 0.946 and 0.903.
+  RecordProperty("precision", ::testing::PrintToString(total.precision()));
+  RecordProperty("recall", ::testing::PrintToString(total.recall()));
+  EXPECT_GE(total.precision(), 0.97) << total;
+  EXPECT_GE(total.recall(), 0.96) << total;
 }
 
 /// Drones at 250-400 px/s (arena-6's fastest flies 330 px/s) sweep 5-8 px of their path in a

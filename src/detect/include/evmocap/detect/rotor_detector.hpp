@@ -11,7 +11,8 @@
 /// its valley of votes (two drones side by side), and each drone is one box. A cluster that holds
 /// two or more drones known from earlier windows, each about square and a box of its own for
 /// 0.2 s (drones that now touch in the image, one flying under or beside another), is parted
-/// among them; one hidden under a much larger one may keep its box (keep_hidden_us).
+/// among them; one hidden under a much larger one, or under one of about its size in another
+/// place, may keep its box (keep_hidden_us), and the cluster's box then becomes the other's.
 
 #include <climits>
 #include <cstdint>
@@ -57,9 +58,10 @@ struct RotorDetectorConfig {
   /// recall (4 s: 0.917 to 0.936) but its tighter boxes of two drones parting diagonally from
   /// one box cost the Kalman tracker identities over 10 s (5 switches against none).
   bool box_from_late_half{false};
-  /// A drone that had a box of its own for 0.2 s and is then hidden under or over a much larger
-  /// one (its rotors inside the other's cluster) keeps a box, moved at its last speed, for this
-  /// long while that cluster still covers it; 0 turns this off.
+  /// A drone that had a box of its own for 0.2 s and is then hidden under or over another (a
+  /// much larger one, or one of about its size whose box is not the same; its rotors inside the
+  /// other's cluster) keeps a box, moved at its last speed, for this long while that cluster
+  /// still covers it; 0 turns this off.
   std::int64_t keep_hidden_us{1'000'000};
 };
 
@@ -185,7 +187,8 @@ class RotorDetector {
   std::vector<KnownDrone> next_known_;
   std::vector<std::int32_t> kept_from_;  // per box of this window: the known drone it keeps, or -1
   std::vector<char> succeeded_;          // per known drone: a box of this window continues it
-  std::vector<char> under_;              // per entry of inside_: mostly under or over a larger one
+  std::vector<char> under_;  // per entry of inside_: mostly under or over a larger one (1), or
+                             // one of about its size in another place (2); 0: neither
   std::vector<std::size_t> inside_;
   std::vector<std::size_t> members_;  // clusters' cells, one cluster after the other
   std::vector<std::pair<std::size_t, std::size_t>> clusters_;  // [first, last) into members_
