@@ -23,7 +23,7 @@ done
 for seed in $(seq $((count + 1)) $((count + wide))); do
   python3 "$root/scripts/detector_scenario.py" "$seed" "$duration" wide > "$work/scene-$seed.yaml"
 done
-seeds="$(seq 1 $((count + wide)); echo 9001 9002 9003 9004)"
+seeds="$(seq 1 $((count + wide)); printf "%s\n" 9001 9002 9003 9004)"
 echo "$seeds" | xargs -P 2 -I{} sh -c \
   "[ -f '$work/sim-{}/gt/boxes.csv' ] || '$evmocap' simulate '$work/scene-{}.yaml' --out '$work/sim-{}' --force > '$work/sim-{}.log' 2>&1"
 data=()
