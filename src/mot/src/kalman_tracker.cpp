@@ -32,6 +32,9 @@ constexpr double kDistinctSize = 0.1;
 /// Sizes that fit a box within this (summed log ratios of width and height) fit it alike.
 constexpr double kSameFit = 0.2;
 
+/// A drone's image speed where it is not known (at birth, found again), one sigma.
+constexpr double kUnknownSpeedSigma = 300.0;
+
 /// A set-aside track is found again by a would-be birth this many of its box sizes away.
 constexpr double kSetAsideReach = 1.5;
 constexpr double kNestedShare = 0.6;    // a box this much smaller than another, and
@@ -158,6 +161,14 @@ std::pair<double, double> KalmanTracker::gate(const Filter& f, const ImageBox& b
 }
 
 void KalmanTracker::correct(Filter& f, const ScoredBox& detection, std::int64_t t_us) {
+  // Found again after long unseen (back over the image's edge elsewhere): where it is now says
+  // nothing of how fast it moves, and a jump taken for speed would carry it off.
+  if (t_us - f.last_seen_us > config_.coast_keep_speed_us) {
+    f.x.segment<2>(2).setZero();
+    f.p.middleRows<2>(2).setZero();
+    f.p.middleCols<2>(2).setZero();
+    f.p(2, 2) = f.p(3, 3) = kUnknownSpeedSigma * kUnknownSpeedSigma;
+  }
   const Measurement z = measure(detection.box);
   const Matrix4 noise = measurement_noise(z);
   Eigen::Matrix<double, 4, 6> observe = Eigen::Matrix<double, 4, 6>::Zero();
@@ -468,10 +479,9 @@ void KalmanTracker::start(Filter& f, const ScoredBox& detection, std::int64_t t_
   const Measurement z = measure(detection.box);
   f.x << z(0), z(1), 0.0, 0.0, z(2), z(3);
   const Matrix4 noise = measurement_noise(z);
-  const double speed_sigma = 300.0;  // px/s: a drone's image speed is unknown at birth
   f.p = Covariance::Zero();
-  f.p.diagonal() << noise(0, 0), noise(1, 1), speed_sigma * speed_sigma, speed_sigma * speed_sigma,
-      noise(2, 2), noise(3, 3);
+  f.p.diagonal() << noise(0, 0), noise(1, 1), kUnknownSpeedSigma * kUnknownSpeedSigma,
+      kUnknownSpeedSigma * kUnknownSpeedSigma, noise(2, 2), noise(3, 3);
   f.hits = 1;
   f.last_detected_us = f.last_seen_us = t_us;
   f.score = f.score_sum = detection.score;

@@ -528,7 +528,8 @@ TEST(KalmanTracker, ADroneBackIntoViewOverTheEdgeKeepsItsIdentity) {
   // arena-6's tello5: a drone flies out over the bottom edge, and 0.9 s later comes back in
   // over it 80 px further left. Meanwhile another drone hovers inside the image, with weak small
   // boxes of its parts beside it now and then. The track of the drone out of view takes none of
-  // them (a drone coming back comes over an edge), and is found again when it does.
+  // them (a drone coming back comes over an edge), and is found again when it does, its speed
+  // not read from the jump between where it went out and where it comes in.
   for (const bool with_pieces : {false, true}) {
     KalmanTrackerConfig config;
     config.sensor = {640, 480};
@@ -536,6 +537,7 @@ TEST(KalmanTracker, ADroneBackIntoViewOverTheEdgeKeepsItsIdentity) {
     std::set<std::int64_t> outer_ids;  // of the tracks on the outer drone
     std::int64_t outer_id = 0;         // its first
     int outer_id_deep_inside = 0;      // windows its track is reported away from it, inside
+    double fastest_back_px_s = 0.0;    // its track's sideways speed once back in view
     for (std::int64_t w = 0; w < 110; ++w) {
       const std::int64_t t_us = w * 20000;
       const double t_s = static_cast<double>(t_us) * 1e-6;
@@ -555,8 +557,11 @@ TEST(KalmanTracker, ADroneBackIntoViewOverTheEdgeKeepsItsIdentity) {
           if (outer_id == 0) outer_id = t.id;
         }
         outer_id_deep_inside += t.id == outer_id && cy < 380.0;
+        if (t.id == outer_id && t_s >= 1.8)
+          fastest_back_px_s = std::max(fastest_back_px_s, std::abs(t.vx_px_per_s));
       }
     }
+    EXPECT_LT(fastest_back_px_s, 400.0) << "pieces " << with_pieces;  // it comes straight up
     EXPECT_EQ(outer_ids.size(), 1u) << "pieces " << with_pieces;
     EXPECT_EQ(outer_id_deep_inside, 0) << "pieces " << with_pieces;
     EXPECT_EQ(tracker.identities(), 2) << "pieces " << with_pieces;
