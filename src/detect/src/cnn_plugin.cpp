@@ -73,6 +73,8 @@ CnnInputConfig input_config(const CnnModelHeader& header, const CnnDetectorConfi
   if (config.threads < 1 || config.threads > 256)
     throw ConfigError("threads", "must lie in [1, 256]");
   if (config.min_rotor_cells < 0) throw ConfigError("min_rotor_cells", "must be >= 0");
+  if (!(config.max_overlap_iou > 0.0 && config.max_overlap_iou <= 1.0))
+    throw ConfigError("max_overlap_iou", "must lie in (0, 1]");
   if (!(config.min_rotor_votes_per_20ms >= 0.0))
     throw ConfigError("min_rotor_votes_per_20ms", "must be >= 0");
   CnnInputConfig input;
@@ -142,6 +144,25 @@ void CnnDetector::detect(const CnnFrame& frame) {
     d.score = box.score;
     detections_.push_back(d);
   }
+  drop_repeated_boxes(detections_, config_.max_overlap_iou);
+}
+
+void drop_repeated_boxes(std::vector<Detection>& boxes, double max_overlap_iou) {
+  std::stable_sort(boxes.begin(), boxes.end(),
+                   [](const Detection& a, const Detection& b) { return a.score > b.score; });
+  const auto image_box = [](const Detection& d) {
+    return ImageBox{d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px};
+  };
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    const bool repeats = std::any_of(
+        boxes.begin(), boxes.begin() + static_cast<std::ptrdiff_t>(kept),
+        [&](const Detection& before) {
+          return intersection_over_union(image_box(boxes[i]), image_box(before)) > max_overlap_iou;
+        });
+    if (!repeats) boxes[kept++] = boxes[i];
+  }
+  boxes.resize(kept);
 }
 
 CnnTrainingReport train_cnn_detector(

@@ -41,7 +41,15 @@ struct CnnDetectorConfig {
   /// no rotor. 0: every box the network scores.
   int min_rotor_cells{2};
   double min_rotor_votes_per_20ms{4.0};
+  /// A box whose IoU with a higher-scoring box of the window exceeds this is dropped (a second
+  /// peak of one drone); 1: none dropped. Two drones one over the other overlap up to about 0.75.
+  double max_overlap_iou{0.7};
 };
+
+/// @brief Keeps `boxes` by falling score, dropping each whose IoU with a higher-scoring box kept
+/// before it exceeds `max_overlap_iou` (a second peak of one drone's heat: a large drone's
+/// spreads over many cells).
+void drop_repeated_boxes(std::vector<Detection>& boxes, double max_overlap_iou);
 
 /// @brief The CNN detector, window by window over a time-ordered stream: the same calls as
 /// RotorDetector.
