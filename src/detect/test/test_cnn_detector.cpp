@@ -178,6 +178,29 @@ TEST(CnnDetector, FineTuningStartsFromAModelMadeForTheSameFrames) {
   EXPECT_FALSE(fs::exists(temporary("never.model")));
 }
 
+TEST(CnnDetector, ABoxRepeatingAHigherScoringOneIsDropped) {
+  const auto box = [](double x, double score) {
+    Detection d;
+    d.x_min_px = x;
+    d.y_min_px = 100.0;
+    d.x_max_px = x + 100.0;
+    d.y_max_px = 200.0;
+    d.score = score;
+    return d;
+  };
+  // IoU with the first: 0.82 (x + 10), 0.54 (x + 30, two drones one over the other), 0 (apart).
+  std::vector<Detection> boxes{box(110.0, 0.6), box(100.0, 0.9), box(130.0, 0.8), box(400.0, 0.5)};
+  drop_repeated_boxes(boxes, 0.7);
+  ASSERT_EQ(boxes.size(), 3u);
+  EXPECT_EQ(boxes[0].x_min_px, 100.0);
+  EXPECT_EQ(boxes[1].x_min_px, 130.0);
+  EXPECT_EQ(boxes[2].x_min_px, 400.0);
+  drop_repeated_boxes(boxes, 0.5);
+  EXPECT_EQ(boxes.size(), 2u);
+  drop_repeated_boxes(boxes, 1.0);
+  EXPECT_EQ(boxes.size(), 2u);
+}
+
 TEST(CnnDetector, AWindowWithoutEventsGivesNoDetection) {
   const auto model = load_cnn_model(tiny_model());
   CnnDetectorConfig config;
@@ -286,7 +309,7 @@ eval::DetectionEvalResult shipped_model_on(SensorGeometry sensor, std::span<cons
 TEST(CnnDetector, TheShippedModelFindsTheDronesOfTheArenasItNeverTrainedOn) {
   // The model was trained on randomised scenes (scripts/detector_scenario.py), never on the
   // shipped arenas: their drones, floor and paths are new to it. Measured (1 s, seed 21):
-  // arena-3 precision 1.000, recall 0.980; arena-6 0.986, 0.957.
+  // arena-3 precision 0.980, recall 0.960; arena-6 0.986, 0.960.
   for (const auto& [scenario, minimum_precision, minimum_recall] :
        {std::tuple{"arena-3-markerless", 0.97, 0.95},
         std::tuple{"arena-6-markerless", 0.95, 0.92}}) {
@@ -328,24 +351,23 @@ std::pair<double, double> second_generator_score(const test::RotorStreamOptions&
 TEST(CnnDetector, TheShippedModelHoldsOnASecondGeneratorsDrones) {
   // rotor_stream.hpp draws drones straight into events, unlike the simulator it was trained on.
   const auto [precision, recall] = second_generator_score({});
-  // Measured: precision 0.944, recall 0.944 (a model trained without the bands and rings of
-  // events that are not drones: 0.41 and 0.53, its boxes on the sweeping shadow).
-  EXPECT_GE(precision, 0.9);
-  EXPECT_GE(recall, 0.9);
+  // Measured: precision 0.992, recall 0.992 (the model before it was fine-tuned on hexacopters,
+  // blobs floors and blinking hot pixels: 0.944 and 0.944; one trained without the bands and
+  // rings of events that are not drones: 0.41 and 0.53, its boxes on the sweeping shadow).
+  EXPECT_GE(precision, 0.97);
+  EXPECT_GE(recall, 0.97);
 }
 
 TEST(CnnDetector, TheShippedModelOnTheSecondGeneratorsHarderStreams) {
   // Hexacopters, a crossing pair, a textured floor under a shaking camera, hot pixels, more
   // noise (rotor_stream.hpp).
   const auto [precision, recall] = second_generator_score(test::harder_rotor_stream(5, 1.0));
-  // Measured: precision 0.704, recall 0.626. The network was never shown a floor of hard-edged
-  // blobs moving under it and draws large boxes there; without the rule that a box holds rotor
-  // cells spanning half of it, precision 0.417. Each fault alone, before that rule: the shaken
-  // floor 0.137 and 0.672, hot pixels 0.795 and 0.954, hexacopters 0.851 and 0.859, the
-  // crossing pair 0.926 and 0.880, 5 Hz of noise 0.849 and 0.845. The rotor detector holds on
-  // the same streams (0.980 and 0.931).
-  EXPECT_GE(precision, 0.65);
-  EXPECT_GE(recall, 0.58);
+  // Measured: precision 0.819, recall 0.767 (before the model was fine-tuned on hexacopters,
+  // blobs floors under a shaking camera and blinking hot pixels: 0.704 and 0.626; without the
+  // rule that a box holds rotor cells spanning half of it, precision 0.417). The rotor detector
+  // holds on the same streams (0.983 and 0.983).
+  EXPECT_GE(precision, 0.78);
+  EXPECT_GE(recall, 0.72);
 }
 
 }  // namespace
