@@ -150,9 +150,6 @@ void CnnDetector::detect(const CnnFrame& frame) {
 void drop_repeated_boxes(std::vector<Detection>& boxes, double max_overlap_iou) {
   std::stable_sort(boxes.begin(), boxes.end(),
                    [](const Detection& a, const Detection& b) { return a.score > b.score; });
-  const auto image_box = [](const Detection& d) {
-    return ImageBox{d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px};
-  };
   std::size_t kept = 0;
   for (std::size_t i = 0; i < boxes.size(); ++i) {
     const bool repeats = std::any_of(

@@ -26,10 +26,6 @@ constexpr double kEmergingAspect = 1.25;  // a cluster this long holds a drone c
 constexpr double kSpeedGain = 0.15;       // a known drone's speed follows its boxes this fast
 constexpr double kSameSize = 0.75;        // boxes whose areas differ less than this are one drone's
 
-[[nodiscard]] ImageBox image_box(const Detection& d) {
-  return {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px};
-}
-
 [[nodiscard]] bool about_square(const Detection& d) {
   const double w = d.x_max_px - d.x_min_px;
   const double h = d.y_max_px - d.y_min_px;
@@ -260,25 +256,26 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
   // One drone mostly under or over a larger one: which cells are whose is a guess that would go
   // on from window to window. The larger one takes the cells; the smaller keeps a box of its
   // own where it is much smaller (below), else the tracker parts them by their sizes.
-  under_.assign(inside_.size(), 0);
+  under_.assign(inside_.size(), kNotUnder);
   for (std::size_t i = 0; i < inside_.size(); ++i)
     for (std::size_t k = i + 1; k < inside_.size(); ++k) {
       const ImageBox a = image_box(inside_boxes_[i]);
       const ImageBox b = image_box(inside_boxes_[k]);
       const double shared = intersection_area_px2(a, b);
       if (shared > 0.0 && shared >= kStackedShare * std::min(a.area_px2(), b.area_px2())) {
-        // The smaller is under (1); under one of about its size whose box is not its own (two
-        // known boxes of one drone are about one box), it keeps a box too (2).
+        // The smaller is under; under one of about its size whose box is not its own (two known
+        // boxes of one drone are about one box), it keeps a box too.
         const std::size_t smaller = a.area_px2() < b.area_px2() ? i : k;
-        under_[smaller] = 1;
+        under_[smaller] = kUnderLarger;
         const double larger_area = std::max(a.area_px2(), b.area_px2());
         if (std::min(a.area_px2(), b.area_px2()) > kKeptMaxShare * larger_area &&
             intersection_over_union(a, b) < kDistinctIou)
-          under_[smaller] = 2;
+          under_[smaller] = kUnderSameSize;
       }
     }
   const std::size_t first_box = detections_.size();
-  const auto parting = static_cast<std::size_t>(std::count(under_.begin(), under_.end(), 0));
+  const auto parting =
+      static_cast<std::size_t>(std::count(under_.begin(), under_.end(), kNotUnder));
   if (parting < 2) {
     emit(cells, 0);
   } else {
@@ -287,7 +284,7 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
   // A drone hidden under or over a much larger one keeps its box, moved at its last speed.
   const std::size_t last_box = detections_.size();
   for (std::size_t k = 0; k < inside_.size(); ++k) {
-    if (!under_[k] || config_.keep_hidden_us <= 0) continue;
+    if (under_[k] == kNotUnder || config_.keep_hidden_us <= 0) continue;
     const KnownDrone& drone = known_[inside_[k]];
     if (drone.hidden_since_us >= 0 &&
         window_end_us_ - drone.hidden_since_us > config_.keep_hidden_us)
@@ -298,7 +295,8 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
         detections_.begin() + static_cast<std::ptrdiff_t>(last_box), [&](const Detection& d) {
           const ImageBox other = image_box(d);
           return intersection_area_px2(box, other) >= kLastInside * box.area_px2() &&
-                 (under_[k] == 2 || box.area_px2() <= kKeptMaxShare * other.area_px2());
+                 (under_[k] == kUnderSameSize ||
+                  box.area_px2() <= kKeptMaxShare * other.area_px2());
         });
     if (!under_larger) continue;
     Detection kept = inside_boxes_[k];
@@ -360,7 +358,7 @@ void RotorDetector::part_among_known(std::span<std::size_t> cells, double x_min,
     std::size_t best = 0;
     double best_distance = 1e300;
     for (std::size_t k = 0; k < inside_.size(); ++k) {
-      if (under_[k]) continue;
+      if (under_[k] != kNotUnder) continue;
       const Detection& d = inside_boxes_[k];
       const double size = std::min(d.x_max_px - d.x_min_px, d.y_max_px - d.y_min_px);
       const double dx = x - 0.5 * (d.x_min_px + d.x_max_px);

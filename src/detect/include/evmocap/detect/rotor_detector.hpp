@@ -17,6 +17,7 @@
 #include <climits>
 #include <cstdint>
 #include <evmocap/core/event.hpp>
+#include <evmocap/core/image_box.hpp>
 #include <evmocap/detect/blade_pass.hpp>
 #include <span>
 #include <utility>
@@ -34,6 +35,10 @@ struct Detection {
   double score{0.0};       ///< in (0, 1]
   std::uint32_t votes{0};  ///< rotor detector: repeated blade-pass periods inside the box
 };
+
+[[nodiscard]] inline ImageBox image_box(const Detection& d) {
+  return {d.x_min_px, d.y_min_px, d.x_max_px, d.y_max_px};
+}
 
 struct RotorDetectorConfig {
   SensorGeometry sensor{};
@@ -187,8 +192,9 @@ class RotorDetector {
   std::vector<KnownDrone> next_known_;
   std::vector<std::int32_t> kept_from_;  // per box of this window: the known drone it keeps, or -1
   std::vector<char> succeeded_;          // per known drone: a box of this window continues it
-  std::vector<char> under_;  // per entry of inside_: mostly under or over a larger one (1), or
-                             // one of about its size in another place (2); 0: neither
+  /// Per entry of inside_: whether it is mostly under or over another drone of the cluster.
+  enum Under : char { kNotUnder = 0, kUnderLarger = 1, kUnderSameSize = 2 };
+  std::vector<char> under_;  // Under: a much larger drone, or one of about its size elsewhere
   std::vector<std::size_t> inside_;
   std::vector<std::size_t> members_;  // clusters' cells, one cluster after the other
   std::vector<std::pair<std::size_t, std::size_t>> clusters_;  // [first, last) into members_
