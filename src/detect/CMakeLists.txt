@@ -2,6 +2,7 @@ evmocap_add_stage(detect
   SOURCES
     src/event_frames.cpp
     src/rotor_detector.cpp
+    src/hidden_drones.cpp
     src/blade_pass.cpp
     src/cnn_input.cpp
     src/cnn_model_file.cpp
@@ -36,6 +37,7 @@ if(EVMOCAP_BUILD_TESTS)
     SOURCES
       test/test_event_frames.cpp
       test/test_rotor_detector.cpp
+      test/test_hidden_drones.cpp
       test/test_cnn_input.cpp
       ${cnn_tests}
     DEPS evmocap::sim evmocap::eval)

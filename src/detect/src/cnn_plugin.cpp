@@ -89,7 +89,8 @@ CnnInputConfig input_config(const CnnModelHeader& header, const CnnDetectorConfi
 CnnDetector::CnnDetector(std::shared_ptr<CnnModel> model, CnnDetectorConfig config)
     : model_(std::move(model)),
       config_(config),
-      input_(input_config(model_header(*model_), config)) {
+      input_(input_config(model_header(*model_), config)),
+      hidden_(HiddenDronesConfig{config.sensor, config.keep_hidden_us}) {
   config_.window_us = input_.config().window_us;
   plugin::api().set_threads(config_.threads);
 }
@@ -145,6 +146,9 @@ void CnnDetector::detect(const CnnFrame& frame) {
     detections_.push_back(d);
   }
   drop_repeated_boxes(detections_, config_.max_overlap_iou);
+  hidden_.update(frame.t_end_us, detections_);
+  std::stable_sort(detections_.begin(), detections_.end(),
+                   [](const Detection& a, const Detection& b) { return a.score > b.score; });
 }
 
 void drop_repeated_boxes(std::vector<Detection>& boxes, double max_overlap_iou) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <evmocap/core/error.hpp>
 #include <evmocap/core/image_box.hpp>
+#include <evmocap/detect/hidden_drones.hpp>
 #include <evmocap/detect/rotor_detector.hpp>
 #include <string>
 
@@ -319,22 +320,7 @@ void RotorDetector::split_by_last_window(std::span<std::size_t> cells) {
         if (intersection_area_px2(box, image_box(*d)) >
             intersection_area_px2(box, image_box(*cover)))
           cover = d;
-      Detection& c = *cover;
-      const double w = c.x_max_px - c.x_min_px;
-      const double h = c.y_max_px - c.y_min_px;
-      if (std::max(w, h) >= kEmergingAspect * std::min(w, h)) {
-        if (w > h) {
-          if (0.5 * (kept.x_min_px + kept.x_max_px) > 0.5 * (c.x_min_px + c.x_max_px))
-            c.x_max_px = c.x_min_px + h;
-          else
-            c.x_min_px = c.x_max_px - h;
-        } else {
-          if (0.5 * (kept.y_min_px + kept.y_max_px) > 0.5 * (c.y_min_px + c.y_max_px))
-            c.y_max_px = c.y_min_px + w;
-          else
-            c.y_min_px = c.y_max_px - w;
-        }
-      }
+      square_at_far_end(*cover, kept, kEmergingAspect);
     }
     detections_.push_back(kept);
     kept_from_.push_back(static_cast<std::int32_t>(inside_[k]));

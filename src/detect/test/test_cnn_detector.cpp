@@ -285,6 +285,9 @@ TEST(CnnDetector, BadModelFilesAndAnotherSensorAreClearErrors) {
   config.min_rotor_cells = 2;
   config.min_rotor_votes_per_20ms = -1.0;
   EXPECT_THROW(CnnDetector(model, config), ConfigError);
+  config.min_rotor_votes_per_20ms = 4.0;
+  config.keep_hidden_us = -1;
+  EXPECT_THROW(CnnDetector(model, config), ConfigError);
 }
 
 const fs::path kShippedModel = fs::path(EVMOCAP_MODEL_DIR) / "drone-detector-vga.model";
@@ -309,10 +312,11 @@ eval::DetectionEvalResult shipped_model_on(SensorGeometry sensor, std::span<cons
 TEST(CnnDetector, TheShippedModelFindsTheDronesOfTheArenasItNeverTrainedOn) {
   // The model was trained on randomised scenes (scripts/detector_scenario.py), never on the
   // shipped arenas: their drones, floor and paths are new to it. Measured (1 s, seed 21):
-  // arena-3 precision 0.980, recall 0.960; arena-6 0.986, 0.960.
+  // arena-3 precision 0.980, recall 0.960; arena-6 0.983, 0.973 (0.960 without the boxes kept
+  // for hidden drones).
   for (const auto& [scenario, minimum_precision, minimum_recall] :
        {std::tuple{"arena-3-markerless", 0.97, 0.95},
-        std::tuple{"arena-6-markerless", 0.95, 0.92}}) {
+        std::tuple{"arena-6-markerless", 0.95, 0.95}}) {
     const Recording recording = simulate(scenario, 1.0, 21);
     const eval::DetectionEvalResult r =
         shipped_model_on(recording.sensor, recording.events, recording.truths);

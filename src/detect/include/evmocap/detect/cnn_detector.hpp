@@ -11,6 +11,7 @@
 #include <evmocap/core/image_box.hpp>
 #include <evmocap/detect/cnn_input.hpp>
 #include <evmocap/detect/cnn_model_file.hpp>
+#include <evmocap/detect/hidden_drones.hpp>
 #include <evmocap/detect/rotor_detector.hpp>
 #include <filesystem>
 #include <memory>
@@ -44,6 +45,9 @@ struct CnnDetectorConfig {
   /// A box whose IoU with a higher-scoring box of the window exceeds this is dropped (a second
   /// peak of one drone); 1: none dropped. Two drones one over the other overlap up to about 0.75.
   double max_overlap_iou{0.7};
+  /// A drone hidden under or over another (one box for both) keeps its box this long at its
+  /// last speed (hidden_drones.hpp); 0: off.
+  std::int64_t keep_hidden_us{1'000'000};
 };
 
 /// @brief Keeps `boxes` by falling score, dropping each whose IoU with a higher-scoring box kept
@@ -95,6 +99,7 @@ class CnnDetector {
   CnnInput input_;
   std::vector<ScoredBox> boxes_;
   std::vector<Detection> detections_;
+  HiddenDrones hidden_;
 };
 
 }  // namespace evmocap::detect
