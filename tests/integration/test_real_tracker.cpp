@@ -270,7 +270,7 @@ TEST_P(ThesisScenario, ThroughTheSameFaults) {
 
 // With gravity given, both meet the 2 %. Without it, a hover tells gravity only through
 // the LEDs' mean tilt, which the tracker's bias moves by 10-16 degrees here, so the poses sit
-// near 20 degrees off and the flips' faults push 5.5 % of them over (see docs/pose.md).
+// near 20 degrees off and the flips' faults push 5.1 % of them over (see docs/pose.md).
 // (thesis-hostile's LEDs fly thesis-flip's path; thesis-fast's are in view for 0.16 s at a
 // time, too short for a smoother.)
 INSTANTIATE_TEST_SUITE_P(RealTracker, ThesisScenario,

@@ -19,17 +19,20 @@ namespace {
 
 constexpr double kGravity_mps2 = 9.81;
 constexpr double kDegree = std::numbers::pi / 180.0;
-constexpr double kMinFacingCos = 0.05;        // LEDs seen this edge-on or more: facing away
-constexpr int kTangent = 15;                  // a knot's tangent: rotation 3, [p v a] 9, rate 3
-constexpr double kThrustAxisSigma_deg = 3.0;  // the thrust axis off the body's z axis
-constexpr double kGravitySigma_deg = 5.0;     // gravity off the initial poses' mean axis
-constexpr double kEdge_s = 0.06;              // a stretch's first rows, which may be misread
-constexpr std::size_t kEdgeRows = 6;          // ... and at least this many (a pause among them)
-constexpr double kEdgeWeakening = 3.0;        // how much noisier they count in a first solve
-constexpr double kEdgeTurn_deg = 30.0;        // more turn than this from the settled pose: misread
-constexpr double kFlipRate_rad_s = 6.0;       // tilting faster, a drone flips rather than flies
-constexpr double kMaxTurnRate_rad_s = 40.0;   // no drone turns faster (a flip: up to ~20)
-constexpr double kMinTurnStep_s = 0.005;      // a turn is judged over this at least
+constexpr double kMinFacingCos = 0.05;  // LEDs seen this edge-on or more: facing away
+constexpr int kTangent = 15;            // a knot's tangent: rotation 3, [p v a] 9, rate 3
+// The thrust axis off the body's z axis (how the LED board sits: a degree or two). Looser, it
+// takes up the tilt a tracker's bias gives the LEDs (3 degrees let it wander 11 off on the
+// thesis' hover with gravity given).
+constexpr double kThrustAxisSigma_deg = 1.0;
+constexpr double kGravitySigma_deg = 5.0;    // gravity off the initial poses' mean axis
+constexpr double kEdge_s = 0.06;             // a stretch's first rows, which may be misread
+constexpr std::size_t kEdgeRows = 6;         // ... and at least this many (a pause among them)
+constexpr double kEdgeWeakening = 3.0;       // how much noisier they count in a first solve
+constexpr double kEdgeTurn_deg = 30.0;       // more turn than this from the settled pose: misread
+constexpr double kFlipRate_rad_s = 6.0;      // tilting faster, a drone flips rather than flies
+constexpr double kMaxTurnRate_rad_s = 40.0;  // no drone turns faster (a flip: up to ~20)
+constexpr double kMinTurnStep_s = 0.005;     // a turn is judged over this at least
 // The rotation prior's residuals beyond this many sigmas weigh less: a flip's start turns far
 // faster than flying does, and the LEDs must be free to follow it.
 constexpr double kTurnRobustness = 3.0;
