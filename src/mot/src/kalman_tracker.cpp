@@ -32,8 +32,14 @@ constexpr double kDistinctSize = 0.1;
 /// Sizes that fit a box within this (summed log ratios of width and height) fit it alike.
 constexpr double kSameFit = 0.2;
 
-/// A drone's image speed where it is not known (at birth, found again), one sigma.
+/// A drone's image speed where it is not known (at birth), one sigma.
 constexpr double kUnknownSpeedSigma = 300.0;
+/// ... and where a track is found again after long unseen: less, since its first boxes then are
+/// often of a drone partly in view (back over the image's edge), and a detector's boxes of the
+/// part it sees jump from side to side (a CNN's by 26 px in one window on arena-6, which read as
+/// 1,100 px/s at 300 and started a second track; there 100-250 kept the one, and in the
+/// test's sharper jumps 100-200).
+constexpr double kFoundAgainSpeedSigma = 200.0;
 
 /// A set-aside track is found again by a would-be birth this many of its box sizes away.
 constexpr double kSetAsideReach = 1.5;
@@ -167,7 +173,7 @@ void KalmanTracker::correct(Filter& f, const ScoredBox& detection, std::int64_t 
     f.x.segment<2>(2).setZero();
     f.p.middleRows<2>(2).setZero();
     f.p.middleCols<2>(2).setZero();
-    f.p(2, 2) = f.p(3, 3) = kUnknownSpeedSigma * kUnknownSpeedSigma;
+    f.p(2, 2) = f.p(3, 3) = kFoundAgainSpeedSigma * kFoundAgainSpeedSigma;
   }
   const Measurement z = measure(detection.box);
   const Matrix4 noise = measurement_noise(z);

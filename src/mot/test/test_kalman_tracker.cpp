@@ -8,6 +8,7 @@
 #include <map>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "box_world.hpp"
@@ -529,8 +530,10 @@ TEST(KalmanTracker, ADroneBackIntoViewOverTheEdgeKeepsItsIdentity) {
   // over it 80 px further left. Meanwhile another drone hovers inside the image, with weak small
   // boxes of its parts beside it now and then. The track of the drone out of view takes none of
   // them (a drone coming back comes over an edge), and is found again when it does, its speed
-  // not read from the jump between where it went out and where it comes in.
-  for (const bool with_pieces : {false, true}) {
+  // not read from the jump between where it went out and where it comes in; nor from its first
+  // boxes back, which a CNN draws of the part it sees, jumping from side to side (`partial`).
+  for (const auto& [with_pieces, partial] :
+       {std::pair{false, false}, std::pair{true, false}, std::pair{false, true}}) {
     KalmanTrackerConfig config;
     config.sensor = {640, 480};
     KalmanTracker tracker(config);
@@ -545,7 +548,11 @@ TEST(KalmanTracker, ADroneBackIntoViewOverTheEdgeKeepsItsIdentity) {
       // Out at 150 px/s (gone by 0.9 s), back in from 1.8 s.
       const double out_y = t_s < 1.3 ? 420.0 + 150.0 * t_s : 510.0 - 150.0 * (t_s - 1.8);
       const double out_x = t_s < 1.3 ? 300.0 : 220.0;
-      const ImageBox outer{out_x - 25.0, out_y - 25.0, out_x + 25.0, std::min(480.0, out_y + 25.0)};
+      ImageBox outer{out_x - 25.0, out_y - 25.0, out_x + 25.0, std::min(480.0, out_y + 25.0)};
+      if (partial && t_s >= 1.8 && outer.y_max_px - outer.y_min_px < 30.0) {
+        outer.x_min_px += w % 2 == 0 ? 0.0 : 18.0;  // its left part, then its right part
+        outer.x_max_px = outer.x_min_px + 32.0;
+      }
       if (outer.y_max_px - outer.y_min_px >= 6.0) seen.push_back({t_us, outer, 0.9, -1});
       seen.push_back({t_us, {250.0, 280.0, 300.0, 330.0}, 0.95, -1});  // hovering
       if (with_pieces && w % 3 == 0) seen.push_back({t_us, {262.0, 335.0, 276.0, 341.0}, 0.12, -1});
@@ -561,10 +568,12 @@ TEST(KalmanTracker, ADroneBackIntoViewOverTheEdgeKeepsItsIdentity) {
           fastest_back_px_s = std::max(fastest_back_px_s, std::abs(t.vx_px_per_s));
       }
     }
-    EXPECT_LT(fastest_back_px_s, 400.0) << "pieces " << with_pieces;  // it comes straight up
-    EXPECT_EQ(outer_ids.size(), 1u) << "pieces " << with_pieces;
-    EXPECT_EQ(outer_id_deep_inside, 0) << "pieces " << with_pieces;
-    EXPECT_EQ(tracker.identities(), 2) << "pieces " << with_pieces;
+    // It comes straight up; its part boxes jumping sideways read as speed for a few windows.
+    EXPECT_LT(fastest_back_px_s, partial ? 700.0 : 400.0)
+        << "pieces " << with_pieces << ", partial " << partial;
+    EXPECT_EQ(outer_ids.size(), 1u) << "pieces " << with_pieces << ", partial " << partial;
+    EXPECT_EQ(outer_id_deep_inside, 0) << "pieces " << with_pieces << ", partial " << partial;
+    EXPECT_EQ(tracker.identities(), 2) << "pieces " << with_pieces << ", partial " << partial;
   }
 }
 
