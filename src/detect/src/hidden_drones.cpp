@@ -5,7 +5,8 @@
 namespace evmocap::detect {
 namespace {
 
-// The rotor detector's figures for the same rules (rotor_detector.cpp says why each).
+// The rotor detector's figures for the same rules (rotor_detector.cpp says why each), and for
+// its known drones' speed and shape (follow_box_speed, about_square).
 constexpr double kContinuesIou = 0.3;     // a box this near a known drone's continues it
 constexpr std::uint32_t kMinAge = 10;     // a drone with a box of its own this many windows
 constexpr double kMaxAspect = 1.5;        // and about square (a drone's box, not two drones')
@@ -16,13 +17,24 @@ constexpr double kSpeedGain = 0.15;       // a known drone's speed follows its b
 constexpr double kSizeGain = 0.3;         // and its size
 constexpr double kSameSize = 0.75;        // boxes whose areas differ less than this: one drone's
 
-[[nodiscard]] bool about_square(const Detection& d) {
+}  // namespace
+
+bool about_square(const Detection& d) {
   const double w = d.x_max_px - d.x_min_px;
   const double h = d.y_max_px - d.y_min_px;
   return w > 0.0 && h > 0.0 && std::max(w, h) <= kMaxAspect * std::min(w, h);
 }
 
-}  // namespace
+void follow_box_speed(const Detection& before, const Detection& now, double& vx_px_s,
+                      double& vy_px_s) {
+  const double size_ratio = image_box(now).area_px2() / std::max(1.0, image_box(before).area_px2());
+  const double dt_s = static_cast<double>(now.t_us - before.t_us) * 1e-6;
+  if (!(dt_s > 0.0 && size_ratio >= kSameSize && size_ratio <= 1.0 / kSameSize)) return;
+  const double vx = 0.5 * (now.x_min_px + now.x_max_px - before.x_min_px - before.x_max_px) / dt_s;
+  const double vy = 0.5 * (now.y_min_px + now.y_max_px - before.y_min_px - before.y_max_px) / dt_s;
+  vx_px_s += kSpeedGain * (vx - vx_px_s);
+  vy_px_s += kSpeedGain * (vy - vy_px_s);
+}
 
 bool square_at_far_end(Detection& cover, const Detection& kept, double min_aspect) {
   const double w = cover.x_max_px - cover.x_min_px;
@@ -64,7 +76,8 @@ void HiddenDrones::update(std::int64_t window_end_us, std::vector<Detection>& bo
   const std::size_t own_boxes = boxes.size();
   continues_.assign(own_boxes, -1);
   succeeded_.assign(known_.size(), 0);
-  std::vector<Detection> at_now(known_.size());
+  std::vector<Detection>& at_now = at_now_;
+  at_now.resize(known_.size());
   for (std::size_t k = 0; k < known_.size(); ++k) at_now[k] = predicted(known_[k], window_end_us);
   for (;;) {
     double best = kContinuesIou;
@@ -100,11 +113,8 @@ void HiddenDrones::update(std::int64_t window_end_us, std::vector<Detection>& bo
       next.vy_px_s = from.vy_px_s;
       next.width_px = from.width_px;
       next.height_px = from.height_px;
-      // Its speed from boxes of about one size (not from a box two drones make).
-      const double size_ratio =
-          image_box(d).area_px2() / std::max(1.0, image_box(from.box).area_px2());
-      const double dt_s = static_cast<double>(d.t_us - from.box.t_us) * 1e-6;
-      // Nor from a box touching another: where two drones' boxes meet, a network's boxes blend.
+      // Its speed and size from boxes touching no other: where two drones' boxes meet, a
+      // network's boxes blend.
       const bool alone = std::none_of(
           boxes.begin(), boxes.begin() + static_cast<std::ptrdiff_t>(own_boxes),
           [&](const Detection& other) {
@@ -114,14 +124,7 @@ void HiddenDrones::update(std::int64_t window_end_us, std::vector<Detection>& bo
         next.width_px += kSizeGain * (d.x_max_px - d.x_min_px - next.width_px);
         next.height_px += kSizeGain * (d.y_max_px - d.y_min_px - next.height_px);
       }
-      if (alone && dt_s > 0.0 && size_ratio >= kSameSize && size_ratio <= 1.0 / kSameSize) {
-        const double vx =
-            0.5 * (d.x_min_px + d.x_max_px - from.box.x_min_px - from.box.x_max_px) / dt_s;
-        const double vy =
-            0.5 * (d.y_min_px + d.y_max_px - from.box.y_min_px - from.box.y_max_px) / dt_s;
-        next.vx_px_s += kSpeedGain * (vx - next.vx_px_s);
-        next.vy_px_s += kSpeedGain * (vy - next.vy_px_s);
-      }
+      if (alone) follow_box_speed(from.box, d, next.vx_px_s, next.vy_px_s);
     }
     next_known_.push_back(next);
   }

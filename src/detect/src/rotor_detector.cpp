@@ -18,20 +18,12 @@ constexpr double kMinPartLength = 0.7;  // and each part is this long for its wi
 constexpr double kLastInside = 0.6;     // a last window's box this much inside a cluster is in it
 constexpr double kLastMinShare = 0.1;   // and a drone of it if it had this share of its votes
 constexpr std::uint32_t kLastMinAge = 10;  // and had been a box of its own this many windows
-constexpr double kLastMaxAspect = 1.5;    // and about square, as a drone's box (not a piece of one)
+// and about square, as a drone's box is (about_square, hidden_drones.hpp)
 constexpr double kStackedShare = 0.75;    // two boxes overlapping this much: one drone over another
 constexpr double kKeptMaxShare = 0.6;     // a drone under one this much larger keeps a box
 constexpr double kDistinctIou = 0.85;     // or one of its size, their boxes no closer than this
 constexpr double kRepeatIou = 0.8;        // a kept box this close to another box repeats it
 constexpr double kEmergingAspect = 1.25;  // a cluster this long holds a drone coming out from under
-constexpr double kSpeedGain = 0.15;       // a known drone's speed follows its boxes this fast
-constexpr double kSameSize = 0.75;        // boxes whose areas differ less than this are one drone's
-
-[[nodiscard]] bool about_square(const Detection& d) {
-  const double w = d.x_max_px - d.x_min_px;
-  const double h = d.y_max_px - d.y_min_px;
-  return std::max(w, h) <= kLastMaxAspect * std::min(w, h);
-}
 
 }  // namespace
 
@@ -175,19 +167,7 @@ void RotorDetector::update_known_drones() {
       next.age = from.age + 1;
       next.vx_px_s = from.vx_px_s;
       next.vy_px_s = from.vy_px_s;
-      // Its speed, from boxes of about one size (not from a box two drones make).
-      const double size_ratio =
-          image_box(d).area_px2() / std::max(1.0, image_box(from.box).area_px2());
-      const double dt_s = static_cast<double>(d.t_us - from.box.t_us) * 1e-6;
-      const bool same_size = size_ratio >= kSameSize && size_ratio <= 1.0 / kSameSize;
-      if (dt_s > 0.0 && same_size) {
-        const double vx =
-            0.5 * (d.x_min_px + d.x_max_px - from.box.x_min_px - from.box.x_max_px) / dt_s;
-        const double vy =
-            0.5 * (d.y_min_px + d.y_max_px - from.box.y_min_px - from.box.y_max_px) / dt_s;
-        next.vx_px_s += kSpeedGain * (vx - next.vx_px_s);
-        next.vy_px_s += kSpeedGain * (vy - next.vy_px_s);
-      }
+      follow_box_speed(from.box, d, next.vx_px_s, next.vy_px_s);
       succeeded_[best_k] = 1;
     }
     next_known_.push_back(next);

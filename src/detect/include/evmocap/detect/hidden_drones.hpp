@@ -21,6 +21,14 @@ namespace evmocap::detect {
 /// @return whether it did.
 bool square_at_far_end(Detection& cover, const Detection& kept, double min_aspect);
 
+/// @return whether `d` is about square, as one drone's box is (not two drones', nor a piece).
+[[nodiscard]] bool about_square(const Detection& d);
+
+/// @brief Moves a known drone's smoothed speed towards what its box `now` and its box `before`
+/// show, where both are of about one size (not a box two drones make).
+void follow_box_speed(const Detection& before, const Detection& now, double& vx_px_s,
+                      double& vy_px_s);
+
 struct HiddenDronesConfig {
   SensorGeometry sensor{};
   std::int64_t keep_hidden_us{1'000'000};  ///< 0: no box is kept
@@ -53,6 +61,7 @@ class HiddenDrones {
   HiddenDronesConfig config_;
   std::vector<KnownDrone> known_;
   std::vector<KnownDrone> next_known_;
+  std::vector<Detection> at_now_;        // per known drone: its box at this window's end
   std::vector<std::int32_t> continues_;  // per box: the known drone it continues, or -1
   std::vector<char> succeeded_;          // per known drone: a box continues it
   std::uint64_t kept_boxes_{0};
