@@ -239,10 +239,22 @@ TEST(Cli, ConvertFailureLeavesNoOutput) {
 
 namespace {
 
+/// The folders fresh_folder made, removed when the test process ends (ctest runs one test per
+/// process, so a failed test's files stay until then and no run leaves any in the temp folder).
+struct FreshFolders {
+  std::vector<std::filesystem::path> made;
+  ~FreshFolders() {
+    std::error_code ignored;
+    for (const auto& folder : made) std::filesystem::remove_all(folder, ignored);
+  }
+};
+
 std::filesystem::path fresh_folder(const std::string& name) {
+  static FreshFolders folders;
   const auto folder = std::filesystem::temp_directory_path() /
                       ("evmocap-sim-" + std::to_string(::getpid()) + "-" + name);
   std::filesystem::remove_all(folder);
+  folders.made.push_back(folder);
   return folder;
 }
 

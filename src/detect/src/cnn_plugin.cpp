@@ -75,6 +75,8 @@ CnnInputConfig input_config(const CnnModelHeader& header, const CnnDetectorConfi
   if (config.min_rotor_cells < 0) throw ConfigError("min_rotor_cells", "must be >= 0");
   if (!(config.max_overlap_iou > 0.0 && config.max_overlap_iou <= 1.0))
     throw ConfigError("max_overlap_iou", "must lie in (0, 1]");
+  if (!(config.max_inside_share > 0.0 && config.max_inside_share <= 1.0))
+    throw ConfigError("max_inside_share", "must lie in (0, 1]");
   if (!(config.min_rotor_votes_per_20ms >= 0.0))
     throw ConfigError("min_rotor_votes_per_20ms", "must be >= 0");
   CnnInputConfig input;
@@ -145,22 +147,36 @@ void CnnDetector::detect(const CnnFrame& frame) {
     d.score = box.score;
     detections_.push_back(d);
   }
-  drop_repeated_boxes(detections_, config_.max_overlap_iou);
+  drop_repeated_boxes(detections_, config_.max_overlap_iou, config_.max_inside_share);
   hidden_.update(frame.t_end_us, detections_);
   std::stable_sort(detections_.begin(), detections_.end(),
                    [](const Detection& a, const Detection& b) { return a.score > b.score; });
 }
 
-void drop_repeated_boxes(std::vector<Detection>& boxes, double max_overlap_iou) {
+void drop_repeated_boxes(std::vector<Detection>& boxes, double max_overlap_iou,
+                         double max_inside_share) {
   std::stable_sort(boxes.begin(), boxes.end(),
                    [](const Detection& a, const Detection& b) { return a.score > b.score; });
+  const auto share_inside = [](const ImageBox& part, const ImageBox& whole) {
+    const double area = part.area_px2();
+    return area > 0.0 ? intersection_area_px2(part, whole) / area : 0.0;
+  };
   std::size_t kept = 0;
   for (std::size_t i = 0; i < boxes.size(); ++i) {
-    const bool repeats = std::any_of(
-        boxes.begin(), boxes.begin() + static_cast<std::ptrdiff_t>(kept),
-        [&](const Detection& before) {
-          return intersection_over_union(image_box(boxes[i]), image_box(before)) > max_overlap_iou;
-        });
+    const ImageBox box = image_box(boxes[i]);
+    const auto kept_end = boxes.begin() + static_cast<std::ptrdiff_t>(kept);
+    const bool repeats = std::any_of(boxes.begin(), kept_end, [&](const Detection& before) {
+      const ImageBox other = image_box(before);
+      if (intersection_over_union(box, other) > max_overlap_iou) return true;
+      if (max_inside_share >= 1.0 || other.area_px2() < kWholeOverPartArea * box.area_px2() ||
+          share_inside(box, other) <= max_inside_share)
+        return false;
+      // A box over another kept drone's is two drones blended (one over the other), not one
+      // drone whole: a box inside it may be the right one.
+      return std::none_of(boxes.begin(), kept_end, [&](const Detection& third) {
+        return &third != &before && share_inside(image_box(third), other) > kBlendedShare;
+      });
+    });
     if (!repeats) boxes[kept++] = boxes[i];
   }
   boxes.resize(kept);

@@ -201,6 +201,39 @@ TEST(CnnDetector, ABoxRepeatingAHigherScoringOneIsDropped) {
   EXPECT_EQ(boxes.size(), 2u);
 }
 
+TEST(CnnDetector, APartOfALargeDronesBoxIsDroppedButNotADroneUnderABlend) {
+  const auto box = [](double x_min, double y_min, double size, double score) {
+    Detection d;
+    d.x_min_px = x_min;
+    d.y_min_px = y_min;
+    d.x_max_px = x_min + size;
+    d.y_max_px = y_min + size;
+    d.score = score;
+    return d;
+  };
+  // A near drone's box (200 px) and the network's boxes of two of its rotors, inside it.
+  std::vector<Detection> whole{box(100.0, 100.0, 200.0, 0.9), box(110.0, 110.0, 80.0, 0.5),
+                               box(200.0, 180.0, 90.0, 0.4)};
+  drop_repeated_boxes(whole, 0.7, 0.8);
+  ASSERT_EQ(whole.size(), 1u);
+  EXPECT_EQ(whole[0].score, 0.9);
+  // Off (1), both parts stay; a part half outside the larger box stays.
+  whole = {box(100.0, 100.0, 200.0, 0.9), box(110.0, 110.0, 80.0, 0.5),
+           box(250.0, 150.0, 100.0, 0.4)};
+  drop_repeated_boxes(whole, 0.7, 1.0);
+  EXPECT_EQ(whole.size(), 3u);
+  drop_repeated_boxes(whole, 0.7, 0.8);
+  EXPECT_EQ(whole.size(), 2u);
+  // Two drones one over the other: the network's blend of both (55 x 63 px) holds most of the
+  // lower drone's box, so the upper drone's box inside the blend is no part of it.
+  Detection blend = box(355.0, 92.0, 55.0, 0.37);
+  blend.y_max_px = 155.0;
+  std::vector<Detection> crossing{box(367.0, 125.0, 40.0, 0.82), blend,
+                                  box(359.0, 85.0, 43.0, 0.34)};
+  drop_repeated_boxes(crossing, 0.7, 0.8);
+  EXPECT_EQ(crossing.size(), 3u);
+}
+
 TEST(CnnDetector, AWindowWithoutEventsGivesNoDetection) {
   const auto model = load_cnn_model(tiny_model());
   CnnDetectorConfig config;
@@ -287,6 +320,9 @@ TEST(CnnDetector, BadModelFilesAndAnotherSensorAreClearErrors) {
   EXPECT_THROW(CnnDetector(model, config), ConfigError);
   config.min_rotor_votes_per_20ms = 4.0;
   config.keep_hidden_us = -1;
+  EXPECT_THROW(CnnDetector(model, config), ConfigError);
+  config.keep_hidden_us = 0;
+  config.max_inside_share = 0.0;
   EXPECT_THROW(CnnDetector(model, config), ConfigError);
 }
 

@@ -45,6 +45,12 @@ struct CnnDetectorConfig {
   /// A box whose IoU with a higher-scoring box of the window exceeds this is dropped (a second
   /// peak of one drone); 1: none dropped. Two drones one over the other overlap up to about 0.75.
   double max_overlap_iou{0.7};
+  /// A box more than this share of whose area lies inside a higher-scoring box at least
+  /// kWholeOverPartArea times its size is dropped too: the network's box of a part of a large
+  /// drone, beside its box of the whole (on the held-out randomised scenes, 0.8 took precision
+  /// from 0.664 to 0.720 at the same recall). Not where the larger box also holds another drone's
+  /// (kBlendedShare). 1: none dropped.
+  double max_inside_share{0.8};
   /// A drone hidden under or over another (one box for both) keeps its box this long at its
   /// last speed (hidden_drones.hpp); 0: off.
   std::int64_t keep_hidden_us{1'000'000};
@@ -52,8 +58,15 @@ struct CnnDetectorConfig {
 
 /// @brief Keeps `boxes` by falling score, dropping each whose IoU with a higher-scoring box kept
 /// before it exceeds `max_overlap_iou` (a second peak of one drone's heat: a large drone's
-/// spreads over many cells).
-void drop_repeated_boxes(std::vector<Detection>& boxes, double max_overlap_iou);
+/// spreads over many cells), and each that lies more than `max_inside_share` inside a kept box
+/// kWholeOverPartArea times its size, unless that box holds more than kBlendedShare of another
+/// kept box (then it is two drones' blend, one flying over the other).
+void drop_repeated_boxes(std::vector<Detection>& boxes, double max_overlap_iou,
+                         double max_inside_share = 1.0);
+/// How much larger than a box a box holding it must be for the box to count as its part.
+inline constexpr double kWholeOverPartArea = 1.5;
+/// A box holding this share of another kept box covers two drones, and no box is its part.
+inline constexpr double kBlendedShare = 0.5;
 
 /// @brief The CNN detector, window by window over a time-ordered stream: the same calls as
 /// RotorDetector.
