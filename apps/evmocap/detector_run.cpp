@@ -38,7 +38,7 @@ void add_detector_options(CLI::App& command, DetectorArguments& args, bool requi
                      "models/drone-detector-vga.model)");
   command.add_option("--window-ms", args.window_ms, "Window length (default 20 ms)");
   command.add_option("--min-score", args.min_score,
-                     "Boxes scoring lower are not kept (default 0.1 rotor, 0.3 cnn)");
+                     "Boxes scoring lower are not kept (default 0.3)");
   add_reader_options(command, args.reader);
 }
 

@@ -450,7 +450,10 @@ void RotorDetector::emit(std::span<std::size_t> cells, int depth) {
       }
     }
   }
-  const double score = 1.0 - std::exp(-static_cast<double>(votes) / config_.score_votes);
+  // Votes per 20 ms, so that a threshold on the score means the same for any window.
+  const double score =
+      1.0 - std::exp(-static_cast<double>(votes) * 20000.0 /
+                     (static_cast<double>(config_.window_us) * config_.score_votes));
   if (cells.size() < static_cast<std::size_t>(config_.min_cells) || score < config_.min_score)
     return;
   // The box: the cells a rotor still swept in the window's second half, where there are any,

@@ -510,6 +510,47 @@ std::vector<Event> spinning_discs(
   return events;
 }
 
+TEST(RotorDetector, ABlinkingLedAloneMakesNoBoxAndScoresAreVotesPer20ms) {
+  // A drone whose blades are as bright as the floor shows only its LEDs: a 4 x 4 px spot
+  // blinking at 700 Hz gives about 220 votes in 20 ms, a score of 0.2, and no box; a rotor disc
+  // gives a box, and its score does not depend on the window.
+  const SensorGeometry sensor{64, 48};
+  std::vector<Event> led;
+  for (std::int64_t t = 0; t < 100000; t += 714)
+    for (int y = 30; y < 34; ++y)
+      for (int x = 30; x < 34; ++x)
+        led.push_back({t, static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y),
+                       (t / 714) % 2 == 0 ? kOn : kOff});
+  EXPECT_TRUE(last_window_boxes(sensor, led).empty());
+  RotorDetectorConfig config;
+  config.sensor = sensor;
+  config.min_score = 0.1;
+  RotorDetector permissive(config);
+  std::vector<Detection> last;
+  permissive.push(led, [&](std::int64_t, std::span<const Detection> d, std::size_t) {
+    last.assign(d.begin(), d.end());
+  });
+  ASSERT_EQ(last.size(), 1u);
+  EXPECT_LT(last[0].score, 0.3);
+
+  const std::vector<Event> disc = spinning_discs(sensor, [](std::int64_t) {
+    return std::vector<std::pair<int, int>>{{24, 24}};
+  });
+  std::vector<double> scores;
+  for (const std::int64_t window_us : {10000, 20000}) {
+    config.window_us = window_us;
+    config.min_score = 0.3;
+    RotorDetector detector(config);
+    double score = 0.0;
+    detector.push(disc, [&](std::int64_t, std::span<const Detection> d, std::size_t) {
+      if (!d.empty()) score = d[0].score;
+    });
+    scores.push_back(score);
+  }
+  EXPECT_GT(scores[1], 0.3);
+  EXPECT_NEAR(scores[0], scores[1], 0.05);
+}
+
 TEST(RotorDetector, HotPixelsMakeNoBoxAndDoNotGrowADronesBox) {
   // A rotor disc at (24, 24), 8 px in radius; a hot pixel 10 px to its right (within the gap
   // that joins a drone's discs) and two more close together in a corner, each blinking on its

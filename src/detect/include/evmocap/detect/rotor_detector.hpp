@@ -54,10 +54,15 @@ struct RotorDetectorConfig {
   double merge_gap_px{12.0};
   int min_cells{2};       ///< fewer rotor cells than this make no box
   double margin_px{1.0};  ///< the box grows by this, for the blade tips' rim
-  /// Score = 1 - exp(-votes / score_votes): a Tello-class drone 2 m away gives 5,000-25,000
-  /// votes in 20 ms (a score of 0.99 and more); 105 votes give 0.1.
+  /// Score = 1 - exp(-votes per 20 ms / score_votes): a Tello-class drone 2 m away gives
+  /// 5,000-25,000 votes in 20 ms (a score of 0.99 and more); 357 votes give 0.3.
   double score_votes{1000.0};
-  double min_score{0.1};
+  /// Lower-scoring boxes are dropped: most are a drone's blinking LEDs where its blades are
+  /// about as bright as the floor (four small boxes at its rotor hubs, 114-400 votes), or a
+  /// part of a drone's rotors. On the randomised scenes 0.3 took precision from 0.59 to 0.68
+  /// (held-out) and 0.48 to 0.65 (validation) at the same recall; the arenas and the second
+  /// generator lost no box.
+  double min_score{0.3};
   /// The box from the cells a rotor still swept in the window's second half (where there are
   /// any), not smeared back along a moving drone's path. Off by default: on arena-6 it raises
   /// recall (4 s: 0.917 to 0.936) but its tighter boxes of two drones parting diagonally from
