@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -192,6 +193,22 @@ ImageBox clipped(ImageBox b, SensorGeometry sensor) {
   return b;
 }
 
+/// The image the boxes of a detections file lie in, where no camera says: detectors clip their
+/// boxes to the sensor, so a drone that left over the right or bottom edge touched it. Without
+/// it a coasting track would be reported beyond the image for as long as it coasts.
+SensorGeometry extent_of(std::span<const ScoredBox> boxes) {
+  double width = 0.0;
+  double height = 0.0;
+  for (const ScoredBox& b : boxes) {
+    width = std::max(width, b.box.x_max_px);
+    height = std::max(height, b.box.y_max_px);
+  }
+  const auto side = [](double px) {
+    return static_cast<std::uint16_t>(std::clamp(std::ceil(px), 0.0, 65535.0));
+  };
+  return {side(width), side(height)};
+}
+
 void run_mot(const MotArguments& args) {
   const bool from_file = !args.detections.empty();
   if (from_file && !args.detector.events.empty())
@@ -221,6 +238,8 @@ void run_mot(const MotArguments& args) {
   } else if (camera) {
     sensor = {static_cast<std::uint16_t>(camera->config().width_px),
               static_cast<std::uint16_t>(camera->config().height_px)};
+  } else {
+    sensor = extent_of(given);
   }
 
   std::unique_ptr<mot::MultiTracker> tracker = make_tracker(args, sensor);

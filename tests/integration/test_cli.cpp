@@ -1597,6 +1597,48 @@ TEST(CliMot, TracksAGivenDetectionsFileWithEitherTracker) {
   EXPECT_EQ(rows.find("0.060000,"), rows.find('\n') + 1);
 }
 
+TEST(CliMot, GivenDetectionsWithoutACameraAreTrackedInsideTheImageTheyShow) {
+  // A drone flying out over the right edge of a 640 px wide image (its boxes clipped there),
+  // another in the middle so that the boxes reach the image's bottom. Without a camera the
+  // image is as large as the boxes reach: the leaving drone's track is not reported past the
+  // edge, where it would otherwise coast on for 0.5 s, and a few windows after it left at most.
+  const auto dir = fresh_folder("mot-extent");
+  std::filesystem::create_directories(dir);
+  std::ostringstream csv;
+  csv << "t_s,x_min_px,y_min_px,x_max_px,y_max_px,score\n";
+  for (int w = 1; w <= 60; ++w) {
+    const double t = w * 0.02;
+    const double x_min = 500.0 + 200.0 * t;
+    if (x_min < 625.0)
+      csv << t << "," << x_min << ",100," << std::min(640.0, x_min + 30.0) << ",130,0.9\n";
+    csv << t << ",300,440,340,480,0.9\n";
+  }
+  std::ofstream(dir / "det.csv") << csv.str();
+  const auto out = dir / "out";
+  const CommandResult run =
+      evmocap({"mot", "--detections", (dir / "det.csv").string(), "--out", out.string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  std::istringstream rows(file_text(out / "tracks.csv"));
+  std::string line;
+  std::getline(rows, line);
+  int leaving_rows = 0;
+  while (std::getline(rows, line)) {
+    std::vector<std::string> f;
+    std::stringstream fields(line);
+    for (std::string v; std::getline(fields, v, ',');) f.push_back(v);
+    ASSERT_GE(f.size(), 6u) << line;
+    const double x_min = std::stod(f[2]);
+    const double x_max = std::stod(f[4]);
+    EXPECT_LE(x_max, 640.0) << line;
+    if (x_min > 400.0) {
+      ++leaving_rows;
+      EXPECT_LT(x_min, 640.0) << line;
+      EXPECT_LE(std::stod(f[0]), 0.72) << line;  // last seen at 0.62 s
+    }
+  }
+  EXPECT_GE(leaving_rows, 20);
+}
+
 TEST(CliMot, BadOptionsAreOneClearError) {
   const auto dir = fresh_folder("mot-bad");
   std::filesystem::create_directories(dir);
