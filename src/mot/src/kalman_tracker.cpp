@@ -73,6 +73,8 @@ KalmanTracker::KalmanTracker(KalmanTrackerConfig config) : config_(config) {
           "ghost_radius_boxes", "ghost settings must be at least 0");
   require(c.one_drone_after_us >= 0, "one_drone_after_us", "must be at least 0");
   require(c.whole_share > 0.0 && c.whole_share <= 1.0, "whole_share", "must lie in (0, 1]");
+  require(c.young_windows >= 0, "young_windows", "must be >= 0 (0: off)");
+  require(c.young_one_drone_after_us >= 0, "young_one_drone_after_us", "must be >= 0");
   require(c.stacked_one_drone_after_us >= c.one_drone_after_us, "stacked_one_drone_after_us",
           "must be at least one_drone_after_us");
   require(c.min_in_view >= 0.0 && c.min_in_view <= 1.0, "min_in_view", "must lie in [0, 1]");
@@ -185,6 +187,7 @@ void KalmanTracker::correct(Filter& f, const ScoredBox& detection, std::int64_t 
   f.p = (Covariance::Identity() - gain * observe) * f.p;
   f.p = 0.5 * (f.p + f.p.transpose()).eval();
   ++f.hits;
+  ++f.own_windows;
   f.last_detected_us = f.last_seen_us = t_us;
   f.shared_since_us = -1;
   f.score = detection.score;
@@ -360,10 +363,15 @@ void KalmanTracker::correct_merged(const std::vector<Filter*>& group, const Scor
   // pieces), not drones crossing: one keeps its id on the box (below).
   // Tracks that have each been about the shared box's size are drones one over the other:
   // they are joined only after longer.
+  // Tracks each seen on a box of its own only briefly are pieces of one new drone.
   const bool stacked =
       std::all_of(group.begin(), group.end(), [](const Filter* f) { return f->stacked; });
-  const std::int64_t join_after_us =
-      stacked ? config_.stacked_one_drone_after_us : config_.one_drone_after_us;
+  const bool young = std::all_of(group.begin(), group.end(), [&](const Filter* f) {
+    return f->own_windows < config_.young_windows;
+  });
+  const std::int64_t join_after_us = young     ? config_.young_one_drone_after_us
+                                     : stacked ? config_.stacked_one_drone_after_us
+                                               : config_.one_drone_after_us;
   const bool long_shared = std::all_of(group.begin(), group.end(), [&](const Filter* f) {
     return t_us - f->shared_since_us >= join_after_us;
   });
@@ -489,6 +497,7 @@ void KalmanTracker::start(Filter& f, const ScoredBox& detection, std::int64_t t_
   f.p.diagonal() << noise(0, 0), noise(1, 1), kUnknownSpeedSigma * kUnknownSpeedSigma,
       kUnknownSpeedSigma * kUnknownSpeedSigma, noise(2, 2), noise(3, 3);
   f.hits = 1;
+  ++f.own_windows;
   f.last_detected_us = f.last_seen_us = t_us;
   f.score = f.score_sum = detection.score;
   f.detected = true;

@@ -359,17 +359,23 @@ TEST(KalmanTracker, ABoxHoldingAKeptBoxIsSharedWithItsDrone) {
   EXPECT_EQ(tracker.identities(), 2);
 }
 
+/// One 40 px drone flying back and forth between (200, 200) and (320, 240) every 6 s.
+BoxWorldConfig one_40px_drone(double duration_s) {
+  BoxWorldConfig world;
+  world.duration_s = duration_s;
+  BoxDrone d;
+  d.name = "drone";
+  d.centre = back_and_forth({200, 200}, {320, 240}, 6.0);
+  d.size_px = 40.0;
+  world.drones = {d};
+  return world;
+}
+
 TEST(KalmanTracker, ADroneFirstSeenInPiecesEndsWithOneIdentity) {
   // The detector gives a dim drone as three boxes of one score (its rotor discs apart) for
   // 0.4 s, then whole. The pieces become tracks (none is weaker than another: no ghosts); once
   // they have shared the whole drone's box for 0.6 s the oldest keeps its id, the others go.
-  BoxWorldConfig world;
-  world.duration_s = 3.0;
-  BoxDrone d;
-  d.name = "dim";
-  d.centre = back_and_forth({200, 200}, {320, 240}, 6.0);
-  d.size_px = 40.0;
-  world.drones = {d};
+  const BoxWorldConfig world = one_40px_drone(3.0);
   KalmanTracker tracker;
   std::vector<std::int64_t> last_ids;
   std::size_t most = 0;
@@ -392,6 +398,33 @@ TEST(KalmanTracker, ADroneFirstSeenInPiecesEndsWithOneIdentity) {
   EXPECT_GE(tracker.joined_tracks(), 1u);
 }
 
+TEST(KalmanTracker, ADroneInPiecesForItsFirstWindowsIsOneTrackSoon) {
+  // The detector gives a drone coming into view as two boxes for its first 0.08 s (its rotors
+  // seen apart), then whole: the two tracks, each seen on a box of its own only 4 windows, are
+  // one drone 0.1 s after they share its box, not the 0.6 s that drones crossing may share one.
+  const BoxWorldConfig world = one_40px_drone(1.0);
+  const auto windows_with_two_after = [&](KalmanTrackerConfig config, std::int64_t from_us) {
+    KalmanTracker tracker(config);
+    int two = 0;
+    for (auto& window : boxworld::generate_box_world(world)) {
+      if (window.t_us <= 80000 && !window.detections.empty()) {
+        const ImageBox whole = window.detections.front().box;
+        const double my = 0.5 * (whole.y_min_px + whole.y_max_px);
+        window.detections = {
+            {window.t_us, {whole.x_min_px, whole.y_min_px, whole.x_max_px, my - 1}, 0.5, -1},
+            {window.t_us, {whole.x_min_px, my + 1, whole.x_max_px, whole.y_max_px}, 0.5, -1}};
+      }
+      const auto reported = tracker.update(window.t_us, window.detections);
+      two += window.t_us > from_us && reported.size() > 1;
+    }
+    return two;
+  };
+  KalmanTrackerConfig off;
+  off.young_windows = 0;
+  EXPECT_GT(windows_with_two_after(off, 200000), 10);
+  EXPECT_EQ(windows_with_two_after({}, 200000), 0);
+}
+
 TEST(KalmanTracker, EmptyWindowsAndBadSettings) {
   KalmanTracker tracker;
   EXPECT_TRUE(tracker.update(0, {}).empty());
@@ -411,6 +444,9 @@ TEST(KalmanTracker, EmptyWindowsAndBadSettings) {
   EXPECT_THROW(KalmanTracker{bad}, ConfigError);
   bad = {};
   bad.gate_chi2 = -1.0;
+  EXPECT_THROW(KalmanTracker{bad}, ConfigError);
+  bad = {};
+  bad.young_windows = -1;
   EXPECT_THROW(KalmanTracker{bad}, ConfigError);
 }
 

@@ -70,6 +70,11 @@ struct KalmanTrackerConfig {
   std::int64_t one_drone_after_us{600000};
   double whole_share{0.7};
   std::int64_t stacked_one_drone_after_us{2400000};
+  /// Tracks that each had a box of their own in fewer than `young_windows` windows before they
+  /// shared one are pieces of a drone the detector first saw in pieces (drones that cross were
+  /// seen apart for longer): joined after `young_one_drone_after_us`. 0: off.
+  int young_windows{10};
+  std::int64_t young_one_drone_after_us{100000};
   /// Ghosts: a candidate born within this many box sizes of another track (its parent), with a
   /// weaker mean score, that has moved with it over its last 12 windows (displacements within
   /// `ghost_angle_deg`, length ratio 0.2-1.5) or that both have stayed within `still_px`, is
@@ -114,6 +119,7 @@ class KalmanTracker final : public MultiTracker {
     State x;
     Covariance p;
     int hits{0};
+    int own_windows{0};                // on a box of its own, ever (hits may be reset)
     std::int64_t last_detected_us{0};  // on a box of its own
     std::int64_t last_seen_us{0};      // on its own box or one it shared with other drones
     std::int64_t shared_since_us{-1};  // sharing boxes since, -1 while on its own
