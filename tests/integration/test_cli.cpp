@@ -263,6 +263,14 @@ std::string file_text(const std::filesystem::path& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+/// The comma-separated fields of one CSV row.
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> fields;
+  std::stringstream split(line);
+  for (std::string f; std::getline(split, f, ',');) fields.push_back(f);
+  return fields;
+}
+
 std::string scenario(const std::string& name) {
   return std::string(EVMOCAP_SCENARIO_DIR) + "/" + name + ".yaml";
 }
@@ -1487,9 +1495,7 @@ TEST(CliMot, TracksTheMarkerlessArenaIntoTheContractFilesWithMetresAndScoresThem
   std::getline(rows, line);
   int count = 0;
   while (std::getline(rows, line)) {
-    std::vector<std::string> fields;
-    std::stringstream split(line);
-    for (std::string f; std::getline(split, f, ',');) fields.push_back(f);
+    const std::vector<std::string> fields = csv_fields(line);
     ASSERT_EQ(fields.size(), 13u) << line;
     EXPECT_NEAR(std::stod(fields[12]), 1.0, 1e-6);
     EXPECT_LT(std::abs(std::stod(fields[10])), 1.5) << line;
@@ -1529,9 +1535,7 @@ TEST(CliMot, TracksTheMarkerlessArenaIntoTheContractFilesWithMetresAndScoresThem
   std::istringstream placed_rows(file_text(placed / "tracks.csv"));
   std::getline(placed_rows, line);
   while (std::getline(placed_rows, line)) {
-    std::vector<std::string> fields;
-    std::stringstream split(line);
-    for (std::string f; std::getline(split, f, ',');) fields.push_back(f);
+    const std::vector<std::string> fields = csv_fields(line);
     if (fields.size() < 13 || fields[10].empty()) continue;
     const double t_s = std::stod(fields[0]);
     double nearest_m = 1e9;
@@ -1623,9 +1627,7 @@ TEST(CliMot, GivenDetectionsWithoutACameraAreTrackedInsideTheImageTheyShow) {
   std::getline(rows, line);
   int leaving_rows = 0;
   while (std::getline(rows, line)) {
-    std::vector<std::string> f;
-    std::stringstream fields(line);
-    for (std::string v; std::getline(fields, v, ',');) f.push_back(v);
+    const std::vector<std::string> f = csv_fields(line);
     ASSERT_GE(f.size(), 6u) << line;
     const double x_min = std::stod(f[2]);
     const double x_max = std::stod(f[4]);
