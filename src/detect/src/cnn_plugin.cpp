@@ -172,9 +172,12 @@ void drop_repeated_boxes(std::vector<Detection>& boxes, double max_overlap_iou,
           share_inside(box, other) <= max_inside_share)
         return false;
       // A box over another kept drone's is two drones blended (one over the other), not one
-      // drone whole: a box inside it may be the right one.
+      // drone whole: a box inside it may be the right one. A drone's box is a large share of
+      // their blend's; the boxes of a near drone's parts are small shares of its whole.
       return std::none_of(boxes.begin(), kept_end, [&](const Detection& third) {
-        return &third != &before && share_inside(image_box(third), other) > kBlendedShare;
+        const ImageBox drone = image_box(third);
+        return &third != &before && drone.area_px2() >= kBlendedMinArea * other.area_px2() &&
+               share_inside(drone, other) > kBlendedShare;
       });
     });
     if (!repeats) boxes[kept++] = boxes[i];

@@ -224,6 +224,14 @@ TEST(CnnDetector, APartOfALargeDronesBoxIsDroppedButNotADroneUnderABlend) {
   EXPECT_EQ(whole.size(), 3u);
   drop_repeated_boxes(whole, 0.7, 0.8);
   EXPECT_EQ(whole.size(), 2u);
+  // A part scoring above the whole stays, but does not make the whole a blend of two drones:
+  // the lower part still goes (it is a small share of the whole, as no drone of a blend is).
+  whole = {box(100.0, 100.0, 200.0, 0.6), box(110.0, 110.0, 80.0, 0.8),
+           box(200.0, 180.0, 90.0, 0.4)};
+  drop_repeated_boxes(whole, 0.7, 0.8);
+  ASSERT_EQ(whole.size(), 2u);
+  EXPECT_EQ(whole[0].score, 0.8);
+  EXPECT_EQ(whole[1].score, 0.6);
   // Two drones one over the other: the network's blend of both (55 x 63 px) holds most of the
   // lower drone's box, so the upper drone's box inside the blend is no part of it.
   Detection blend = box(355.0, 92.0, 55.0, 0.37);

@@ -49,7 +49,7 @@ struct CnnDetectorConfig {
   /// kWholeOverPartArea times its size is dropped too: the network's box of a part of a large
   /// drone, beside its box of the whole (on the held-out randomised scenes, 0.8 took precision
   /// from 0.664 to 0.720 at the same recall). Not where the larger box also holds another drone's
-  /// (kBlendedShare). 1: none dropped.
+  /// (kBlendedShare, kBlendedMinArea). 1: none dropped.
   double max_inside_share{0.8};
   /// A drone hidden under or over another (one box for both) keeps its box this long at its
   /// last speed (hidden_drones.hpp); 0: off.
@@ -65,8 +65,10 @@ void drop_repeated_boxes(std::vector<Detection>& boxes, double max_overlap_iou,
                          double max_inside_share = 1.0);
 /// How much larger than a box a box holding it must be for the box to count as its part.
 inline constexpr double kWholeOverPartArea = 1.5;
-/// A box holding this share of another kept box covers two drones, and no box is its part.
+/// A box holding this share of another kept box at least kBlendedMinArea its size covers two
+/// drones, and no box is its part.
 inline constexpr double kBlendedShare = 0.5;
+inline constexpr double kBlendedMinArea = 0.35;
 
 /// @brief The CNN detector, window by window over a time-ordered stream: the same calls as
 /// RotorDetector.
