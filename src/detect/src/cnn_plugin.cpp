@@ -10,6 +10,11 @@
 
 namespace evmocap::detect {
 namespace {
+constexpr double kRotorScoreVotes = 1000.0;  // as RotorDetectorConfig::score_votes
+constexpr int kMinRotorBoxCells = 6;         // input cells: fewer are a hot pixel or an LED
+constexpr double kRotorBoxMaxAspect = 1.5;   // a rotor cluster longer than wide is no drone
+constexpr double kRotorFitMaxAspect = 1.3;   // rotor cells a small box is fitted to: about square
+constexpr double kRotorFitMaxShare = 0.8;    // and less than this share of the box
 constexpr double kRotorSpan = 0.5;  // of a box's width and height its rotor cells span at least
 }  // namespace
 namespace plugin {
@@ -79,6 +84,12 @@ CnnInputConfig input_config(const CnnModelHeader& header, const CnnDetectorConfi
     throw ConfigError("max_inside_share", "must lie in (0, 1]");
   if (!(config.min_rotor_votes_per_20ms >= 0.0))
     throw ConfigError("min_rotor_votes_per_20ms", "must be >= 0");
+  if (!(config.rotor_fit_max_px >= 0.0))
+    throw ConfigError("rotor_fit_max_px", "must be >= 0 (0: off)");
+  if (!(config.rotor_box_min_score > 0.0 && config.rotor_box_min_score <= 1.0))
+    throw ConfigError("rotor_box_min_score", "must lie in (0, 1] (1: off)");
+  if (!(config.rotor_merge_gap_px >= 0.0 && config.rotor_merge_gap_px <= 1000.0))
+    throw ConfigError("rotor_merge_gap_px", "must lie in [0, 1000]");
   CnnInputConfig input;
   input.sensor = header.sensor;
   input.downscale = header.downscale;
@@ -106,6 +117,7 @@ void CnnDetector::detect(const CnnFrame& frame) {
   const double min_rotor_value = std::log1p(config_.min_rotor_votes_per_20ms) / std::log(256.0);
   const double cell_px =
       static_cast<double>(config_.sensor.width) / static_cast<double>(std::max(frame.width, 1));
+  ImageBox rotor_extent{};
   const auto rotor_cells = [&](const ImageBox& b) {
     const int column_min = std::clamp(static_cast<int>(b.x_min_px / cell_px), 0, frame.width - 1);
     const int column_max =
@@ -134,9 +146,14 @@ void CnnDetector::detect(const CnnFrame& frame) {
     if (found_column_max - found_column_min + 1 < kRotorSpan * width_cells - 1.0 ||
         found_row_max - found_row_min + 1 < kRotorSpan * height_cells - 1.0)
       return 0;
+    rotor_extent = {std::max(b.x_min_px, found_column_min * cell_px - 1.0),
+                    std::max(b.y_min_px, found_row_min * cell_px - 1.0),
+                    std::min(b.x_max_px, (found_column_max + 1) * cell_px + 1.0),
+                    std::min(b.y_max_px, (found_row_max + 1) * cell_px + 1.0)};
     return cells;
   };
   for (const ScoredBox& box : boxes_) {
+    rotor_extent = {};
     if (config_.min_rotor_cells > 0 && rotor_cells(box.box) < config_.min_rotor_cells) continue;
     Detection d;
     d.t_us = frame.t_end_us;
@@ -145,12 +162,98 @@ void CnnDetector::detect(const CnnFrame& frame) {
     d.x_max_px = box.box.x_max_px;
     d.y_max_px = box.box.y_max_px;
     d.score = box.score;
+    if (config_.rotor_fit_max_px > 0.0 && config_.min_rotor_cells > 0)
+      fit_to_rotors(d, rotor_extent);
     detections_.push_back(d);
   }
   drop_repeated_boxes(detections_, config_.max_overlap_iou, config_.max_inside_share);
+  if (config_.rotor_box_min_score < 1.0) add_rotor_boxes(frame, min_rotor_value);
   hidden_.update(frame.t_end_us, detections_);
   std::stable_sort(detections_.begin(), detections_.end(),
                    [](const Detection& a, const Detection& b) { return a.score > b.score; });
+}
+
+void CnnDetector::fit_to_rotors(Detection& d, const ImageBox& rotors) const {
+  const double width_px = d.x_max_px - d.x_min_px;
+  const double height_px = d.y_max_px - d.y_min_px;
+  const double rotors_width_px = rotors.x_max_px - rotors.x_min_px;
+  const double rotors_height_px = rotors.y_max_px - rotors.y_min_px;
+  if (rotors.area_px2() <= 0.0 || std::max(width_px, height_px) > config_.rotor_fit_max_px ||
+      std::max(rotors_width_px, rotors_height_px) >
+          kRotorFitMaxAspect * std::min(rotors_width_px, rotors_height_px) ||
+      rotors.area_px2() >= kRotorFitMaxShare * width_px * height_px)
+    return;
+  d.x_min_px = rotors.x_min_px;
+  d.y_min_px = rotors.y_min_px;
+  d.x_max_px = rotors.x_max_px;
+  d.y_max_px = rotors.y_max_px;
+}
+
+void CnnDetector::add_rotor_boxes(const CnnFrame& frame, double min_rotor_value) {
+  const int width = frame.width;
+  const int height = frame.height;
+  const double cell_px = static_cast<double>(config_.sensor.width) / static_cast<double>(width);
+  const int reach = 1 + static_cast<int>(config_.rotor_merge_gap_px / cell_px);
+  rotor_labels_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), -1);
+  const auto is_rotor = [&](int row, int column) {
+    return frame.at(kRotorChannel, row, column) >= min_rotor_value;
+  };
+  const std::size_t network_boxes = detections_.size();
+  std::int32_t cluster = 0;
+  for (int seed = 0; seed < width * height; ++seed) {
+    if (rotor_labels_[static_cast<std::size_t>(seed)] >= 0 || !is_rotor(seed / width, seed % width))
+      continue;
+    rotor_labels_[static_cast<std::size_t>(seed)] = cluster;
+    rotor_stack_.assign(1, seed);
+    int column_min = width, column_max = -1, row_min = height, row_max = -1, cells = 0;
+    double votes = 0.0;
+    while (!rotor_stack_.empty()) {
+      const int cell = rotor_stack_.back();
+      rotor_stack_.pop_back();
+      const int row = cell / width;
+      const int column = cell % width;
+      ++cells;
+      // Undo the channel's log(1 + c) / log(256).
+      votes +=
+          std::expm1(static_cast<double>(frame.at(kRotorChannel, row, column)) * std::log(256.0));
+      column_min = std::min(column_min, column);
+      column_max = std::max(column_max, column);
+      row_min = std::min(row_min, row);
+      row_max = std::max(row_max, row);
+      for (int r = std::max(0, row - reach); r <= std::min(height - 1, row + reach); ++r)
+        for (int c = std::max(0, column - reach); c <= std::min(width - 1, column + reach); ++c) {
+          const auto other = static_cast<std::size_t>(r * width + c);
+          if (rotor_labels_[other] < 0 && is_rotor(r, c)) {
+            rotor_labels_[other] = cluster;
+            rotor_stack_.push_back(r * width + c);
+          }
+        }
+    }
+    ++cluster;
+    const double score = 1.0 - std::exp(-votes / kRotorScoreVotes);
+    if (cells < kMinRotorBoxCells || score < config_.rotor_box_min_score) continue;
+    // A drone's rotors make an about square cluster; one cut by the image's edge, or a long one
+    // (part of a drone, two drones), is left to the network.
+    const int cluster_width = column_max - column_min + 1;
+    const int cluster_height = row_max - row_min + 1;
+    if (column_min == 0 || row_min == 0 || column_max == width - 1 || row_max == height - 1 ||
+        std::max(cluster_width, cluster_height) >
+            kRotorBoxMaxAspect * std::min(cluster_width, cluster_height))
+      continue;
+    Detection d;
+    d.t_us = frame.t_end_us;
+    d.x_min_px = std::max(0.0, column_min * cell_px - 1.0);
+    d.y_min_px = std::max(0.0, row_min * cell_px - 1.0);
+    d.x_max_px = std::min<double>(config_.sensor.width, (column_max + 1) * cell_px + 1.0);
+    d.y_max_px = std::min<double>(config_.sensor.height, (row_max + 1) * cell_px + 1.0);
+    d.score = score;
+    d.votes = static_cast<std::uint32_t>(votes);
+    const ImageBox box = image_box(d);
+    const bool touched = std::any_of(
+        detections_.begin(), detections_.begin() + static_cast<std::ptrdiff_t>(network_boxes),
+        [&](const Detection& other) { return intersection_area_px2(box, image_box(other)) > 0.0; });
+    if (!touched) detections_.push_back(d);
+  }
 }
 
 void drop_repeated_boxes(std::vector<Detection>& boxes, double max_overlap_iou,

@@ -10,6 +10,7 @@
 #include <evmocap/sim/simulator.hpp>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -320,18 +321,21 @@ TEST(CnnDetector, BadModelFilesAndAnotherSensorAreClearErrors) {
     EXPECT_NE(e.detail().find("640 x 480"), std::string::npos);
     EXPECT_NE(e.detail().find("346 x 260"), std::string::npos);
   }
-  config.sensor = {640, 480};
-  config.min_rotor_cells = -1;
-  EXPECT_THROW(CnnDetector(model, config), ConfigError);
-  config.min_rotor_cells = 2;
-  config.min_rotor_votes_per_20ms = -1.0;
-  EXPECT_THROW(CnnDetector(model, config), ConfigError);
-  config.min_rotor_votes_per_20ms = 4.0;
-  config.keep_hidden_us = -1;
-  EXPECT_THROW(CnnDetector(model, config), ConfigError);
-  config.keep_hidden_us = 0;
-  config.max_inside_share = 0.0;
-  EXPECT_THROW(CnnDetector(model, config), ConfigError);
+  // Each setting out of range, the others at their defaults: one ConfigError each.
+  const std::vector<std::function<void(CnnDetectorConfig&)>> spoilers{
+      [](CnnDetectorConfig& c) { c.min_rotor_cells = -1; },
+      [](CnnDetectorConfig& c) { c.min_rotor_votes_per_20ms = -1.0; },
+      [](CnnDetectorConfig& c) { c.keep_hidden_us = -1; },
+      [](CnnDetectorConfig& c) { c.max_inside_share = 0.0; },
+      [](CnnDetectorConfig& c) { c.rotor_fit_max_px = -1.0; },
+      [](CnnDetectorConfig& c) { c.rotor_box_min_score = 0.0; },
+      [](CnnDetectorConfig& c) { c.rotor_merge_gap_px = -1.0; }};
+  for (const auto& spoil : spoilers) {
+    CnnDetectorConfig bad;
+    bad.sensor = {640, 480};
+    spoil(bad);
+    EXPECT_THROW(CnnDetector(model, bad), ConfigError);
+  }
 }
 
 const fs::path kShippedModel = fs::path(EVMOCAP_MODEL_DIR) / "drone-detector-vga.model";
@@ -339,8 +343,9 @@ const fs::path kShippedModel = fs::path(EVMOCAP_MODEL_DIR) / "drone-detector-vga
 /// The shipped model's detections on `events`, scored against `truths` at IoU 0.5 (truths less
 /// than half visible ignored).
 eval::DetectionEvalResult shipped_model_on(SensorGeometry sensor, std::span<const Event> events,
-                                           std::span<const TruthBox> truths) {
-  CnnDetectorConfig config;
+                                           std::span<const TruthBox> truths,
+                                           const CnnDetectorConfig& settings = {}) {
+  CnnDetectorConfig config = settings;
   config.sensor = sensor;
   CnnDetector detector(load_cnn_model(kShippedModel), config);
   std::vector<ScoredBox> found;
@@ -376,7 +381,8 @@ TEST(CnnDetector, TheShippedModelFindsTheDronesOfTheArenasItNeverTrainedOn) {
 
 /// The shipped model on the second generator's streams of `options`, seeds 1-3, after 0.1 s:
 /// {precision, recall}, also recorded as the test's properties.
-std::pair<double, double> second_generator_score(const test::RotorStreamOptions& options) {
+std::pair<double, double> second_generator_score(const test::RotorStreamOptions& options,
+                                                 const CnnDetectorConfig& settings = {}) {
   std::size_t true_positives = 0, detections = 0, truths = 0;
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     const test::RotorStream stream = test::rotor_stream(seed, options);
@@ -384,7 +390,8 @@ std::pair<double, double> second_generator_score(const test::RotorStreamOptions&
     for (const auto& [t_us, list] : stream.boxes)
       if (t_us >= 100000)
         for (const ImageBox& b : list) boxes.push_back({t_us, "drone", b, 1.0});
-    const eval::DetectionEvalResult r = shipped_model_on(stream.sensor, stream.events, boxes);
+    const eval::DetectionEvalResult r =
+        shipped_model_on(stream.sensor, stream.events, boxes, settings);
     true_positives += r.true_positives;
     detections += r.detections;
     truths += r.truths;
@@ -410,12 +417,36 @@ TEST(CnnDetector, TheShippedModelOnTheSecondGeneratorsHarderStreams) {
   // Hexacopters, a crossing pair, a textured floor under a shaking camera, hot pixels, more
   // noise (rotor_stream.hpp).
   const auto [precision, recall] = second_generator_score(test::harder_rotor_stream(5, 1.0));
-  // Measured: precision 0.819, recall 0.767 (before the model was fine-tuned on hexacopters,
+  // Measured: precision 0.940, recall 0.930 (without the small boxes fitted to their rotors
+  // and the rotors' own boxes: 0.820 and 0.776; before the model was fine-tuned on hexacopters,
   // blobs floors under a shaking camera and blinking hot pixels: 0.704 and 0.626; without the
   // rule that a box holds rotor cells spanning half of it, precision 0.417). The rotor detector
-  // holds on the same streams (0.983 and 0.983).
-  EXPECT_GE(precision, 0.78);
-  EXPECT_GE(recall, 0.72);
+  // gives 0.983 and 0.983 on the same streams.
+  EXPECT_GE(precision, 0.91);
+  EXPECT_GE(recall, 0.90);
+}
+
+TEST(CnnDetector, SmallDronesOverAShakenFloorAreBoxedByTheirRotors) {
+  // The second generator's drones over a textured floor seen from a shaking camera, nothing
+  // else of the harder streams: the network's boxes of its smallest drones (about 20 px) are
+  // half again too large, or missing; their rotors show them.
+  test::RotorStreamOptions options = test::harder_rotor_stream(5, 1.0);
+  options.hexacopter_share = 0.0;
+  options.crossing = false;
+  options.hot_pixels = 0;
+  options.noise_hz = 2.0;
+  const auto [precision, recall] = second_generator_score(options);
+  RecordProperty("with_rotors_precision", ::testing::PrintToString(precision));
+  RecordProperty("with_rotors_recall", ::testing::PrintToString(recall));
+  CnnDetectorConfig network_only;
+  network_only.rotor_fit_max_px = 0.0;
+  network_only.rotor_box_min_score = 1.0;
+  const auto [network_precision, network_recall] = second_generator_score(options, network_only);
+  // Measured: precision 0.990, recall 0.987; the network's boxes alone 0.924 and 0.797.
+  EXPECT_GE(precision, 0.97);
+  EXPECT_GE(recall, 0.96);
+  EXPECT_LT(network_recall, 0.85);
+  EXPECT_GE(precision, network_precision);
 }
 
 }  // namespace

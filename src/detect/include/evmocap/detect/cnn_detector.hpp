@@ -54,6 +54,18 @@ struct CnnDetectorConfig {
   /// A drone hidden under or over another (one box for both) keeps its box this long at its
   /// last speed (hidden_drones.hpp); 0: off.
   std::int64_t keep_hidden_us{1'000'000};
+  /// The network sizes small drones poorly (its boxes of 20-30 px drones over a busy floor are
+  /// about 1.5 times too large): a box at most this long whose rotor cells make an about square
+  /// block of less than 80 % of its area becomes that block. Larger drones' rotors may show in
+  /// part only (blades about as bright as the floor), and their boxes are the network's. 0: off.
+  double rotor_fit_max_px{56.0};
+  /// Rotors the network gave no box: rotor cells (as above) at most rotor_merge_gap_px apart are
+  /// one drone, and an about square one no box of the network's touches, not cut by the image's
+  /// edge, is a box of its own where it scores at least this (the rotor detector's score,
+  /// 1 - exp(-votes per 20 ms / 1000)). The network misses small drones over a busy floor that
+  /// their rotors still show. 1: off.
+  double rotor_box_min_score{0.45};
+  double rotor_merge_gap_px{12.0};
 };
 
 /// @brief Keeps `boxes` by falling score, dropping each whose IoU with a higher-scoring box kept
@@ -112,8 +124,15 @@ class CnnDetector {
   std::shared_ptr<CnnModel> model_;
   CnnDetectorConfig config_;
   CnnInput input_;
+  /// Appends a box for each cluster of the frame's rotor cells that no box of detections_
+  /// touches and that scores rotor_box_min_score.
+  void add_rotor_boxes(const CnnFrame& frame, double min_rotor_value);
+  /// Fits `d` to `rotors`, its rotor cells' box, where rotor_fit_max_px says so.
+  void fit_to_rotors(Detection& d, const ImageBox& rotors) const;
   std::vector<ScoredBox> boxes_;
   std::vector<Detection> detections_;
+  std::vector<std::int32_t> rotor_labels_;  // per input cell, clustering scratch
+  std::vector<int> rotor_stack_;
   HiddenDrones hidden_;
 };
 
