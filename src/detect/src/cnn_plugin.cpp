@@ -270,8 +270,12 @@ void drop_repeated_boxes(std::vector<Detection>& boxes, double max_overlap_iou,
     const auto kept_end = boxes.begin() + static_cast<std::ptrdiff_t>(kept);
     const bool repeats = std::any_of(boxes.begin(), kept_end, [&](const Detection& before) {
       const ImageBox other = image_box(before);
-      if (intersection_over_union(box, other) > max_overlap_iou) return true;
-      if (max_inside_share >= 1.0 || other.area_px2() < kWholeOverPartArea * box.area_px2() ||
+      const double overlap = intersection_over_union(box, other);
+      if (overlap > max_overlap_iou) return true;
+      if (max_inside_share >= 1.0) return false;
+      // A second peak of one drone's heat, nearly all inside the first's box.
+      if (overlap > kNestedMinIou && share_inside(box, other) > kNestedShare) return true;
+      if (other.area_px2() < kWholeOverPartArea * box.area_px2() ||
           share_inside(box, other) <= max_inside_share)
         return false;
       // A box over another kept drone's is two drones blended (one over the other), not one

@@ -233,6 +233,18 @@ TEST(CnnDetector, APartOfALargeDronesBoxIsDroppedButNotADroneUnderABlend) {
   ASSERT_EQ(whole.size(), 2u);
   EXPECT_EQ(whole[0].score, 0.8);
   EXPECT_EQ(whole[1].score, 0.6);
+  // A second peak of one drone, a little smaller and nested in the first (92 x 90 px in
+  // 111 x 106, IoU 0.57, 88 % inside; scene 9102): a repeat, though not 1.5 times smaller.
+  Detection first = box(426.0, 240.0, 111.0, 0.8);
+  first.y_max_px = 346.0;
+  Detection second = box(415.0, 247.0, 92.0, 0.5);
+  second.y_max_px = 337.0;
+  std::vector<Detection> peaks{first, second};
+  drop_repeated_boxes(peaks, 0.7, 0.8);
+  EXPECT_EQ(peaks.size(), 1u);
+  peaks = {first, second};
+  drop_repeated_boxes(peaks, 0.7, 1.0);
+  EXPECT_EQ(peaks.size(), 2u);
   // Two drones one over the other: the network's blend of both (55 x 63 px) holds most of the
   // lower drone's box, so the upper drone's box inside the blend is no part of it.
   Detection blend = box(355.0, 92.0, 55.0, 0.37);
