@@ -50,7 +50,7 @@ void CnnInput::move_to(std::int64_t t_us) {
 
 void CnnInput::make_frame() {
   // log(1 + c) / log(256): a full cell of a 4 x 4 block firing a dozen times is about 1.
-  const float inverse_log = 1.0f / std::log(256.0f);
+  const float inverse_log = 1.0f / std::log(static_cast<float>(kCnnCountLogBase));
   for (std::size_t i = 0; i < counts_.size(); ++i) {
     frame_[i] = counts_[i] == 0
                     ? 0.0f

@@ -10,11 +10,10 @@
 
 namespace evmocap::detect {
 namespace {
-constexpr double kRotorScoreVotes = 1000.0;  // as RotorDetectorConfig::score_votes
-constexpr int kMinRotorBoxCells = 6;         // input cells: fewer are a hot pixel or an LED
-constexpr double kRotorBoxMaxAspect = 1.5;   // a rotor cluster longer than wide is no drone
-constexpr double kRotorFitMaxAspect = 1.3;   // rotor cells a small box is fitted to: about square
-constexpr double kRotorFitMaxShare = 0.8;    // and less than this share of the box
+constexpr int kMinRotorBoxCells = 6;        // input cells: fewer are a hot pixel or an LED
+constexpr double kRotorBoxMaxAspect = 1.5;  // a rotor cluster longer than wide is no drone
+constexpr double kRotorFitMaxAspect = 1.3;  // rotor cells a small box is fitted to: about square
+constexpr double kRotorFitMaxShare = 0.8;   // and less than this share of the box
 constexpr double kRotorSpan = 0.5;  // of a box's width and height its rotor cells span at least
 }  // namespace
 namespace plugin {
@@ -113,8 +112,8 @@ CnnDetector::~CnnDetector() = default;
 void CnnDetector::detect(const CnnFrame& frame) {
   plugin::api().detect(model_->handle(), frame, config_.min_score, boxes_);
   detections_.clear();
-  // The rotor channel holds log(1 + c) / log(256) of c votes a cell in 20 ms.
-  const double min_rotor_value = std::log1p(config_.min_rotor_votes_per_20ms) / std::log(256.0);
+  const double min_rotor_value = cnn_channel_value(config_.min_rotor_votes_per_20ms);
+  const double margin_px = RotorDetectorConfig{}.margin_px;  // the blade tips' rim, as there
   const double cell_px =
       static_cast<double>(config_.sensor.width) / static_cast<double>(std::max(frame.width, 1));
   ImageBox rotor_extent{};
@@ -146,10 +145,10 @@ void CnnDetector::detect(const CnnFrame& frame) {
     if (found_column_max - found_column_min + 1 < kRotorSpan * width_cells - 1.0 ||
         found_row_max - found_row_min + 1 < kRotorSpan * height_cells - 1.0)
       return 0;
-    rotor_extent = {std::max(b.x_min_px, found_column_min * cell_px - 1.0),
-                    std::max(b.y_min_px, found_row_min * cell_px - 1.0),
-                    std::min(b.x_max_px, (found_column_max + 1) * cell_px + 1.0),
-                    std::min(b.y_max_px, (found_row_max + 1) * cell_px + 1.0)};
+    rotor_extent = {std::max(b.x_min_px, found_column_min * cell_px - margin_px),
+                    std::max(b.y_min_px, found_row_min * cell_px - margin_px),
+                    std::min(b.x_max_px, (found_column_max + 1) * cell_px + margin_px),
+                    std::min(b.y_max_px, (found_row_max + 1) * cell_px + margin_px)};
     return cells;
   };
   for (const ScoredBox& box : boxes_) {
@@ -194,6 +193,8 @@ void CnnDetector::add_rotor_boxes(const CnnFrame& frame, double min_rotor_value)
   const int height = frame.height;
   const double cell_px = static_cast<double>(config_.sensor.width) / static_cast<double>(width);
   const int reach = 1 + static_cast<int>(config_.rotor_merge_gap_px / cell_px);
+  // Boxes and scores as the rotor detector draws them.
+  const RotorDetectorConfig rotor{};
   rotor_labels_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), -1);
   const auto is_rotor = [&](int row, int column) {
     return frame.at(kRotorChannel, row, column) >= min_rotor_value;
@@ -213,9 +214,7 @@ void CnnDetector::add_rotor_boxes(const CnnFrame& frame, double min_rotor_value)
       const int row = cell / width;
       const int column = cell % width;
       ++cells;
-      // Undo the channel's log(1 + c) / log(256).
-      votes +=
-          std::expm1(static_cast<double>(frame.at(kRotorChannel, row, column)) * std::log(256.0));
+      votes += cnn_channel_count(frame.at(kRotorChannel, row, column));
       column_min = std::min(column_min, column);
       column_max = std::max(column_max, column);
       row_min = std::min(row_min, row);
@@ -230,7 +229,7 @@ void CnnDetector::add_rotor_boxes(const CnnFrame& frame, double min_rotor_value)
         }
     }
     ++cluster;
-    const double score = 1.0 - std::exp(-votes / kRotorScoreVotes);
+    const double score = 1.0 - std::exp(-votes / rotor.score_votes);
     if (cells < kMinRotorBoxCells || score < config_.rotor_box_min_score) continue;
     // A drone's rotors make an about square cluster; one cut by the image's edge, or a long one
     // (part of a drone, two drones), is left to the network.
@@ -242,10 +241,11 @@ void CnnDetector::add_rotor_boxes(const CnnFrame& frame, double min_rotor_value)
       continue;
     Detection d;
     d.t_us = frame.t_end_us;
-    d.x_min_px = std::max(0.0, column_min * cell_px - 1.0);
-    d.y_min_px = std::max(0.0, row_min * cell_px - 1.0);
-    d.x_max_px = std::min<double>(config_.sensor.width, (column_max + 1) * cell_px + 1.0);
-    d.y_max_px = std::min<double>(config_.sensor.height, (row_max + 1) * cell_px + 1.0);
+    d.x_min_px = std::max(0.0, column_min * cell_px - rotor.margin_px);
+    d.y_min_px = std::max(0.0, row_min * cell_px - rotor.margin_px);
+    d.x_max_px =
+        std::min<double>(config_.sensor.width, (column_max + 1) * cell_px + rotor.margin_px);
+    d.y_max_px = std::min<double>(config_.sensor.height, (row_max + 1) * cell_px + rotor.margin_px);
     d.score = score;
     d.votes = static_cast<std::uint32_t>(votes);
     const ImageBox box = image_box(d);

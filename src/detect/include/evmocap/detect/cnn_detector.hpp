@@ -65,7 +65,7 @@ struct CnnDetectorConfig {
   /// 1 - exp(-votes per 20 ms / 1000)). The network misses small drones over a busy floor that
   /// their rotors still show. 1: off.
   double rotor_box_min_score{0.45};
-  double rotor_merge_gap_px{12.0};
+  double rotor_merge_gap_px{RotorDetectorConfig{}.merge_gap_px};
 };
 
 /// @brief Keeps `boxes` by falling score, dropping each whose IoU with a higher-scoring box kept

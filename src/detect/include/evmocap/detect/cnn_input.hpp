@@ -12,6 +12,7 @@
 /// Allocation-free per event: BladePassPixels' per-pixel arrays and one counter per cell and
 /// channel.
 
+#include <cmath>
 #include <cstdint>
 #include <evmocap/core/event.hpp>
 #include <evmocap/detect/blade_pass.hpp>
@@ -22,6 +23,15 @@ namespace evmocap::detect {
 
 inline constexpr int kCnnInputChannels = 4;
 inline constexpr int kRotorChannel = 3;  ///< repeated blade-pass periods
+/// A cell's value is log(1 + c) / log(kCnnCountLogBase) of its count c in 20 ms.
+inline constexpr double kCnnCountLogBase = 256.0;
+[[nodiscard]] inline double cnn_channel_value(double count_per_20ms) {
+  return std::log1p(count_per_20ms) / std::log(kCnnCountLogBase);
+}
+/// The count in 20 ms that a cell's value stands for.
+[[nodiscard]] inline double cnn_channel_count(double value) {
+  return std::expm1(value * std::log(kCnnCountLogBase));
+}
 
 struct CnnInputConfig {
   SensorGeometry sensor{};
